@@ -1,0 +1,70 @@
+/*
+ * The plant's CAN node role, as a pure library: the model (plant/model) plus
+ * the codec (protocol). No sockets, no clock: a program (plant/node/vp-plant,
+ * or an in-process fixture) moves the frames and decides the pacing.
+ *
+ * One tick:
+ *   n = vp_pnode_begin_tick(pn, tx, cap);   frames to send now, in order:
+ *                                           [HB] [EMCY] SYNC [ACC] ENC
+ *   for each frame received: vp_pnode_rx(pn, &f);  returns 1 once this
+ *                                           tick's TORQUE has been accepted
+ *   vp_pnode_end_tick(pn);                  drive watchdog, then the model
+ *                                           advances one I/O period
+ */
+#ifndef VP_PNODE_H
+#define VP_PNODE_H
+
+#include "vp/model.h"
+#include "vp/proto.h"
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define VP_PNODE_TX_MAX 8
+
+typedef struct {
+    uint32_t wdg_timeout_us; /* drives lose torque when no valid TORQUE for this long (default 20 ms) */
+    uint32_t hb_period_us;   /* heartbeat period (default 100 ms) */
+    bool lockstep;           /* announced in SYNC flags */
+} vp_pnode_cfg_t;
+
+typedef struct {
+    vp_plant_t plant;
+    vp_pnode_cfg_t cfg;
+    uint64_t tick;         /* ticks begun */
+    uint64_t t_us;         /* simulated time at the start of the current tick */
+    uint32_t io_us;
+    uint8_t sync_counter;  /* counter of the current tick's SYNC */
+    bool torque_this_tick; /* TORQUE for the current SYNC accepted */
+    uint64_t last_torque_us;
+    bool have_torque;
+    bool wdg_tripped;
+    bool emcy_pending;
+    uint8_t emcy_fault;
+    double tau_cmd[2];     /* N·m, as commanded (0 when the watchdog tripped) */
+    uint8_t enable_flags;
+    vp_seq_t torque_seq;
+    vp_rx_stats_t rx;      /* TORQUE and other frames, counted */
+    uint64_t wdg_trips;
+    uint64_t ticks_without_torque;
+    bool booted;           /* boot-up heartbeat sent */
+} vp_pnode_t;
+
+void vp_pnode_cfg_default(vp_pnode_cfg_t *cfg);
+/* validates the parameters; 0 ok, -1 with message */
+int vp_pnode_init(vp_pnode_t *pn, const vp_params_t *p, const vp_pnode_cfg_t *cfg, char *err,
+                  size_t errlen);
+size_t vp_pnode_begin_tick(vp_pnode_t *pn, vp_can_frame_t *tx, size_t cap);
+/* returns 1 when f was this tick's TORQUE (accepted), 0 otherwise (counted in pn->rx) */
+int vp_pnode_rx(vp_pnode_t *pn, const vp_can_frame_t *f);
+void vp_pnode_end_tick(vp_pnode_t *pn);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

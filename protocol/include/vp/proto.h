@@ -1,0 +1,354 @@
+/*
+ * vibrophase machine-bus protocol: frame identifiers, payload layouts and the
+ * codec. Pure C11, no I/O, no heap: used by the plant node, the firmware core,
+ * the tools and the MCU port alike. protocol/vibrophase.dbc describes the very
+ * same frames; tests/py/test_dbc.py checks that the two agree.
+ *
+ * Classic CAN 2.0A, 11-bit identifiers. Identifiers follow the CANopen
+ * predefined connection set: SYNC 0x080, EMCY 0x080+node, TPDOn 0x180+0x100*(n-1)+node,
+ * RPDO1 0x200+node, SDO 0x580+node / 0x600+node, heartbeat 0x700+node.
+ *
+ * End-to-end protection of every cyclic frame (AUTOSAR E2E profile-1 style):
+ *   byte [dlc-2]: bits 0..3 alive counter (0..15), bits 4..7 frame flags
+ *   byte [dlc-1]: CRC-8 SAE J1850 (poly 0x1D, init 0xFF, xorout 0xFF) over
+ *                 the identifier (low byte, then high byte) and bytes 0..dlc-2.
+ * Heartbeat (CANopen, DLC 1), EMCY (CANopen, DLC 8) and SDO (CANopen expedited,
+ * DLC 8) keep their standard CANopen layouts so that CANopen tools read them.
+ *
+ * Tick: the plant is the time master. Every I/O period it sends, in this order,
+ * SYNC, ACC (when an accelerometer sample is due; SYNC flag VP_SYNC_F_ACC),
+ * ENC. The alive counter of ACC and ENC equals the counter of the SYNC they
+ * were sampled at; ENC closes the tick. The firmware answers every tick with
+ * its other frames first and TORQUE last, TORQUE carrying the SYNC counter it
+ * answers.
+ */
+#ifndef VP_PROTO_H
+#define VP_PROTO_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* ---- generic frame ------------------------------------------------------ */
+
+#define VP_CAN_F_EXT 0x01u /* 29-bit identifier (never produced by vibrophase) */
+#define VP_CAN_F_RTR 0x02u /* remote request */
+#define VP_CAN_F_ERR 0x04u /* error frame from the controller (id = error class) */
+
+typedef struct {
+    uint32_t id;
+    uint8_t dlc;
+    uint8_t flags;
+    uint8_t data[8];
+} vp_can_frame_t;
+
+/* ---- nodes and identifiers ---------------------------------------------- */
+
+#define VP_NODE_PLANT 1u /* machine I/O: drives, encoders, accelerometer */
+#define VP_NODE_FW 2u    /* the controller */
+#define VP_NODE_TOOL 3u  /* vpctl and other tools, when they heartbeat */
+
+#define VP_ID_NMT 0x000u
+#define VP_ID_SYNC 0x080u
+#define VP_ID_EMCY(node) (0x080u + (node))
+#define VP_ID_ENC 0x181u      /* plant TPDO1 */
+#define VP_ID_ACC 0x281u      /* plant TPDO2 */
+#define VP_ID_DISP 0x381u     /* plant TPDO3 (optional displacement sensor) */
+#define VP_ID_TORQUE 0x182u   /* firmware TPDO1 -> plant */
+#define VP_ID_STATUS 0x282u   /* firmware TPDO2 */
+#define VP_ID_ORBIT 0x382u    /* firmware TPDO3 */
+#define VP_ID_LOOP 0x482u     /* firmware TPDO4 */
+#define VP_ID_CMD 0x202u      /* firmware RPDO1 <- tools */
+#define VP_ID_SDO_TX(node) (0x580u + (node)) /* server -> client */
+#define VP_ID_SDO_RX(node) (0x600u + (node)) /* client -> server */
+#define VP_ID_HB(node) (0x700u + (node))
+
+/* payload lengths */
+#define VP_DLC_SYNC 2u
+#define VP_DLC_ENC 8u
+#define VP_DLC_ACC 6u
+#define VP_DLC_DISP 6u
+#define VP_DLC_TORQUE 6u
+#define VP_DLC_STATUS 8u
+#define VP_DLC_ORBIT 8u
+#define VP_DLC_LOOP 8u
+#define VP_DLC_CMD 8u
+#define VP_DLC_HB 1u
+#define VP_DLC_EMCY 8u
+#define VP_DLC_SDO 8u
+
+/* default periods */
+#define VP_PERIOD_IO_US 1000u      /* SYNC, ENC, TORQUE */
+#define VP_ACC_DIV 2u              /* ACC every 2nd SYNC: 500 Hz */
+#define VP_PERIOD_STATUS_US 20000u /* STATUS 50 Hz */
+#define VP_PERIOD_ORBIT_US 100000u /* ORBIT, LOOP 10 Hz */
+#define VP_PERIOD_HB_US 100000u    /* heartbeats 10 Hz */
+
+/* ---- result codes --------------------------------------------------------- */
+
+typedef enum {
+    VP_OK = 0,
+    VP_E_ID = -1,      /* identifier not handled by this decoder/receiver */
+    VP_E_DLC = -2,     /* wrong length */
+    VP_E_CRC = -3,     /* CRC mismatch */
+    VP_E_REPEAT = -4,  /* alive counter equal to the previous one */
+    VP_E_SEQ = -5,     /* alive counter skipped (out of sequence) */
+    VP_E_STALE = -6,   /* sampled at an older SYNC than the current one */
+    VP_E_RANGE = -7,   /* field value out of its defined range */
+    VP_E_FORMAT = -8   /* RTR / extended / error frame where a data frame is expected */
+} vp_rc_t;
+
+const char *vp_rc_str(vp_rc_t rc);
+
+/* ---- E2E primitives ---------------------------------------------------- */
+
+uint8_t vp_crc8(uint32_t id, const uint8_t *data, size_t n);
+/* writes counter/flags and CRC into a frame whose id, dlc and payload are set */
+void vp_e2e_seal(vp_can_frame_t *f, uint8_t counter, uint8_t flags);
+/* checks format, dlc == expected and CRC; extracts counter (0..15) and flags (high nibble) */
+vp_rc_t vp_e2e_open(const vp_can_frame_t *f, uint8_t expected_dlc, uint8_t *counter, uint8_t *flags);
+
+/* per-identifier sequence state of a receiver */
+typedef struct {
+    uint8_t last;
+    bool valid;
+} vp_seq_t;
+/* VP_OK when counter == last+1 (mod 16) or the first one; VP_E_REPEAT, VP_E_SEQ otherwise.
+ * The reference follows the received counter in every case, so one lost frame
+ * costs one rejected frame and the stream re-synchronises. */
+vp_rc_t vp_seq_check(vp_seq_t *s, uint8_t counter);
+void vp_seq_reset(vp_seq_t *s);
+
+/* counted rejections of a receiver; never silently dropped */
+typedef struct {
+    uint32_t ok;
+    uint32_t bad_id;
+    uint32_t bad_dlc;
+    uint32_t bad_crc;
+    uint32_t repeated;
+    uint32_t skipped;
+    uint32_t stale;
+    uint32_t bad_range;
+    uint32_t bad_format;
+} vp_rx_stats_t;
+void vp_rx_stats_count(vp_rx_stats_t *st, vp_rc_t rc);
+uint32_t vp_rx_stats_rejected(const vp_rx_stats_t *st);
+
+/* ---- messages ------------------------------------------------------------- */
+
+#define VP_SYNC_F_ACC 0x10u      /* an ACC frame follows in this tick */
+#define VP_SYNC_F_LOCKSTEP 0x20u /* the plant waits for TORQUE before the next tick */
+typedef struct {
+    uint8_t counter; /* 0..15 */
+    uint8_t flags;
+} vp_sync_t;
+
+#define VP_ENC_F_INDEX2 0x10u /* index pulse of channel 2 seen since last frame */
+#define VP_ENC_F_INDEX3 0x20u
+#define VP_ENC_F_FAULT2 0x40u
+#define VP_ENC_F_FAULT3 0x80u
+#define VP_ENC_COUNT_BITS 24u /* low 24 bits of each encoder's 32-bit counter */
+typedef struct {
+    uint32_t count[2]; /* [0] channel 2, [1] channel 3; 0..2^24-1 */
+    uint8_t counter;
+    uint8_t flags;
+} vp_enc_t;
+
+#define VP_ACC_F_SAT 0x10u /* a sample was clipped at the range */
+#define VP_ACC_LSB_G (16.0f / 32768.0f) /* default range +-16 g, 16 bit */
+typedef struct {
+    int16_t raw[2]; /* x, y in sensor LSB */
+    uint8_t counter;
+    uint8_t flags;
+} vp_acc_t;
+
+typedef struct {
+    int16_t um[2]; /* x1, y1 in micrometres */
+    uint8_t counter;
+    uint8_t flags;
+} vp_disp_t;
+
+#define VP_TQ_F_EN2 0x10u /* drive of channel 2 enabled */
+#define VP_TQ_F_EN3 0x20u
+#define VP_TORQUE_LSB_NM 0.01f
+typedef struct {
+    int16_t cnm[2]; /* torque command, 0.01 N·m, [0] channel 2, [1] channel 3 */
+    uint8_t counter; /* = counter of the SYNC answered */
+    uint8_t flags;
+} vp_torque_t;
+
+/* controller states (STATUS.state) */
+typedef enum {
+    VP_ST_BOOT = 0,
+    VP_ST_IDLE = 1,
+    VP_ST_SPINUP = 2,
+    VP_ST_LOCKED = 3,
+    VP_ST_STOPPING = 4,
+    VP_ST_FAULT = 5
+} vp_state_t;
+const char *vp_state_str(uint8_t st);
+
+/* fault codes (STATUS.fault: the first active fault; LOOP.faults: bit (code-1)) */
+typedef enum {
+    VP_FLT_NONE = 0,
+    VP_FLT_SYNC_TIMEOUT = 1,
+    VP_FLT_SENSOR_TIMEOUT = 2,
+    VP_FLT_E2E_RATE = 3,
+    VP_FLT_OVERSPEED = 4,
+    VP_FLT_LOCK_LOST = 5,
+    VP_FLT_PLANT_HB = 6,
+    VP_FLT_ENCODER = 7,
+    VP_FLT_PARAM = 8,
+    VP_FLT_DRIVE_WDG = 9 /* plant side: drive watchdog tripped */
+} vp_fault_t;
+const char *vp_fault_str(uint8_t code);
+
+#define VP_STATUS_F_ENABLED 0x10u /* drives enabled */
+typedef struct {
+    uint8_t state;
+    uint8_t fault;
+    int16_t gamma_cdeg;  /* measured gamma, 0.01 deg, (-180, 180] */
+    int16_t omega_crads; /* measured master crank speed, 0.01 rad/s */
+    uint8_t counter;
+    uint8_t flags;
+} vp_status_t;
+
+typedef struct {
+    uint16_t x_um;       /* fundamental amplitude X of x1, micrometres */
+    uint16_t y_um;       /* fundamental amplitude Y of y1 */
+    int16_t delta_cdeg;  /* phase psi_y - psi_x, 0.01 deg */
+    uint8_t counter;
+    uint8_t flags;       /* bit 4: estimate valid */
+} vp_orbit_t;
+#define VP_ORBIT_F_VALID 0x10u
+
+typedef struct {
+    int16_t gamma_ref_cdeg; /* slewed gamma reference, 0.01 deg */
+    int16_t gamma_err_mdeg; /* gamma error, 0.001 deg, saturated at +-32.767 deg */
+    uint16_t faults;        /* latched fault bits, bit (code-1) */
+    uint8_t counter;
+    uint8_t flags;
+} vp_loop_t;
+
+/* CMD: tools -> firmware */
+typedef enum {
+    VP_CMD_NOP = 0,
+    VP_CMD_START = 1, /* spin up to omega_ref and lock gamma_ref */
+    VP_CMD_STOP = 2,  /* controlled spin-down */
+    VP_CMD_RESET = 3, /* clear faults (only way out of FAULT) */
+    VP_CMD_SET = 4    /* update omega_ref / gamma_ref / mode without a state change */
+} vp_cmd_code_t;
+#define VP_CMD_F_OMEGA 0x10u /* omega_ref field valid */
+#define VP_CMD_F_GAMMA 0x20u /* gamma_ref field valid */
+#define VP_CMD_F_MODE 0x40u  /* mode field valid */
+typedef enum { VP_MODE_PHASE = 0, VP_MODE_ORBIT = 1 } vp_mode_t;
+typedef struct {
+    uint8_t cmd;
+    uint8_t mode;
+    int16_t omega_crads;
+    int16_t gamma_cdeg;
+    uint8_t counter;
+    uint8_t flags;
+} vp_cmd_t;
+
+/* CANopen heartbeat / NMT states */
+#define VP_NMT_BOOTUP 0x00u
+#define VP_NMT_STOPPED 0x04u
+#define VP_NMT_OPERATIONAL 0x05u
+#define VP_NMT_PREOP 0x7Fu
+typedef struct {
+    uint8_t node;
+    uint8_t state;
+} vp_hb_t;
+
+/* CANopen EMCY */
+#define VP_EMCY_NO_ERROR 0x0000u
+#define VP_EMCY_COMM 0x8100u
+#define VP_EMCY_HEARTBEAT 0x8130u
+#define VP_EMCY_PROTOCOL 0x8200u
+#define VP_EMCY_DEVICE 0xFF00u
+typedef struct {
+    uint8_t node;
+    uint16_t code;
+    uint8_t reg;
+    uint8_t vp_fault;
+    uint32_t info;
+} vp_emcy_t;
+
+/* CANopen SDO, expedited transfers of up to 4 bytes */
+#define VP_SDO_CCS_DOWNLOAD 0x23u /* write 4 bytes (0x2B: 2 bytes, 0x2F: 1 byte) */
+#define VP_SDO_CCS_UPLOAD 0x40u   /* read */
+#define VP_SDO_SCS_DOWNLOAD_OK 0x60u
+#define VP_SDO_SCS_UPLOAD_4 0x43u
+#define VP_SDO_ABORT 0x80u
+#define VP_SDO_ABORT_NO_OBJECT 0x06020000u
+#define VP_SDO_ABORT_RANGE 0x06090030u
+#define VP_SDO_ABORT_READONLY 0x06010002u
+#define VP_SDO_ABORT_CS 0x05040001u
+#define VP_SDO_ABORT_STATE 0x08000022u /* not writable in the present device state */
+typedef struct {
+    uint8_t node;
+    uint8_t cs;
+    uint16_t index;
+    uint8_t sub;
+    uint32_t data;
+} vp_sdo_t;
+
+/* ---- encoders / decoders ------------------------------------------------ */
+/* encode: fill *f completely (id, dlc, payload, E2E). decode: check format,
+ * id, dlc, CRC and field ranges; never touch *out on error. */
+
+void vp_encode_sync(const vp_sync_t *m, vp_can_frame_t *f);
+vp_rc_t vp_decode_sync(const vp_can_frame_t *f, vp_sync_t *m);
+void vp_encode_enc(const vp_enc_t *m, vp_can_frame_t *f);
+vp_rc_t vp_decode_enc(const vp_can_frame_t *f, vp_enc_t *m);
+void vp_encode_acc(const vp_acc_t *m, vp_can_frame_t *f);
+vp_rc_t vp_decode_acc(const vp_can_frame_t *f, vp_acc_t *m);
+void vp_encode_disp(const vp_disp_t *m, vp_can_frame_t *f);
+vp_rc_t vp_decode_disp(const vp_can_frame_t *f, vp_disp_t *m);
+void vp_encode_torque(const vp_torque_t *m, vp_can_frame_t *f);
+vp_rc_t vp_decode_torque(const vp_can_frame_t *f, vp_torque_t *m);
+void vp_encode_status(const vp_status_t *m, vp_can_frame_t *f);
+vp_rc_t vp_decode_status(const vp_can_frame_t *f, vp_status_t *m);
+void vp_encode_orbit(const vp_orbit_t *m, vp_can_frame_t *f);
+vp_rc_t vp_decode_orbit(const vp_can_frame_t *f, vp_orbit_t *m);
+void vp_encode_loop(const vp_loop_t *m, vp_can_frame_t *f);
+vp_rc_t vp_decode_loop(const vp_can_frame_t *f, vp_loop_t *m);
+void vp_encode_cmd(const vp_cmd_t *m, vp_can_frame_t *f);
+vp_rc_t vp_decode_cmd(const vp_can_frame_t *f, vp_cmd_t *m);
+void vp_encode_hb(const vp_hb_t *m, vp_can_frame_t *f);
+vp_rc_t vp_decode_hb(const vp_can_frame_t *f, vp_hb_t *m); /* any 0x701..0x77F */
+void vp_encode_emcy(const vp_emcy_t *m, vp_can_frame_t *f);
+vp_rc_t vp_decode_emcy(const vp_can_frame_t *f, vp_emcy_t *m); /* any 0x081..0x0FF */
+/* SDO: `to_server` selects 0x600+node (request) or 0x580+node (response) */
+void vp_encode_sdo(const vp_sdo_t *m, bool to_server, vp_can_frame_t *f);
+vp_rc_t vp_decode_sdo(const vp_can_frame_t *f, bool to_server, vp_sdo_t *m);
+
+/* ---- unit helpers ---------------------------------------------------------- */
+int16_t vp_sat_i16(float v); /* round to nearest, saturate */
+uint16_t vp_sat_u16(float v);
+
+/* ---- bus load ---------------------------------------------------------------- */
+/* worst-case bits of a classic base-format data frame with `dlc` bytes,
+ * including maximal bit stuffing, CRC delimiter, ACK, EOF and 3-bit interframe
+ * space: 47 + 8*dlc + floor((34 + 8*dlc - 1) / 4). 135 for dlc 8. */
+uint32_t vp_frame_bits_worst(uint8_t dlc);
+typedef struct {
+    const char *name;
+    uint32_t id;
+    uint8_t dlc;
+    uint32_t period_us; /* 0: sporadic (not in the cyclic load) */
+} vp_frame_desc_t;
+/* the default cyclic frame set at io_period_us; returns the count, fills up to cap */
+size_t vp_frame_set_default(uint32_t io_period_us, vp_frame_desc_t *out, size_t cap);
+/* worst-case load in percent of bitrate */
+double vp_bus_load_pct(const vp_frame_desc_t *set, size_t n, uint32_t bitrate);
+
+#ifdef __cplusplus
+}
+#endif
+#endif
