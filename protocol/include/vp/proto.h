@@ -122,6 +122,9 @@ typedef struct {
  * costs one rejected frame and the stream re-synchronises. */
 vp_rc_t vp_seq_check(vp_seq_t *s, uint8_t counter);
 void vp_seq_reset(vp_seq_t *s);
+/* freshness of a sensor frame: VP_OK when its alive counter equals the counter
+ * of the current SYNC (both taken mod 16), VP_E_STALE otherwise */
+vp_rc_t vp_check_fresh(uint8_t frame_counter, uint8_t sync_counter);
 
 /* counted rejections of a receiver; never silently dropped */
 typedef struct {
@@ -180,6 +183,9 @@ typedef struct {
     uint8_t counter; /* = counter of the SYNC answered */
     uint8_t flags;
 } vp_torque_t;
+
+/* range of every gamma/phase field (STATUS.gamma, ORBIT.delta, LOOP.gamma_ref, CMD.gamma) */
+#define VP_GAMMA_MAX_CDEG 18000
 
 /* controller states (STATUS.state) */
 typedef enum {
@@ -343,7 +349,10 @@ typedef struct {
     uint8_t dlc;
     uint32_t period_us; /* 0: sporadic (not in the cyclic load) */
 } vp_frame_desc_t;
-/* the default cyclic frame set at io_period_us; returns the count, fills up to cap */
+#define VP_FRAME_SET_MAX 24u /* enough room for vp_frame_set_default */
+/* the default cyclic frame set at io_period_us; returns the count, fills up to cap.
+ * io_period_us == 0 means VP_PERIOD_IO_US. The cyclic frames come first, then the
+ * sporadic ones (CMD, EMCY, SDO) with period_us == 0. */
 size_t vp_frame_set_default(uint32_t io_period_us, vp_frame_desc_t *out, size_t cap);
 /* worst-case load in percent of bitrate */
 double vp_bus_load_pct(const vp_frame_desc_t *set, size_t n, uint32_t bitrate);

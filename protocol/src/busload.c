@@ -1,0 +1,55 @@
+/* Worst-case bus load of the cyclic frame set. */
+#include "vp/proto.h"
+
+uint32_t vp_frame_bits_worst(uint8_t dlc)
+{
+    const uint32_t n = (dlc > 8u) ? 8u : dlc;
+    /* 34 + 8n bits are subject to stuffing (SOF..CRC); worst case one stuff
+     * bit per 4 after the first: floor((34 + 8n - 1) / 4). The 13 fixed-form
+     * bits (CRC delim, ACK, EOF) plus 3 bits of interframe space make 47. */
+    return 47u + 8u * n + (34u + 8u * n - 1u) / 4u;
+}
+
+size_t vp_frame_set_default(uint32_t io_period_us, vp_frame_desc_t *out, size_t cap)
+{
+    const uint32_t io = (io_period_us != 0u) ? io_period_us : VP_PERIOD_IO_US;
+    const vp_frame_desc_t set[] = {
+        {"SYNC", VP_ID_SYNC, VP_DLC_SYNC, io},
+        {"ENC", VP_ID_ENC, VP_DLC_ENC, io},
+        {"ACC", VP_ID_ACC, VP_DLC_ACC, io * VP_ACC_DIV},
+        {"TORQUE", VP_ID_TORQUE, VP_DLC_TORQUE, io},
+        {"STATUS", VP_ID_STATUS, VP_DLC_STATUS, VP_PERIOD_STATUS_US},
+        {"ORBIT", VP_ID_ORBIT, VP_DLC_ORBIT, VP_PERIOD_ORBIT_US},
+        {"LOOP", VP_ID_LOOP, VP_DLC_LOOP, VP_PERIOD_ORBIT_US},
+        {"HB_PLANT", VP_ID_HB(VP_NODE_PLANT), VP_DLC_HB, VP_PERIOD_HB_US},
+        {"HB_FW", VP_ID_HB(VP_NODE_FW), VP_DLC_HB, VP_PERIOD_HB_US},
+        {"HB_TOOL", VP_ID_HB(VP_NODE_TOOL), VP_DLC_HB, VP_PERIOD_HB_US},
+        /* sporadic: listed, not part of the cyclic load */
+        {"CMD", VP_ID_CMD, VP_DLC_CMD, 0u},
+        {"EMCY_PLANT", VP_ID_EMCY(VP_NODE_PLANT), VP_DLC_EMCY, 0u},
+        {"EMCY_FW", VP_ID_EMCY(VP_NODE_FW), VP_DLC_EMCY, 0u},
+        {"SDO_REQ_PLANT", VP_ID_SDO_RX(VP_NODE_PLANT), VP_DLC_SDO, 0u},
+        {"SDO_RSP_PLANT", VP_ID_SDO_TX(VP_NODE_PLANT), VP_DLC_SDO, 0u},
+        {"SDO_REQ_FW", VP_ID_SDO_RX(VP_NODE_FW), VP_DLC_SDO, 0u},
+        {"SDO_RSP_FW", VP_ID_SDO_TX(VP_NODE_FW), VP_DLC_SDO, 0u},
+    };
+    const size_t n = sizeof set / sizeof set[0];
+    for (size_t i = 0; out != NULL && i < n && i < cap; i++) {
+        out[i] = set[i];
+    }
+    return n;
+}
+
+double vp_bus_load_pct(const vp_frame_desc_t *set, size_t n, uint32_t bitrate)
+{
+    if (bitrate == 0u) {
+        return 0.0;
+    }
+    double bits_per_s = 0.0;
+    for (size_t i = 0; i < n; i++) {
+        if (set[i].period_us != 0u) {
+            bits_per_s += (double)vp_frame_bits_worst(set[i].dlc) * 1e6 / (double)set[i].period_us;
+        }
+    }
+    return 100.0 * bits_per_s / (double)bitrate;
+}

@@ -1,0 +1,5 @@
+# each component registers its unit tests in a <component>.cmake fragment
+file(GLOB _frag ${CMAKE_CURRENT_SOURCE_DIR}/*.cmake)
+foreach(f ${_frag})
+  include(${f})
+endforeach()

@@ -1,0 +1,5 @@
+# each tool registers itself in a <tool>.cmake fragment
+file(GLOB _frag ${CMAKE_CURRENT_SOURCE_DIR}/*.cmake)
+foreach(f ${_frag})
+  include(${f})
+endforeach()
