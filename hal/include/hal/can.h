@@ -48,9 +48,12 @@ typedef struct {
 typedef struct hal_can hal_can_t;
 
 struct hal_can_ops {
+    /* 0 sent (queued to the bus), < 0 error (counted in cnt.tx_errors, message in err) */
     int (*send)(hal_can_t *c, const vp_can_frame_t *f);
     /* timeout_us < 0: block; 0: poll. returns 1 frame, 0 timeout, < 0 error */
     int (*recv)(hal_can_t *c, vp_can_frame_t *f, int64_t timeout_us);
+    /* frame accepted when any filter matches; n == 0 accepts every frame (the default).
+     * Only the identifier bits take part: flags (EXT/RTR) are not compared. */
     int (*set_filters)(hal_can_t *c, const hal_can_filter_t *flt, size_t n);
     hal_can_state_t (*state)(hal_can_t *c);
     void (*close)(hal_can_t *c);
@@ -65,7 +68,10 @@ struct hal_can {
     char err[128]; /* last error message */
 };
 
-static inline int hal_can_send(hal_can_t *c, const vp_can_frame_t *f) { return c->ops->send(c, f); }
+static inline int hal_can_send(hal_can_t *c, const vp_can_frame_t *f)
+{
+    return c->ops->send(c, f);
+}
 static inline int hal_can_recv(hal_can_t *c, vp_can_frame_t *f, int64_t timeout_us)
 {
     return c->ops->recv(c, f, timeout_us);

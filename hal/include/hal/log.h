@@ -18,13 +18,16 @@ typedef struct {
     FILE *fp;
     char iface[32];
     uint64_t lines;
-    int error; /* first write error (errno), 0 if none */
+    int error;  /* first write error (errno), 0 if none */
+    void *vbuf; /* stdio buffer owned by the sink (files other than stdout) */
 } hal_canlog_t;
 
 /* path "-" is stdout; returns 0 or -errno with message */
-int hal_canlog_open(hal_canlog_t *lg, const char *path, const char *iface, char *err, size_t errlen);
+int hal_canlog_open(hal_canlog_t *lg, const char *path, const char *iface, char *err,
+                    size_t errlen);
 /* records one frame stamped with t_us (simulated time in lockstep, wall time otherwise) */
 void hal_canlog_write(hal_canlog_t *lg, uint64_t t_us, const vp_can_frame_t *f);
+/* flushes and closes (stdout is flushed, not closed); 0, or -errno of the first write error */
 int hal_canlog_close(hal_canlog_t *lg);
 
 #ifdef __cplusplus

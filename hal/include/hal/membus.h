@@ -4,11 +4,16 @@
  * whose filters accept it (a broadcast medium, like CAN). Fixed-size queues,
  * no heap; a full queue counts the frame as rx_dropped on that port (never
  * silent). Single-threaded: recv never blocks (a timeout just polls).
+ * The hal_can_t given to hal_membus_open must stay at its address until it is
+ * closed (the bus counts rx_dropped into it). Filters: none (the default, or
+ * set_filters with n == 0) accept every frame.
  */
 #ifndef HAL_MEMBUS_H
 #define HAL_MEMBUS_H
 
 #include "hal/can.h"
+
+#include <stdbool.h>
 
 #ifdef __cplusplus
 extern "C" {
@@ -28,6 +33,7 @@ typedef struct {
     hal_can_filter_t flt[HAL_MEMBUS_FILTERS];
     size_t nflt;
     bool open;
+    hal_can_t *can; /* the handle this port is open as (rx_dropped is counted there) */
 } hal_membus_port_t;
 
 struct hal_membus {

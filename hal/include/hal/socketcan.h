@@ -13,9 +13,9 @@ extern "C" {
 #endif
 
 typedef struct {
-    bool recv_own;       /* also receive frames this socket sent (CAN_RAW_RECV_OWN_MSGS) */
-    bool error_frames;   /* receive controller error frames */
-    int rcvbuf_bytes;    /* 0: kernel default */
+    bool recv_own;     /* also receive frames this socket sent (CAN_RAW_RECV_OWN_MSGS) */
+    bool error_frames; /* receive controller error frames */
+    int rcvbuf_bytes;  /* 0: kernel default */
 } hal_socketcan_opts_t;
 
 /* opens a raw socket bound to `ifname`. 0 ok; < 0 with a message in err

@@ -1,0 +1,88 @@
+/* hal/log.h: candump-format bus recorder writing vp_canlog_format lines to a FILE. */
+#define _POSIX_C_SOURCE 200809L
+
+#include "hal/log.h"
+
+#include "vp/canlog.h"
+
+#include <errno.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define CANLOG_BUFSZ (256u * 1024u)
+
+int hal_canlog_open(hal_canlog_t *lg, const char *path, const char *iface, char *err, size_t errlen)
+{
+    memset(lg, 0, sizeof *lg);
+    if (!path || !iface || !*iface) {
+        snprintf(err, errlen, "canlog: no path or interface name");
+        return -EINVAL;
+    }
+    size_t n = strlen(iface);
+    if (n >= sizeof lg->iface) {
+        snprintf(err, errlen, "canlog: interface name '%s' too long (max %zu)", iface,
+                 sizeof lg->iface - 1);
+        return -EINVAL;
+    }
+    memcpy(lg->iface, iface, n + 1);
+    if (strcmp(path, "-") == 0) {
+        /* stdout keeps its own buffering: setvbuf is only allowed before any other
+         * operation on the stream, which we cannot know for stdout */
+        lg->fp = stdout;
+        return 0;
+    }
+    FILE *fp = fopen(path, "w");
+    if (!fp) {
+        int e = errno;
+        snprintf(err, errlen, "canlog: %s: %s", path, strerror(e));
+        return -e;
+    }
+    lg->vbuf = malloc(CANLOG_BUFSZ);
+    if (lg->vbuf)
+        setvbuf(fp, lg->vbuf, _IOFBF, CANLOG_BUFSZ);
+    lg->fp = fp;
+    return 0;
+}
+
+void hal_canlog_write(hal_canlog_t *lg, uint64_t t_us, const vp_can_frame_t *f)
+{
+    if (!lg->fp) {
+        if (!lg->error)
+            lg->error = EBADF;
+        return;
+    }
+    if (lg->error)
+        return; /* the log is already incomplete; the first error is what counts */
+    char line[VP_CANLOG_LINE_MAX];
+    int n = vp_canlog_format(line, sizeof line, t_us, lg->iface, f);
+    if (n < 0) {
+        lg->error = EINVAL;
+        return;
+    }
+    errno = 0;
+    if (fwrite(line, 1, (size_t)n, lg->fp) != (size_t)n) {
+        lg->error = errno ? errno : EIO;
+        return;
+    }
+    lg->lines++;
+}
+
+int hal_canlog_close(hal_canlog_t *lg)
+{
+    if (!lg->fp)
+        return lg->error ? -lg->error : 0;
+    errno = 0;
+    if (fflush(lg->fp) != 0 && !lg->error)
+        lg->error = errno ? errno : EIO;
+    if (ferror(lg->fp) && !lg->error)
+        lg->error = EIO;
+    if (lg->fp != stdout) {
+        errno = 0;
+        if (fclose(lg->fp) != 0 && !lg->error)
+            lg->error = errno ? errno : EIO;
+    }
+    lg->fp = NULL;
+    free(lg->vbuf);
+    lg->vbuf = NULL;
+    return lg->error ? -lg->error : 0;
+}

@@ -1,0 +1,641 @@
+/*
+ * hal/socketcan.h: Linux SocketCAN raw sockets, link control through
+ * libsocketcan. The socket is non-blocking; recv timeouts use ppoll.
+ */
+#define _GNU_SOURCE
+
+#include "hal/socketcan.h"
+
+#include "hal_frame.h"
+
+#include <errno.h>
+#include <libsocketcan.h>
+#include <linux/can.h>
+#include <linux/can/error.h>
+#include <linux/can/raw.h>
+#include <linux/netlink.h>
+#include <linux/rtnetlink.h>
+#include <net/if.h>
+#include <poll.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/ioctl.h>
+#include <sys/socket.h>
+#include <sys/uio.h>
+#include <time.h>
+#include <unistd.h>
+
+#ifndef ARPHRD_CAN
+#define ARPHRD_CAN 280
+#endif
+#ifndef SO_RXQ_OVFL
+#define SO_RXQ_OVFL 40
+#endif
+
+#define SC_SEND_RETRY_NS (10u * 1000u * 1000u) /* ENOBUFS: retry for up to 10 ms */
+
+typedef struct {
+    uint32_t ovfl_last; /* last cumulative kernel drop count seen (SO_RXQ_OVFL) */
+} sc_ctx_t;
+
+static uint64_t sc_now_ns(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (uint64_t)ts.tv_sec * 1000000000u + (uint64_t)ts.tv_nsec;
+}
+
+/* waits for `events` on fd up to timeout_ns (< 0: forever); poll()'s return value */
+static int sc_wait(int fd, short events, int64_t timeout_ns)
+{
+    struct pollfd pfd = {.fd = fd, .events = events};
+    struct timespec ts, *tp = NULL;
+    if (timeout_ns >= 0) {
+        ts.tv_sec = (time_t)(timeout_ns / 1000000000);
+        ts.tv_nsec = (long)(timeout_ns % 1000000000);
+        tp = &ts;
+    }
+    return ppoll(&pfd, 1, tp, NULL);
+}
+
+static bool sc_name_ok(const char *ifname)
+{
+    return ifname && *ifname && strlen(ifname) < IFNAMSIZ;
+}
+
+/* link type from sysfs (ARPHRD_*), -1 if unknown */
+static int sc_sysfs_type(const char *ifname)
+{
+    char path[64 + IFNAMSIZ];
+    snprintf(path, sizeof path, "/sys/class/net/%s/type", ifname);
+    FILE *fp = fopen(path, "r");
+    if (!fp)
+        return -1;
+    int type = -1;
+    if (fscanf(fp, "%d", &type) != 1)
+        type = -1;
+    fclose(fp);
+    return type;
+}
+
+/* rtnetlink link kind (IFLA_INFO_KIND: "can", "vcan", "vxcan", ...). 0 ok, < 0 error */
+static int sc_link_kind(const char *ifname, char *kind, size_t cap)
+{
+    unsigned idx = if_nametoindex(ifname);
+    if (!idx)
+        return -ENODEV;
+    int fd = socket(AF_NETLINK, SOCK_RAW | SOCK_CLOEXEC, NETLINK_ROUTE);
+    if (fd < 0)
+        return -errno;
+    struct timeval tv = {.tv_sec = 1};
+    setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+    struct {
+        struct nlmsghdr nh;
+        struct ifinfomsg ifi;
+    } req;
+    memset(&req, 0, sizeof req);
+    req.nh.nlmsg_len = NLMSG_LENGTH(sizeof(struct ifinfomsg));
+    req.nh.nlmsg_type = RTM_GETLINK;
+    req.nh.nlmsg_flags = NLM_F_REQUEST;
+    req.nh.nlmsg_seq = 1;
+    req.ifi.ifi_family = AF_UNSPEC;
+    req.ifi.ifi_index = (int)idx;
+    if (send(fd, &req, req.nh.nlmsg_len, 0) < 0) {
+        int e = errno;
+        close(fd);
+        return -e;
+    }
+    union {
+        struct nlmsghdr nh;
+        char b[16384];
+    } buf;
+    ssize_t got = recv(fd, buf.b, sizeof buf.b, 0);
+    int e = errno;
+    close(fd);
+    if (got < 0)
+        return -e;
+    int rc = -ENOENT;
+    unsigned int len = (unsigned int)got;
+    for (struct nlmsghdr *nh = &buf.nh; NLMSG_OK(nh, len); nh = NLMSG_NEXT(nh, len)) {
+        if (nh->nlmsg_type == NLMSG_ERROR) {
+            const struct nlmsgerr *ne = NLMSG_DATA(nh);
+            return ne->error ? ne->error : -EIO;
+        }
+        if (nh->nlmsg_type != RTM_NEWLINK)
+            continue;
+        struct ifinfomsg *ifi = NLMSG_DATA(nh);
+        int alen = (int)IFLA_PAYLOAD(nh);
+        for (struct rtattr *a = IFLA_RTA(ifi); RTA_OK(a, alen); a = RTA_NEXT(a, alen)) {
+            if (a->rta_type != IFLA_LINKINFO)
+                continue;
+            int ilen = (int)RTA_PAYLOAD(a);
+            for (struct rtattr *i = RTA_DATA(a); RTA_OK(i, ilen); i = RTA_NEXT(i, ilen)) {
+                if (i->rta_type != IFLA_INFO_KIND)
+                    continue;
+                size_t n = RTA_PAYLOAD(i);
+                const char *s = RTA_DATA(i);
+                while (n > 0 && s[n - 1] == '\0')
+                    n--;
+                if (n >= cap)
+                    n = cap - 1;
+                memcpy(kind, s, n);
+                kind[n] = '\0';
+                rc = 0;
+            }
+        }
+        break;
+    }
+    return rc;
+}
+
+bool hal_socketcan_is_virtual(const char *ifname)
+{
+    if (!sc_name_ok(ifname) || !if_nametoindex(ifname))
+        return false;
+    char kind[32];
+    if (sc_link_kind(ifname, kind, sizeof kind) == 0)
+        return strcmp(kind, "vcan") == 0 || strcmp(kind, "vxcan") == 0;
+    /* no rtnetlink answer: a CAN link without a device behind it is virtual */
+    if (sc_sysfs_type(ifname) != ARPHRD_CAN)
+        return false;
+    char path[64 + IFNAMSIZ];
+    snprintf(path, sizeof path, "/sys/class/net/%s/device", ifname);
+    return access(path, F_OK) != 0;
+}
+
+/* common checks of the link-control calls: 0 = a real CAN controller */
+static int sc_check_real(const char *ifname, char *err, size_t errlen)
+{
+    if (!sc_name_ok(ifname)) {
+        snprintf(err, errlen, "bad interface name");
+        return -EINVAL;
+    }
+    if (!if_nametoindex(ifname)) {
+        snprintf(err, errlen, "%s: no such interface", ifname);
+        return -ENODEV;
+    }
+    if (hal_socketcan_is_virtual(ifname)) {
+        snprintf(err, errlen,
+                 "%s: virtual CAN interface has no bitrate/restart (only real controllers such "
+                 "as can0 do)",
+                 ifname);
+        return -ENOTSUP;
+    }
+    return 0;
+}
+
+static int sc_errno(void)
+{
+    return errno ? errno : EIO;
+}
+
+/* IFF_UP via SIOCSIFFLAGS; fallback of the link up/down calls */
+static int sc_set_up_ioctl(const char *ifname, bool up)
+{
+    int fd = socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+    if (fd < 0)
+        return -errno;
+    struct ifreq ifr;
+    memset(&ifr, 0, sizeof ifr);
+    memcpy(ifr.ifr_name, ifname, strlen(ifname) + 1);
+    int rc = 0;
+    if (ioctl(fd, SIOCGIFFLAGS, &ifr) < 0) {
+        rc = -errno;
+    } else {
+        if (up)
+            ifr.ifr_flags = (short)(ifr.ifr_flags | IFF_UP);
+        else
+            ifr.ifr_flags = (short)(ifr.ifr_flags & ~IFF_UP);
+        if (ioctl(fd, SIOCSIFFLAGS, &ifr) < 0)
+            rc = -errno;
+    }
+    close(fd);
+    return rc;
+}
+
+static int sc_link_set(const char *ifname, bool up, char *err, size_t errlen)
+{
+    if (!sc_name_ok(ifname)) {
+        snprintf(err, errlen, "bad interface name");
+        return -EINVAL;
+    }
+    if (!if_nametoindex(ifname)) {
+        snprintf(err, errlen, "%s: no such interface", ifname);
+        return -ENODEV;
+    }
+    errno = 0;
+    if ((up ? can_do_start(ifname) : can_do_stop(ifname)) == 0)
+        return 0;
+    int rc = sc_set_up_ioctl(ifname, up);
+    if (rc == 0)
+        return 0;
+    if (rc == -EPERM || rc == -EACCES)
+        snprintf(err, errlen, "%s: link %s: %s (needs CAP_NET_ADMIN)", ifname, up ? "up" : "down",
+                 strerror(-rc));
+    else
+        snprintf(err, errlen, "%s: link %s: %s%s", ifname, up ? "up" : "down", strerror(-rc),
+                 up && !hal_socketcan_is_virtual(ifname) ? " (set a bitrate first)" : "");
+    return rc;
+}
+
+int hal_socketcan_link_up(const char *ifname, char *err, size_t errlen)
+{
+    return sc_link_set(ifname, true, err, errlen);
+}
+
+int hal_socketcan_link_down(const char *ifname, char *err, size_t errlen)
+{
+    return sc_link_set(ifname, false, err, errlen);
+}
+
+int hal_socketcan_set_bitrate(const char *ifname, uint32_t bitrate, char *err, size_t errlen)
+{
+    int rc = sc_check_real(ifname, err, errlen);
+    if (rc < 0)
+        return rc;
+    errno = 0;
+    if (can_set_bitrate(ifname, bitrate) != 0) {
+        int e = sc_errno();
+        snprintf(err, errlen, "%s: can_set_bitrate(%u): %s (needs CAP_NET_ADMIN and the link down)",
+                 ifname, (unsigned)bitrate, strerror(e));
+        return -e;
+    }
+    return 0;
+}
+
+int hal_socketcan_set_restart_ms(const char *ifname, uint32_t ms, char *err, size_t errlen)
+{
+    int rc = sc_check_real(ifname, err, errlen);
+    if (rc < 0)
+        return rc;
+    errno = 0;
+    if (can_set_restart_ms(ifname, ms) != 0) {
+        int e = sc_errno();
+        snprintf(err, errlen,
+                 "%s: can_set_restart_ms(%u): %s (needs CAP_NET_ADMIN and the link down)", ifname,
+                 (unsigned)ms, strerror(e));
+        return -e;
+    }
+    return 0;
+}
+
+int hal_socketcan_restart(const char *ifname, char *err, size_t errlen)
+{
+    int rc = sc_check_real(ifname, err, errlen);
+    if (rc < 0)
+        return rc;
+    errno = 0;
+    if (can_do_restart(ifname) != 0) {
+        int e = sc_errno();
+        snprintf(err, errlen, "%s: can_do_restart: %s (only allowed in bus-off, link up)", ifname,
+                 strerror(e));
+        return -e;
+    }
+    return 0;
+}
+
+hal_can_state_t hal_socketcan_link_state(const char *ifname)
+{
+    if (!sc_name_ok(ifname) || !if_nametoindex(ifname))
+        return HAL_CAN_STATE_UNKNOWN;
+    if (hal_socketcan_is_virtual(ifname))
+        return HAL_CAN_STATE_VIRTUAL;
+    int st = -1;
+    if (can_get_state(ifname, &st) != 0)
+        return HAL_CAN_STATE_UNKNOWN;
+    switch (st) {
+    case CAN_STATE_ERROR_ACTIVE:
+        return HAL_CAN_STATE_ACTIVE;
+    case CAN_STATE_ERROR_WARNING:
+        return HAL_CAN_STATE_WARNING;
+    case CAN_STATE_ERROR_PASSIVE:
+        return HAL_CAN_STATE_PASSIVE;
+    case CAN_STATE_BUS_OFF:
+        return HAL_CAN_STATE_BUS_OFF;
+    case CAN_STATE_STOPPED:
+    case CAN_STATE_SLEEPING:
+        return HAL_CAN_STATE_STOPPED;
+    default:
+        return HAL_CAN_STATE_UNKNOWN;
+    }
+}
+
+/* ---- raw socket ------------------------------------------------------------ */
+
+static int sc_send(hal_can_t *c, const vp_can_frame_t *f)
+{
+    if (c->fd < 0) {
+        snprintf(c->err, sizeof c->err, "%s: send on a closed socket", c->name);
+        return -EBADF;
+    }
+    int rc = hal_frame_check(f, c->err, sizeof c->err);
+    if (rc < 0) {
+        c->cnt.tx_errors++;
+        return rc;
+    }
+    vp_can_frame_t nf;
+    hal_frame_normalize(&nf, f);
+    struct can_frame cf;
+    memset(&cf, 0, sizeof cf);
+    cf.can_id = (nf.flags & VP_CAN_F_EXT) ? ((nf.id & CAN_EFF_MASK) | CAN_EFF_FLAG)
+                                          : (nf.id & CAN_SFF_MASK);
+    if (nf.flags & VP_CAN_F_RTR)
+        cf.can_id |= CAN_RTR_FLAG;
+    cf.len = nf.dlc;
+    memcpy(cf.data, nf.data, sizeof cf.data);
+
+    uint64_t deadline = 0;
+    for (;;) {
+        ssize_t n = write(c->fd, &cf, sizeof cf);
+        if (n == (ssize_t)sizeof cf) {
+            c->cnt.tx_frames++;
+            return 0;
+        }
+        int e = n < 0 ? errno : EIO;
+        if (e == EINTR)
+            continue;
+        if (e != ENOBUFS && e != EAGAIN && e != EWOULDBLOCK) {
+            c->cnt.tx_errors++;
+            snprintf(c->err, sizeof c->err, "%s: write: %s", c->name, strerror(e));
+            return -e;
+        }
+        /* transmit queue full: wait for room, bounded, then report */
+        uint64_t now = sc_now_ns();
+        if (!deadline)
+            deadline = now + SC_SEND_RETRY_NS;
+        if (now >= deadline)
+            break;
+        int pr = sc_wait(c->fd, POLLOUT, (int64_t)(deadline - now));
+        if (pr > 0) {
+            /* a raw CAN socket reports POLLOUT while its own buffer has room even if
+             * the device queue is full: back off briefly instead of spinning */
+            struct timespec ts = {.tv_nsec = 50000};
+            nanosleep(&ts, NULL);
+        } else if (pr < 0 && errno != EINTR) {
+            e = errno;
+            c->cnt.tx_errors++;
+            snprintf(c->err, sizeof c->err, "%s: poll: %s", c->name, strerror(e));
+            return -e;
+        }
+    }
+    c->cnt.tx_errors++;
+    snprintf(c->err, sizeof c->err,
+             "%s: transmit queue full for %u ms (ENOBUFS), frame 0x%03X not sent", c->name,
+             (unsigned)(SC_SEND_RETRY_NS / 1000000u), (unsigned)nf.id);
+    return -ENOBUFS;
+}
+
+static void sc_account_drops(hal_can_t *c, struct msghdr *m)
+{
+    sc_ctx_t *x = c->ctx;
+    for (struct cmsghdr *cm = CMSG_FIRSTHDR(m); cm; cm = CMSG_NXTHDR(m, cm)) {
+        if (cm->cmsg_level == SOL_SOCKET && cm->cmsg_type == SO_RXQ_OVFL &&
+            cm->cmsg_len >= CMSG_LEN(sizeof(uint32_t))) {
+            uint32_t drops;
+            memcpy(&drops, CMSG_DATA(cm), sizeof drops);
+            /* cumulative per socket; unsigned difference survives wrap-around */
+            c->cnt.rx_dropped += (uint32_t)(drops - x->ovfl_last);
+            x->ovfl_last = drops;
+        }
+    }
+}
+
+static int sc_recv(hal_can_t *c, vp_can_frame_t *f, int64_t timeout_us)
+{
+    if (c->fd < 0) {
+        snprintf(c->err, sizeof c->err, "%s: recv on a closed socket", c->name);
+        return -EBADF;
+    }
+    uint64_t deadline = timeout_us > 0 ? sc_now_ns() + (uint64_t)timeout_us * 1000u : 0;
+    for (;;) {
+        struct can_frame cf;
+        struct iovec iov = {.iov_base = &cf, .iov_len = sizeof cf};
+        union {
+            char b[CMSG_SPACE(sizeof(uint32_t)) + CMSG_SPACE(sizeof(struct timeval))];
+            struct cmsghdr align;
+        } cbuf;
+        struct msghdr m;
+        memset(&m, 0, sizeof m);
+        m.msg_iov = &iov;
+        m.msg_iovlen = 1;
+        m.msg_control = cbuf.b;
+        m.msg_controllen = sizeof cbuf.b;
+        ssize_t n = recvmsg(c->fd, &m, 0);
+        if (n >= 0) {
+            sc_account_drops(c, &m);
+            if ((size_t)n != sizeof cf)
+                continue; /* not a classic frame (CAN FD is not enabled): ignore */
+            vp_can_frame_t in;
+            memset(&in, 0, sizeof in);
+            in.dlc = cf.len > 8 ? 8 : cf.len;
+            memcpy(in.data, cf.data, sizeof in.data);
+            if (cf.can_id & CAN_ERR_FLAG) {
+                in.id = cf.can_id & CAN_ERR_MASK;
+                in.flags = VP_CAN_F_ERR;
+                c->cnt.error_frames++;
+            } else if (cf.can_id & CAN_EFF_FLAG) {
+                in.id = cf.can_id & CAN_EFF_MASK;
+                in.flags = VP_CAN_F_EXT;
+            } else {
+                in.id = cf.can_id & CAN_SFF_MASK;
+            }
+            if (cf.can_id & CAN_RTR_FLAG)
+                in.flags |= VP_CAN_F_RTR;
+            hal_frame_normalize(f, &in);
+            if (!(in.flags & VP_CAN_F_ERR))
+                c->cnt.rx_frames++;
+            return 1;
+        }
+        int e = errno;
+        if (e == EINTR)
+            continue;
+        if (e != EAGAIN && e != EWOULDBLOCK) {
+            snprintf(c->err, sizeof c->err, "%s: recvmsg: %s", c->name, strerror(e));
+            return -e;
+        }
+        if (timeout_us == 0)
+            return HAL_TIMEOUT;
+        int64_t left = -1;
+        if (timeout_us > 0) {
+            uint64_t now = sc_now_ns();
+            if (now >= deadline)
+                return HAL_TIMEOUT;
+            left = (int64_t)(deadline - now);
+        }
+        if (sc_wait(c->fd, POLLIN, left) < 0 && errno != EINTR) {
+            e = errno;
+            snprintf(c->err, sizeof c->err, "%s: poll: %s", c->name, strerror(e));
+            return -e;
+        }
+    }
+}
+
+static int sc_set_filters(hal_can_t *c, const hal_can_filter_t *flt, size_t n)
+{
+    if (c->fd < 0) {
+        snprintf(c->err, sizeof c->err, "%s: set_filters on a closed socket", c->name);
+        return -EBADF;
+    }
+    if (n > CAN_RAW_FILTER_MAX || (n > 0 && !flt)) {
+        snprintf(c->err, sizeof c->err, "%s: %zu filters (at most %d)", c->name, n,
+                 CAN_RAW_FILTER_MAX);
+        return -EINVAL;
+    }
+    struct can_filter all = {.can_id = 0, .can_mask = 0};
+    struct can_filter *kf = &all;
+    size_t kn = 1;
+    if (n > 0) {
+        kf = calloc(n, sizeof *kf);
+        if (!kf) {
+            snprintf(c->err, sizeof c->err, "%s: set_filters: out of memory", c->name);
+            return -ENOMEM;
+        }
+        /* identifier bits only, EFF/RTR flags not compared: same rule as hal/mem */
+        for (size_t i = 0; i < n; i++) {
+            kf[i].can_id = flt[i].id & CAN_EFF_MASK;
+            kf[i].can_mask = flt[i].mask & CAN_EFF_MASK;
+        }
+        kn = n;
+    }
+    int rc = setsockopt(c->fd, SOL_CAN_RAW, CAN_RAW_FILTER, kf, (socklen_t)(kn * sizeof *kf));
+    int e = errno;
+    if (kf != &all)
+        free(kf);
+    if (rc < 0) {
+        snprintf(c->err, sizeof c->err, "%s: setsockopt(CAN_RAW_FILTER): %s", c->name, strerror(e));
+        return -e;
+    }
+    return 0;
+}
+
+static hal_can_state_t sc_state(hal_can_t *c)
+{
+    return hal_socketcan_link_state(c->name);
+}
+
+static void sc_close(hal_can_t *c)
+{
+    if (c->fd >= 0)
+        close(c->fd);
+    c->fd = -1;
+    free(c->ctx);
+    c->ctx = NULL;
+}
+
+static const struct hal_can_ops sc_ops = {
+    .send = sc_send,
+    .recv = sc_recv,
+    .set_filters = sc_set_filters,
+    .state = sc_state,
+    .close = sc_close,
+};
+
+static int sc_fail(hal_can_t *c, int fd, int rc, char *err, size_t errlen)
+{
+    if (fd >= 0)
+        close(fd);
+    if (err && errlen)
+        snprintf(err, errlen, "%s", c->err);
+    c->fd = -1;
+    return rc;
+}
+
+static int sc_setopt(hal_can_t *c, int fd, int level, int name, const char *what, int val)
+{
+    if (setsockopt(fd, level, name, &val, sizeof val) < 0) {
+        int e = errno;
+        snprintf(c->err, sizeof c->err, "%s: setsockopt(%s): %s", c->name, what, strerror(e));
+        return -e;
+    }
+    return 0;
+}
+
+int hal_socketcan_open(hal_can_t *c, const char *ifname, const hal_socketcan_opts_t *opt, char *err,
+                       size_t errlen)
+{
+    static const hal_socketcan_opts_t defaults = {0};
+    if (!opt)
+        opt = &defaults;
+    memset(c, 0, sizeof *c);
+    c->fd = -1;
+    if (!sc_name_ok(ifname)) {
+        snprintf(c->err, sizeof c->err, "bad CAN interface name '%s' (1..%d characters)",
+                 ifname ? ifname : "", IFNAMSIZ - 1);
+        return sc_fail(c, -1, -EINVAL, err, errlen);
+    }
+    memcpy(c->name, ifname, strlen(ifname) + 1);
+
+    int fd = socket(PF_CAN, SOCK_RAW | SOCK_NONBLOCK | SOCK_CLOEXEC, CAN_RAW);
+    if (fd < 0) {
+        int e = errno;
+        if (e == EAFNOSUPPORT)
+            snprintf(c->err, sizeof c->err,
+                     "socket(AF_CAN): %s — this kernel has no CAN support; run inside "
+                     "tools/vcan-run",
+                     strerror(e));
+        else if (e == EPROTONOSUPPORT)
+            snprintf(c->err, sizeof c->err, "socket(AF_CAN, CAN_RAW): %s — load the can-raw module",
+                     strerror(e));
+        else
+            snprintf(c->err, sizeof c->err, "socket(AF_CAN): %s", strerror(e));
+        return sc_fail(c, -1, -e, err, errlen);
+    }
+    unsigned idx = if_nametoindex(ifname);
+    if (!idx) {
+        if (strncmp(ifname, "vcan", 4) == 0)
+            snprintf(c->err, sizeof c->err,
+                     "%s: no such interface (create it: ip link add dev %s type vcan; or use "
+                     "tools/vcan-run)",
+                     ifname, ifname);
+        else
+            snprintf(c->err, sizeof c->err, "%s: no such interface", ifname);
+        return sc_fail(c, fd, -ENODEV, err, errlen);
+    }
+    int type = sc_sysfs_type(ifname);
+    if (type >= 0 && type != ARPHRD_CAN) {
+        snprintf(c->err, sizeof c->err, "%s: not a CAN interface (link type %d)", ifname, type);
+        return sc_fail(c, fd, -EINVAL, err, errlen);
+    }
+    struct ifreq ifr;
+    memset(&ifr, 0, sizeof ifr);
+    memcpy(ifr.ifr_name, ifname, strlen(ifname) + 1);
+    if (ioctl(fd, SIOCGIFFLAGS, &ifr) == 0 && !(ifr.ifr_flags & IFF_UP)) {
+        snprintf(c->err, sizeof c->err, "%s: interface is down", ifname);
+        return sc_fail(c, fd, -ENETDOWN, err, errlen);
+    }
+
+    int rc;
+    if ((rc = sc_setopt(c, fd, SOL_CAN_RAW, CAN_RAW_RECV_OWN_MSGS, "CAN_RAW_RECV_OWN_MSGS",
+                        opt->recv_own ? 1 : 0)) < 0 ||
+        (rc = sc_setopt(c, fd, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, "CAN_RAW_ERR_FILTER",
+                        opt->error_frames ? (int)CAN_ERR_MASK : 0)) < 0 ||
+        (rc = sc_setopt(c, fd, SOL_SOCKET, SO_RXQ_OVFL, "SO_RXQ_OVFL", 1)) < 0)
+        return sc_fail(c, fd, rc, err, errlen);
+    if (opt->rcvbuf_bytes > 0) {
+        /* SO_RCVBUFFORCE passes rmem_max with CAP_NET_ADMIN; else the capped one */
+        if (setsockopt(fd, SOL_SOCKET, SO_RCVBUFFORCE, &opt->rcvbuf_bytes,
+                       sizeof opt->rcvbuf_bytes) < 0 &&
+            (rc = sc_setopt(c, fd, SOL_SOCKET, SO_RCVBUF, "SO_RCVBUF", opt->rcvbuf_bytes)) < 0)
+            return sc_fail(c, fd, rc, err, errlen);
+    }
+
+    struct sockaddr_can addr;
+    memset(&addr, 0, sizeof addr);
+    addr.can_family = AF_CAN;
+    addr.can_ifindex = (int)idx;
+    if (bind(fd, (struct sockaddr *)&addr, sizeof addr) < 0) {
+        int e = errno;
+        snprintf(c->err, sizeof c->err, "%s: bind: %s", ifname, strerror(e));
+        return sc_fail(c, fd, -e, err, errlen);
+    }
+    sc_ctx_t *x = calloc(1, sizeof *x);
+    if (!x) {
+        snprintf(c->err, sizeof c->err, "%s: out of memory", ifname);
+        return sc_fail(c, fd, -ENOMEM, err, errlen);
+    }
+    c->ctx = x;
+    c->fd = fd;
+    c->ops = &sc_ops;
+    return 0;
+}
