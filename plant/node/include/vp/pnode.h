@@ -28,16 +28,17 @@ extern "C" {
 #define VP_PNODE_TX_MAX 8
 
 typedef struct {
-    uint32_t wdg_timeout_us; /* drives lose torque when no valid TORQUE for this long (default 20 ms) */
-    uint32_t hb_period_us;   /* heartbeat period (default 100 ms) */
-    bool lockstep;           /* announced in SYNC flags */
+    uint32_t
+        wdg_timeout_us; /* drives lose torque when no valid TORQUE for this long (default 20 ms) */
+    uint32_t hb_period_us; /* heartbeat period (default 100 ms) */
+    bool lockstep;         /* announced in SYNC flags */
 } vp_pnode_cfg_t;
 
 typedef struct {
     vp_plant_t plant;
     vp_pnode_cfg_t cfg;
-    uint64_t tick;         /* ticks begun */
-    uint64_t t_us;         /* simulated time at the start of the current tick */
+    uint64_t tick; /* ticks begun */
+    uint64_t t_us; /* simulated time at the start of the current tick */
     uint32_t io_us;
     uint8_t sync_counter;  /* counter of the current tick's SYNC */
     bool torque_this_tick; /* TORQUE for the current SYNC accepted */
@@ -46,13 +47,14 @@ typedef struct {
     bool wdg_tripped;
     bool emcy_pending;
     uint8_t emcy_fault;
-    double tau_cmd[2];     /* N·m, as commanded (0 when the watchdog tripped) */
+    double tau_cmd[2]; /* N·m, as commanded (0 when the watchdog tripped) */
     uint8_t enable_flags;
     vp_seq_t torque_seq;
-    vp_rx_stats_t rx;      /* TORQUE and other frames, counted */
+    vp_rx_stats_t rx; /* TORQUE and other frames, counted */
+    uint64_t ignored; /* valid frames of the protocol meant for other nodes */
     uint64_t wdg_trips;
     uint64_t ticks_without_torque;
-    bool booted;           /* boot-up heartbeat sent */
+    bool booted; /* boot-up heartbeat sent */
 } vp_pnode_t;
 
 void vp_pnode_cfg_default(vp_pnode_cfg_t *cfg);

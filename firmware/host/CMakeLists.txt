@@ -1,0 +1,14 @@
+# The firmware on a Linux host: when to step the core (fwhost, no I/O) and the
+# vp-fw program binding it to SocketCAN.
+add_library(vp_fwhost STATIC fwhost.c)
+target_include_directories(vp_fwhost PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(vp_fwhost PUBLIC vp_fw vp_proto)
+target_compile_options(vp_fwhost PRIVATE ${VP_WARNINGS})
+
+if(NOT TARGET vp_hal_linux)
+  return()
+endif()
+add_executable(vp-fw vp_fw_main.c)
+target_link_libraries(vp-fw PRIVATE vp_fwhost vp_hal_linux m)
+target_compile_options(vp-fw PRIVATE ${VP_WARNINGS})
+set_target_properties(vp-fw PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

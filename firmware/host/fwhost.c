@@ -1,0 +1,166 @@
+#include "fwhost.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+int fwhost_init(fwhost_t *h, const vp_fw_params_t *p)
+{
+    memset(h, 0, sizeof *h);
+    if (vp_fw_init(&h->fw, p) != 0)
+        return -1;
+    h->io_us = p->io_period_us;
+    return 0;
+}
+
+void fwhost_autostart(fwhost_t *h, float omega_rad_s, float gamma_deg)
+{
+    memset(&h->autostart_cmd, 0, sizeof h->autostart_cmd);
+    h->autostart_cmd.cmd = VP_CMD_START;
+    h->autostart_cmd.omega_crads = vp_sat_i16(omega_rad_s * 100.0f);
+    h->autostart_cmd.gamma_cdeg = vp_sat_i16(gamma_deg * 100.0f);
+    h->autostart_cmd.flags = VP_CMD_F_OMEGA | VP_CMD_F_GAMMA;
+    h->autostart = true;
+}
+
+static void append(fwhost_t *h, const vp_can_frame_t *f)
+{
+    if (h->nrx < FWHOST_RX_MAX)
+        h->rx[h->nrx++] = *f;
+    else
+        h->rx_overflow++;
+}
+
+static size_t step(fwhost_t *h, vp_can_frame_t *tx, size_t cap)
+{
+    size_t n = vp_fw_step(&h->fw, (uint32_t)h->now_us, h->rx, h->nrx, tx, cap);
+    h->nrx = 0;
+    h->tick_open = false;
+    h->steps++;
+    return n;
+}
+
+size_t fwhost_on_frame(fwhost_t *h, const vp_can_frame_t *f, vp_can_frame_t *tx, size_t cap)
+{
+    size_t n = 0;
+    const bool data = !(f->flags & (VP_CAN_F_EXT | VP_CAN_F_RTR | VP_CAN_F_ERR));
+    if (data && f->id == VP_ID_SYNC && f->dlc >= 1u) {
+        const uint8_t cnt = f->data[0] & 0x0Fu;
+        if (h->tick_open) {
+            /* the previous tick never closed (its ENC was lost): run it anyway */
+            h->ticks_without_enc++;
+            n = step(h, tx, cap);
+        }
+        if (h->seen_sync) {
+            /* time advances by the SYNC count, lost SYNCs included; a repeated
+             * counter does not advance it (the core rejects the frame) */
+            h->now_us += (uint64_t)((cnt - h->last_sync_counter) & 0x0Fu) * h->io_us;
+        } else if (h->autostart) {
+            vp_can_frame_t c;
+            h->autostart_cmd.counter = 0;
+            vp_encode_cmd(&h->autostart_cmd, &c);
+            append(h, &c);
+            h->autostart = false;
+        }
+        h->seen_sync = true;
+        h->last_sync_counter = cnt;
+        h->tick_open = true;
+        append(h, f);
+        return n;
+    }
+    append(h, f);
+    if (data && f->id == VP_ID_ENC && h->tick_open)
+        n = step(h, tx, cap);
+    return n;
+}
+
+size_t fwhost_on_idle(fwhost_t *h, uint64_t elapsed_us, vp_can_frame_t *tx, size_t cap)
+{
+    if (!h->seen_sync)
+        return 0;
+    h->now_us += elapsed_us;
+    h->idle_steps++;
+    return step(h, tx, cap);
+}
+
+size_t fwhost_close_tick(fwhost_t *h, vp_can_frame_t *tx, size_t cap)
+{
+    if (!h->tick_open)
+        return 0;
+    h->ticks_without_enc++;
+    return step(h, tx, cap);
+}
+
+int fwhost_param_find(const char *name, uint16_t *index)
+{
+    for (uint16_t base = VP_FW_OD_PARAM; base <= VP_FW_OD_DIAG; base = (uint16_t)(base + 0x100u)) {
+        for (uint16_t i = 0; i < 0x100u; i++) {
+            const char *n = vp_fw_od_name((uint16_t)(base + i));
+            if (n && strcmp(n, name) == 0) {
+                *index = (uint16_t)(base + i);
+                return 0;
+            }
+        }
+    }
+    return -1;
+}
+
+const char *fwhost_sdo_abort_str(uint32_t code)
+{
+    switch (code) {
+    case 0:
+        return "ok";
+    case VP_SDO_ABORT_NO_OBJECT:
+        return "no such object";
+    case VP_SDO_ABORT_RANGE:
+        return "value out of range";
+    case VP_SDO_ABORT_READONLY:
+        return "read only";
+    case VP_SDO_ABORT_STATE:
+        return "not writable in the present state";
+    case VP_SDO_ABORT_CS:
+        return "unknown command specifier";
+    case VP_FW_SDO_ABORT_TYPE:
+        return "type/length mismatch";
+    default:
+        return "abort";
+    }
+}
+
+int fwhost_param_set_kv(vp_fw_params_t *p, const char *kv, char *err, size_t errlen)
+{
+    static vp_fw_t tmp; /* the core's own object dictionary validates the value */
+    const char *eq = strchr(kv, '=');
+    char name[64];
+    size_t len = eq ? (size_t)(eq - kv) : 0;
+    if (!eq || len == 0 || len >= sizeof name) {
+        snprintf(err, errlen, "'%s': expected NAME=VALUE", kv);
+        return -1;
+    }
+    memcpy(name, kv, len);
+    name[len] = '\0';
+    uint16_t index;
+    if (fwhost_param_find(name, &index) != 0 || index >= VP_FW_OD_DIAG) {
+        snprintf(err, errlen, "unknown controller parameter '%s' (see vp-fw --list-params)", name);
+        return -1;
+    }
+    char *end;
+    float v = strtof(eq + 1, &end);
+    if (*end || end == eq + 1 || !isfinite(v)) {
+        snprintf(err, errlen, "%s: '%s' is not a number", name, eq + 1);
+        return -1;
+    }
+    if (vp_fw_init(&tmp, p) != 0) {
+        snprintf(err, errlen, "controller parameters inconsistent before setting %s", name);
+        return -1;
+    }
+    uint32_t ab = vp_fw_od_write(&tmp, index, 0, v);
+    if (ab != 0) {
+        snprintf(err, errlen, "%s = %g refused: %s (SDO abort 0x%08X)", name, (double)v,
+                 fwhost_sdo_abort_str(ab), (unsigned)ab);
+        return -1;
+    }
+    *p = tmp.p;
+    return 0;
+}

@@ -1,0 +1,59 @@
+/*
+ * The host side of the firmware: when to step the portable core. Shared by the
+ * vp-fw program (SocketCAN) and in-process runs over the in-memory bus, so both
+ * step the core on exactly the same frames with exactly the same tick times.
+ *
+ * SYNC mode (the plant is the time master, PX4-lockstep style): a SYNC opens a
+ * tick, the tick's ENC closes it and the core steps with every frame received
+ * since the previous step. Tick time = SYNC count x I/O period, so a lockstep
+ * run is deterministic. Before the first SYNC the core does not run. When the
+ * bus falls silent, fwhost_on_idle() advances time by the wall-clock gap and
+ * steps, so the core's timeouts fire and it commands zero torque.
+ */
+#ifndef VP_FWHOST_H
+#define VP_FWHOST_H
+
+#include "vp/fw.h"
+#include "vp/proto.h"
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#define FWHOST_RX_MAX 64
+#define FWHOST_TX_MAX 32
+
+typedef struct {
+    vp_fw_t fw;
+    uint32_t io_us;
+    vp_can_frame_t rx[FWHOST_RX_MAX];
+    size_t nrx;
+    uint64_t rx_overflow; /* frames that did not fit before a step: counted, not silently lost */
+    bool seen_sync;
+    bool tick_open;
+    uint8_t last_sync_counter;
+    uint64_t now_us;
+    uint64_t steps;
+    uint64_t idle_steps;
+    uint64_t ticks_without_enc;
+    bool autostart;
+    vp_cmd_t autostart_cmd;
+} fwhost_t;
+
+int fwhost_init(fwhost_t *h, const vp_fw_params_t *p);
+/* request a START at the first tick, injected as a CMD frame (same path as a tool's) */
+void fwhost_autostart(fwhost_t *h, float omega_rad_s, float gamma_deg);
+/* feed one received frame; returns the number of frames to send (written to tx) */
+size_t fwhost_on_frame(fwhost_t *h, const vp_can_frame_t *f, vp_can_frame_t *tx, size_t cap);
+/* a tick was opened by SYNC but its ENC did not come: step without it */
+size_t fwhost_close_tick(fwhost_t *h, vp_can_frame_t *tx, size_t cap);
+/* the bus has been silent for elapsed_us of wall time */
+size_t fwhost_on_idle(fwhost_t *h, uint64_t elapsed_us, vp_can_frame_t *tx, size_t cap);
+
+/* object-dictionary index of a parameter or diagnostic by name; 0 ok, -1 unknown */
+int fwhost_param_find(const char *name, uint16_t *index);
+const char *fwhost_sdo_abort_str(uint32_t code);
+/* NAME=VALUE against the core's parameter table; 0 ok, -1 with message */
+int fwhost_param_set_kv(vp_fw_params_t *p, const char *kv, char *err, size_t errlen);
+
+#endif

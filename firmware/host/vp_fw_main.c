@@ -1,0 +1,271 @@
+/*
+ * vp-fw: the firmware on a Linux host. Binds the portable core (vp_fw) to a
+ * SocketCAN interface. Steps on the plant's SYNC/ENC (lockstep and real time
+ * with the plant as master) or on its own CLOCK_MONOTONIC timer (--timer).
+ */
+#define _GNU_SOURCE
+#include "fwhost.h"
+#include "hal/can.h"
+#include "hal/clock.h"
+#include "hal/log.h"
+#include "hal/socketcan.h"
+
+#include <errno.h>
+#include <getopt.h>
+#include <inttypes.h>
+#include <math.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+static volatile sig_atomic_t g_stop;
+static void on_signal(int sig)
+{
+    (void)sig;
+    g_stop = 1;
+}
+
+static void usage(FILE *o)
+{
+    fprintf(
+        o, "usage: vp-fw [options]\n"
+           "The vibrophase controller (encoder phase/speed estimation, speed and gamma phase\n"
+           "lock, supervision) as a CAN node on a Linux host.\n\n"
+           "  -i, --iface IF        CAN interface (default vcan0)\n"
+           "  -s, --set NAME=VALUE  set a controller parameter before start (repeatable;\n"
+           "                        names as listed by --list-params; also writable at run\n"
+           "                        time over SDO 0x602, see vpctl)\n"
+           "      --list-params     print the parameter table and exit\n"
+           "      --timer           step on an own 1 kHz CLOCK_MONOTONIC timer instead of SYNC\n"
+           "      --autostart HZ,DEG  START at the first tick with that crank frequency and gamma\n"
+           "                        (same path as a vpctl start; for scripted lockstep runs)\n"
+           "      --idle-ms MS      bus silence after which time is advanced by the wall clock\n"
+           "                        so the supervision sees the loss (default 200)\n"
+           "  -l, --log FILE        record the bus as this node sees it (candump -l format)\n"
+           "      --summary FILE    JSON summary at exit (\"-\" = stdout)\n"
+           "  -q, --quiet\n"
+           "  -h, --help\n\n"
+           "Stops on SIGINT/SIGTERM. Exit status: 0 ok, 1 CAN failure, 2 bad option/parameter.\n");
+}
+
+static void list_params(void)
+{
+    static vp_fw_t fw;
+    vp_fw_params_t d;
+    vp_fw_params_default(&d);
+    vp_fw_init(&fw, &d);
+    printf("%-22s %-6s %14s  %s\n", "name", "sdo", "default", "access");
+    for (uint16_t base = VP_FW_OD_PARAM; base <= VP_FW_OD_DIAG; base = (uint16_t)(base + 0x100u))
+        for (uint16_t i = 0; i < 0x100u; i++) {
+            uint16_t idx = (uint16_t)(base + i);
+            const char *n = vp_fw_od_name(idx);
+            float v = 0.0f;
+            if (!n)
+                continue;
+            vp_fw_od_read(&fw, idx, 0, &v);
+            printf("%-22s 0x%04X %14g  %s\n", n, (unsigned)idx, (double)v,
+                   base == VP_FW_OD_PARAM ? "rw" : "ro (diagnostic)");
+        }
+    printf("\nSee firmware/README.md for units and ranges; out-of-range writes are refused.\n");
+}
+
+int main(int argc, char **argv)
+{
+    const char *iface = "vcan0", *logpath = NULL, *sumpath = NULL;
+    int timer = 0, quiet = 0;
+    long idle_ms = 200;
+    int autostart = 0;
+    float as_hz = 0.0f, as_deg = 0.0f;
+    char err[256];
+    vp_fw_params_t prm;
+    vp_fw_params_default(&prm);
+
+    enum { O_LIST = 256, O_TIMER, O_AUTO, O_IDLE, O_SUM };
+    static const struct option lo[] = {{"iface", required_argument, 0, 'i'},
+                                       {"set", required_argument, 0, 's'},
+                                       {"list-params", no_argument, 0, O_LIST},
+                                       {"timer", no_argument, 0, O_TIMER},
+                                       {"autostart", required_argument, 0, O_AUTO},
+                                       {"idle-ms", required_argument, 0, O_IDLE},
+                                       {"log", required_argument, 0, 'l'},
+                                       {"summary", required_argument, 0, O_SUM},
+                                       {"quiet", no_argument, 0, 'q'},
+                                       {"help", no_argument, 0, 'h'},
+                                       {0, 0, 0, 0}};
+    int c;
+    while ((c = getopt_long(argc, argv, "i:s:l:qh", lo, NULL)) != -1) {
+        char *end;
+        switch (c) {
+        case 'i':
+            iface = optarg;
+            break;
+        case 's':
+            if (fwhost_param_set_kv(&prm, optarg, err, sizeof err) != 0) {
+                fprintf(stderr, "vp-fw: %s\n", err);
+                return 2;
+            }
+            break;
+        case O_LIST:
+            list_params();
+            return 0;
+        case O_TIMER:
+            timer = 1;
+            break;
+        case O_AUTO:
+            if (sscanf(optarg, "%f,%f", &as_hz, &as_deg) != 2 ||
+                !(as_hz >= 0.0f && as_hz < 100.0f) || !(as_deg >= -180.0f && as_deg <= 180.0f)) {
+                fprintf(stderr,
+                        "vp-fw: --autostart '%s': expected HZ,DEG with 0 <= HZ < 100, "
+                        "-180 <= DEG <= 180\n",
+                        optarg);
+                return 2;
+            }
+            autostart = 1;
+            break;
+        case O_IDLE:
+            idle_ms = strtol(optarg, &end, 10);
+            if (*end || idle_ms < 1 || idle_ms > 60000) {
+                fprintf(stderr, "vp-fw: --idle-ms: '%s' not in [1, 60000]\n", optarg);
+                return 2;
+            }
+            break;
+        case 'l':
+            logpath = optarg;
+            break;
+        case O_SUM:
+            sumpath = optarg;
+            break;
+        case 'q':
+            quiet = 1;
+            break;
+        case 'h':
+            usage(stdout);
+            return 0;
+        default:
+            usage(stderr);
+            return 2;
+        }
+    }
+    if (optind < argc) {
+        fprintf(stderr, "vp-fw: unexpected argument '%s'\n", argv[optind]);
+        return 2;
+    }
+    const char *bad = NULL;
+    if (vp_fw_params_check(&prm, &bad) != 0) {
+        fprintf(stderr, "vp-fw: parameter %s is out of range or inconsistent\n", bad ? bad : "?");
+        return 2;
+    }
+    static fwhost_t h;
+    if (fwhost_init(&h, &prm) != 0) {
+        fprintf(stderr, "vp-fw: controller refused its parameters\n");
+        return 2;
+    }
+    if (autostart)
+        fwhost_autostart(&h, 2.0f * (float)M_PI * as_hz, as_deg);
+
+    hal_can_t can;
+    hal_socketcan_opts_t so = {0};
+    if (hal_socketcan_open(&can, iface, &so, err, sizeof err) != 0) {
+        fprintf(stderr, "vp-fw: %s\n", err);
+        return 1;
+    }
+    hal_canlog_t lg;
+    int have_log = 0;
+    if (logpath) {
+        if (hal_canlog_open(&lg, logpath, iface, err, sizeof err) != 0) {
+            fprintf(stderr, "vp-fw: %s\n", err);
+            return 1;
+        }
+        have_log = 1;
+    }
+    signal(SIGINT, on_signal);
+    signal(SIGTERM, on_signal);
+
+    vp_can_frame_t tx[FWHOST_TX_MAX], f;
+    uint64_t tx_frames = 0, tx_fail = 0, rx_frames = 0;
+    const uint64_t t0 = hal_clock_now_ns();
+    uint64_t last_activity = t0;
+    uint64_t next_timer = t0 + (uint64_t)prm.io_period_us * 1000u;
+    int rc_exit = 0;
+
+    while (!g_stop) {
+        int64_t to_us;
+        uint64_t now = hal_clock_now_ns();
+        if (timer)
+            to_us = now >= next_timer ? 0 : (int64_t)((next_timer - now) / 1000u);
+        else if (h.tick_open)
+            to_us = 20000; /* the tick's ENC follows its SYNC in the same burst */
+        else
+            to_us = idle_ms * 1000;
+        int r = hal_can_recv(&can, &f, to_us);
+        if (r < 0) {
+            if (r == -EINTR)
+                continue;
+            fprintf(stderr, "vp-fw: receive: %s\n", can.err);
+            rc_exit = 1;
+            break;
+        }
+        size_t n = 0;
+        now = hal_clock_now_ns();
+        if (r > 0) {
+            rx_frames++;
+            if (have_log)
+                hal_canlog_write(&lg, h.now_us, &f);
+            if (timer) {
+                if (h.nrx < FWHOST_RX_MAX)
+                    h.rx[h.nrx++] = f;
+                else
+                    h.rx_overflow++;
+            } else {
+                n = fwhost_on_frame(&h, &f, tx, FWHOST_TX_MAX);
+            }
+            last_activity = now;
+        } else if (timer) {
+            /* own timer: every period, step with what arrived */
+            h.now_us = (now - t0) / 1000u;
+            h.seen_sync = true;
+            n = fwhost_on_idle(&h, 0, tx, FWHOST_TX_MAX);
+            next_timer += (uint64_t)prm.io_period_us * 1000u;
+        } else if (h.tick_open) {
+            n = fwhost_close_tick(&h, tx, FWHOST_TX_MAX);
+        } else {
+            n = fwhost_on_idle(&h, (now - last_activity) / 1000u, tx, FWHOST_TX_MAX);
+            last_activity = now;
+        }
+        for (size_t k = 0; k < n && k < FWHOST_TX_MAX; k++) {
+            if (hal_can_send(&can, &tx[k]) < 0)
+                tx_fail++;
+            else {
+                tx_frames++;
+                if (have_log)
+                    hal_canlog_write(&lg, h.now_us, &tx[k]);
+            }
+        }
+    }
+    if (have_log)
+        hal_canlog_close(&lg);
+    const vp_fw_t *fw = &h.fw;
+    if (sumpath) {
+        FILE *o = strcmp(sumpath, "-") == 0 ? stdout : fopen(sumpath, "w");
+        if (o) {
+            fprintf(o,
+                    "{\"node\":\"fw\",\"steps\":%" PRIu64 ",\"idle_steps\":%" PRIu64
+                    ",\"ticks_without_enc\":%" PRIu64 ",\"rx_frames\":%" PRIu64
+                    ",\"rx_overflow\":%" PRIu64 ",\"tx_frames\":%" PRIu64 ",\"tx_fail\":%" PRIu64
+                    ",\"rx_ok\":%u,\"rx_rejected\":%u,\"state\":\"%s\",\"fault\":\"%s\","
+                    "\"rx_dropped\":%" PRIu64 "}\n",
+                    h.steps, h.idle_steps, h.ticks_without_enc, rx_frames, h.rx_overflow, tx_frames,
+                    tx_fail, fw->rx.ok, vp_rx_stats_rejected(&fw->rx), vp_state_str(fw->state),
+                    vp_fault_str(fw->fault), can.cnt.rx_dropped);
+            if (o != stdout)
+                fclose(o);
+        }
+    }
+    if (!quiet)
+        fprintf(stderr, "vp-fw: %" PRIu64 " steps, state %s, fault %s, %u frames rejected\n",
+                h.steps, vp_state_str(fw->state), vp_fault_str(fw->fault),
+                vp_rx_stats_rejected(&fw->rx));
+    hal_can_close(&can);
+    return rc_exit;
+}

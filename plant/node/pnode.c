@@ -1,0 +1,213 @@
+/* The plant's CAN node role: model + codec, no I/O. See vp/pnode.h. */
+#include "vp/pnode.h"
+
+#include <stdio.h>
+#include <string.h>
+
+void vp_pnode_cfg_default(vp_pnode_cfg_t *cfg)
+{
+    memset(cfg, 0, sizeof *cfg);
+    cfg->wdg_timeout_us = 20000u;
+    cfg->hb_period_us = VP_PERIOD_HB_US;
+    cfg->lockstep = true;
+}
+
+int vp_pnode_init(vp_pnode_t *pn, const vp_params_t *p, const vp_pnode_cfg_t *cfg, char *err,
+                  size_t errlen)
+{
+    memset(pn, 0, sizeof *pn);
+    if (cfg)
+        pn->cfg = *cfg;
+    else
+        vp_pnode_cfg_default(&pn->cfg);
+    if (pn->cfg.wdg_timeout_us == 0u || pn->cfg.hb_period_us == 0u) {
+        snprintf(err, errlen, "pnode: watchdog timeout and heartbeat period must be > 0");
+        return -1;
+    }
+    double io_us = p->io_period * 1e6;
+    if (io_us < 100.0 || io_us > 100000.0 || (double)(uint32_t)(io_us + 0.5) - io_us > 1e-6 ||
+        io_us - (double)(uint32_t)(io_us + 0.5) > 1e-6) {
+        snprintf(err, errlen,
+                 "io_period: %.6g s is not a whole number of microseconds in [100, 100000]",
+                 p->io_period);
+        return -1;
+    }
+    if (vp_plant_init(&pn->plant, p, err, errlen) != 0)
+        return -1;
+    pn->io_us = (uint32_t)(io_us + 0.5);
+    vp_seq_reset(&pn->torque_seq);
+    return 0;
+}
+
+static size_t push(vp_can_frame_t *tx, size_t n, size_t cap, const vp_can_frame_t *f)
+{
+    if (n < cap)
+        tx[n] = *f;
+    return n + 1u;
+}
+
+size_t vp_pnode_begin_tick(vp_pnode_t *pn, vp_can_frame_t *tx, size_t cap)
+{
+    size_t n = 0;
+    vp_can_frame_t f;
+    vp_sensors_t s;
+
+    pn->torque_this_tick = false;
+    pn->sync_counter = (uint8_t)(pn->tick & 0x0Fu);
+
+    if (!pn->booted) {
+        const vp_hb_t hb = {VP_NODE_PLANT, VP_NMT_BOOTUP};
+        vp_encode_hb(&hb, &f);
+        n = push(tx, n, cap, &f);
+        pn->booted = true;
+    } else if (pn->t_us % pn->cfg.hb_period_us == 0u) {
+        const vp_hb_t hb = {VP_NODE_PLANT, VP_NMT_OPERATIONAL};
+        vp_encode_hb(&hb, &f);
+        n = push(tx, n, cap, &f);
+    }
+    if (pn->emcy_pending) {
+        vp_emcy_t e;
+        memset(&e, 0, sizeof e);
+        e.node = VP_NODE_PLANT;
+        e.code = pn->emcy_fault ? VP_EMCY_COMM : VP_EMCY_NO_ERROR;
+        e.reg = pn->emcy_fault ? 0x11u : 0x00u; /* generic + communication */
+        e.vp_fault = pn->emcy_fault;
+        e.info = (uint32_t)pn->tick;
+        vp_encode_emcy(&e, &f);
+        n = push(tx, n, cap, &f);
+        pn->emcy_pending = false;
+    }
+
+    vp_plant_sensors(&pn->plant, &s);
+
+    vp_sync_t sy;
+    sy.counter = pn->sync_counter;
+    sy.flags =
+        (uint8_t)((s.acc_new ? VP_SYNC_F_ACC : 0u) | (pn->cfg.lockstep ? VP_SYNC_F_LOCKSTEP : 0u));
+    vp_encode_sync(&sy, &f);
+    n = push(tx, n, cap, &f);
+
+    if (s.acc_new) {
+        vp_acc_t a;
+        a.raw[0] = s.acc_raw[0];
+        a.raw[1] = s.acc_raw[1];
+        a.counter = pn->sync_counter;
+        a.flags = s.acc_sat ? VP_ACC_F_SAT : 0u;
+        vp_encode_acc(&a, &f);
+        n = push(tx, n, cap, &f);
+    }
+    if (pn->plant.p.disp_enable) {
+        vp_disp_t d;
+        for (int i = 0; i < 2; i++) {
+            double um = s.disp[i] * 1e6;
+            d.um[i] = (int16_t)(um > 32767.0    ? 32767
+                                : um < -32768.0 ? -32768
+                                                : (int)(um + (um >= 0 ? 0.5 : -0.5)));
+        }
+        d.counter = pn->sync_counter;
+        d.flags = 0;
+        vp_encode_disp(&d, &f);
+        n = push(tx, n, cap, &f);
+    }
+
+    vp_enc_t e;
+    e.count[0] = s.enc_count[0] & 0x00FFFFFFu;
+    e.count[1] = s.enc_count[1] & 0x00FFFFFFu;
+    e.counter = pn->sync_counter;
+    e.flags = (uint8_t)((s.enc_index[0] ? VP_ENC_F_INDEX2 : 0u) |
+                        (s.enc_index[1] ? VP_ENC_F_INDEX3 : 0u));
+    vp_encode_enc(&e, &f);
+    n = push(tx, n, cap, &f);
+
+    return n > cap ? cap : n;
+}
+
+static bool is_known_foreign(uint32_t id)
+{
+    /* frames of the protocol that are meant for other nodes */
+    switch (id) {
+    case VP_ID_STATUS:
+    case VP_ID_ORBIT:
+    case VP_ID_LOOP:
+    case VP_ID_CMD:
+    case VP_ID_SDO_RX(VP_NODE_FW):
+    case VP_ID_SDO_TX(VP_NODE_FW):
+    case VP_ID_NMT:
+        return true;
+    default:
+        break;
+    }
+    if (id >= VP_ID_HB(1) && id <= VP_ID_HB(127))
+        return true;
+    if (id >= VP_ID_EMCY(1) && id <= VP_ID_EMCY(127))
+        return true;
+    return false;
+}
+
+int vp_pnode_rx(vp_pnode_t *pn, const vp_can_frame_t *f)
+{
+    if (f->id == VP_ID_TORQUE && !(f->flags & (VP_CAN_F_EXT | VP_CAN_F_ERR))) {
+        vp_torque_t m;
+        vp_rc_t rc = vp_decode_torque(f, &m);
+        if (rc == VP_OK) {
+            /* the torque sequence follows the plant's own SYNC sequence: a frame
+             * second one in the same tick is a repeat, one that does not
+             * answer the current SYNC is stale (sampled at an older SYNC) */
+            if (pn->torque_this_tick)
+                rc = VP_E_REPEAT;
+            else
+                rc = vp_check_fresh(m.counter, pn->sync_counter);
+        }
+        vp_rx_stats_count(&pn->rx, rc);
+        if (rc != VP_OK)
+            return 0;
+        pn->torque_seq.last = m.counter;
+        pn->torque_seq.valid = true;
+        pn->tau_cmd[0] = (m.flags & VP_TQ_F_EN2) ? (double)m.cnm[0] * 0.01 : 0.0;
+        pn->tau_cmd[1] = (m.flags & VP_TQ_F_EN3) ? (double)m.cnm[1] * 0.01 : 0.0;
+        pn->enable_flags = m.flags & (VP_TQ_F_EN2 | VP_TQ_F_EN3);
+        pn->torque_this_tick = true;
+        pn->have_torque = true;
+        pn->last_torque_us = pn->t_us;
+        if (pn->wdg_tripped) {
+            pn->wdg_tripped = false;
+            pn->emcy_pending = true; /* error reset */
+            pn->emcy_fault = VP_FLT_NONE;
+        }
+        return 1;
+    }
+    if (f->flags & VP_CAN_F_ERR) {
+        vp_rx_stats_count(&pn->rx, VP_E_FORMAT);
+        return 0;
+    }
+    if (!(f->flags & VP_CAN_F_EXT) && is_known_foreign(f->id)) {
+        pn->ignored++;
+        return 0;
+    }
+    vp_rx_stats_count(&pn->rx, VP_E_ID);
+    return 0;
+}
+
+void vp_pnode_end_tick(vp_pnode_t *pn)
+{
+    if (!pn->torque_this_tick)
+        pn->ticks_without_torque++;
+    /* drive watchdog: torque only while the controller keeps commanding it */
+    if (pn->have_torque && !pn->wdg_tripped &&
+        pn->t_us + pn->io_us - pn->last_torque_us > (uint64_t)pn->cfg.wdg_timeout_us) {
+        pn->wdg_tripped = true;
+        pn->wdg_trips++;
+        pn->emcy_pending = true;
+        pn->emcy_fault = VP_FLT_DRIVE_WDG;
+    }
+    double tau[2] = {pn->tau_cmd[0], pn->tau_cmd[1]};
+    if (pn->wdg_tripped || !pn->have_torque) {
+        tau[0] = 0.0;
+        tau[1] = 0.0;
+        pn->enable_flags = 0;
+    }
+    vp_plant_set_torque(&pn->plant, tau);
+    vp_plant_step_io(&pn->plant);
+    pn->tick++;
+    pn->t_us += pn->io_us;
+}

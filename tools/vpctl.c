@@ -1,0 +1,387 @@
+/*
+ * vpctl: command and monitor the vibrophase controller over CAN.
+ * One job per subcommand, can-utils style; talks only through frames of the
+ * protocol (CMD 0x202, SDO 0x602/0x582, STATUS/ORBIT/LOOP 0x282/0x382/0x482).
+ */
+#define _GNU_SOURCE
+#include "fwhost.h"
+#include "hal/can.h"
+#include "hal/clock.h"
+#include "hal/socketcan.h"
+#include "vp/fw.h"
+#include "vp/proto.h"
+
+#include <errno.h>
+#include <getopt.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+
+static void usage(FILE *o)
+{
+    fprintf(
+        o,
+        "usage: vpctl [-i IFACE] [-t TIMEOUT_S] COMMAND [ARGS]\n\n"
+        "commands:\n"
+        "  start [HZ [GAMMA_DEG]]   spin up (default 15 Hz) and lock gamma (default: current ref)\n"
+        "  stop                     controlled spin-down, drives off\n"
+        "  reset                    clear faults (the only way out of FAULT)\n"
+        "  gamma DEG                set the gamma reference (slew-limited)\n"
+        "  freq HZ                  set the crank frequency reference\n"
+        "  status [-n N] [-w]       print STATUS/ORBIT/LOOP (N reports, or watch until ^C)\n"
+        "  wait STATE [TOL_DEG]     wait until the controller is in STATE (idle, spinup, locked,\n"
+        "                           fault, ...) and, if TOL_DEG is given, |gamma error| <= TOL;\n"
+        "                           exit 0 when reached, 1 on timeout\n"
+        "  get NAME                 read a controller parameter (SDO upload)\n"
+        "  set NAME VALUE           write a controller parameter (SDO download)\n"
+        "  params                   read and print every parameter\n\n"
+        "options:\n"
+        "  -i IFACE    CAN interface (default vcan0)\n"
+        "  -t SECONDS  timeout for answers / wait (default 2; wait: 30)\n"
+        "  -h          this help\n\n"
+        "exit status: 0 ok, 1 no answer / not reached / SDO abort, 2 usage or bad value\n");
+}
+
+static hal_can_t g_can;
+static double g_timeout = -1.0;
+static uint8_t g_counter;
+
+static int send_cmd(uint8_t code, int have_hz, float hz, int have_gamma, float gamma)
+{
+    vp_cmd_t m;
+    vp_can_frame_t f;
+    memset(&m, 0, sizeof m);
+    m.cmd = code;
+    if (have_hz) {
+        m.omega_crads = vp_sat_i16(2.0f * (float)M_PI * hz * 100.0f);
+        m.flags |= VP_CMD_F_OMEGA;
+    }
+    if (have_gamma) {
+        m.gamma_cdeg = vp_sat_i16(gamma * 100.0f);
+        m.flags |= VP_CMD_F_GAMMA;
+    }
+    m.counter = g_counter;
+    vp_encode_cmd(&m, &f);
+    if (hal_can_send(&g_can, &f) < 0) {
+        fprintf(stderr, "vpctl: send: %s\n", g_can.err);
+        return 1;
+    }
+    return 0;
+}
+
+static int parse_float(const char *s, float lo, float hi, float *out, const char *what)
+{
+    char *end;
+    float v = strtof(s, &end);
+    if (*end || end == s || !isfinite(v) || v < lo || v > hi) {
+        fprintf(stderr, "vpctl: %s '%s' must be a number in [%g, %g]\n", what, s, (double)lo,
+                (double)hi);
+        return -1;
+    }
+    *out = v;
+    return 0;
+}
+
+static double now_s(void)
+{
+    return (double)hal_clock_now_ns() * 1e-9;
+}
+
+typedef struct {
+    vp_status_t st;
+    vp_orbit_t orb;
+    vp_loop_t lp;
+    int have_st, have_orb, have_lp;
+} mon_t;
+
+/* receive one frame and update the monitor; returns 1 when a STATUS arrived */
+static int monitor_once(mon_t *m, double deadline)
+{
+    vp_can_frame_t f;
+    double left = deadline - now_s();
+    if (left <= 0)
+        return -1;
+    int r = hal_can_recv(&g_can, &f, (int64_t)(left * 1e6));
+    if (r < 0) {
+        fprintf(stderr, "vpctl: receive: %s\n", g_can.err);
+        return -2;
+    }
+    if (r == 0)
+        return -1;
+    if (f.id == VP_ID_STATUS && vp_decode_status(&f, &m->st) == VP_OK) {
+        m->have_st = 1;
+        return 1;
+    }
+    if (f.id == VP_ID_ORBIT && vp_decode_orbit(&f, &m->orb) == VP_OK)
+        m->have_orb = 1;
+    if (f.id == VP_ID_LOOP && vp_decode_loop(&f, &m->lp) == VP_OK)
+        m->have_lp = 1;
+    return 0;
+}
+
+static void print_status(const mon_t *m)
+{
+    printf("state=%s fault=%s gamma=%.2f deg omega=%.2f rad/s (%.3f Hz)", vp_state_str(m->st.state),
+           vp_fault_str(m->st.fault), m->st.gamma_cdeg * 0.01, m->st.omega_crads * 0.01,
+           m->st.omega_crads * 0.01 / (2.0 * M_PI));
+    if (m->have_lp)
+        printf(" gamma_ref=%.2f deg gamma_err=%.3f deg faults=0x%04X", m->lp.gamma_ref_cdeg * 0.01,
+               m->lp.gamma_err_mdeg * 0.001, (unsigned)m->lp.faults);
+    if (m->have_orb)
+        printf(" X=%.3f mm Y=%.3f mm delta=%.2f deg%s", m->orb.x_um * 1e-3, m->orb.y_um * 1e-3,
+               m->orb.delta_cdeg * 0.01,
+               (m->orb.flags & VP_ORBIT_F_VALID) ? "" : " (orbit not valid)");
+    printf("\n");
+    fflush(stdout);
+}
+
+static int parse_state(const char *s)
+{
+    for (int i = 0; i <= VP_ST_FAULT; i++)
+        if (strcasecmp(s, vp_state_str((uint8_t)i)) == 0)
+            return i;
+    return -1;
+}
+
+static int sdo(uint8_t cs, uint16_t index, uint32_t data, uint32_t *out)
+{
+    vp_sdo_t q = {VP_NODE_FW, cs, index, 0, data}, a;
+    vp_can_frame_t f;
+    vp_encode_sdo(&q, true, &f);
+    if (hal_can_send(&g_can, &f) < 0) {
+        fprintf(stderr, "vpctl: send: %s\n", g_can.err);
+        return -1;
+    }
+    double deadline = now_s() + g_timeout;
+    for (;;) {
+        double left = deadline - now_s();
+        if (left <= 0) {
+            fprintf(stderr, "vpctl: no SDO answer from node %u within %.1f s\n", VP_NODE_FW,
+                    g_timeout);
+            return -1;
+        }
+        int r = hal_can_recv(&g_can, &f, (int64_t)(left * 1e6));
+        if (r < 0) {
+            fprintf(stderr, "vpctl: receive: %s\n", g_can.err);
+            return -1;
+        }
+        if (r == 0 || f.id != VP_ID_SDO_TX(VP_NODE_FW))
+            continue;
+        if (vp_decode_sdo(&f, false, &a) != VP_OK || a.index != index)
+            continue;
+        if (a.cs == VP_SDO_ABORT) {
+            fprintf(stderr, "vpctl: SDO abort 0x%08X (%s)\n", (unsigned)a.data,
+                    fwhost_sdo_abort_str(a.data));
+            return -2;
+        }
+        if (out)
+            *out = a.data;
+        return 0;
+    }
+}
+
+static float u2f(uint32_t u)
+{
+    float f;
+    memcpy(&f, &u, sizeof f);
+    return f;
+}
+static uint32_t f2u(float f)
+{
+    uint32_t u;
+    memcpy(&u, &f, sizeof u);
+    return u;
+}
+
+int main(int argc, char **argv)
+{
+    const char *iface = "vcan0";
+    int c;
+    while ((c = getopt(argc, argv, "+i:t:h")) != -1) {
+        switch (c) {
+        case 'i':
+            iface = optarg;
+            break;
+        case 't': {
+            char *end;
+            g_timeout = strtod(optarg, &end);
+            if (*end || !(g_timeout > 0) || g_timeout > 86400) {
+                fprintf(stderr, "vpctl: -t '%s': positive seconds expected\n", optarg);
+                return 2;
+            }
+            break;
+        }
+        case 'h':
+            usage(stdout);
+            return 0;
+        default:
+            usage(stderr);
+            return 2;
+        }
+    }
+    if (optind >= argc) {
+        usage(stderr);
+        return 2;
+    }
+    const char *cmd = argv[optind];
+    int na = argc - optind - 1;
+    char **av = argv + optind + 1;
+    char err[256];
+    hal_socketcan_opts_t so = {0};
+    if (hal_socketcan_open(&g_can, iface, &so, err, sizeof err) != 0) {
+        fprintf(stderr, "vpctl: %s\n", err);
+        return 1;
+    }
+    g_counter = (uint8_t)((hal_clock_now_ns() / 1000000u) & 0x0Fu);
+    int rc = 0;
+    float a = 0, b = 0;
+
+    if (strcmp(cmd, "start") == 0) {
+        float hz = 15.0f;
+        int hg = 0;
+        if (na >= 1 && parse_float(av[0], 0.0f, 60.0f, &hz, "frequency (Hz)") != 0)
+            return 2;
+        if (na >= 2) {
+            if (parse_float(av[1], -180.0f, 180.0f, &b, "gamma (deg)") != 0)
+                return 2;
+            hg = 1;
+        }
+        rc = send_cmd(VP_CMD_START, 1, hz, hg, b);
+    } else if (strcmp(cmd, "stop") == 0) {
+        rc = send_cmd(VP_CMD_STOP, 0, 0, 0, 0);
+    } else if (strcmp(cmd, "reset") == 0) {
+        rc = send_cmd(VP_CMD_RESET, 0, 0, 0, 0);
+    } else if (strcmp(cmd, "gamma") == 0 || strcmp(cmd, "freq") == 0) {
+        if (na != 1) {
+            fprintf(stderr, "vpctl: %s needs one value\n", cmd);
+            return 2;
+        }
+        if (cmd[0] == 'g') {
+            if (parse_float(av[0], -180.0f, 180.0f, &a, "gamma (deg)") != 0)
+                return 2;
+            rc = send_cmd(VP_CMD_SET, 0, 0, 1, a);
+        } else {
+            if (parse_float(av[0], 0.0f, 60.0f, &a, "frequency (Hz)") != 0)
+                return 2;
+            rc = send_cmd(VP_CMD_SET, 1, a, 0, 0);
+        }
+    } else if (strcmp(cmd, "status") == 0) {
+        int count = 1, watch = 0;
+        for (int i = 0; i < na; i++) {
+            if (strcmp(av[i], "-w") == 0)
+                watch = 1;
+            else if (strcmp(av[i], "-n") == 0 && i + 1 < na)
+                count = atoi(av[++i]);
+            else {
+                fprintf(stderr, "vpctl: status: unknown argument '%s'\n", av[i]);
+                return 2;
+            }
+        }
+        if (g_timeout < 0)
+            g_timeout = 2.0;
+        mon_t m;
+        memset(&m, 0, sizeof m);
+        int got = 0;
+        double deadline = now_s() + g_timeout;
+        while (watch || got < count) {
+            int r = monitor_once(&m, watch ? now_s() + g_timeout : deadline);
+            if (r == 1) {
+                print_status(&m);
+                got++;
+                deadline = now_s() + g_timeout;
+            } else if (r < 0) {
+                fprintf(stderr, "vpctl: no STATUS from the controller within %.1f s\n", g_timeout);
+                rc = 1;
+                break;
+            }
+        }
+    } else if (strcmp(cmd, "wait") == 0) {
+        if (na < 1 || na > 2) {
+            fprintf(stderr, "vpctl: wait STATE [TOL_DEG]\n");
+            return 2;
+        }
+        int want = parse_state(av[0]);
+        if (want < 0) {
+            fprintf(stderr, "vpctl: unknown state '%s' (boot idle spinup locked stopping fault)\n",
+                    av[0]);
+            return 2;
+        }
+        float tol = -1.0f;
+        if (na == 2 && parse_float(av[1], 0.0f, 180.0f, &tol, "tolerance (deg)") != 0)
+            return 2;
+        if (g_timeout < 0)
+            g_timeout = 30.0;
+        mon_t m;
+        memset(&m, 0, sizeof m);
+        double deadline = now_s() + g_timeout;
+        rc = 1;
+        for (;;) {
+            int r = monitor_once(&m, deadline);
+            if (r < 0)
+                break;
+            if (r == 1 && m.st.state == want &&
+                (tol < 0 || (m.have_lp && fabs(m.lp.gamma_err_mdeg * 0.001) <= tol))) {
+                print_status(&m);
+                rc = 0;
+                break;
+            }
+        }
+        if (rc) {
+            fprintf(stderr, "vpctl: '%s' not reached within %.1f s; last: ", av[0], g_timeout);
+            if (m.have_st)
+                print_status(&m);
+            else
+                fprintf(stderr, "no STATUS received\n");
+        }
+    } else if (strcmp(cmd, "get") == 0 || strcmp(cmd, "set") == 0 || strcmp(cmd, "params") == 0) {
+        if (g_timeout < 0)
+            g_timeout = 2.0;
+        if (strcmp(cmd, "params") == 0) {
+            for (uint16_t base = VP_FW_OD_PARAM; base <= VP_FW_OD_DIAG && rc == 0;
+                 base = (uint16_t)(base + 0x100u))
+                for (uint16_t i = 0; i < 0x100u; i++) {
+                    uint16_t idx = (uint16_t)(base + i);
+                    const char *n = vp_fw_od_name(idx);
+                    uint32_t u;
+                    if (!n)
+                        continue;
+                    if (sdo(VP_SDO_CCS_UPLOAD, idx, 0, &u) != 0) {
+                        rc = 1;
+                        break;
+                    }
+                    printf("%-22s 0x%04X %14g  %s\n", n, (unsigned)idx, (double)u2f(u),
+                           base == VP_FW_OD_PARAM ? "rw" : "ro");
+                }
+        } else {
+            int setting = cmd[0] == 's';
+            uint16_t idx;
+            if (na != (setting ? 2 : 1)) {
+                fprintf(stderr, "vpctl: %s NAME%s\n", cmd, setting ? " VALUE" : "");
+                return 2;
+            }
+            if (fwhost_param_find(av[0], &idx) != 0) {
+                fprintf(stderr, "vpctl: unknown parameter '%s' (vpctl params lists them)\n", av[0]);
+                return 2;
+            }
+            if (setting) {
+                if (parse_float(av[1], -1e9f, 1e9f, &a, av[0]) != 0)
+                    return 2;
+                rc = sdo(VP_SDO_CCS_DOWNLOAD, idx, f2u(a), NULL) == 0 ? 0 : 1;
+            } else {
+                uint32_t u;
+                int r = sdo(VP_SDO_CCS_UPLOAD, idx, 0, &u);
+                if (r == 0)
+                    printf("%g\n", (double)u2f(u));
+                rc = r == 0 ? 0 : 1;
+            }
+        }
+    } else {
+        fprintf(stderr, "vpctl: unknown command '%s'\n", cmd);
+        usage(stderr);
+        rc = 2;
+    }
+    hal_can_close(&g_can);
+    return rc;
+}
