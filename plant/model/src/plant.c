@@ -1,0 +1,548 @@
+/* Plant: time-domain integration of Eq. (3)-(4) with crank drives and sensors.
+ *
+ * Integrator: classical RK4 on [q, dq, phi, w] with the current-loop lag integrated exactly
+ * (first-order lag of a ZOH command has a closed form, evaluated at the stage times). The crank
+ * angles are kept as fraction in [0, 2 pi) plus whole revolutions; cos/sin of the stage angles are
+ * obtained by rotating the step-start value by the (small) stage increment with a Taylor series
+ * accurate to rounding, and re-synchronised with cos/sin every I/O period. */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "vp/freq.h"
+#include "vp/model.h"
+
+#ifndef M_PI
+#define M_PI 3.14159265358979323846
+#endif
+#define TWO_PI (2.0 * M_PI)
+
+/* ---- kinematics, Eq. (1) ---- */
+double vp_slider_s(double r, double l, double a) {
+    double sa = sin(a);
+    return r * cos(a) + sqrt(l * l - r * r * sa * sa);
+}
+
+double vp_slider_ds(double r, double l, double a) {
+    double sa = sin(a), ca = cos(a);
+    return -r * sa * (1.0 + r * ca / sqrt(l * l - r * r * sa * sa));
+}
+
+double vp_slider_mean(double r, double l) {
+    /* periodic analytic integrand: the trapezoid rule converges geometrically; 2048 points give
+     * the mean to rounding for any r/l <= 0.99 in practice (checked in the tests) */
+    const int n = 2048;
+    double s = 0;
+    for (int j = 0; j < n; j++) s += vp_slider_s(r, l, TWO_PI * j / n);
+    return s / n;
+}
+
+/* ---- random numbers (xoshiro256**, splitmix64 seeding) ---- */
+static uint64_t rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+
+static uint64_t rng_next(uint64_t s[4]) {
+    uint64_t r = rotl(s[1] * 5, 7) * 9, t = s[1] << 17;
+    s[2] ^= s[0];
+    s[3] ^= s[1];
+    s[1] ^= s[2];
+    s[0] ^= s[3];
+    s[2] ^= t;
+    s[3] = rotl(s[3], 45);
+    return r;
+}
+
+static void rng_seed(uint64_t s[4], uint64_t seed) {
+    for (int i = 0; i < 4; i++) {
+        uint64_t z = (seed += 0x9e3779b97f4a7c15ull);
+        z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+        z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+        s[i] = z ^ (z >> 31);
+    }
+}
+
+static double rng_gauss(uint64_t s[4]) {
+    double u1 = ((rng_next(s) >> 11) + 0.5) * 0x1.0p-53;
+    double u2 = (rng_next(s) >> 11) * 0x1.0p-53;
+    return sqrt(-2.0 * log(u1)) * cos(TWO_PI * u2);
+}
+
+/* ---- derived constants ---- */
+static void derive(vp_plant_t *pl) {
+    const vp_params_t *p = &pl->p;
+    vp_derived_t *d = &pl->d;
+    d->minv_m1 = 1.0 / p->m1;
+    for (int i = 0; i < 2; i++) {
+        d->ct[i] = cos(p->theta[i]);
+        d->st[i] = sin(p->theta[i]);
+        d->inv_m2[i] = 1.0 / p->m2[i];
+        d->sbar[i] = vp_slider_mean(p->r[i], p->l[i]);
+        d->r2[i] = p->r[i] * p->r[i];
+        d->l2[i] = p->l[i] * p->l[i];
+    }
+    d->inv_J = 1.0 / p->J;
+    d->e_half = p->lag > 0 ? exp(-0.5 * p->h / p->lag) : 0.0;
+    d->e_full = p->lag > 0 ? exp(-p->h / p->lag) : 0.0;
+    d->acc_a = 1.0 - exp(-TWO_PI * p->acc_bw * p->h);
+    /* white noise of density n through a first-order low-pass: rms = n sqrt(pi/2 fc) */
+    d->acc_sigma_g = p->acc_noise * sqrt(0.5 * M_PI * p->acc_bw);
+    d->acc_lsb = vp_params_acc_lsb_g(p);
+    d->steps_per_io = (int)floor(p->io_period / p->h + 0.5);
+    d->w_ref = p->speed_ref > 0 ? p->speed_ref : p->omega;
+    d->inv_w_eps = 1.0 / p->w_eps;
+    d->rot_c = cos(0.5 * p->h * p->omega);
+    d->rot_s = sin(0.5 * p->h * p->omega);
+}
+
+/* ---- model core ---- */
+typedef struct {
+    double acc[4];   /* qdd */
+    double alpha[2]; /* crank angular acceleration */
+    double F[2], ds[2], sd[2], s[2], fric[2];
+} vp_eval_t;
+
+static inline double coulomb_sat(double x) {
+    if (x >= 1.0) return 1.0;
+    if (x <= -1.0) return -1.0;
+    return x * (1.5 - 0.5 * x * x);
+}
+
+/* ca, sa: cos/sin of a_i = phi_i - theta_i */
+static inline void eval(const vp_plant_t *pl, const double *q, const double *v, const double *ca,
+                        const double *sa, const double *w, const double *taum, vp_eval_t *e) {
+    const vp_derived_t *d = &pl->d;
+    const vp_params_t *p = &pl->p;
+    for (int i = 0; i < 2; i++) {
+        double root = sqrt(d->l2[i] - d->r2[i] * sa[i] * sa[i]);
+        double s = p->r[i] * ca[i] + root - d->sbar[i];
+        double ds = -p->r[i] * sa[i] * (1.0 + p->r[i] * ca[i] / root);
+        double sd = ds * w[i];
+        e->F[i] = p->k[i] * (q[2 + i] - s) + p->c[i] * (v[2 + i] - sd);
+        e->ds[i] = ds;
+        e->sd[i] = sd;
+        e->s[i] = s;
+    }
+    double fx = -p->cx * v[0] - p->kx * q[0] + e->F[0] * d->ct[0] + e->F[1] * d->ct[1];
+    double fy = -p->cy * v[1] - p->ky * q[1] + e->F[0] * d->st[0] + e->F[1] * d->st[1];
+    double ax = fx * d->minv_m1, ay = fy * d->minv_m1;
+    e->acc[0] = ax;
+    e->acc[1] = ay;
+    for (int i = 0; i < 2; i++) {
+        e->acc[2 + i] = -e->F[i] * d->inv_m2[i] - (ax * d->ct[i] + ay * d->st[i]);
+        e->fric[i] = p->b_visc * w[i] + p->tau_coulomb * coulomb_sat(w[i] * d->inv_w_eps);
+        e->alpha[i] = (taum[i] - e->fric[i] + e->F[i] * e->ds[i]) * d->inv_J;
+    }
+}
+
+/* rotate (c, s) by angle x (small: Taylor, else libm) */
+static inline void rot(double c, double s, double x, double *co, double *so) {
+    double cx, sx;
+    if (fabs(x) < 0.05) {
+        double x2 = x * x;
+        cx = 1.0 - x2 * (1.0 / 2 - x2 * (1.0 / 24 - x2 * (1.0 / 720 - x2 * (1.0 / 40320))));
+        sx = x * (1.0 - x2 * (1.0 / 6 - x2 * (1.0 / 120 - x2 * (1.0 / 5040 - x2 / 362880.0))));
+    } else {
+        cx = cos(x);
+        sx = sin(x);
+    }
+    *co = c * cx - s * sx;
+    *so = s * cx + c * sx;
+}
+
+static void set_angle(vp_plant_t *pl, int i, double phi);
+
+static void resync_angles(vp_plant_t *pl) {
+    for (int i = 0; i < 2; i++) {
+        if (pl->p.drive_mode == VP_DRIVE_IDEAL) /* imposed law phi = omega t + phi0 (+ gamma) */
+            set_angle(pl, i,
+                      pl->p.omega * pl->t + pl->p.phi0 + (i == VP_CH2 ? pl->p.gamma : 0.0));
+        double a = pl->phf[i] - pl->p.theta[i];
+        pl->cph[i] = cos(a);
+        pl->sph[i] = sin(a);
+    }
+}
+
+static void set_angle(vp_plant_t *pl, int i, double phi) {
+    double r = floor(phi / TWO_PI);
+    pl->rev[i] = (int64_t)r;
+    pl->phf[i] = phi - r * TWO_PI;
+    if (pl->phf[i] >= TWO_PI) { /* rounding */
+        pl->phf[i] -= TWO_PI;
+        pl->rev[i]++;
+    }
+    if (pl->phf[i] < 0) pl->phf[i] = 0;
+}
+
+static double clip(double x, double m) { return x > m ? m : (x < -m ? -m : x); }
+
+/* ---- physics step ---- */
+static void step_ideal(vp_plant_t *pl) {
+    const vp_params_t *p = &pl->p;
+    const double h = p->h;
+    const double w[2] = {p->omega, p->omega}, tz[2] = {0, 0};
+    double c1[2], s1[2], c2[2], s2[2], c4[2], s4[2];
+    double q[4], v[4];
+    vp_eval_t e1, e2, e3, e4;
+    const double ch = pl->d.rot_c, sh = pl->d.rot_s;
+    for (int i = 0; i < 2; i++) {
+        c1[i] = pl->cph[i];
+        s1[i] = pl->sph[i];
+        c2[i] = c1[i] * ch - s1[i] * sh;
+        s2[i] = s1[i] * ch + c1[i] * sh;
+        c4[i] = c2[i] * ch - s2[i] * sh;
+        s4[i] = s2[i] * ch + c2[i] * sh;
+    }
+    eval(pl, pl->q, pl->v, c1, s1, w, tz, &e1);
+    for (int j = 0; j < 4; j++) {
+        q[j] = pl->q[j] + 0.5 * h * pl->v[j];
+        v[j] = pl->v[j] + 0.5 * h * e1.acc[j];
+    }
+    eval(pl, q, v, c2, s2, w, tz, &e2);
+    double v2[4];
+    for (int j = 0; j < 4; j++) {
+        v2[j] = v[j];
+        q[j] = pl->q[j] + 0.5 * h * v[j];
+        v[j] = pl->v[j] + 0.5 * h * e2.acc[j];
+    }
+    eval(pl, q, v, c2, s2, w, tz, &e3);
+    double v3[4];
+    for (int j = 0; j < 4; j++) {
+        v3[j] = v[j];
+        q[j] = pl->q[j] + h * v[j];
+        v[j] = pl->v[j] + h * e3.acc[j];
+    }
+    eval(pl, q, v, c4, s4, w, tz, &e4);
+    for (int j = 0; j < 4; j++) {
+        pl->q[j] += h / 6.0 * (pl->v[j] + 2.0 * v2[j] + 2.0 * v3[j] + v[j]);
+        pl->v[j] += h / 6.0 * (e1.acc[j] + 2.0 * e2.acc[j] + 2.0 * e3.acc[j] + e4.acc[j]);
+    }
+    pl->acc_last[0] = e1.acc[0];
+    pl->acc_last[1] = e1.acc[1];
+    pl->nstep++;
+    pl->t = (double)pl->nstep * h;
+    for (int i = 0; i < 2; i++) {
+        pl->cph[i] = c4[i];
+        pl->sph[i] = s4[i];
+        pl->phf[i] += p->omega * h; /* exact value restored in resync_angles */
+        if (pl->phf[i] >= TWO_PI) {
+            pl->phf[i] -= TWO_PI;
+            pl->rev[i]++;
+        }
+    }
+}
+
+static void step_drive(vp_plant_t *pl) {
+    const vp_params_t *p = &pl->p;
+    const vp_derived_t *d = &pl->d;
+    const double h = p->h;
+    double cmd[2];
+    if (p->drive_mode == VP_DRIVE_SPEED) {
+        double ref = d->w_ref;
+        if (p->speed_ramp > 0) ref = fmin(ref, p->speed_ramp * pl->t);
+        for (int i = 0; i < 2; i++) {
+            double errw = ref - pl->w[i];
+            pl->speed_int[i] = clip(pl->speed_int[i] + p->speed_ki * errw * h, p->tau_max);
+            cmd[i] = clip(p->speed_kp * errw + pl->speed_int[i], p->tau_max);
+        }
+    } else {
+        for (int i = 0; i < 2; i++) cmd[i] = clip(pl->tau_cmd_user[i], p->tau_max);
+    }
+    pl->tau_cmd[0] = cmd[0];
+    pl->tau_cmd[1] = cmd[1];
+    double t1[2], t2[2], t4[2];
+    for (int i = 0; i < 2; i++) {
+        double dt0 = pl->taum[i] - cmd[i];
+        t1[i] = pl->taum[i];
+        t2[i] = cmd[i] + dt0 * d->e_half;
+        t4[i] = cmd[i] + dt0 * d->e_full;
+    }
+    double c[2], s[2], q[4], v[4], w[2], cb[2], sb[2];
+    double qv2[4], qv3[4], w2[2], w3[2];
+    vp_eval_t e1, e2, e3, e4;
+    for (int i = 0; i < 2; i++) {
+        cb[i] = pl->cph[i];
+        sb[i] = pl->sph[i];
+    }
+    eval(pl, pl->q, pl->v, cb, sb, pl->w, t1, &e1);
+    for (int j = 0; j < 4; j++) {
+        q[j] = pl->q[j] + 0.5 * h * pl->v[j];
+        v[j] = pl->v[j] + 0.5 * h * e1.acc[j];
+    }
+    for (int i = 0; i < 2; i++) {
+        rot(cb[i], sb[i], 0.5 * h * pl->w[i], &c[i], &s[i]);
+        w[i] = pl->w[i] + 0.5 * h * e1.alpha[i];
+    }
+    eval(pl, q, v, c, s, w, t2, &e2);
+    for (int j = 0; j < 4; j++) {
+        qv2[j] = v[j];
+        q[j] = pl->q[j] + 0.5 * h * v[j];
+        v[j] = pl->v[j] + 0.5 * h * e2.acc[j];
+    }
+    for (int i = 0; i < 2; i++) {
+        w2[i] = w[i];
+        rot(cb[i], sb[i], 0.5 * h * w[i], &c[i], &s[i]);
+        w[i] = pl->w[i] + 0.5 * h * e2.alpha[i];
+    }
+    eval(pl, q, v, c, s, w, t2, &e3);
+    for (int j = 0; j < 4; j++) {
+        qv3[j] = v[j];
+        q[j] = pl->q[j] + h * v[j];
+        v[j] = pl->v[j] + h * e3.acc[j];
+    }
+    for (int i = 0; i < 2; i++) {
+        w3[i] = w[i];
+        rot(cb[i], sb[i], h * w[i], &c[i], &s[i]);
+        w[i] = pl->w[i] + h * e3.alpha[i];
+    }
+    eval(pl, q, v, c, s, w, t4, &e4);
+    for (int j = 0; j < 4; j++) {
+        pl->q[j] += h / 6.0 * (pl->v[j] + 2.0 * qv2[j] + 2.0 * qv3[j] + v[j]);
+        pl->v[j] += h / 6.0 * (e1.acc[j] + 2.0 * e2.acc[j] + 2.0 * e3.acc[j] + e4.acc[j]);
+    }
+    for (int i = 0; i < 2; i++) {
+        double dphi = h / 6.0 * (pl->w[i] + 2.0 * w2[i] + 2.0 * w3[i] + w[i]);
+        pl->w[i] += h / 6.0 * (e1.alpha[i] + 2.0 * e2.alpha[i] + 2.0 * e3.alpha[i] + e4.alpha[i]);
+        rot(cb[i], sb[i], dphi, &pl->cph[i], &pl->sph[i]);
+        pl->phf[i] += dphi;
+        if (pl->phf[i] >= TWO_PI) {
+            pl->phf[i] -= TWO_PI;
+            pl->rev[i]++;
+        } else if (pl->phf[i] < 0) {
+            pl->phf[i] += TWO_PI;
+            pl->rev[i]--;
+        }
+        if (pl->phf[i] >= TWO_PI || pl->phf[i] < 0) { /* huge step: renormalise */
+            double phi = (double)pl->rev[i] * TWO_PI + pl->phf[i];
+            set_angle(pl, i, phi);
+        }
+        pl->taum[i] = t4[i];
+    }
+    pl->acc_last[0] = e1.acc[0];
+    pl->acc_last[1] = e1.acc[1];
+    pl->nstep++;
+    pl->t = (double)pl->nstep * h;
+}
+
+void vp_plant_step(vp_plant_t *pl) {
+    if (pl->p.drive_mode == VP_DRIVE_IDEAL) step_ideal(pl);
+    else step_drive(pl);
+    if (pl->p.acc_enable) {
+        double a = pl->d.acc_a;
+        const double ig = 1.0 / 9.80665;
+        pl->acc_f[0] += a * (pl->acc_last[0] * ig - pl->acc_f[0]);
+        pl->acc_f[1] += a * (pl->acc_last[1] * ig - pl->acc_f[1]);
+    }
+}
+
+/* ---- sensors ---- */
+static void sample_sensors(vp_plant_t *pl) {
+    const vp_params_t *p = &pl->p;
+    vp_sensors_t *s = &pl->sens;
+    uint32_t cpr = vp_params_counts_per_rev(p);
+    for (int i = 0; i < 2; i++) {
+        uint32_t frac = (uint32_t)floor(pl->phf[i] * (double)cpr / TWO_PI);
+        if (frac >= cpr) frac = cpr - 1;
+        s->enc_count[i] = p->enc_count0[i] + (uint32_t)((uint64_t)pl->rev[i] * (uint64_t)cpr) + frac;
+        s->enc_index[i] = (uint8_t)(p->enc_index && pl->rev[i] != pl->rev_io_start[i]);
+        pl->rev_io_start[i] = pl->rev[i];
+    }
+    s->acc_new = 0;
+    if (p->acc_enable && pl->t >= pl->next_acc_t - 1e-9 * p->h) {
+        s->acc_new = 1;
+        s->acc_sat = 0;
+        double full = ldexp(1.0, p->acc_bits - 1);
+        for (int j = 0; j < 2; j++) {
+            double g = pl->acc_f[j] + (j == 1 && p->acc_gravity ? 1.0 : 0.0);
+            if (pl->d.acc_sigma_g > 0) g += pl->d.acc_sigma_g * rng_gauss(pl->rng);
+            double n = floor(g / pl->d.acc_lsb + 0.5);
+            if (n > full - 1) {
+                n = full - 1;
+                s->acc_sat = 1;
+            } else if (n < -full) {
+                n = -full;
+                s->acc_sat = 1;
+            }
+            s->acc_raw[j] = (int16_t)n;
+        }
+        pl->next_acc_t += 1.0 / p->acc_rate;
+    }
+    if (p->disp_enable) {
+        for (int j = 0; j < 2; j++)
+            s->disp[j] = pl->q[j] + (p->disp_noise > 0 ? p->disp_noise * rng_gauss(pl->rng) : 0.0);
+    } else {
+        s->disp[0] = s->disp[1] = 0.0;
+    }
+}
+
+static void apply_events(vp_plant_t *pl) {
+    for (;;) {
+        int best = -1;
+        for (int i = 0; i < pl->p.n_events; i++) {
+            if (pl->event_done[i] || !pl->p.events[i].key[0]) continue;
+            if (pl->p.events[i].t > pl->t + 1e-9 * pl->p.h) continue;
+            if (best < 0 || pl->p.events[i].t < pl->p.events[best].t) best = i;
+        }
+        if (best < 0) return;
+        pl->event_done[best] = 1;
+        (void)vp_plant_set_param(pl, pl->p.events[best].key, pl->p.events[best].value, NULL, 0);
+    }
+}
+
+void vp_plant_step_io(vp_plant_t *pl) {
+    if (pl->next_event) apply_events(pl);
+    int n = pl->d.steps_per_io;
+    for (int k = 0; k < n; k++) vp_plant_step(pl);
+    resync_angles(pl);
+    sample_sensors(pl);
+}
+
+/* ---- init / accessors ---- */
+int vp_plant_init(vp_plant_t *pl, const vp_params_t *p, char *err, size_t errlen) {
+    if (vp_params_validate(p, err, errlen)) return -1;
+    memset(pl, 0, sizeof *pl);
+    pl->p = *p;
+    derive(pl);
+    rng_seed(pl->rng, p->seed);
+    pl->next_event = p->n_events > 0;
+    set_angle(pl, VP_CH2, p->phi0 + p->gamma);
+    set_angle(pl, VP_CH3, p->phi0);
+    for (int i = 0; i < 2; i++) {
+        pl->w[i] = p->drive_mode == VP_DRIVE_IDEAL ? p->omega : 0.0;
+        pl->tau_cmd_user[i] = p->torque_cmd0;
+        pl->tau_cmd[i] = clip(p->torque_cmd0, p->tau_max);
+        pl->rev_io_start[i] = pl->rev[i];
+    }
+    if (p->init == VP_INIT_STEADY) {
+        vp_freq_t fs;
+        if (vp_freq_solve(p, p->omega, &fs) == 0) {
+            vp_freq_eval(&fs, 0.0, pl->q, pl->v);
+            for (int i = 0; i < 2; i++) {
+                pl->w[i] = p->omega;
+                if (p->drive_mode == VP_DRIVE_SPEED) {
+                    double tl = p->b_visc * p->omega + p->tau_coulomb - fs.tau_load_mean[i];
+                    pl->speed_int[i] = clip(tl, p->tau_max);
+                    pl->taum[i] = pl->speed_int[i];
+                } else if (p->drive_mode == VP_DRIVE_TORQUE) {
+                    pl->taum[i] = pl->tau_cmd[i];
+                }
+            }
+        }
+    }
+    resync_angles(pl);
+    vp_truth_t t;
+    vp_plant_truth(pl, &t);
+    pl->acc_f[0] = t.ax1 / 9.80665;
+    pl->acc_f[1] = t.ay1 / 9.80665;
+    pl->next_acc_t = 0.0;
+    sample_sensors(pl);
+    if (pl->next_event) apply_events(pl);
+    return 0;
+}
+
+int vp_plant_set_param(vp_plant_t *pl, const char *key, const char *value, char *err,
+                       size_t errlen) {
+    vp_params_t q = pl->p;
+    q.n_events = 0;
+    if (vp_params_set(&q, key, value, err, errlen) || vp_params_validate(&q, err, errlen))
+        return -1;
+    q.n_events = pl->p.n_events;
+    int mode_changed = q.drive_mode != pl->p.drive_mode;
+    pl->p = q;
+    derive(pl);
+    if (!strcmp(key, "seed")) rng_seed(pl->rng, q.seed);
+    if (mode_changed && q.drive_mode == VP_DRIVE_IDEAL) {
+        for (int i = 0; i < 2; i++) pl->w[i] = q.omega;
+    }
+    if (q.drive_mode == VP_DRIVE_IDEAL && !strcmp(key, "gamma_deg")) {
+        /* the imposed angle law changes: phi2 = omega t + phi0 + gamma */
+        set_angle(pl, VP_CH2, q.omega * pl->t + q.phi0 + q.gamma);
+        resync_angles(pl);
+    }
+    if (!strncmp(key, "theta", 5)) resync_angles(pl);
+    return 0;
+}
+
+void vp_plant_set_torque(vp_plant_t *pl, const double tau_cmd[2]) {
+    for (int i = 0; i < 2; i++) {
+        pl->tau_cmd_user[i] = isfinite(tau_cmd[i]) ? tau_cmd[i] : 0.0;
+        if (pl->p.drive_mode == VP_DRIVE_TORQUE)
+            pl->tau_cmd[i] = clip(pl->tau_cmd_user[i], pl->p.tau_max);
+    }
+}
+
+double vp_plant_time(const vp_plant_t *pl) { return pl->t; }
+
+void vp_plant_sensors(const vp_plant_t *pl, vp_sensors_t *s) { *s = pl->sens; }
+
+void vp_plant_truth(const vp_plant_t *pl, vp_truth_t *t) {
+    vp_eval_t e;
+    double tz[2] = {pl->taum[0], pl->taum[1]};
+    memset(t, 0, sizeof *t);
+    eval(pl, pl->q, pl->v, pl->cph, pl->sph, pl->w, tz, &e);
+    t->t = pl->t;
+    t->x1 = pl->q[0];
+    t->y1 = pl->q[1];
+    t->u2 = pl->q[2];
+    t->u3 = pl->q[3];
+    t->vx1 = pl->v[0];
+    t->vy1 = pl->v[1];
+    t->vu2 = pl->v[2];
+    t->vu3 = pl->v[3];
+    t->ax1 = e.acc[0];
+    t->ay1 = e.acc[1];
+    for (int i = 0; i < 2; i++) {
+        t->phi[i] = (double)pl->rev[i] * TWO_PI + pl->phf[i];
+        t->dphi[i] = pl->w[i];
+        t->tau_load[i] = e.F[i] * e.ds[i];
+        t->F[i] = e.F[i];
+        t->s[i] = e.s[i];
+        t->ds_dphi[i] = e.ds[i];
+        t->au[i] = e.acc[2 + i];
+        t->tau_fric[i] = e.fric[i];
+        t->p_link[i] = -e.F[i] * e.sd[i];
+        t->acc_filt[i] = pl->acc_f[i];
+        if (pl->p.drive_mode == VP_DRIVE_IDEAL) {
+            /* torque an ideal drive must deliver: J phi'' = 0 */
+            t->tau_motor[i] = e.fric[i] - t->tau_load[i];
+            t->tau_cmd[i] = t->tau_motor[i];
+        } else {
+            t->tau_motor[i] = pl->taum[i];
+            t->tau_cmd[i] = pl->tau_cmd[i];
+        }
+    }
+}
+
+void vp_plant_get_state(const vp_plant_t *pl, double y[VP_NSTATE]) {
+    for (int j = 0; j < 4; j++) {
+        y[j] = pl->q[j];
+        y[4 + j] = pl->v[j];
+    }
+    for (int i = 0; i < 2; i++) {
+        y[8 + i] = (double)pl->rev[i] * TWO_PI + pl->phf[i];
+        y[10 + i] = pl->w[i];
+        y[12 + i] = pl->taum[i];
+    }
+}
+
+void vp_plant_rhs(const vp_plant_t *pl, const double y[VP_NSTATE], const double tau_cmd[2],
+                  double dy[VP_NSTATE]) {
+    double ca[2], sa[2], w[2], tm[2];
+    vp_eval_t e;
+    int ideal = pl->p.drive_mode == VP_DRIVE_IDEAL;
+    for (int i = 0; i < 2; i++) {
+        double a = y[8 + i] - pl->p.theta[i];
+        ca[i] = cos(a);
+        sa[i] = sin(a);
+        w[i] = ideal ? pl->p.omega : y[10 + i];
+        tm[i] = pl->p.lag > 0 ? y[12 + i] : tau_cmd[i];
+    }
+    eval(pl, y, y + 4, ca, sa, w, tm, &e);
+    for (int j = 0; j < 4; j++) {
+        dy[j] = y[4 + j];
+        dy[4 + j] = e.acc[j];
+    }
+    for (int i = 0; i < 2; i++) {
+        dy[8 + i] = w[i];
+        dy[10 + i] = ideal ? 0.0 : e.alpha[i];
+        dy[12 + i] = (ideal || pl->p.lag <= 0) ? 0.0 : (tau_cmd[i] - y[12 + i]) / pl->p.lag;
+    }
+}
