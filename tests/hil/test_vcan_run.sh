@@ -1,0 +1,140 @@
+#!/usr/bin/env bash
+# Tests for tools/vcan-run. Usage: test_vcan_run.sh [path/to/vcan-run]
+# Each check reports ok/FAIL; the script exits non-zero if any check failed.
+set -u
+
+VR=${1:-$(cd "$(dirname "$0")/../.." && pwd)/tools/vcan-run}
+[ -x "$VR" ] || { echo "FAIL: $VR is not executable"; exit 1; }
+VR=$(cd "$(dirname "$VR")" && pwd)/$(basename "$VR")
+
+W=$(mktemp -d "${TMPDIR:-/tmp}/test_vcan_run.XXXXXX")
+trap 'rm -rf "$W"' EXIT
+cd "$W" || exit 1
+
+fails=0
+n=0
+ok() { n=$((n + 1)); echo "ok $n - $1"; }
+fail() { n=$((n + 1)); fails=$((fails + 1)); echo "FAIL $n - $1"; shift; for l in "$@"; do echo "    $l"; done; }
+ms() { local t; t=$(date +%s%N); echo $((t / 1000000)); }
+
+echo "# vcan-run: $VR"
+"$VR" --check || { echo "FAIL: vcan-run --check: vcan cannot be provided here"; exit 1; }
+"$VR" --help | grep -q -- '--check' && ok "--help documents options" || fail "--help documents options"
+
+# 1. exit status passthrough (also: first run, timed)
+t0=$(ms)
+"$VR" -- sh -c 'exit 3' >"$W/o" 2>"$W/e"
+rc=$?
+echo "# one run takes $(($(ms) - t0)) ms"
+[ $rc = 3 ] && ok "exit status 3 is passed through" || fail "exit status 3 is passed through (got $rc)" "$(cat "$W/e")"
+
+"$VR" true; rc=$?
+[ $rc = 0 ] && ok "exit status 0" || fail "exit status 0 (got $rc)"
+
+# 2. stdout and stderr passthrough, kept apart, byte-exact (no CR added)
+"$VR" -- sh -c 'printf "line1\nline2\n"; echo "to-stderr" >&2; printf "no-newline"' >"$W/o" 2>"$W/e"
+rc=$?
+if [ $rc = 0 ] && [ "$(od -An -c "$W/o" | tr -d ' \n')" = 'line1\nline2\nno-newline' ]; then
+  ok "stdout passthrough is byte-exact"
+else
+  fail "stdout passthrough is byte-exact (rc $rc)" "stdout: $(od -An -c "$W/o" | tr -d '\n')"
+fi
+grep -qx 'to-stderr' "$W/e" && ! grep -q 'to-stderr' "$W/o" && ok "stderr passthrough (separate from stdout)" ||
+  fail "stderr passthrough (separate from stdout)" "stderr: $(cat "$W/e")"
+
+# 3. the interface exists and is up; cwd and environment are the caller's
+VCAN_RUN_TEST_VAR='a b$c"d' "$VR" -- sh -c 'ip link show vcan0; pwd; printf "%s\n" "$VCAN_RUN_TEST_VAR"' >"$W/o" 2>"$W/e"
+rc=$?
+if [ $rc = 0 ] && grep -q 'vcan0:.*[<,]UP[,>]' "$W/o"; then ok "vcan0 exists and is up"; else fail "vcan0 exists and is up (rc $rc)" "$(cat "$W/o" "$W/e")"; fi
+grep -qxF "$(pwd -P)" "$W/o" && ok "same working directory" || fail "same working directory" "$(cat "$W/o")"
+grep -qxF 'a b$c"d' "$W/o" && ok "environment passed unchanged" || fail "environment passed unchanged" "$(cat "$W/o")"
+
+# 4. raw CAN frame round trip with can-utils
+cat >"$W/roundtrip.sh" <<'EOF'
+#!/bin/sh
+candump -n1 -L vcan0 >dump.txt &
+p=$!
+# candump needs a moment to bind; resend until it has received one frame
+i=0
+while [ $i -lt 50 ] && kill -0 $p 2>/dev/null; do
+  cansend vcan0 123#DEADBEEF || exit 9
+  sleep 0.1
+  i=$((i + 1))
+done
+wait $p
+EOF
+chmod +x "$W/roundtrip.sh"
+"$VR" -t 60 ./roundtrip.sh >"$W/o" 2>"$W/e"
+rc=$?
+if [ $rc = 0 ] && grep -q 'vcan0 123#DEADBEEF' "$W/dump.txt" 2>/dev/null; then
+  ok "CAN frame round trip (cansend -> candump)"
+else
+  fail "CAN frame round trip (rc $rc)" "dump: $(cat "$W/dump.txt" 2>/dev/null)" "$(cat "$W/o" "$W/e")"
+fi
+
+# 5. timeout -> 124, bounded time, message
+t0=$(ms)
+"$VR" -t 2 -- sleep 100 >"$W/o" 2>"$W/e"
+rc=$?
+dt=$(($(ms) - t0))
+if [ $rc = 124 ] && [ $dt -lt 30000 ] && grep -q 'vcan-run: timeout after 2 s' "$W/e"; then
+  ok "timeout -> 124 after $dt ms"
+else
+  fail "timeout -> 124 (rc $rc after $dt ms)" "$(cat "$W/e")"
+fi
+
+# 6. missing command -> non-zero with a message
+"$VR" -- /nonexistent/vcan-run-no-such-command >"$W/o" 2>"$W/e"
+rc=$?
+if [ $rc != 0 ] && grep -q 'no-such-command' "$W/e"; then ok "missing command -> $rc with message"; else fail "missing command (rc $rc)" "$(cat "$W/e")"; fi
+
+# 7. two interfaces, frames stay on their own interface
+cat >"$W/two.sh" <<'EOF'
+#!/bin/sh
+ip link show vcan0 >/dev/null && ip link show vcan1 >/dev/null || exit 7
+candump -n1 -L vcan1 >dump1.txt &
+p=$!
+i=0
+while [ $i -lt 50 ] && kill -0 $p 2>/dev/null; do
+  cansend vcan0 100#00 && cansend vcan1 201#11 || exit 9
+  sleep 0.1
+  i=$((i + 1))
+done
+wait $p
+EOF
+chmod +x "$W/two.sh"
+"$VR" -t 60 -i vcan0,vcan1 ./two.sh >"$W/o" 2>"$W/e"
+rc=$?
+if [ $rc = 0 ] && grep -q 'vcan1 201#11' "$W/dump1.txt" 2>/dev/null && ! grep -q '100#' "$W/dump1.txt"; then
+  ok "two interfaces (-i vcan0,vcan1)"
+else
+  fail "two interfaces (rc $rc)" "dump1: $(cat "$W/dump1.txt" 2>/dev/null)" "$(cat "$W/o" "$W/e")"
+fi
+
+# 8. usage errors are vcan-run's own failures (125)
+"$VR" -i 'bad name!' true >/dev/null 2>&1; rc=$?
+[ $rc = 125 ] && ok "bad interface name -> 125" || fail "bad interface name -> 125 (got $rc)"
+
+# 9. our stdout is left blocking (UML sets O_NONBLOCK on descriptors it is given)
+if [ -x /usr/bin/python3 ]; then
+  out=$( { "$VR" true; /usr/bin/python3 -c 'import fcntl,os; print("nonblock" if fcntl.fcntl(1, fcntl.F_GETFL) & os.O_NONBLOCK else "blocking")'; } | cat)
+  [ "$out" = blocking ] && ok "caller's stdout stays blocking" || fail "caller's stdout stays blocking" "$out"
+fi
+
+# 10. larger output arrives complete
+"$VR" -- sh -c 'seq 1 20000' >"$W/o" 2>"$W/e"
+rc=$?
+if [ $rc = 0 ] && [ "$(wc -l <"$W/o")" = 20000 ] && [ "$(tail -n1 "$W/o")" = 20000 ]; then
+  ok "20000 lines of stdout arrive complete"
+else
+  fail "20000 lines of stdout arrive complete (rc $rc, $(wc -l <"$W/o") lines)"
+fi
+
+# 11. two runs in parallel do not collide
+"$VR" -- sh -c 'exit 5' & p1=$!
+"$VR" -- sh -c 'exit 6' & p2=$!
+wait $p1; r1=$?; wait $p2; r2=$?
+[ $r1 = 5 ] && [ $r2 = 6 ] && ok "parallel runs" || fail "parallel runs (got $r1 $r2)"
+
+echo "# $((n - fails))/$n passed"
+[ $fails = 0 ]
