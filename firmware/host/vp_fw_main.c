@@ -181,6 +181,8 @@ int main(int argc, char **argv)
     }
     signal(SIGINT, on_signal);
     signal(SIGTERM, on_signal);
+    /* readiness line: scripts start the plant once the controller listens */
+    fprintf(stderr, "vp-fw: listening on %s (%s)\n", iface, timer ? "own timer" : "stepping on SYNC");
 
     vp_can_frame_t tx[FWHOST_TX_MAX], f;
     uint64_t tx_frames = 0, tx_fail = 0, rx_frames = 0;

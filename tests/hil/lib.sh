@@ -1,0 +1,18 @@
+# helpers for the HIL scripts (sourced). They run inside tools/vcan-run.
+fail() { echo "FAIL: $*" >&2; exit 1; }
+ok() { echo "ok: $*"; }
+# json FILE KEY -> value (flat JSON objects as our programs write them)
+json() { /usr/bin/python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))[sys.argv[2]])' "$1" "$2"; }
+# start_fw LOGDIR ARGS... : start vp-fw in the background, wait until it listens
+start_fw() {
+  local dir=$1; shift
+  "$BIN/vp-fw" "$@" 2>"$dir/fw.err" &
+  FW_PID=$!
+  for _ in $(seq 1 200); do
+    grep -q "listening on" "$dir/fw.err" 2>/dev/null && return 0
+    kill -0 $FW_PID 2>/dev/null || { cat "$dir/fw.err" >&2; fail "vp-fw exited at start"; }
+    sleep 0.05
+  done
+  fail "vp-fw did not come up"
+}
+stop_pid() { kill -TERM "$1" 2>/dev/null || true; wait "$1" 2>/dev/null || true; }
