@@ -215,8 +215,8 @@ static void step_ideal(vp_plant_t *pl) {
         pl->q[j] += h / 6.0 * (pl->v[j] + 2.0 * v2[j] + 2.0 * v3[j] + v[j]);
         pl->v[j] += h / 6.0 * (e1.acc[j] + 2.0 * e2.acc[j] + 2.0 * e3.acc[j] + e4.acc[j]);
     }
-    pl->acc_last[0] = e1.acc[0];
-    pl->acc_last[1] = e1.acc[1];
+    pl->acc_last[0] = e4.acc[0]; /* at t + h (stage-4 state, error O(h^2 w^2) relative) */
+    pl->acc_last[1] = e4.acc[1];
     pl->nstep++;
     pl->t = (double)pl->nstep * h;
     for (int i = 0; i < 2; i++) {
@@ -316,8 +316,8 @@ static void step_drive(vp_plant_t *pl) {
         }
         pl->taum[i] = t4[i];
     }
-    pl->acc_last[0] = e1.acc[0];
-    pl->acc_last[1] = e1.acc[1];
+    pl->acc_last[0] = e4.acc[0]; /* at t + h (stage-4 state, error O(h^2 w^2) relative) */
+    pl->acc_last[1] = e4.acc[1];
     pl->nstep++;
     pl->t = (double)pl->nstep * h;
 }

@@ -1,0 +1,8 @@
+pkg_check_modules(CMOCKA REQUIRED IMPORTED_TARGET cmocka)
+foreach(t presets numerics)
+  add_executable(test_model_${t} test_${t}.c)
+  target_compile_options(test_model_${t} PRIVATE ${VP_WARNINGS})
+  target_link_libraries(test_model_${t} PRIVATE vp_model PkgConfig::CMOCKA m)
+  add_test(NAME model.${t} COMMAND test_model_${t})
+  set_tests_properties(model.${t} PROPERTIES LABELS "model" TIMEOUT 600)
+endforeach()

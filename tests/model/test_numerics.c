@@ -1,0 +1,343 @@
+/* Integrator order and accuracy, determinism, parameter validation, sensors, events. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include <cmocka.h>
+
+#include "helpers.h"
+
+/* ideal drive, start on the exact steady orbit (K = 32), integrate T, error vs exact */
+static double ideal_error(double h_us, double T) {
+    vp_params_t p;
+    vp_params_default(&p);
+    vp_params_preset(&p, "circle");
+    char b[64];
+    snprintf(b, sizeof b, "%.17g", h_us);
+    must_set(&p, "h_us", b);
+    must_set(&p, "io_us", b);
+    must_set(&p, "harmonics", "32");
+    must_set(&p, "init", "steady");
+    static vp_plant_t pl;
+    must_init(&pl, &p);
+    vp_freq_t fs;
+    vp_freq_solve(&p, 0, &fs);
+    long n = lround(T / (h_us * 1e-6));
+    double e = 0;
+    for (long k = 0; k < n; k++) {
+        vp_plant_step(&pl);
+        if ((k + 1) % (n / 8) == 0) {
+            double q[4], dq[4];
+            vp_freq_eval(&fs, pl.t, q, dq);
+            for (int j = 0; j < 4; j++) e = fmax(e, fabs(pl.q[j] - q[j]));
+        }
+    }
+    return e;
+}
+
+static void test_convergence_ideal(void **st) {
+    (void)st;
+    double hs[] = {400, 200, 100, 50};
+    double e[4];
+    for (int i = 0; i < 4; i++) {
+        e[i] = ideal_error(hs[i], 0.4);
+        print_message("ideal  h=%5.0f us  max error vs exact steady state %.3e m\n", hs[i], e[i]);
+    }
+    for (int i = 1; i < 4; i++) {
+        double order = log2(e[i - 1] / e[i]);
+        print_message("ideal  order %.0f->%.0f us: %.3f\n", hs[i - 1], hs[i], order);
+        assert_true(order > 3.8 && order < 4.3);
+    }
+    /* accuracy at the default tick: relative to the 8 mm orbit */
+    assert_true(e[2] < 1e-9);
+}
+
+/* torque-driven drives (nonlinear coupling): self-convergence by step halving */
+static void drive_run(double h_us, double T, double out[6]) {
+    vp_params_t p;
+    vp_params_default(&p);
+    char b[64];
+    snprintf(b, sizeof b, "%.17g", h_us);
+    must_set(&p, "h_us", b);
+    must_set(&p, "io_us", b);
+    must_set(&p, "drive.mode", "torque");
+    must_set(&p, "drive.torque", "16.2");
+    must_set(&p, "init", "steady");
+    static vp_plant_t pl;
+    must_init(&pl, &p);
+    long n = lround(T / (h_us * 1e-6));
+    for (long k = 0; k < n; k++) vp_plant_step(&pl);
+    vp_truth_t t;
+    vp_plant_truth(&pl, &t);
+    double v[6] = {t.x1, t.y1, t.u2, t.u3, t.phi[0], t.phi[1]};
+    memcpy(out, v, sizeof v);
+}
+
+static void test_convergence_drive(void **st) {
+    (void)st;
+    double hs[] = {400, 200, 100, 50, 25};
+    double r[5][6];
+    for (int i = 0; i < 5; i++) drive_run(hs[i], 0.4, r[i]);
+    double e[4];
+    for (int i = 0; i < 4; i++) {
+        e[i] = 0;
+        for (int j = 0; j < 6; j++) e[i] = fmax(e[i], fabs(r[i][j] - r[4][j]) * (j < 4 ? 1 : 0.02));
+    }
+    for (int i = 1; i < 3; i++) {
+        double order = log2(e[i - 1] / e[i]);
+        print_message("torque h=%5.0f->%.0f us: diff %.3e -> %.3e, order %.3f\n", hs[i - 1], hs[i],
+                      e[i - 1], e[i], order);
+        assert_true(order > 3.5 && order < 4.6);
+    }
+}
+
+static void run_bytes(unsigned char *buf, size_t n_io) {
+    vp_params_t p;
+    vp_params_default(&p);
+    must_set(&p, "drive.mode", "torque");
+    must_set(&p, "drive.torque", "20");
+    must_set(&p, "seed", "1234");
+    must_set(&p, "disp.enable", "1");
+    must_set(&p, "disp.noise_um", "5");
+    must_set(&p, "event", "0.3 m1 60");
+    must_set(&p, "event", "0.6 k2 45000");
+    static vp_plant_t pl;
+    must_init(&pl, &p);
+    for (size_t i = 0; i < n_io; i++) {
+        vp_plant_step_io(&pl);
+        vp_sensors_t s;
+        vp_truth_t t;
+        memset(&s, 0, sizeof s);
+        vp_plant_sensors(&pl, &s);
+        vp_plant_truth(&pl, &t);
+        memcpy(buf, &s, sizeof s);
+        buf += sizeof s;
+        memcpy(buf, &t, sizeof t);
+        buf += sizeof t;
+    }
+}
+
+static void test_determinism(void **st) {
+    (void)st;
+    size_t n = 1000, sz = n * (sizeof(vp_sensors_t) + sizeof(vp_truth_t));
+    unsigned char *a = calloc(1, sz), *b = calloc(1, sz);
+    run_bytes(a, n);
+    run_bytes(b, n);
+    assert_memory_equal(a, b, sz);
+    free(a);
+    free(b);
+}
+
+static void expect_bad(const char *key, const char *value, const char *must_contain) {
+    vp_params_t p;
+    vp_params_default(&p);
+    char err[256] = "";
+    int rc = vp_params_set(&p, key, value, err, sizeof err);
+    if (rc == 0) rc = vp_params_validate(&p, err, sizeof err);
+    print_message("  %s=%s -> %s\n", key, value, err);
+    assert_int_equal(rc, -1);
+    assert_non_null(strstr(err, must_contain));
+    if (vp_params_set(&p, key, value, NULL, 0) == 0) {
+        static vp_plant_t pl;
+        assert_int_equal(vp_plant_init(&pl, &p, err, sizeof err), -1);
+    }
+}
+
+static void test_bad_params(void **st) {
+    (void)st;
+    expect_bad("m1", "-1", "m1");
+    expect_bad("m1", "0", "must be > 0");
+    expect_bad("m3", "0", "m3");
+    expect_bad("kx", "0", "kx");
+    expect_bad("k2", "-5", "k2");
+    expect_bad("cy", "-1", "cy");
+    expect_bad("drive.J", "0", "drive.J");
+    expect_bad("r2", "0.1", "r2 = 0.1 is out of range: must be > 0 and < l2");
+    expect_bad("l3", "0.01", "r3");
+    expect_bad("theta2_deg", "nan", "theta2_deg");
+    expect_bad("gamma_deg", "inf", "gamma_deg");
+    expect_bad("gamma_deg", "1e300", "gamma_deg");
+    expect_bad("freq_hz", "0", "freq_hz");
+    expect_bad("harmonics", "2", "harmonics");
+    expect_bad("h_us", "0", "h_us");
+    expect_bad("io_us", "950", "integer multiple");
+    expect_bad("acc.bits", "20", "acc.bits");
+    expect_bad("acc.rate_hz", "5000", "acc.rate_hz");
+    expect_bad("enc.lines", "0", "enc.lines");
+    expect_bad("enc.count0_2", "-3", "enc.count0_2");
+    expect_bad("m1", "abc", "not a finite number");
+    expect_bad("no.such.key", "1", "unknown parameter");
+    expect_bad("drive.mode", "turbo", "ideal, torque or speed");
+    expect_bad("event", "0.5 m1 -3", "m1");
+    expect_bad("event", "0.5 bogus 3", "unknown parameter key");
+    expect_bad("event", "-1 m1 3", "t_s >= 0");
+    /* tick too large for the highest natural frequency (stiff support) */
+    vp_params_t p;
+    vp_params_default(&p);
+    must_set(&p, "kx", "1e9");
+    must_set(&p, "m1", "1");
+    char err[256];
+    assert_int_equal(vp_params_validate(&p, err, sizeof err), -1);
+    print_message("  kx=1e9 m1=1 -> %s\n", err);
+    assert_non_null(strstr(err, "h_us = 100 is too large"));
+    must_set(&p, "h_us", "20");
+    must_set(&p, "io_us", "1000");
+    assert_int_equal(vp_params_validate(&p, err, sizeof err), 0);
+    /* NaN written directly into the struct */
+    vp_params_default(&p);
+    p.theta[VP_CH3] = NAN;
+    assert_int_equal(vp_params_validate(&p, err, sizeof err), -1);
+    assert_non_null(strstr(err, "theta3_deg"));
+}
+
+static void test_slider_kinematics(void **st) {
+    (void)st;
+    /* mean by trapezoid is converged: compare with 8x refinement */
+    double r = 0.02, l = 0.1, m = vp_slider_mean(r, l), m8 = 0;
+    for (int j = 0; j < 16384; j++) m8 += vp_slider_s(r, l, 2 * M_PI * j / 16384);
+    m8 /= 16384;
+    assert_true(fabs(m - m8) < 1e-16);
+    /* ds/da against a central difference */
+    for (double a = -3; a < 3; a += 0.37) {
+        double d = (vp_slider_s(r, l, a + 1e-6) - vp_slider_s(r, l, a - 1e-6)) / 2e-6;
+        assert_true(fabs(d - vp_slider_ds(r, l, a)) < 1e-9);
+    }
+    assert_true(fabs(vp_slider_s(r, l, 0) - (r + l)) < 1e-15);
+}
+
+static void test_encoder_wrap_index(void **st) {
+    (void)st;
+    vp_params_t p;
+    vp_params_default(&p);
+    must_set(&p, "enc.count0_2", "4294967000");
+    must_set(&p, "enc.count0_3", "4294967295");
+    must_set(&p, "phi0_deg", "0");
+    static vp_plant_t pl;
+    must_init(&pl, &p);
+    uint32_t cpr = vp_params_counts_per_rev(&p);
+    assert_int_equal(cpr, 16384);
+    vp_sensors_t s;
+    vp_plant_sensors(&pl, &s);
+    uint32_t last[2] = {s.enc_count[0], s.enc_count[1]};
+    int idx[2] = {0, 0};
+    for (int k = 0; k < 1000; k++) { /* 1 s = 15 revolutions */
+        vp_plant_step_io(&pl);
+        vp_plant_sensors(&pl, &s);
+        for (int i = 0; i < 2; i++) {
+            uint32_t d = s.enc_count[i] - last[i]; /* modular difference */
+            assert_true(d > 0 && d < cpr / 2);    /* increases with phi, ~246 counts/ms */
+            last[i] = s.enc_count[i];
+            idx[i] += s.enc_index[i];
+        }
+        vp_truth_t t;
+        vp_plant_truth(&pl, &t);
+        double expect = floor(t.phi[VP_CH3] / (2 * M_PI) * cpr);
+        uint32_t want = 4294967295u + (uint32_t)expect, got = s.enc_count[VP_CH3];
+        assert_true(got - want + 1u <= 2u); /* +-1 count at an edge (rounding) */
+    }
+    assert_true(last[1] < 1000000u); /* wrapped */
+    assert_true(idx[1] >= 14 && idx[1] <= 15); /* the 15th edge falls exactly at t = 1 s */
+    assert_true(idx[0] == 15 || idx[0] == 14 || idx[0] == 16);
+}
+
+static void test_accelerometer(void **st) {
+    (void)st;
+    vp_params_t p;
+    vp_params_default(&p);
+    vp_params_preset(&p, "circle");
+    must_set(&p, "acc.noise_ug", "0");
+    must_set(&p, "acc.bw_hz", "5000");
+    must_set(&p, "init", "steady");
+    static vp_plant_t pl;
+    must_init(&pl, &p);
+    double lsb = vp_params_acc_lsb_g(&p), amax = 0;
+    assert_true(fabs(lsb - 32.0 / 65536) < 1e-15);
+    int nnew = 0;
+    for (int k = 0; k < 1000; k++) {
+        vp_plant_step_io(&pl);
+        vp_sensors_t s;
+        vp_plant_sensors(&pl, &s);
+        vp_truth_t t;
+        vp_plant_truth(&pl, &t);
+        if (!s.acc_new) continue;
+        nnew++;
+        double gx = t.ax1 / 9.80665, gy = t.ay1 / 9.80665;
+        amax = fmax(amax, hypot(gx, gy));
+        /* wide filter: within phase lag of 1/(2 pi 5 kHz) at 15-45 Hz, plus 1 LSB */
+        assert_true(fabs(s.acc_raw[0] * lsb - gx) < 0.06 + lsb);
+        assert_true(fabs(s.acc_raw[1] * lsb - gy) < 0.06 + lsb);
+        assert_int_equal(s.acc_sat, 0);
+    }
+    assert_int_equal(nnew, 500);
+    print_message("circle preset peak acceleration %.2f g\n", amax);
+    assert_true(amax > 4 && amax < 12);
+    /* saturation with a 2 g range */
+    must_set(&p, "acc.range_g", "2");
+    must_init(&pl, &p);
+    int sat = 0;
+    for (int k = 0; k < 100; k++) {
+        vp_plant_step_io(&pl);
+        vp_sensors_t s;
+        vp_plant_sensors(&pl, &s);
+        sat |= s.acc_sat;
+        assert_true(s.acc_raw[0] >= -32768 && s.acc_raw[0] <= 32767);
+    }
+    assert_true(sat);
+    /* noise: at rest (ideal drive off not possible) use torque mode with zero command */
+    vp_params_default(&p);
+    must_set(&p, "drive.mode", "torque");
+    must_set(&p, "acc.gravity", "1");
+    must_init(&pl, &p);
+    double s1 = 0, s2 = 0, my = 0;
+    int n = 0;
+    for (int k = 0; k < 20000; k++) {
+        vp_plant_step_io(&pl);
+        vp_sensors_t s;
+        vp_plant_sensors(&pl, &s);
+        if (!s.acc_new) continue;
+        s1 += s.acc_raw[0] * lsb;
+        s2 += s.acc_raw[0] * lsb * s.acc_raw[0] * lsb;
+        my += s.acc_raw[1] * lsb;
+        n++;
+    }
+    double rms = sqrt(s2 / n - (s1 / n) * (s1 / n)), expect = 150e-6 * sqrt(M_PI / 2 * 500);
+    print_message("accelerometer noise rms %.3f mg (expected %.3f mg), mean y %.4f g\n", rms * 1e3,
+                  expect * 1e3, my / n);
+    assert_true(fabs(rms / expect - 1) < 0.05);
+    assert_true(fabs(my / n - 1.0) < 0.001);
+}
+
+static void test_events(void **st) {
+    (void)st;
+    vp_params_t p;
+    vp_params_default(&p);
+    must_set(&p, "event.0", "0.5 m1 60");
+    must_set(&p, "event.1", "0.25 k3 40000");
+    must_set(&p, "event.2", "0.75 cx 300");
+    static vp_plant_t pl;
+    must_init(&pl, &p);
+    for (int k = 0; k < 1000; k++) {
+        vp_plant_step_io(&pl);
+        double t = vp_plant_time(&pl);
+        assert_true(pl.p.m1 == (t > 0.5 + 1e-9 ? 60.0 : 50.0) || fabs(t - 0.5) < 2e-3);
+        assert_true(pl.p.k[1] == (t > 0.25 + 1e-9 ? 40000.0 : 50000.0) || fabs(t - 0.25) < 2e-3);
+    }
+    assert_true(pl.p.cx == 300.0);
+    /* mismatch changes the orbit: x no longer cancels */
+    vp_truth_t t;
+    vp_plant_truth(&pl, &t);
+    char buf[64];
+    assert_int_equal(vp_params_get(&pl.p, "k3", buf, sizeof buf), 0);
+    assert_string_equal(buf, "40000");
+}
+
+int main(void) {
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_slider_kinematics), cmocka_unit_test(test_convergence_ideal),
+        cmocka_unit_test(test_convergence_drive), cmocka_unit_test(test_determinism),
+        cmocka_unit_test(test_bad_params),        cmocka_unit_test(test_encoder_wrap_index),
+        cmocka_unit_test(test_accelerometer),     cmocka_unit_test(test_events),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
