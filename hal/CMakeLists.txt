@@ -2,7 +2,8 @@
 #   vp_hal        common code of every backend (pure)
 #   vp_hal_mem    in-memory CAN bus (pure, no OS calls)
 #   vp_hal_linux  SocketCAN raw sockets + libsocketcan link control, POSIX clock, candump log file
-pkg_check_modules(SOCKETCAN REQUIRED IMPORTED_TARGET libsocketcan)
+# GLOBAL: vp_uml_executable() links it from other directories
+pkg_check_modules(SOCKETCAN REQUIRED IMPORTED_TARGET GLOBAL libsocketcan)
 
 add_library(vp_hal STATIC common/can_common.c)
 target_include_directories(vp_hal PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include

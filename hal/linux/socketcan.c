@@ -401,15 +401,57 @@ static void sc_account_drops(hal_can_t *c, struct msghdr *m)
     }
 }
 
+static void sc_from_kernel(hal_can_t *c, const struct can_frame *cf, vp_can_frame_t *f)
+{
+    vp_can_frame_t in;
+    memset(&in, 0, sizeof in);
+    in.dlc = cf->len > 8 ? 8 : cf->len;
+    memcpy(in.data, cf->data, sizeof in.data);
+    if (cf->can_id & CAN_ERR_FLAG) {
+        in.id = cf->can_id & CAN_ERR_MASK;
+        in.flags = VP_CAN_F_ERR;
+        c->cnt.error_frames++;
+    } else if (cf->can_id & CAN_EFF_FLAG) {
+        in.id = cf->can_id & CAN_EFF_MASK;
+        in.flags = VP_CAN_F_EXT;
+        c->cnt.rx_frames++;
+    } else {
+        in.id = cf->can_id & CAN_SFF_MASK;
+        c->cnt.rx_frames++;
+    }
+    if (cf->can_id & CAN_RTR_FLAG)
+        in.flags |= VP_CAN_F_RTR;
+    hal_frame_normalize(f, &in);
+}
+
 static int sc_recv(hal_can_t *c, vp_can_frame_t *f, int64_t timeout_us)
 {
     if (c->fd < 0) {
         snprintf(c->err, sizeof c->err, "%s: recv on a closed socket", c->name);
         return -EBADF;
     }
-    uint64_t deadline = timeout_us > 0 ? sc_now_ns() + (uint64_t)timeout_us * 1000u : 0;
+    /* with a timeout: poll first, then read (2 syscalls when a frame comes;
+     * syscalls are what costs most under User-Mode Linux) */
+    uint64_t deadline = 0;
+    int64_t left = -1;
+    if (timeout_us > 0) {
+        left = timeout_us * 1000;
+        deadline = sc_now_ns() + (uint64_t)left;
+    }
+    bool wait = timeout_us != 0;
     for (;;) {
+        if (wait) {
+            int pr = sc_wait(c->fd, POLLIN, left);
+            if (pr == 0)
+                return HAL_TIMEOUT;
+            if (pr < 0 && errno != EINTR) {
+                int e = errno;
+                snprintf(c->err, sizeof c->err, "%s: poll: %s", c->name, strerror(e));
+                return -e;
+            }
+        }
         struct can_frame cf;
+        memset(&cf, 0, sizeof cf);
         struct iovec iov = {.iov_base = &cf, .iov_len = sizeof cf};
         union {
             char b[CMSG_SPACE(sizeof(uint32_t)) + CMSG_SPACE(sizeof(struct timeval))];
@@ -424,49 +466,24 @@ static int sc_recv(hal_can_t *c, vp_can_frame_t *f, int64_t timeout_us)
         ssize_t n = recvmsg(c->fd, &m, 0);
         if (n >= 0) {
             sc_account_drops(c, &m);
-            if ((size_t)n != sizeof cf)
-                continue; /* not a classic frame (CAN FD is not enabled): ignore */
-            vp_can_frame_t in;
-            memset(&in, 0, sizeof in);
-            in.dlc = cf.len > 8 ? 8 : cf.len;
-            memcpy(in.data, cf.data, sizeof in.data);
-            if (cf.can_id & CAN_ERR_FLAG) {
-                in.id = cf.can_id & CAN_ERR_MASK;
-                in.flags = VP_CAN_F_ERR;
-                c->cnt.error_frames++;
-            } else if (cf.can_id & CAN_EFF_FLAG) {
-                in.id = cf.can_id & CAN_EFF_MASK;
-                in.flags = VP_CAN_F_EXT;
-            } else {
-                in.id = cf.can_id & CAN_SFF_MASK;
+            if ((size_t)n == sizeof cf) {
+                sc_from_kernel(c, &cf, f);
+                return 1;
             }
-            if (cf.can_id & CAN_RTR_FLAG)
-                in.flags |= VP_CAN_F_RTR;
-            hal_frame_normalize(f, &in);
-            if (!(in.flags & VP_CAN_F_ERR))
-                c->cnt.rx_frames++;
-            return 1;
-        }
-        int e = errno;
-        if (e == EINTR)
-            continue;
-        if (e != EAGAIN && e != EWOULDBLOCK) {
+            /* not a classic frame (CAN FD is not enabled): ignore */
+        } else if (errno != EINTR && errno != EAGAIN && errno != EWOULDBLOCK) {
+            int e = errno;
             snprintf(c->err, sizeof c->err, "%s: recvmsg: %s", c->name, strerror(e));
             return -e;
-        }
-        if (timeout_us == 0)
+        } else if (timeout_us == 0 && errno != EINTR) {
             return HAL_TIMEOUT;
-        int64_t left = -1;
+        }
+        /* interrupted, or woken without a frame: wait for the rest of the timeout */
         if (timeout_us > 0) {
             uint64_t now = sc_now_ns();
             if (now >= deadline)
                 return HAL_TIMEOUT;
             left = (int64_t)(deadline - now);
-        }
-        if (sc_wait(c->fd, POLLIN, left) < 0 && errno != EINTR) {
-            e = errno;
-            snprintf(c->err, sizeof c->err, "%s: poll: %s", c->name, strerror(e));
-            return -e;
         }
     }
 }
