@@ -458,7 +458,7 @@ static int validate_one(const vp_params_t *p, char *err, size_t errlen) {
           "harmonics = %d is out of range: must be 3..%d", p->harmonics, VP_MAX_HARMONICS);
     CHECK(isfinite(p->h) && p->h >= 1e-7 && p->h <= 0.01,
           "h_us = %g is out of range: must be >= 0.1 and <= 10000 (us)", p->h * 1e6);
-    CHECK(isfinite(p->io_period) && p->io_period >= p->h && p->io_period <= 1.0,
+    CHECK(isfinite(p->io_period) && p->io_period >= p->h * (1 - 1e-9) && p->io_period <= 1.0,
           "io_us = %g is out of range: must be >= h_us = %g and <= 1e6 (us)", p->io_period * 1e6,
           p->h * 1e6);
     double ratio = p->io_period / p->h;
