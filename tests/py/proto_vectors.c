@@ -223,7 +223,9 @@ static void vectors(void)
 
     vp_frame_desc_t set[VP_FRAME_SET_MAX];
     size_t n = vp_frame_set_default(VP_PERIOD_IO_US, set, VP_FRAME_SET_MAX);
-    n = n > VP_FRAME_SET_MAX ? VP_FRAME_SET_MAX : n;
+    if (n > VP_FRAME_SET_MAX) {
+        n = VP_FRAME_SET_MAX;
+    }
     printf("{\"set\": [");
     for (size_t i = 0; i < n; i++) {
         printf("%s{\"name\": \"%s\", \"id\": %u, \"dlc\": %u, \"period_us\": %u}", i ? ", " : "",
