@@ -11,14 +11,27 @@ set(CMAKE_C_STANDARD_REQUIRED ON)
 set(CMAKE_C_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
-option(VP_SANITIZE "Build with ASan/UBSan" OFF)
+# Sanitizers of the test builds. ASan cannot run inside User-Mode Linux (its
+# fixed shadow range does not fit UML's address space), so the HIL tests, which
+# run there, are built in their own preset with UBSan only.
+set(VP_SANITIZERS "" CACHE STRING "comma list for -fsanitize=, e.g. address,undefined")
+option(VP_SANITIZE "Shorthand for VP_SANITIZERS=address,undefined" OFF)
+if(VP_SANITIZE AND VP_SANITIZERS STREQUAL "")
+  set(VP_SANITIZERS "address,undefined")
+endif()
 option(VP_FIRMWARE_ONLY "Build only the portable firmware core (cross builds)" OFF)
 
 set(VP_WARNINGS -Wall -Wextra -Werror -Wshadow -Wstrict-prototypes -Wmissing-prototypes)
 
-if(VP_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
-  add_link_options(-fsanitize=address,undefined)
+if(NOT VP_SANITIZERS STREQUAL "")
+  add_compile_options(-fsanitize=${VP_SANITIZERS} -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=${VP_SANITIZERS})
+endif()
+# HIL tests (over vcan, maybe inside UML) only where the binaries can run there
+if(VP_SANITIZERS MATCHES "address")
+  set(VP_HIL OFF)
+else()
+  set(VP_HIL ON)
 endif()
 
 # portable, pure libraries
