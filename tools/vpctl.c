@@ -123,9 +123,10 @@ static int monitor_once(mon_t *m, double deadline)
 
 static void print_status(const mon_t *m)
 {
-    printf("state=%s fault=%s gamma=%.2f deg omega=%.2f rad/s (%.3f Hz)", vp_state_str(m->st.state),
-           vp_fault_str(m->st.fault), m->st.gamma_cdeg * 0.01, m->st.omega_crads * 0.01,
-           m->st.omega_crads * 0.01 / (2.0 * M_PI));
+    printf("state=%s fault=%s drives=%s gamma=%.2f deg omega=%.2f rad/s (%.3f Hz)",
+           vp_state_str(m->st.state), vp_fault_str(m->st.fault),
+           (m->st.flags & VP_STATUS_F_ENABLED) ? "on" : "off", m->st.gamma_cdeg * 0.01,
+           m->st.omega_crads * 0.01, m->st.omega_crads * 0.01 / (2.0 * M_PI));
     if (m->have_lp)
         printf(" gamma_ref=%.2f deg gamma_err=%.3f deg faults=0x%04X", m->lp.gamma_ref_cdeg * 0.01,
                m->lp.gamma_err_mdeg * 0.001, (unsigned)m->lp.faults);
@@ -298,8 +299,8 @@ int main(int argc, char **argv)
             }
         }
     } else if (strcmp(cmd, "wait") == 0) {
-        if (na < 1 || na > 2) {
-            fprintf(stderr, "vpctl: wait STATE [TOL_DEG]\n");
+        if (na < 1 || na > 4) {
+            fprintf(stderr, "vpctl: wait STATE [TOL_DEG [GAMMA_DEG [HOLD_S]]]\n");
             return 2;
         }
         int want = parse_state(av[0]);
@@ -308,27 +309,54 @@ int main(int argc, char **argv)
                     av[0]);
             return 2;
         }
-        float tol = -1.0f;
-        if (na == 2 && parse_float(av[1], 0.0f, 180.0f, &tol, "tolerance (deg)") != 0)
+        float tol = -1.0f, gtarget = 0.0f, hold = 0.0f;
+        int have_g = 0;
+        if (na >= 2 && parse_float(av[1], 0.0f, 180.0f, &tol, "tolerance (deg)") != 0)
+            return 2;
+        if (na >= 3) {
+            if (parse_float(av[2], -180.0f, 180.0f, &gtarget, "gamma (deg)") != 0)
+                return 2;
+            have_g = 1;
+        }
+        if (na >= 4 && parse_float(av[3], 0.0f, 3600.0f, &hold, "hold time (s)") != 0)
             return 2;
         if (g_timeout < 0)
             g_timeout = 30.0;
         mon_t m;
         memset(&m, 0, sizeof m);
-        double deadline = now_s() + g_timeout;
+        double deadline = now_s() + g_timeout, hold_end = 0.0;
+        int reached = 0;
         rc = 1;
         for (;;) {
-            int r = monitor_once(&m, deadline);
-            if (r < 0)
+            int r = monitor_once(&m, reached ? hold_end : deadline);
+            if (r < 0) {
+                if (reached && r == -1)
+                    rc = 0; /* held for the whole hold time */
                 break;
-            if (r == 1 && m.st.state == want &&
-                (tol < 0 || (m.have_lp && fabs(m.lp.gamma_err_mdeg * 0.001) <= tol))) {
+            }
+            if (r != 1)
+                continue;
+            int in = m.st.state == want;
+            if (in && tol >= 0) {
+                double e = have_g ? fmod(m.st.gamma_cdeg * 0.01 - gtarget + 540.0, 360.0) - 180.0
+                                  : (m.have_lp ? m.lp.gamma_err_mdeg * 0.001 : 1e9);
+                in = fabs(e) <= tol;
+            }
+            if (!reached && in) {
                 print_status(&m);
-                rc = 0;
+                reached = 1;
+                if (hold <= 0.0f) {
+                    rc = 0;
+                    break;
+                }
+                hold_end = now_s() + hold;
+            } else if (reached && !in) {
+                fprintf(stderr, "vpctl: '%s' reached but not held: ", av[0]);
+                print_status(&m);
                 break;
             }
         }
-        if (rc) {
+        if (rc && !reached) {
             fprintf(stderr, "vpctl: '%s' not reached within %.1f s; last: ", av[0], g_timeout);
             if (m.have_st)
                 print_status(&m);

@@ -16,3 +16,19 @@ start_fw() {
   fail "vp-fw did not come up"
 }
 stop_pid() { kill -TERM "$1" 2>/dev/null || true; wait "$1" 2>/dev/null || true; }
+# start_plant DIR ARGS...: vp-plant in the background (lockstep by default)
+start_plant() {
+  local dir=$1; shift
+  "$BIN/vp-plant" -i vcan0 "$@" 2>>"$dir/plant.err" &
+  PL_PID=$!
+}
+CTL() { "$BIN/vpctl" -i vcan0 "$@"; }
+# torque_off N: the next N TORQUE frames on the bus all command zero with drives disabled
+torque_off() {
+  local n=${1:-20} lines
+  lines=$(timeout 10 candump -n "$n" vcan0,182:7FF) || fail "no TORQUE frames on the bus"
+  while read -r _ _ _ b0 b1 b2 b3 b4 _; do
+    [ "$b0$b1$b2$b3" = "00000000" ] || fail "non-zero torque after fault: $b0 $b1 $b2 $b3"
+    [ $(( 0x$b4 & 0x30 )) -eq 0 ] || fail "drives still enabled after fault (flags 0x$b4)"
+  done <<<"$lines"
+}

@@ -1,0 +1,72 @@
+#!/usr/bin/env bash
+# Fault tests over vcan0: plant killed and restarted, firmware killed and
+# restarted, bus silence, a burst of corrupted frames. Each must end in zero
+# torque and a reported fault; a commanded reset + start recovers lock.
+# usage: test_faults.sh BIN_DIR   (inside tools/vcan-run)
+set -euo pipefail
+BIN=$1
+. "$(dirname "$0")/lib.sh"
+W=$(mktemp -d /tmp/vp-flt.XXXXXX)
+trap 'kill -TERM ${PL_PID:-} ${FW_PID:-} 2>/dev/null; kill -CONT ${PL_PID:-} 2>/dev/null; rm -rf "$W"' EXIT
+TOL=${TOL:-0.5}
+
+lock() { CTL start 15 0; CTL -t 60 wait locked "$TOL" 0 1 || fail "no lock: $1"; }
+recover() {
+  CTL reset
+  CTL -t 10 wait idle || fail "reset did not clear the fault ($1)"
+  lock "recovery after $1"
+  ok "$1: reset + start recovered lock"
+}
+expect_fault() { # name regex
+  local line
+  line=$(CTL -t 20 wait fault) || fail "$1: no fault reported"
+  grep -Eq "fault=$2" <<<"$line" || fail "$1: wrong fault: $line"
+  grep -q "drives=off" <<<"$line" || fail "$1: drives still on: $line"
+  ok "$1: fault reported ($line)"
+}
+
+start_fw "$W" -i vcan0
+start_plant "$W" --summary "$W/plant1.json" -q
+lock "initial"
+
+# 1. plant killed: the controller loses SYNC -> fault, zero torque
+kill -KILL $PL_PID; wait $PL_PID 2>/dev/null || true
+expect_fault "plant killed" "(SYNC_TIMEOUT|SENSOR_TIMEOUT|PLANT_HB)"
+start_plant "$W" --summary "$W/plant2.json" -q
+torque_off 30
+ok "plant restarted: torque stays off until commanded"
+recover "plant restart"
+
+# 2. firmware killed: the plant's drive watchdog cuts torque; restarted firmware stays idle
+kill -KILL $FW_PID; wait $FW_PID 2>/dev/null || true
+sleep 1.5
+start_fw "$W" -i vcan0
+CTL -t 10 wait idle || fail "restarted firmware not idle"
+torque_off 30
+lock "after firmware restart"
+ok "firmware restart: idle, zero torque, then lock on command"
+stop_pid $PL_PID
+/usr/bin/python3 - "$W/plant2.json" <<'PY' || fail "plant watchdog did not trip"
+import json,sys; d=json.load(open(sys.argv[1])); sys.exit(0 if d["wdg_trips"]>=1 else 1)
+PY
+ok "plant drive watchdog tripped while the firmware was gone"
+start_plant "$W" --summary "$W/plant3.json" -q
+expect_fault "plant replaced" "(SYNC_TIMEOUT|SENSOR_TIMEOUT|PLANT_HB|E2E_RATE|ENCODER|LOCK_LOST|OVERSPEED)"
+recover "plant replaced"
+
+# 3. bus silence: the plant frozen (no frames at all)
+kill -STOP $PL_PID
+expect_fault "bus silence" "(SYNC_TIMEOUT|SENSOR_TIMEOUT|PLANT_HB)"
+kill -CONT $PL_PID
+torque_off 30
+recover "bus silence"
+
+# 4. a burst of corrupted frames: ENC with a broken CRC, as fast as possible
+for i in $(seq 1 400); do echo "181#0011223344550${i: -1}00"; done > "$W/burst.txt"
+while read -r fr; do cansend vcan0 "$fr"; done < "$W/burst.txt"
+expect_fault "corrupted burst" "E2E_RATE"
+torque_off 30
+recover "corrupted burst"
+
+stop_pid $PL_PID; stop_pid $FW_PID
+ok "all fault scenarios end in zero torque + fault, and recover on command"
