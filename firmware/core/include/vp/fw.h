@@ -1,0 +1,213 @@
+/*
+ * vibrophase firmware core: phase-locked control of the two crank drives.
+ *
+ * Pure C11, no heap, no OS, no clock reads: the caller owns the state struct
+ * and calls vp_fw_step() once per control tick with the frames received since
+ * the previous call and the tick time; the step returns the frames to send
+ * (TORQUE last whenever a SYNC was processed). Control math in single-precision
+ * float; positions, the crank phase offset gamma and its reference are kept in
+ * integer encoder counts (Q16 for the slewed references) so nothing drifts.
+ *
+ * Channels: index 0 = channel 2 (slave crank, phi2 = phi + gamma),
+ *           index 1 = channel 3 (master crank, phi3 = phi).
+ * See firmware/README.md for the control design and the parameter table.
+ */
+#ifndef VP_FW_H
+#define VP_FW_H
+
+#include "vp/proto.h"
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define VP_FW_CH2 0
+#define VP_FW_CH3 1
+#define VP_FW_NH 4      /* harmonics of the adaptive feedforward, k = 1..VP_FW_NH */
+#define VP_FW_TX_MAX 12 /* tx capacity that never drops a frame (with <= 4 SDO requests per step)  \
+                         */
+
+/* control structure */
+#define VP_FW_CTL_PHASE 0 /* speed loop on the master, phase lock + AFC on the slave (default) */
+#define VP_FW_CTL_BASELINE                                                                         \
+    1 /* textbook: independent PID position loops on a virtual master angle */
+
+typedef struct {
+    /* machine and I/O */
+    uint32_t counts_per_rev; /* encoder counts per crank revolution (4096 lines x 4) */
+    uint32_t count_bits;     /* width of the wrapping counter received (24 over CAN, 32 direct) */
+    uint32_t io_period_us;   /* control tick */
+    float acc_lsb_g;         /* accelerometer g per LSB */
+    int32_t enc_offset[2];   /* counts at crank angle 0, per channel */
+    /* targets */
+    float omega_ref;      /* rad/s, master crank speed target */
+    float gamma_ref_deg;  /* crank phase offset target, (-180, 180] */
+    float accel_max;      /* rad/s^2, spin-up / spin-down ramp */
+    float gamma_slew_dps; /* deg/s, slew limit of the gamma reference */
+    /* estimator */
+    float pll_bw; /* rad/s; kp = 2 bw, ki = kp^2/4, requires kp*dt < 1 */
+    /* control */
+    uint32_t ctl_mode;   /* VP_FW_CTL_* */
+    float tau_max;       /* N m, command limit (<= drive limit) */
+    float master_kp;     /* N m s/rad, speed-loop proportional gain */
+    float master_ki;     /* N m/rad, speed-loop integral gain (= position stiffness) */
+    float master_emax;   /* rad, anti-windup clamp of the master's integrated speed error */
+    float phase_kp;      /* N m/rad on the gamma error */
+    float phase_ki;      /* N m/(rad s) */
+    float phase_kd;      /* N m s/rad on the gamma-error rate */
+    float phase_ilim;    /* N m, integrator clamp (anti-windup) */
+    float model_J;       /* kg m^2, model inertia (AFC phase compensation) */
+    float model_lag;     /* s, model current-loop lag (AFC phase compensation) */
+    float afc_mu;        /* adaptation gain of the harmonic feedforward per tick (0: off) */
+    uint32_t afc_nh;     /* harmonics used, 0..VP_FW_NH */
+    float afc_max;       /* N m, clamp of each harmonic amplitude */
+    float afc_min_omega; /* rad/s, adaptation only above this speed */
+    float couple_ff;     /* 0..1: master torque and acceleration fed forward into the slave */
+    /* supervision */
+    float lock_tol_deg;    /* |gamma error| for declaring LOCKED */
+    float omega_tol;       /* rad/s, |omega - omega_ref| for declaring LOCKED */
+    uint32_t lock_time_us; /* within tolerance for this long -> LOCKED */
+    float lock_lost_deg;   /* |gamma error| above this ... */
+    uint32_t lock_lost_us; /* ... for this long -> FAULT LOCK_LOST */
+    float overspeed;       /* rad/s, either crank */
+    float stop_omega;      /* rad/s, STOPPING -> IDLE below this once the ramp reached 0 */
+    uint32_t sync_timeout_us;
+    uint32_t sensor_timeout_us; /* no valid ENC for the current SYNC */
+    uint32_t acc_timeout_us;    /* announced ACC missing (0: not supervised) */
+    uint32_t hb_timeout_us;     /* plant heartbeat (supervised once one was received) */
+    uint32_t e2e_window_us;     /* E2E rejection-rate window */
+    uint32_t e2e_max_rej;       /* rejections per window that trip VP_FLT_E2E_RATE */
+    uint32_t orbit_revs;        /* whole revolutions per orbit estimate */
+} vp_fw_params_t;
+
+void vp_fw_params_default(vp_fw_params_t *p);
+/* 0 ok; -1 with *bad_name (may be NULL) naming the first offending parameter */
+int vp_fw_params_check(const vp_fw_params_t *p, const char **bad_name);
+/* PLL gain check alone: 0 when kp = 2 bw is supported by the tick (0 < kp dt < 1) */
+int vp_fw_pll_check(float bw, float dt);
+
+/* per-channel position estimator: unwrapping + tracking PLL */
+typedef struct {
+    uint32_t last_raw;
+    int64_t pos;     /* unwrapped counts */
+    int64_t est_int; /* PLL angle estimate, integer counts ... */
+    float est_frac;  /* ... plus fraction [0, 1) */
+    float vel;       /* PLL speed estimate, counts/s */
+    bool valid;
+} vp_fw_est_t;
+
+void vp_fw_est_reset(vp_fw_est_t *e);
+/* unwraps raw (count_bits wide) into e->pos and runs one PLL update with kp, ki (1/s, 1/s^2) */
+void vp_fw_est_update(vp_fw_est_t *e, uint32_t raw, uint32_t count_bits, float kp, float ki,
+                      float dt);
+
+/* adaptive harmonic feedforward of one channel */
+typedef struct {
+    float c_re[VP_FW_NH], c_im[VP_FW_NH]; /* feedforward phasors, N m */
+    float g_re[VP_FW_NH], g_im[VP_FW_NH]; /* 1/T(e^{j k w dt}) compensation */
+    float g_omega;                        /* speed the compensation was computed at */
+} vp_fw_afc_t;
+
+typedef struct {
+    float sx_re, sx_im, sy_re, sy_im; /* lock-in sums over the current block */
+    uint32_t n;
+    uint32_t revs;
+    int64_t rev_start;
+    float omega_sum;
+    uint32_t omega_n;
+    float x_um, y_um, delta_deg;
+    bool valid;
+} vp_fw_orbit_t;
+
+struct vp_fw {
+    vp_fw_params_t p;
+    float dt;
+    float pll_kp, pll_ki;
+    float rad_per_count;
+    /* state machine */
+    uint8_t state;   /* vp_state_t */
+    uint8_t fault;   /* first active fault, VP_FLT_* */
+    uint16_t faults; /* latched fault bits, bit (code-1) */
+    bool emcy_pending;
+    bool booted;  /* boot-up heartbeat sent */
+    uint8_t mode; /* vp_mode_t from CMD */
+    /* receive side */
+    vp_rx_stats_t rx;
+    vp_seq_t seq_sync, seq_enc, seq_acc, seq_cmd;
+    bool sync_pending;
+    uint8_t sync_counter;
+    uint8_t sync_flags;
+    bool enc_fresh, acc_fresh;
+    vp_enc_t enc;
+    vp_acc_t acc;
+    bool have_sync, have_enc, have_hb;
+    uint32_t t_sync, t_enc, t_acc, t_hb, t_now;
+    bool acc_expected;
+    uint32_t t_e2e_window;
+    uint32_t rej_at_window;
+    uint32_t sdo_requests;
+    uint32_t tx_dropped;
+    uint32_t ticks;
+    /* estimation */
+    vp_fw_est_t est[2];
+    int32_t gamma_counts; /* measured gamma, (-cpr/2, cpr/2] */
+    float omega[2];       /* rad/s, PLL */
+    /* references */
+    float omega_target;    /* rad/s, commanded */
+    float omega_ramp;      /* rad/s, acceleration-limited */
+    int64_t theta_v_q16;   /* virtual master angle, counts Q16 */
+    int64_t gamma_ref_q16; /* slewed gamma reference, counts Q16, (-cpr/2, cpr/2] */
+    int64_t gamma_tgt_q16;
+    float gamma_rate; /* rad/s, slew rate in effect this tick */
+    float gamma_err;  /* rad, wrapped gamma_ref - gamma_meas */
+    /* loops */
+    float e_prev[2];     /* position errors of the previous tick, rad */
+    float integ;         /* slave integrator, N m */
+    float base_integ[2]; /* baseline PID integrators */
+    float u_fb[2];       /* feedback torques */
+    float u_ff[2];       /* AFC feedforward torques */
+    float tau[2];        /* commanded torque, N m */
+    bool enabled;
+    bool loop_init;
+    vp_fw_afc_t afc[2];
+    /* supervision timers */
+    uint32_t t_in_tol;  /* time the lock conditions have held */
+    uint32_t t_out_tol; /* time |gamma err| exceeded lock_lost */
+    bool in_tol, out_tol;
+    /* periodic tx */
+    uint32_t t_status, t_orbit, t_hb_tx;
+    uint8_t ctr_status, ctr_orbit, ctr_loop;
+    vp_fw_orbit_t orbit;
+};
+typedef struct vp_fw vp_fw_t;
+
+int vp_fw_init(vp_fw_t *fw, const vp_fw_params_t *p);
+size_t vp_fw_step(vp_fw_t *fw, uint32_t now_us, const vp_can_frame_t *rx, size_t nrx,
+                  vp_can_frame_t *tx, size_t cap);
+
+/* parameter service (also reachable over SDO 0x602/0x582) */
+#define VP_FW_OD_PARAM 0x2000u           /* 0x2000 + i, sub 0: parameter i, REAL32, read/write */
+#define VP_FW_OD_DIAG 0x2100u            /* 0x2100 + i, sub 0: diagnostic i, REAL32, read-only */
+#define VP_FW_SDO_ABORT_TYPE 0x06070010u /* data type / length does not match */
+/* 0 ok, else an SDO abort code (VP_SDO_ABORT_*) */
+uint32_t vp_fw_od_read(const vp_fw_t *fw, uint16_t index, uint8_t sub, float *value);
+uint32_t vp_fw_od_write(vp_fw_t *fw, uint16_t index, uint8_t sub, float value);
+/* name of object index (NULL if none), for tools and documentation */
+const char *vp_fw_od_name(uint16_t index);
+
+/* commands without going through a CMD frame (tests, host tools) */
+void vp_fw_command(vp_fw_t *fw, uint8_t cmd, uint8_t flags, float omega, float gamma_deg);
+
+/* convenience read-outs */
+float vp_fw_gamma_deg(const vp_fw_t *fw);     /* measured gamma */
+float vp_fw_gamma_err_deg(const vp_fw_t *fw); /* reference - measured */
+float vp_fw_gamma_ref_deg(const vp_fw_t *fw); /* slewed reference */
+
+#ifdef __cplusplus
+}
+#endif
+#endif

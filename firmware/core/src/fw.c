@@ -1,0 +1,765 @@
+/* Firmware core: frame validation, state machine, control tick, periodic frames. */
+#include "fw_int.h"
+
+#include <math.h>
+#include <string.h>
+
+#define Q16 65536.0f
+
+/* ---- integer phase helpers ------------------------------------------------- */
+
+static int64_t mod_i64(int64_t x, int64_t m)
+{
+    int64_t r = x % m;
+    return (r < 0) ? r + m : r;
+}
+
+/* wrap to (-m/2, m/2] */
+static int64_t wrap_i64(int64_t x, int64_t m)
+{
+    int64_t r = mod_i64(x, m);
+    return (r > m / 2) ? r - m : r;
+}
+
+static int64_t round_i64(float x)
+{
+    return (int64_t)(x >= 0.0f ? x + 0.5f : x - 0.5f);
+}
+
+static int64_t floordiv_i64(int64_t x, int64_t m)
+{
+    int64_t q = x / m;
+    return (x % m != 0 && x < 0) ? q - 1 : q;
+}
+
+static float clampf(float x, float lo, float hi)
+{
+    return x < lo ? lo : (x > hi ? hi : x);
+}
+
+static int64_t cpr_q16(const vp_fw_t *fw)
+{
+    return (int64_t)fw->p.counts_per_rev << 16;
+}
+
+static int64_t pos_of(const vp_fw_t *fw, int ch)
+{
+    return fw->est[ch].pos - (int64_t)fw->p.enc_offset[ch];
+}
+
+static bool running(const vp_fw_t *fw)
+{
+    return fw->state == VP_ST_SPINUP || fw->state == VP_ST_LOCKED || fw->state == VP_ST_STOPPING;
+}
+
+float vp_fw_gamma_deg(const vp_fw_t *fw)
+{
+    return (float)fw->gamma_counts * 360.0f / (float)fw->p.counts_per_rev;
+}
+
+float vp_fw_gamma_err_deg(const vp_fw_t *fw)
+{
+    return fw->gamma_err / VP_FW_DEG;
+}
+
+float vp_fw_gamma_ref_deg(const vp_fw_t *fw)
+{
+    return (float)fw->gamma_ref_q16 / Q16 * 360.0f / (float)fw->p.counts_per_rev;
+}
+
+/* ---- parameters ------------------------------------------------------------- */
+
+static int64_t gamma_deg_to_q16(const vp_fw_t *fw, float deg)
+{
+    int64_t q = round_i64(deg / 360.0f * (float)fw->p.counts_per_rev * Q16);
+    return wrap_i64(q, cpr_q16(fw));
+}
+
+void vp_fw_apply_params(vp_fw_t *fw, const vp_fw_params_t *np)
+{
+    bool geom = np->counts_per_rev != fw->p.counts_per_rev;
+    fw->p = *np;
+    fw->dt = (float)np->io_period_us * 1e-6f;
+    fw->pll_kp = 2.0f * np->pll_bw;
+    fw->pll_ki = 0.25f * fw->pll_kp * fw->pll_kp;
+    fw->rad_per_count = VP_FW_TWO_PI / (float)np->counts_per_rev;
+    fw->gamma_tgt_q16 = gamma_deg_to_q16(fw, np->gamma_ref_deg);
+    if (geom)
+        fw->gamma_ref_q16 = wrap_i64(fw->gamma_ref_q16, cpr_q16(fw));
+    if (running(fw) && fw->state != VP_ST_STOPPING)
+        fw->omega_target = np->omega_ref;
+    for (int ch = 0; ch < 2; ch++)
+        fw->afc[ch].g_omega = -1.0f; /* recompute the compensation */
+}
+
+int vp_fw_init(vp_fw_t *fw, const vp_fw_params_t *p)
+{
+    if (vp_fw_params_check(p, NULL) != 0)
+        return -1;
+    memset(fw, 0, sizeof *fw);
+    fw->p.counts_per_rev = p->counts_per_rev;
+    vp_fw_apply_params(fw, p);
+    fw->state = VP_ST_BOOT;
+    fw->mode = VP_MODE_PHASE;
+    vp_seq_reset(&fw->seq_sync);
+    vp_seq_reset(&fw->seq_enc);
+    vp_seq_reset(&fw->seq_acc);
+    vp_seq_reset(&fw->seq_cmd);
+    for (int ch = 0; ch < 2; ch++)
+        vp_fw_est_reset(&fw->est[ch]);
+    return 0;
+}
+
+/* ---- state machine ---------------------------------------------------------- */
+
+static void enter_fault(vp_fw_t *fw, uint8_t code)
+{
+    fw->faults = (uint16_t)(fw->faults | (1u << (code - 1u)));
+    if (fw->state == VP_ST_FAULT)
+        return;
+    fw->state = VP_ST_FAULT;
+    fw->fault = code;
+    fw->emcy_pending = true;
+    fw->enabled = false;
+    fw->tau[0] = fw->tau[1] = 0.0f;
+}
+
+static void reset_supervision_clocks(vp_fw_t *fw)
+{
+    uint32_t now = fw->t_now;
+    fw->t_sync = fw->t_enc = fw->t_acc = fw->t_hb = now;
+    fw->t_e2e_window = now;
+    fw->rej_at_window = vp_rx_stats_rejected(&fw->rx) - fw->rx.bad_id;
+}
+
+static void start_loops(vp_fw_t *fw)
+{
+    /* bumpless: the references start where the cranks are */
+    fw->theta_v_q16 = pos_of(fw, VP_FW_CH3) << 16;
+    fw->omega_ramp = fw->omega[VP_FW_CH3];
+    fw->gamma_ref_q16 = (int64_t)fw->gamma_counts << 16;
+    fw->integ = 0.0f;
+    fw->base_integ[0] = fw->base_integ[1] = 0.0f;
+    fw->loop_init = false;
+    fw->in_tol = fw->out_tol = false;
+}
+
+static void set_state(vp_fw_t *fw, uint8_t st)
+{
+    if (st == fw->state)
+        return;
+    if (st == VP_ST_SPINUP && (fw->state == VP_ST_IDLE))
+        start_loops(fw);
+    fw->in_tol = fw->out_tol = false;
+    fw->state = st;
+    fw->enabled = (st == VP_ST_SPINUP || st == VP_ST_LOCKED || st == VP_ST_STOPPING);
+    if (!fw->enabled)
+        fw->tau[0] = fw->tau[1] = 0.0f;
+}
+
+void vp_fw_command(vp_fw_t *fw, uint8_t cmd, uint8_t flags, float omega, float gamma_deg)
+{
+    if (flags & VP_CMD_F_GAMMA) {
+        fw->p.gamma_ref_deg = gamma_deg;
+        fw->gamma_tgt_q16 = gamma_deg_to_q16(fw, gamma_deg);
+    }
+    bool new_omega = false;
+    if (flags & VP_CMD_F_OMEGA) {
+        new_omega = omega != fw->p.omega_ref;
+        fw->p.omega_ref = omega;
+    }
+    switch (cmd) {
+    case VP_CMD_START:
+        if (fw->state == VP_ST_IDLE || fw->state == VP_ST_STOPPING) {
+            set_state(fw, VP_ST_SPINUP);
+            fw->omega_target = fw->p.omega_ref;
+        } else if (fw->state == VP_ST_SPINUP || fw->state == VP_ST_LOCKED) {
+            fw->omega_target = fw->p.omega_ref;
+            if (new_omega)
+                set_state(fw, VP_ST_SPINUP);
+        }
+        break;
+    case VP_CMD_STOP:
+        if (fw->state == VP_ST_SPINUP || fw->state == VP_ST_LOCKED) {
+            set_state(fw, VP_ST_STOPPING);
+            fw->omega_target = 0.0f;
+        }
+        break;
+    case VP_CMD_RESET:
+        if (fw->state == VP_ST_FAULT) {
+            fw->fault = VP_FLT_NONE;
+            fw->faults = 0u;
+            fw->emcy_pending = false;
+            fw->state = fw->est[0].valid && fw->est[1].valid ? VP_ST_IDLE : VP_ST_BOOT;
+            fw->enabled = false;
+            reset_supervision_clocks(fw);
+        }
+        break;
+    case VP_CMD_SET:
+        if (fw->state == VP_ST_SPINUP || fw->state == VP_ST_LOCKED) {
+            fw->omega_target = fw->p.omega_ref;
+            if (new_omega)
+                set_state(fw, VP_ST_SPINUP);
+        }
+        break;
+    default:
+        break;
+    }
+}
+
+static bool cmd_in_range(const vp_fw_t *fw, const vp_cmd_t *c)
+{
+    float omega = (float)c->omega_crads * 0.01f;
+    float gamma = (float)c->gamma_cdeg * 0.01f;
+    return !(((c->flags & VP_CMD_F_OMEGA) && (omega < 0.0f || omega >= fw->p.overspeed)) ||
+             ((c->flags & VP_CMD_F_GAMMA) && (gamma <= -180.0f || gamma > 180.0f)));
+}
+
+static void handle_cmd(vp_fw_t *fw, const vp_cmd_t *c)
+{
+    float omega = (float)c->omega_crads * 0.01f;
+    float gamma = (float)c->gamma_cdeg * 0.01f;
+    if (c->flags & VP_CMD_F_MODE)
+        fw->mode = c->mode;
+    vp_fw_command(fw, c->cmd, c->flags, omega, gamma);
+}
+
+/* ---- tx helpers --------------------------------------------------------------- */
+
+typedef struct {
+    vp_can_frame_t *tx;
+    size_t cap, n, reserve;
+} txq_t;
+
+static void push(vp_fw_t *fw, txq_t *q, const vp_can_frame_t *f)
+{
+    if (q->n + q->reserve < q->cap)
+        q->tx[q->n++] = *f;
+    else
+        fw->tx_dropped++;
+}
+
+static uint32_t f2u(float v)
+{
+    uint32_t u;
+    memcpy(&u, &v, sizeof u);
+    return u;
+}
+
+static float u2f(uint32_t u)
+{
+    float v;
+    memcpy(&v, &u, sizeof v);
+    return v;
+}
+
+static void handle_sdo(vp_fw_t *fw, const vp_sdo_t *rq, txq_t *q)
+{
+    vp_sdo_t rs = {VP_NODE_FW, 0u, rq->index, rq->sub, 0u};
+    uint32_t abort = 0u;
+    fw->sdo_requests++;
+    if (rq->cs == VP_SDO_CCS_UPLOAD) {
+        float v = 0.0f;
+        abort = vp_fw_od_read(fw, rq->index, rq->sub, &v);
+        rs.cs = VP_SDO_SCS_UPLOAD_4;
+        rs.data = f2u(v);
+    } else if (rq->cs == VP_SDO_CCS_DOWNLOAD || rq->cs == 0x22u) {
+        abort = vp_fw_od_write(fw, rq->index, rq->sub, u2f(rq->data));
+        rs.cs = VP_SDO_SCS_DOWNLOAD_OK;
+    } else if (rq->cs == 0x2Bu || rq->cs == 0x2Fu || rq->cs == 0x27u) {
+        abort = (vp_fw_od_name(rq->index) == NULL) ? VP_SDO_ABORT_NO_OBJECT : VP_FW_SDO_ABORT_TYPE;
+    } else {
+        abort = VP_SDO_ABORT_CS;
+    }
+    if (abort != 0u) {
+        rs.cs = VP_SDO_ABORT;
+        rs.data = abort;
+    }
+    vp_can_frame_t f;
+    vp_encode_sdo(&rs, false, &f);
+    push(fw, q, &f);
+}
+
+/* ---- receive ------------------------------------------------------------------ */
+
+static void count(vp_fw_t *fw, vp_rc_t rc)
+{
+    vp_rx_stats_count(&fw->rx, rc);
+}
+
+static void rx_frame(vp_fw_t *fw, const vp_can_frame_t *f, txq_t *q)
+{
+    vp_rc_t rc;
+    switch (f->id) {
+    case VP_ID_SYNC: {
+        vp_sync_t m;
+        rc = vp_decode_sync(f, &m);
+        if (rc == VP_OK)
+            rc = vp_seq_check(&fw->seq_sync, m.counter);
+        count(fw, rc);
+        if (rc != VP_OK)
+            return;
+        /* a new tick: sensor frames of an older SYNC become stale */
+        fw->sync_pending = true;
+        fw->sync_counter = m.counter;
+        fw->sync_flags = m.flags;
+        fw->enc_fresh = fw->acc_fresh = false;
+        fw->have_sync = true;
+        fw->t_sync = fw->t_now;
+        if (m.flags & VP_SYNC_F_ACC) {
+            if (!fw->acc_expected)
+                fw->t_acc = fw->t_now;
+            fw->acc_expected = true;
+        }
+        return;
+    }
+    case VP_ID_ENC: {
+        vp_enc_t m;
+        rc = vp_decode_enc(f, &m);
+        /* sensor frames carry the counter of the SYNC they were sampled at: freshness
+         * against the (sequence-checked) SYNC replaces a sequence check of their own */
+        if (rc == VP_OK)
+            rc = fw->sync_pending ? vp_check_fresh(m.counter, fw->sync_counter) : VP_E_STALE;
+        if (rc == VP_OK && fw->enc_fresh)
+            rc = VP_E_REPEAT;
+        count(fw, rc);
+        if (rc != VP_OK)
+            return;
+        fw->enc = m;
+        fw->enc_fresh = true;
+        return;
+    }
+    case VP_ID_ACC: {
+        vp_acc_t m;
+        rc = vp_decode_acc(f, &m);
+        /* sensor frames carry the counter of the SYNC they were sampled at: freshness
+         * against the (sequence-checked) SYNC replaces a sequence check of their own */
+        if (rc == VP_OK)
+            rc = fw->sync_pending ? vp_check_fresh(m.counter, fw->sync_counter) : VP_E_STALE;
+        if (rc == VP_OK && fw->acc_fresh)
+            rc = VP_E_REPEAT;
+        count(fw, rc);
+        if (rc != VP_OK)
+            return;
+        fw->acc = m;
+        fw->acc_fresh = true;
+        return;
+    }
+    case VP_ID_CMD: {
+        vp_cmd_t m;
+        rc = vp_decode_cmd(f, &m);
+        if (rc == VP_OK)
+            rc = vp_seq_check(&fw->seq_cmd, m.counter);
+        if (rc == VP_OK && !cmd_in_range(fw, &m))
+            rc = VP_E_RANGE;
+        count(fw, rc);
+        if (rc == VP_OK)
+            handle_cmd(fw, &m);
+        return;
+    }
+    case VP_ID_SDO_RX(VP_NODE_FW): {
+        vp_sdo_t m;
+        rc = vp_decode_sdo(f, true, &m);
+        count(fw, rc);
+        if (rc == VP_OK)
+            handle_sdo(fw, &m, q);
+        return;
+    }
+    case VP_ID_EMCY(VP_NODE_PLANT): {
+        vp_emcy_t m;
+        rc = vp_decode_emcy(f, &m);
+        count(fw, rc);
+        if (rc == VP_OK && m.code != VP_EMCY_NO_ERROR)
+            enter_fault(fw, VP_FLT_DRIVE_WDG);
+        return;
+    }
+    default:
+        break;
+    }
+    if (f->id > VP_ID_HB(0) && f->id <= 0x77Fu) {
+        vp_hb_t m;
+        rc = vp_decode_hb(f, &m);
+        count(fw, rc);
+        if (rc == VP_OK && m.node == VP_NODE_PLANT) {
+            fw->have_hb = true;
+            fw->t_hb = fw->t_now;
+        }
+        return;
+    }
+    count(fw, VP_E_ID); /* not for us; not part of the E2E rate */
+}
+
+/* ---- orbit estimate: lock-in at the master crank angle over whole revolutions ------ */
+
+static void orbit_sample(vp_fw_t *fw, float ph3)
+{
+    vp_fw_orbit_t *o = &fw->orbit;
+    int64_t rev = floordiv_i64(pos_of(fw, VP_FW_CH3), (int64_t)fw->p.counts_per_rev);
+    if (o->n == 0u)
+        o->rev_start = rev;
+    int64_t drev = rev - o->rev_start;
+    if (drev < 0)
+        drev = -drev;
+    if (drev >= (int64_t)fw->p.orbit_revs && o->n > 8u) {
+        float w = o->omega_sum / (float)o->omega_n;
+        float k = 2.0f / (float)o->n;
+        float ax = k * sqrtf(o->sx_re * o->sx_re + o->sx_im * o->sx_im);
+        float ay = k * sqrtf(o->sy_re * o->sy_re + o->sy_im * o->sy_im);
+        if (fabsf(w) > 1.0f) {
+            float w2 = w * w;
+            o->x_um = ax / w2 * 1e6f;
+            o->y_um = ay / w2 * 1e6f;
+            float d = atan2f(o->sy_im, o->sy_re) - atan2f(o->sx_im, o->sx_re);
+            if (d > VP_FW_PI)
+                d -= VP_FW_TWO_PI;
+            if (d <= -VP_FW_PI)
+                d += VP_FW_TWO_PI;
+            o->delta_deg = d / VP_FW_DEG;
+            o->valid = fabsf(w) >= fw->p.afc_min_omega;
+        } else {
+            o->valid = false;
+        }
+        o->sx_re = o->sx_im = o->sy_re = o->sy_im = 0.0f;
+        o->omega_sum = 0.0f;
+        o->n = o->omega_n = 0u;
+        o->rev_start = rev;
+    }
+    float g = fw->p.acc_lsb_g * 9.80665f;
+    float ax = (float)fw->acc.raw[0] * g, ay = (float)fw->acc.raw[1] * g;
+    float c = cosf(ph3), s = sinf(ph3);
+    o->sx_re += ax * c;
+    o->sx_im -= ax * s;
+    o->sy_re += ay * c;
+    o->sy_im -= ay * s;
+    o->omega_sum += fw->omega[VP_FW_CH3];
+    o->omega_n++;
+    o->n++;
+}
+
+/* ---- control tick ------------------------------------------------------------------ */
+
+static void afc_eval(vp_fw_t *fw, int ch, const float *ck, const float *sk, bool adapt)
+{
+    vp_fw_afc_t *a = &fw->afc[ch];
+    uint32_t nh = fw->p.afc_nh;
+    float ff = 0.0f;
+    if (adapt) {
+        float mu2 = 2.0f * fw->p.afc_mu * fw->u_fb[ch];
+        for (uint32_t k = 0; k < nh; k++) {
+            /* U = 2 u_fb e^{-jk phi}; C += mu U / T */
+            float ure = mu2 * ck[k], uim = -mu2 * sk[k];
+            a->c_re[k] += ure * a->g_re[k] - uim * a->g_im[k];
+            a->c_im[k] += ure * a->g_im[k] + uim * a->g_re[k];
+            float m2 = a->c_re[k] * a->c_re[k] + a->c_im[k] * a->c_im[k];
+            float lim = fw->p.afc_max;
+            if (m2 > lim * lim) {
+                float s = lim / sqrtf(m2);
+                a->c_re[k] *= s;
+                a->c_im[k] *= s;
+            }
+        }
+    }
+    for (uint32_t k = 0; k < nh; k++)
+        ff += a->c_re[k] * ck[k] - a->c_im[k] * sk[k]; /* Re(C e^{jk phi}) */
+    fw->u_ff[ch] = ff;
+}
+
+static void control(vp_fw_t *fw)
+{
+    const vp_fw_params_t *p = &fw->p;
+    float dt = fw->dt;
+    float rpc = fw->rad_per_count;
+    /* references: acceleration-limited speed, slew-limited gamma (shortest way round) */
+    float dw = p->accel_max * dt;
+    float w0 = fw->omega_ramp;
+    fw->omega_ramp += clampf(fw->omega_target - fw->omega_ramp, -dw, dw);
+    float alpha_ref = (fw->omega_ramp - w0) / dt;
+    fw->theta_v_q16 += round_i64(fw->omega_ramp * dt / rpc * Q16);
+    int64_t cq = cpr_q16(fw);
+    int64_t gd = wrap_i64(fw->gamma_tgt_q16 - fw->gamma_ref_q16, cq);
+    int64_t gstep = round_i64(p->gamma_slew_dps * VP_FW_DEG * dt / rpc * Q16);
+    if (gd > gstep)
+        gd = gstep;
+    else if (gd < -gstep)
+        gd = -gstep;
+    fw->gamma_ref_q16 = wrap_i64(fw->gamma_ref_q16 + gd, cq);
+    /* errors in rad */
+    int64_t p3q = pos_of(fw, VP_FW_CH3) << 16;
+    int64_t e3q = fw->theta_v_q16 - p3q;
+    int64_t emax = round_i64(p->master_emax / rpc * Q16);
+    if (e3q > emax) { /* anti-windup of the master's integrated speed error */
+        fw->theta_v_q16 = p3q + emax;
+        e3q = emax;
+    } else if (e3q < -emax) {
+        fw->theta_v_q16 = p3q - emax;
+        e3q = -emax;
+    }
+    float e[2];
+    e[VP_FW_CH3] = (float)e3q / Q16 * rpc;
+    e[VP_FW_CH2] =
+        (float)wrap_i64(fw->gamma_ref_q16 - ((int64_t)fw->gamma_counts << 16), cq) / Q16 * rpc;
+    if (p->ctl_mode == VP_FW_CTL_BASELINE) {
+        /* slave follows the virtual master angle + gamma_ref, not the measured master */
+        int64_t r2 = fw->theta_v_q16 + fw->gamma_ref_q16;
+        e[VP_FW_CH2] = (float)wrap_i64(r2 - (pos_of(fw, VP_FW_CH2) << 16), cq) / Q16 * rpc;
+    }
+    fw->gamma_err =
+        (float)wrap_i64(fw->gamma_ref_q16 - ((int64_t)fw->gamma_counts << 16), cq) / Q16 * rpc;
+    if (!fw->loop_init) {
+        fw->e_prev[0] = e[0];
+        fw->e_prev[1] = e[1];
+        fw->loop_init = true;
+    }
+    float de[2] = {(e[0] - fw->e_prev[0]) / dt, (e[1] - fw->e_prev[1]) / dt};
+    fw->e_prev[0] = e[0];
+    fw->e_prev[1] = e[1];
+    float tmax = p->tau_max;
+    float acc_ff = p->model_J * alpha_ref;
+    if (p->ctl_mode == VP_FW_CTL_BASELINE) {
+        for (int ch = 0; ch < 2; ch++) {
+            float u = p->phase_kp * e[ch] + p->phase_kd * de[ch] + fw->base_integ[ch];
+            float t = u + acc_ff;
+            /* conditional integration (anti-windup) */
+            if (!((t >= tmax && e[ch] > 0.0f) || (t <= -tmax && e[ch] < 0.0f)))
+                fw->base_integ[ch] = clampf(fw->base_integ[ch] + p->phase_ki * e[ch] * dt,
+                                            -p->phase_ilim, p->phase_ilim);
+            fw->u_fb[ch] = u;
+            fw->u_ff[ch] = 0.0f;
+            fw->tau[ch] = clampf(t, -tmax, tmax);
+        }
+        return;
+    }
+    /* master: speed PI (the I term is the stiffness on the virtual angle) */
+    fw->u_fb[VP_FW_CH3] = p->master_ki * e[VP_FW_CH3] + p->master_kp * de[VP_FW_CH3];
+    /* slave: PID on the gamma error */
+    float eg = e[VP_FW_CH2];
+    fw->u_fb[VP_FW_CH2] = p->phase_kp * eg + p->phase_kd * de[VP_FW_CH2] + fw->integ;
+    /* harmonic feedforward at each crank's own angle */
+    float wabs = fabsf(fw->omega[VP_FW_CH3]);
+    bool adapt = p->afc_mu > 0.0f && wabs >= p->afc_min_omega;
+    for (int ch = 0; ch < 2; ch++) {
+        float ph = (float)mod_i64(pos_of(fw, ch), (int64_t)p->counts_per_rev) * rpc;
+        float ck[VP_FW_NH], sk[VP_FW_NH];
+        ck[0] = cosf(ph);
+        sk[0] = sinf(ph);
+        for (int k = 1; k < VP_FW_NH; k++) {
+            ck[k] = ck[k - 1] * ck[0] - sk[k - 1] * sk[0];
+            sk[k] = sk[k - 1] * ck[0] + ck[k - 1] * sk[0];
+        }
+        vp_fw_afc_t *a = &fw->afc[ch];
+        if (adapt && fabsf(wabs - a->g_omega) > 0.02f * wabs)
+            vp_fw_afc_update_comp(a, p, ch, wabs);
+        afc_eval(fw, ch, ck, sk, adapt);
+    }
+    float t3 = fw->u_fb[VP_FW_CH3] + fw->u_ff[VP_FW_CH3] + acc_ff;
+    fw->tau[VP_FW_CH3] = clampf(t3, -tmax, tmax);
+    /* cross-coupling: the part of the master torque that accelerates the master (its feedback
+     * and reference acceleration, not its own load compensation) drives the slave too */
+    float couple = p->couple_ff * (fw->u_fb[VP_FW_CH3] + acc_ff);
+    float t2 = fw->u_fb[VP_FW_CH2] + fw->u_ff[VP_FW_CH2] + couple;
+    if (!((t2 >= tmax && eg > 0.0f) || (t2 <= -tmax && eg < 0.0f)))
+        fw->integ = clampf(fw->integ + p->phase_ki * eg * dt, -p->phase_ilim, p->phase_ilim);
+    fw->tau[VP_FW_CH2] = clampf(t2, -tmax, tmax);
+}
+
+static void supervise_tick(vp_fw_t *fw)
+{
+    const vp_fw_params_t *p = &fw->p;
+    uint32_t now = fw->t_now;
+    if (fw->state != VP_ST_BOOT) {
+        if (!fw->enc_fresh && (uint32_t)(now - fw->t_enc) > p->sensor_timeout_us)
+            enter_fault(fw, VP_FLT_SENSOR_TIMEOUT);
+        if (p->acc_timeout_us > 0u && fw->acc_expected &&
+            (uint32_t)(now - fw->t_acc) > p->acc_timeout_us)
+            enter_fault(fw, VP_FLT_SENSOR_TIMEOUT);
+    }
+    if (fw->enc_fresh && (fw->enc.flags & (VP_ENC_F_FAULT2 | VP_ENC_F_FAULT3)))
+        enter_fault(fw, VP_FLT_ENCODER);
+    if (fabsf(fw->omega[0]) > p->overspeed || fabsf(fw->omega[1]) > p->overspeed)
+        enter_fault(fw, VP_FLT_OVERSPEED);
+    float gerr = fabsf(fw->gamma_err) / VP_FW_DEG;
+    if (fw->state == VP_ST_LOCKED) {
+        if (gerr > p->lock_lost_deg) {
+            if (!fw->out_tol) {
+                fw->out_tol = true;
+                fw->t_out_tol = now;
+            } else if ((uint32_t)(now - fw->t_out_tol) >= p->lock_lost_us) {
+                enter_fault(fw, VP_FLT_LOCK_LOST);
+            }
+        } else {
+            fw->out_tol = false;
+        }
+    }
+    if (fw->state == VP_ST_SPINUP) {
+        bool ok = fw->omega_ramp == fw->omega_target &&
+                  fabsf(fw->omega[VP_FW_CH3] - fw->omega_target) <= p->omega_tol &&
+                  fw->gamma_ref_q16 == fw->gamma_tgt_q16 && gerr <= p->lock_tol_deg;
+        if (!ok) {
+            fw->in_tol = false;
+        } else if (!fw->in_tol) {
+            fw->in_tol = true;
+            fw->t_in_tol = now;
+        } else if ((uint32_t)(now - fw->t_in_tol) >= p->lock_time_us) {
+            set_state(fw, VP_ST_LOCKED);
+        }
+    }
+    if (fw->state == VP_ST_STOPPING && fw->omega_ramp == 0.0f &&
+        fabsf(fw->omega[0]) < p->stop_omega && fabsf(fw->omega[1]) < p->stop_omega)
+        set_state(fw, VP_ST_IDLE);
+}
+
+static void tick(vp_fw_t *fw)
+{
+    fw->ticks++;
+    if (fw->enc_fresh) {
+        fw->t_enc = fw->t_now;
+        for (int ch = 0; ch < 2; ch++) {
+            vp_fw_est_update(&fw->est[ch], fw->enc.count[ch], fw->p.count_bits, fw->pll_kp,
+                             fw->pll_ki, fw->dt);
+            fw->omega[ch] = fw->est[ch].vel * fw->rad_per_count;
+        }
+        fw->gamma_counts = (int32_t)wrap_i64(pos_of(fw, VP_FW_CH2) - pos_of(fw, VP_FW_CH3),
+                                             (int64_t)fw->p.counts_per_rev);
+        if (fw->state == VP_ST_BOOT)
+            set_state(fw, VP_ST_IDLE);
+        if (fw->acc_fresh) {
+            fw->t_acc = fw->t_now;
+            float ph3 = (float)mod_i64(pos_of(fw, VP_FW_CH3), (int64_t)fw->p.counts_per_rev) *
+                        fw->rad_per_count;
+            orbit_sample(fw, ph3);
+        }
+        if (running(fw))
+            control(fw);
+    } else if (fw->acc_fresh) {
+        fw->t_acc = fw->t_now;
+    }
+    supervise_tick(fw);
+}
+
+static void supervise_step(vp_fw_t *fw)
+{
+    const vp_fw_params_t *p = &fw->p;
+    uint32_t now = fw->t_now;
+    if (fw->state == VP_ST_BOOT || fw->state == VP_ST_FAULT)
+        return;
+    if (fw->have_sync && (uint32_t)(now - fw->t_sync) > p->sync_timeout_us)
+        enter_fault(fw, VP_FLT_SYNC_TIMEOUT);
+    if (fw->have_hb && (uint32_t)(now - fw->t_hb) > p->hb_timeout_us)
+        enter_fault(fw, VP_FLT_PLANT_HB);
+    if ((uint32_t)(now - fw->t_e2e_window) >= p->e2e_window_us) {
+        uint32_t rej = vp_rx_stats_rejected(&fw->rx) - fw->rx.bad_id;
+        if (rej - fw->rej_at_window > p->e2e_max_rej)
+            enter_fault(fw, VP_FLT_E2E_RATE);
+        fw->rej_at_window = rej;
+        fw->t_e2e_window = now;
+    }
+}
+
+static bool due(uint32_t now, uint32_t *next, uint32_t period)
+{
+    if ((int32_t)(now - *next) < 0)
+        return false;
+    *next += period;
+    if ((int32_t)(now - *next) >= 0)
+        *next = now + period;
+    return true;
+}
+
+static uint16_t emcy_code(uint8_t fault)
+{
+    switch (fault) {
+    case VP_FLT_SYNC_TIMEOUT:
+    case VP_FLT_SENSOR_TIMEOUT:
+        return VP_EMCY_COMM;
+    case VP_FLT_E2E_RATE:
+        return VP_EMCY_PROTOCOL;
+    case VP_FLT_PLANT_HB:
+        return VP_EMCY_HEARTBEAT;
+    default:
+        return VP_EMCY_DEVICE;
+    }
+}
+
+size_t vp_fw_step(vp_fw_t *fw, uint32_t now_us, const vp_can_frame_t *rx, size_t nrx,
+                  vp_can_frame_t *tx, size_t cap)
+{
+    txq_t q = {tx, cap, 0u, 0u};
+    vp_can_frame_t f;
+    fw->t_now = now_us;
+    if (!fw->booted) {
+        vp_hb_t hb = {VP_NODE_FW, VP_NMT_BOOTUP};
+        vp_encode_hb(&hb, &f);
+        push(fw, &q, &f);
+        fw->booted = true;
+        fw->t_hb_tx = now_us + VP_PERIOD_HB_US;
+        fw->t_status = now_us;
+        fw->t_orbit = now_us;
+        reset_supervision_clocks(fw);
+    }
+    /* one slot is kept for TORQUE as soon as a SYNC is among the frames */
+    for (size_t i = 0; i < nrx; i++)
+        if (rx[i].id == VP_ID_SYNC)
+            q.reserve = 1u;
+    for (size_t i = 0; i < nrx; i++)
+        rx_frame(fw, &rx[i], &q);
+    if (fw->sync_pending)
+        tick(fw);
+    supervise_step(fw);
+
+    if (fw->emcy_pending) {
+        vp_emcy_t em = {VP_NODE_FW, emcy_code(fw->fault), 0x11u, fw->fault, (uint32_t)fw->faults};
+        vp_encode_emcy(&em, &f);
+        push(fw, &q, &f);
+        fw->emcy_pending = false;
+    }
+    if (due(now_us, &fw->t_hb_tx, VP_PERIOD_HB_US)) {
+        vp_hb_t hb = {VP_NODE_FW, VP_NMT_OPERATIONAL};
+        vp_encode_hb(&hb, &f);
+        push(fw, &q, &f);
+    }
+    if (due(now_us, &fw->t_status, VP_PERIOD_STATUS_US)) {
+        vp_status_t st;
+        st.state = fw->state;
+        st.fault = fw->fault;
+        st.gamma_cdeg = vp_sat_i16(vp_fw_gamma_deg(fw) * 100.0f);
+        st.omega_crads = vp_sat_i16(fw->omega[VP_FW_CH3] * 100.0f);
+        st.counter = fw->ctr_status;
+        st.flags = fw->enabled ? VP_STATUS_F_ENABLED : 0u;
+        fw->ctr_status = (uint8_t)((fw->ctr_status + 1u) & 0x0Fu);
+        vp_encode_status(&st, &f);
+        push(fw, &q, &f);
+    }
+    if (due(now_us, &fw->t_orbit, VP_PERIOD_ORBIT_US)) {
+        vp_orbit_t ob;
+        ob.x_um = vp_sat_u16(fw->orbit.x_um);
+        ob.y_um = vp_sat_u16(fw->orbit.y_um);
+        ob.delta_cdeg = vp_sat_i16(fw->orbit.delta_deg * 100.0f);
+        ob.counter = fw->ctr_orbit;
+        ob.flags = fw->orbit.valid ? VP_ORBIT_F_VALID : 0u;
+        fw->ctr_orbit = (uint8_t)((fw->ctr_orbit + 1u) & 0x0Fu);
+        vp_encode_orbit(&ob, &f);
+        push(fw, &q, &f);
+        vp_loop_t lp;
+        lp.gamma_ref_cdeg = vp_sat_i16(vp_fw_gamma_ref_deg(fw) * 100.0f);
+        lp.gamma_err_mdeg = vp_sat_i16(vp_fw_gamma_err_deg(fw) * 1000.0f);
+        lp.faults = fw->faults;
+        lp.counter = fw->ctr_loop;
+        lp.flags = 0u;
+        fw->ctr_loop = (uint8_t)((fw->ctr_loop + 1u) & 0x0Fu);
+        vp_encode_loop(&lp, &f);
+        push(fw, &q, &f);
+    }
+    if (fw->sync_pending) {
+        vp_torque_t t;
+        bool en = fw->enabled && fw->state != VP_ST_FAULT;
+        t.cnm[0] = en ? vp_sat_i16(fw->tau[0] / VP_TORQUE_LSB_NM) : 0;
+        t.cnm[1] = en ? vp_sat_i16(fw->tau[1] / VP_TORQUE_LSB_NM) : 0;
+        t.counter = fw->sync_counter;
+        t.flags = en ? (uint8_t)(VP_TQ_F_EN2 | VP_TQ_F_EN3) : 0u;
+        vp_encode_torque(&t, &f);
+        q.reserve = 0u;
+        push(fw, &q, &f);
+        fw->sync_pending = false;
+    }
+    return q.n;
+}

@@ -1,0 +1,233 @@
+/* Estimation and loop models: counter unwrapping, tracking PLL, the sampled-data loop
+ * model used for the stability check and the feedforward phase compensation. */
+#include "fw_int.h"
+
+#include <math.h>
+#include <string.h>
+
+void vp_fw_est_reset(vp_fw_est_t *e)
+{
+    memset(e, 0, sizeof *e);
+}
+
+void vp_fw_est_update(vp_fw_est_t *e, uint32_t raw, uint32_t count_bits, float kp, float ki,
+                      float dt)
+{
+    if (!e->valid) {
+        e->last_raw = raw;
+        e->pos = (int64_t)raw;
+        e->est_int = e->pos;
+        e->est_frac = 0.0f;
+        e->vel = 0.0f;
+        e->valid = true;
+        return;
+    }
+    int64_t d;
+    if (count_bits >= 32u) {
+        d = (int64_t)(int32_t)(raw - e->last_raw);
+    } else {
+        uint32_t mask = (1u << count_bits) - 1u;
+        uint32_t u = (raw - e->last_raw) & mask;
+        d = (int64_t)u;
+        if (u & (1u << (count_bits - 1u)))
+            d -= (int64_t)1 << count_bits;
+    }
+    e->last_raw = raw;
+    e->pos += d;
+    /* PLL (ODrive style): predict, then correct with the integer-exact innovation */
+    float frac = e->est_frac + dt * e->vel;
+    float err = (float)(e->pos - e->est_int) - frac;
+    frac += dt * kp * err;
+    e->vel += dt * ki * err;
+    float whole = floorf(frac);
+    e->est_int += (int64_t)whole;
+    e->est_frac = frac - whole;
+}
+
+/* ---- polynomials (coefficient i multiplies z^i) ---------------------------- */
+#define PMAX 8
+typedef struct {
+    float c[PMAX];
+    int n; /* degree */
+} poly_t;
+
+static poly_t pmul(const poly_t *a, const poly_t *b)
+{
+    poly_t r;
+    memset(&r, 0, sizeof r);
+    r.n = a->n + b->n;
+    for (int i = 0; i <= a->n; i++)
+        for (int j = 0; j <= b->n; j++)
+            r.c[i + j] += a->c[i] * b->c[j];
+    return r;
+}
+
+static poly_t padd(const poly_t *a, const poly_t *b, float sb)
+{
+    poly_t r;
+    memset(&r, 0, sizeof r);
+    r.n = a->n > b->n ? a->n : b->n;
+    for (int i = 0; i <= r.n; i++)
+        r.c[i] = (i <= a->n ? a->c[i] : 0.0f) + sb * (i <= b->n ? b->c[i] : 0.0f);
+    return r;
+}
+
+static poly_t p1(float c0, float c1)
+{
+    poly_t r;
+    memset(&r, 0, sizeof r);
+    r.n = 1;
+    r.c[0] = c0;
+    r.c[1] = c1;
+    return r;
+}
+
+/* plant: ZOH( 1 / (J s^2 (T s + 1)) ) = Np / Dp */
+static void plant_poly(const vp_fw_params_t *p, poly_t *np, poly_t *dp)
+{
+    float dt = (float)p->io_period_us * 1e-6f;
+    float T = p->model_lag;
+    float a = (T > 0.0f) ? expf(-dt / T) : 0.0f;
+    poly_t zm1 = p1(-1.0f, 1.0f), zp1 = p1(1.0f, 1.0f), zma = p1(-a, 1.0f);
+    poly_t zm1_2 = pmul(&zm1, &zm1);
+    *dp = pmul(&zm1_2, &zma);
+    poly_t t1 = pmul(&zp1, &zma);   /* dt^2/2 (z+1)(z-a) */
+    poly_t t2 = pmul(&zm1, &zma);   /* -T dt (z-1)(z-a) */
+    poly_t t3 = pmul(&zm1_2, &zma); /* T^2 (z-1)^2 (z-a) */
+    poly_t t4 = pmul(&zm1_2, &zm1); /* -T^2 (z-1)^3 */
+    poly_t s;
+    memset(&s, 0, sizeof s);
+    s = padd(&s, &t1, 0.5f * dt * dt);
+    s = padd(&s, &t2, -T * dt);
+    s = padd(&s, &t3, T * T);
+    s = padd(&s, &t4, -T * T);
+    for (int i = 0; i <= s.n; i++)
+        s.c[i] /= p->model_J;
+    *np = s;
+}
+
+/* controller of channel ch: Nc / Dc on the position error in rad */
+static void ctl_poly(const vp_fw_params_t *p, int ch, poly_t *nc, poly_t *dc)
+{
+    float dt = (float)p->io_period_us * 1e-6f;
+    memset(nc, 0, sizeof *nc);
+    memset(dc, 0, sizeof *dc);
+    if (ch == VP_FW_CH3 && p->ctl_mode == VP_FW_CTL_PHASE) {
+        /* ki e + kp (e - e[-1]) / dt  =  ((ki + kp/dt) z - kp/dt) / z */
+        nc->n = 1;
+        nc->c[1] = p->master_ki + p->master_kp / dt;
+        nc->c[0] = -p->master_kp / dt;
+        dc->n = 1;
+        dc->c[1] = 1.0f;
+        return;
+    }
+    /* kp + kd (1 - 1/z)/dt + ki dt / (1 - 1/z)  =  Nc / (z (z - 1)) */
+    float kd = p->phase_kd / dt;
+    nc->n = 2;
+    nc->c[2] = p->phase_kp + kd + p->phase_ki * dt;
+    nc->c[1] = -p->phase_kp - 2.0f * kd;
+    nc->c[0] = kd;
+    dc->n = 2;
+    dc->c[2] = 1.0f;
+    dc->c[1] = -1.0f;
+}
+
+/* Schur-Cohn: 1 when all roots lie strictly inside the unit circle */
+static int schur_stable(poly_t q)
+{
+    while (q.n > 0 && q.c[q.n] == 0.0f)
+        q.n--;
+    while (q.n > 0) {
+        float an = q.c[q.n], a0 = q.c[0];
+        if (!(fabsf(a0) < fabsf(an)))
+            return 0;
+        poly_t r;
+        memset(&r, 0, sizeof r);
+        r.n = q.n - 1;
+        float mx = 0.0f;
+        for (int i = 0; i <= r.n; i++) {
+            r.c[i] = an * q.c[i + 1] - a0 * q.c[q.n - 1 - i];
+            if (fabsf(r.c[i]) > mx)
+                mx = fabsf(r.c[i]);
+        }
+        if (!(mx > 0.0f))
+            return 0;
+        for (int i = 0; i <= r.n; i++)
+            r.c[i] /= mx;
+        q = r;
+    }
+    return 1;
+}
+
+int vp_fw_loop_check(const vp_fw_params_t *p)
+{
+    if (!(p->model_J > 0.0f) || p->io_period_us == 0u)
+        return -1;
+    poly_t np, dp;
+    plant_poly(p, &np, &dp);
+    for (int ch = 0; ch < 2; ch++) {
+        poly_t nc, dc;
+        ctl_poly(p, ch, &nc, &dc);
+        poly_t a = pmul(&dp, &dc), b = pmul(&np, &nc);
+        poly_t chr = padd(&a, &b, 1.0f);
+        if (!schur_stable(chr))
+            return -1;
+    }
+    return 0;
+}
+
+static vp_cpx_t peval(const poly_t *q, vp_cpx_t z)
+{
+    vp_cpx_t r = {q->c[q->n], 0.0f};
+    for (int i = q->n - 1; i >= 0; i--) {
+        vp_cpx_t t = {r.re * z.re - r.im * z.im + q->c[i], r.re * z.im + r.im * z.re};
+        r = t;
+    }
+    return r;
+}
+
+static vp_cpx_t cmul(vp_cpx_t a, vp_cpx_t b)
+{
+    vp_cpx_t r = {a.re * b.re - a.im * b.im, a.re * b.im + a.im * b.re};
+    return r;
+}
+
+static vp_cpx_t cdiv(vp_cpx_t a, vp_cpx_t b)
+{
+    float d = b.re * b.re + b.im * b.im;
+    vp_cpx_t r = {(a.re * b.re + a.im * b.im) / d, (a.im * b.re - a.re * b.im) / d};
+    return r;
+}
+
+vp_cpx_t vp_fw_loop_T(const vp_fw_params_t *p, int ch, float w)
+{
+    float dt = (float)p->io_period_us * 1e-6f;
+    poly_t np, dp, nc, dc;
+    plant_poly(p, &np, &dp);
+    ctl_poly(p, ch, &nc, &dc);
+    vp_cpx_t z = {cosf(w * dt), sinf(w * dt)};
+    /* T = Np Nc / (Dp Dc + Np Nc) */
+    vp_cpx_t num = cmul(peval(&np, z), peval(&nc, z));
+    vp_cpx_t den = cmul(peval(&dp, z), peval(&dc, z));
+    den.re += num.re;
+    den.im += num.im;
+    return cdiv(num, den);
+}
+
+void vp_fw_afc_update_comp(vp_fw_afc_t *a, const vp_fw_params_t *p, int ch, float omega)
+{
+    for (int k = 0; k < VP_FW_NH; k++) {
+        vp_cpx_t T = vp_fw_loop_T(p, ch, (float)(k + 1) * omega);
+        vp_cpx_t one = {1.0f, 0.0f};
+        vp_cpx_t g = cdiv(one, T);
+        /* bound the gain where the loop barely passes the harmonic */
+        float m = sqrtf(g.re * g.re + g.im * g.im);
+        if (m > 10.0f) {
+            g.re *= 10.0f / m;
+            g.im *= 10.0f / m;
+        }
+        a->g_re[k] = g.re;
+        a->g_im[k] = g.im;
+    }
+    a->g_omega = omega;
+}

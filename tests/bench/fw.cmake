@@ -1,0 +1,8 @@
+# bench_fw: closed-loop figures of the firmware core (not a ctest); fw_callgrind.sh counts
+# the instructions of vp_fw_step per tick.
+include(${CMAKE_CURRENT_LIST_DIR}/../fixture/fx.cmake)
+if(TARGET vp_fw AND TARGET vp_fx)
+  add_executable(bench_fw ${CMAKE_CURRENT_LIST_DIR}/bench_fw.c)
+  target_link_libraries(bench_fw PRIVATE vp_fx m)
+  target_compile_options(bench_fw PRIVATE ${VP_WARNINGS})
+endif()
