@@ -237,7 +237,7 @@ static void step_drive(vp_plant_t *pl) {
     double cmd[2];
     if (p->drive_mode == VP_DRIVE_SPEED) {
         double ref = d->w_ref;
-        if (p->speed_ramp > 0) ref = fmin(ref, p->speed_ramp * pl->t);
+        if (p->speed_ramp > 0) ref = fmin(ref, pl->w_start + p->speed_ramp * pl->t);
         for (int i = 0; i < 2; i++) {
             double errw = ref - pl->w[i];
             pl->speed_int[i] = clip(pl->speed_int[i] + p->speed_ki * errw * h, p->tau_max);
@@ -387,13 +387,18 @@ static void apply_events(vp_plant_t *pl) {
     }
 }
 
-void vp_plant_step_io(vp_plant_t *pl) {
+void vp_plant_step_io_observe(vp_plant_t *pl, vp_observer_fn obs, void *ctx) {
     if (pl->next_event) apply_events(pl);
     int n = pl->d.steps_per_io;
-    for (int k = 0; k < n; k++) vp_plant_step(pl);
+    for (int k = 0; k < n; k++) {
+        vp_plant_step(pl);
+        if (obs) obs(pl, ctx);
+    }
     resync_angles(pl);
     sample_sensors(pl);
 }
+
+void vp_plant_step_io(vp_plant_t *pl) { vp_plant_step_io_observe(pl, NULL, NULL); }
 
 /* ---- init / accessors ---- */
 int vp_plant_init(vp_plant_t *pl, const vp_params_t *p, char *err, size_t errlen) {
@@ -427,6 +432,7 @@ int vp_plant_init(vp_plant_t *pl, const vp_params_t *p, char *err, size_t errlen
             }
         }
     }
+    pl->w_start = pl->w[VP_CH3];
     resync_angles(pl);
     vp_truth_t t;
     vp_plant_truth(pl, &t);

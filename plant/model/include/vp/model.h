@@ -171,6 +171,7 @@ typedef struct vp_plant {
     double tau_cmd_user[2];
     double tau_cmd[2];             /* clipped command in effect */
     double speed_int[2];
+    double w_start;                /* speed-mode ramp start rad/s */
     uint64_t nstep;                /* physics steps since start */
     double t;
     double acc_f[2];               /* filtered acceleration g */
@@ -187,6 +188,9 @@ int vp_plant_init(vp_plant_t *pl, const vp_params_t *p, char *err, size_t errlen
 void vp_plant_set_torque(vp_plant_t *pl, const double tau_cmd[2]);
 void vp_plant_step_io(vp_plant_t *pl);
 void vp_plant_step(vp_plant_t *pl); /* one physics step h (no sensor sampling, no events) */
+/* vp_plant_step_io with an observer called after every physics step (logging, analysis). */
+typedef void (*vp_observer_fn)(const vp_plant_t *pl, void *ctx);
+void vp_plant_step_io_observe(vp_plant_t *pl, vp_observer_fn obs, void *ctx);
 double vp_plant_time(const vp_plant_t *pl);
 void vp_plant_sensors(const vp_plant_t *pl, vp_sensors_t *s);
 void vp_plant_truth(const vp_plant_t *pl, vp_truth_t *t);
