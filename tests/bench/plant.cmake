@@ -1,0 +1,18 @@
+# bench_plant: plant speed (sim-s per wall-s) vs SUNDIALS CVODE at matching accuracy.
+# Not a test; built only when SUNDIALS CVODE is found. Run: build/bin/bench_plant [seconds]
+find_library(VP_SUNDIALS_CVODE sundials_cvode)
+find_library(VP_SUNDIALS_NVECSERIAL sundials_nvecserial)
+find_library(VP_SUNDIALS_FIXEDPOINT sundials_sunnonlinsolfixedpoint)
+find_path(VP_SUNDIALS_INCLUDE cvode/cvode.h)
+if(VP_SUNDIALS_CVODE AND VP_SUNDIALS_NVECSERIAL AND VP_SUNDIALS_INCLUDE AND TARGET vp_model)
+  add_executable(bench_plant ${CMAKE_CURRENT_LIST_DIR}/bench_plant.c)
+  target_compile_options(bench_plant PRIVATE ${VP_WARNINGS})
+  target_include_directories(bench_plant PRIVATE ${VP_SUNDIALS_INCLUDE})
+  target_link_libraries(bench_plant PRIVATE vp_model ${VP_SUNDIALS_CVODE} ${VP_SUNDIALS_NVECSERIAL} m)
+  if(VP_SUNDIALS_FIXEDPOINT)
+    target_link_libraries(bench_plant PRIVATE ${VP_SUNDIALS_FIXEDPOINT})
+  endif()
+  set_target_properties(bench_plant PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+else()
+  message(STATUS "bench_plant: SUNDIALS CVODE not found, benchmark not built")
+endif()
