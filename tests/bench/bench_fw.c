@@ -52,8 +52,35 @@ static double settle(fx_t *f, double ref, double band, double win)
         fx_tick(f);
         if (fabs(fx_gamma_true_err_deg(f, ref)) > band)
             last_out = (double)(i + 1) * 1e-3;
+        if (getenv("BENCH_TRACE_STEP") && i % 10 == 0 && i < 800)
+            printf("  step t %.3f err %.3f ref %.2f ff %.2f %.2f integ %.2f ufb %.2f %.2f\n",
+                   (double)i * 1e-3, fx_gamma_true_err_deg(f, ref), vp_fw_gamma_ref_deg(&f->fw),
+                   f->fw.u_ff[0], f->fw.u_ff[1], f->fw.integ, f->fw.u_fb[0], f->fw.u_fb[1]);
     }
     return last_out >= win - 1e-9 ? -1.0 : last_out;
+}
+
+/* "name=value,name=value": parameter overrides through the object dictionary */
+static void overrides(vp_fw_t *fw, const char *spec)
+{
+    char buf[512];
+    if (spec == NULL)
+        return;
+    snprintf(buf, sizeof buf, "%s", spec);
+    for (char *tok = strtok(buf, ","); tok; tok = strtok(NULL, ",")) {
+        char *eq = strchr(tok, '=');
+        if (!eq)
+            continue;
+        *eq = '\0';
+        for (uint16_t i = VP_FW_OD_PARAM; i < VP_FW_OD_PARAM + 0x100u; i++) {
+            const char *nm = vp_fw_od_name(i);
+            if (nm && strcmp(nm, tok) == 0) {
+                uint32_t ab = vp_fw_od_write(fw, i, 0, strtof(eq + 1, NULL));
+                if (ab)
+                    fprintf(stderr, "override %s: abort 0x%08x\n", tok, (unsigned)ab);
+            }
+        }
+    }
 }
 
 static int run(unsigned mode, res_t *r, int callgrind)
@@ -62,14 +89,21 @@ static int run(unsigned mode, res_t *r, int callgrind)
     vp_fw_params_default(&fp);
     fp.ctl_mode = mode;
     if (mode == VP_FW_CTL_BASELINE) {
+        /* best textbook tuning found on this plant: triple pole at 200 rad/s (the sampled-data
+         * loop check refuses from ~230 rad/s on); same PID on both cranks */
         fp.afc_mu = 0.0f;
         fp.couple_ff = 0.0f;
+        fp.phase_kd = 30.0f;
+        fp.phase_kp = 6000.0f;
+        fp.phase_ki = 400000.0f;
+        fp.phase_ilim = 60.0f;
     }
     memset(r, 0, sizeof *r);
     if (fx_init(&fx, NULL, &fp) != 0) {
         fprintf(stderr, "fixture init failed\n");
         return -1;
     }
+    overrides(&fx.fw, getenv(mode == VP_FW_CTL_BASELINE ? "BENCH_SET_BASE" : "BENCH_SET"));
     fx_run(&fx, 0.05);
     fx_cmd(&fx, VP_CMD_START, VP_CMD_F_OMEGA | VP_CMD_F_GAMMA, 94.2477796f, 0.0f);
     double t0 = fx_time(&fx);

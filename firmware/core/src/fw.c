@@ -138,6 +138,8 @@ static void start_loops(vp_fw_t *fw)
     fw->theta_v_q16 = pos_of(fw, VP_FW_CH3) << 16;
     fw->omega_ramp = fw->omega[VP_FW_CH3];
     fw->gamma_ref_q16 = (int64_t)fw->gamma_counts << 16;
+    fw->gamma_rate = 0.0f;
+    fw->gamma_acc = 0.0f;
     fw->integ = 0.0f;
     fw->base_integ[0] = fw->base_integ[1] = 0.0f;
     fw->loop_init = false;
@@ -476,13 +478,29 @@ static void control(vp_fw_t *fw)
     float alpha_ref = (fw->omega_ramp - w0) / dt;
     fw->theta_v_q16 += round_i64(fw->omega_ramp * dt / rpc * Q16);
     int64_t cq = cpr_q16(fw);
-    int64_t gd = wrap_i64(fw->gamma_tgt_q16 - fw->gamma_ref_q16, cq);
-    int64_t gstep = round_i64(p->gamma_slew_dps * VP_FW_DEG * dt / rpc * Q16);
-    if (gd > gstep)
-        gd = gstep;
-    else if (gd < -gstep)
-        gd = -gstep;
-    fw->gamma_ref_q16 = wrap_i64(fw->gamma_ref_q16 + gd, cq);
+    {
+        /* second-order profile: rate limit gamma_slew, acceleration limit gamma_acc, braking
+         * distance respected so the reference arrives without overshoot */
+        float vmax = p->gamma_slew_dps * VP_FW_DEG / rpc;                           /* counts/s */
+        float amax = p->gamma_acc_dps2 * VP_FW_DEG / rpc;                           /* counts/s^2 */
+        float d = (float)wrap_i64(fw->gamma_tgt_q16 - fw->gamma_ref_q16, cq) / Q16; /* counts */
+        float v = fw->gamma_rate;
+        float v_des = sqrtf(2.0f * amax * fabsf(d) * 0.98f);
+        v_des = (v_des > vmax ? vmax : v_des) * (d >= 0.0f ? 1.0f : -1.0f);
+        float v_new = v + clampf(v_des - v, -amax * dt, amax * dt);
+        int64_t stepq = round_i64(v_new * dt * Q16);
+        int64_t dq = wrap_i64(fw->gamma_tgt_q16 - fw->gamma_ref_q16, cq);
+        if ((dq >= 0 && stepq >= dq) || (dq <= 0 && stepq <= dq) ||
+            (fabsf(d) < 0.5f && fabsf(v_new) <= amax * dt)) {
+            stepq = dq;
+            v_new = 0.0f;
+        }
+        fw->gamma_ref_q16 = wrap_i64(fw->gamma_ref_q16 + stepq, cq);
+        fw->gamma_acc = (v_new - v) / dt * rpc;
+        fw->gamma_rate = v_new;
+        if (stepq != 0)
+            fw->t_gamma_moved = fw->t_now;
+    }
     /* errors in rad */
     int64_t p3q = pos_of(fw, VP_FW_CH3) << 16;
     int64_t e3q = fw->theta_v_q16 - p3q;
@@ -536,7 +554,8 @@ static void control(vp_fw_t *fw)
     fw->u_fb[VP_FW_CH2] = p->phase_kp * eg + p->phase_kd * de[VP_FW_CH2] + fw->integ;
     /* harmonic feedforward at each crank's own angle */
     float wabs = fabsf(fw->omega[VP_FW_CH3]);
-    bool adapt = p->afc_mu > 0.0f && wabs >= p->afc_min_omega;
+    bool adapt = p->afc_mu > 0.0f && wabs >= p->afc_min_omega &&
+                 (uint32_t)(fw->t_now - fw->t_gamma_moved) >= p->afc_hold_us;
     for (int ch = 0; ch < 2; ch++) {
         float ph = (float)mod_i64(pos_of(fw, ch), (int64_t)p->counts_per_rev) * rpc;
         float ck[VP_FW_NH], sk[VP_FW_NH];
@@ -555,7 +574,7 @@ static void control(vp_fw_t *fw)
     fw->tau[VP_FW_CH3] = clampf(t3, -tmax, tmax);
     /* cross-coupling: the part of the master torque that accelerates the master (its feedback
      * and reference acceleration, not its own load compensation) drives the slave too */
-    float couple = p->couple_ff * (fw->u_fb[VP_FW_CH3] + acc_ff);
+    float couple = p->couple_ff * (fw->u_fb[VP_FW_CH3] + acc_ff) + p->model_J * fw->gamma_acc;
     float t2 = fw->u_fb[VP_FW_CH2] + fw->u_ff[VP_FW_CH2] + couple;
     if (!((t2 >= tmax && eg > 0.0f) || (t2 <= -tmax && eg < 0.0f)))
         fw->integ = clampf(fw->integ + p->phase_ki * eg * dt, -p->phase_ilim, p->phase_ilim);

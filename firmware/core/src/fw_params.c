@@ -16,6 +16,7 @@ void vp_fw_params_default(vp_fw_params_t *p)
     p->gamma_ref_deg = 0.0f;
     p->accel_max = 60.0f;
     p->gamma_slew_dps = 1500.0f;
+    p->gamma_acc_dps2 = 15000.0f;
     p->pll_bw = 300.0f;
     p->ctl_mode = VP_FW_CTL_PHASE;
     p->tau_max = 58.0f;
@@ -30,10 +31,11 @@ void vp_fw_params_default(vp_fw_params_t *p)
     p->phase_ilim = 40.0f;
     p->model_J = 0.05f;
     p->model_lag = 0.001f;
-    p->afc_mu = 0.01f;
+    p->afc_mu = 0.005f;
     p->afc_nh = 4u;
     p->afc_max = 40.0f;
     p->afc_min_omega = 20.0f;
+    p->afc_hold_us = 50000u;
     p->couple_ff = 1.0f;
     p->lock_tol_deg = 0.5f;
     p->omega_tol = 1.0f;
@@ -110,6 +112,8 @@ static const od_param_t od_params[] = {
     P_(e2e_window_us, T_U32, 0, 1000.0f, 6e7f),
     P_(e2e_max_rej, T_U32, 0, 0.0f, 1e6f),
     P_(orbit_revs, T_U32, 0, 1.0f, 1000.0f),
+    P_(gamma_acc_dps2, T_F32, 0, 1.0f, 1e7f),
+    P_(afc_hold_us, T_U32, 0, 0.0f, 6e7f),
 };
 #define N_OD_PARAMS (sizeof od_params / sizeof od_params[0])
 

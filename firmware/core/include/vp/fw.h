@@ -27,9 +27,10 @@ extern "C" {
 
 #define VP_FW_CH2 0
 #define VP_FW_CH3 1
-#define VP_FW_NH 4      /* harmonics of the adaptive feedforward, k = 1..VP_FW_NH */
-#define VP_FW_TX_MAX 12 /* tx capacity that never drops a frame (with <= 4 SDO requests per step)  \
-                         */
+#define VP_FW_NH 4 /* harmonics of the adaptive feedforward, k = 1..VP_FW_NH */
+#define VP_FW_TX_MAX                                                                               \
+    12 /* tx capacity that never drops a frame (with <= 4 SDO requests per step)                   \
+        */
 
 /* control structure */
 #define VP_FW_CTL_PHASE 0 /* speed loop on the master, phase lock + AFC on the slave (default) */
@@ -48,25 +49,27 @@ typedef struct {
     float gamma_ref_deg;  /* crank phase offset target, (-180, 180] */
     float accel_max;      /* rad/s^2, spin-up / spin-down ramp */
     float gamma_slew_dps; /* deg/s, slew limit of the gamma reference */
+    float gamma_acc_dps2; /* deg/s^2, acceleration limit of the gamma reference */
     /* estimator */
     float pll_bw; /* rad/s; kp = 2 bw, ki = kp^2/4, requires kp*dt < 1 */
     /* control */
-    uint32_t ctl_mode;   /* VP_FW_CTL_* */
-    float tau_max;       /* N m, command limit (<= drive limit) */
-    float master_kp;     /* N m s/rad, speed-loop proportional gain */
-    float master_ki;     /* N m/rad, speed-loop integral gain (= position stiffness) */
-    float master_emax;   /* rad, anti-windup clamp of the master's integrated speed error */
-    float phase_kp;      /* N m/rad on the gamma error */
-    float phase_ki;      /* N m/(rad s) */
-    float phase_kd;      /* N m s/rad on the gamma-error rate */
-    float phase_ilim;    /* N m, integrator clamp (anti-windup) */
-    float model_J;       /* kg m^2, model inertia (AFC phase compensation) */
-    float model_lag;     /* s, model current-loop lag (AFC phase compensation) */
-    float afc_mu;        /* adaptation gain of the harmonic feedforward per tick (0: off) */
-    uint32_t afc_nh;     /* harmonics used, 0..VP_FW_NH */
-    float afc_max;       /* N m, clamp of each harmonic amplitude */
-    float afc_min_omega; /* rad/s, adaptation only above this speed */
-    float couple_ff;     /* 0..1: master torque and acceleration fed forward into the slave */
+    uint32_t ctl_mode;    /* VP_FW_CTL_* */
+    float tau_max;        /* N m, command limit (<= drive limit) */
+    float master_kp;      /* N m s/rad, speed-loop proportional gain */
+    float master_ki;      /* N m/rad, speed-loop integral gain (= position stiffness) */
+    float master_emax;    /* rad, anti-windup clamp of the master's integrated speed error */
+    float phase_kp;       /* N m/rad on the gamma error */
+    float phase_ki;       /* N m/(rad s) */
+    float phase_kd;       /* N m s/rad on the gamma-error rate */
+    float phase_ilim;     /* N m, integrator clamp (anti-windup) */
+    float model_J;        /* kg m^2, model inertia (AFC phase compensation) */
+    float model_lag;      /* s, model current-loop lag (AFC phase compensation) */
+    float afc_mu;         /* adaptation gain of the harmonic feedforward per tick (0: off) */
+    uint32_t afc_nh;      /* harmonics used, 0..VP_FW_NH */
+    float afc_max;        /* N m, clamp of each harmonic amplitude */
+    float afc_min_omega;  /* rad/s, adaptation only above this speed */
+    uint32_t afc_hold_us; /* adaptation paused while gamma_ref moves and this long after */
+    float couple_ff;      /* 0..1: master torque and acceleration fed forward into the slave */
     /* supervision */
     float lock_tol_deg;    /* |gamma error| for declaring LOCKED */
     float omega_tol;       /* rad/s, |omega - omega_ref| for declaring LOCKED */
@@ -162,8 +165,10 @@ struct vp_fw {
     int64_t theta_v_q16;   /* virtual master angle, counts Q16 */
     int64_t gamma_ref_q16; /* slewed gamma reference, counts Q16, (-cpr/2, cpr/2] */
     int64_t gamma_tgt_q16;
-    float gamma_rate; /* rad/s, slew rate in effect this tick */
-    float gamma_err;  /* rad, wrapped gamma_ref - gamma_meas */
+    float gamma_rate;       /* counts/s, rate of the slewed reference */
+    float gamma_acc;        /* rad/s^2, reference acceleration this tick (feedforward) */
+    uint32_t t_gamma_moved; /* last tick time the reference moved */
+    float gamma_err;        /* rad, wrapped gamma_ref - gamma_meas */
     /* loops */
     float e_prev[2];     /* position errors of the previous tick, rad */
     float integ;         /* slave integrator, N m */
