@@ -112,9 +112,10 @@ static inline void eval(const vp_plant_t *pl, const double *q, const double *v, 
     const vp_derived_t *d = &pl->d;
     const vp_params_t *p = &pl->p;
     for (int i = 0; i < 2; i++) {
-        double root = sqrt(d->l2[i] - d->r2[i] * sa[i] * sa[i]);
+        double z = d->l2[i] - d->r2[i] * sa[i] * sa[i];
+        double root = sqrt(z), iz = 1.0 / z; /* independent: sqrt and divide overlap */
         double s = p->r[i] * ca[i] + root - d->sbar[i];
-        double ds = -p->r[i] * sa[i] * (1.0 + p->r[i] * ca[i] / root);
+        double ds = -p->r[i] * sa[i] * (1.0 + p->r[i] * ca[i] * root * iz);
         double sd = ds * w[i];
         e->F[i] = p->k[i] * (q[2 + i] - s) + p->c[i] * (v[2 + i] - sd);
         e->ds[i] = ds;
@@ -146,6 +147,17 @@ static inline void rot(double c, double s, double x, double *co, double *so) {
     }
     *co = c * cx - s * sx;
     *so = s * cx + c * sx;
+}
+
+/* rotate by a tiny angle e (|e| < 1e-3: error < 1e-19), else fall back to rot() */
+static inline void rot_small(double c, double s, double e, double *co, double *so) {
+    if (fabs(e) < 1e-3) {
+        double e2 = e * e, ce = 1.0 - 0.5 * e2, se = e * (1.0 - e2 * (1.0 / 6));
+        *co = c * ce - s * se;
+        *so = s * ce + c * se;
+    } else {
+        rot(c, s, e, co, so);
+    }
 }
 
 static void set_angle(vp_plant_t *pl, int i, double phi);
@@ -257,21 +269,21 @@ static void step_drive(vp_plant_t *pl) {
     }
     double c[2], s[2], q[4], v[4], w[2], cb[2], sb[2];
     double qv2[4], qv3[4], w2[2], w3[2];
+    double ch[2], sh[2], cf[2], sf[2]; /* base angle advanced by h/2 w_n and h w_n (off-chain) */
     vp_eval_t e1, e2, e3, e4;
     for (int i = 0; i < 2; i++) {
         cb[i] = pl->cph[i];
         sb[i] = pl->sph[i];
+        rot(cb[i], sb[i], 0.5 * h * pl->w[i], &ch[i], &sh[i]);
+        rot(cb[i], sb[i], h * pl->w[i], &cf[i], &sf[i]);
     }
     eval(pl, pl->q, pl->v, cb, sb, pl->w, t1, &e1);
     for (int j = 0; j < 4; j++) {
         q[j] = pl->q[j] + 0.5 * h * pl->v[j];
         v[j] = pl->v[j] + 0.5 * h * e1.acc[j];
     }
-    for (int i = 0; i < 2; i++) {
-        rot(cb[i], sb[i], 0.5 * h * pl->w[i], &c[i], &s[i]);
-        w[i] = pl->w[i] + 0.5 * h * e1.alpha[i];
-    }
-    eval(pl, q, v, c, s, w, t2, &e2);
+    for (int i = 0; i < 2; i++) w[i] = pl->w[i] + 0.5 * h * e1.alpha[i];
+    eval(pl, q, v, ch, sh, w, t2, &e2); /* stage-2 angle phi_n + h/2 w_n: off the chain */
     for (int j = 0; j < 4; j++) {
         qv2[j] = v[j];
         q[j] = pl->q[j] + 0.5 * h * v[j];
@@ -279,7 +291,8 @@ static void step_drive(vp_plant_t *pl) {
     }
     for (int i = 0; i < 2; i++) {
         w2[i] = w[i];
-        rot(cb[i], sb[i], 0.5 * h * w[i], &c[i], &s[i]);
+        /* phi_n + h/2 w2 = (phi_n + h/2 w_n) + h/2 (w2 - w_n), the last term O(h^2) */
+        rot_small(ch[i], sh[i], 0.5 * h * (w[i] - pl->w[i]), &c[i], &s[i]);
         w[i] = pl->w[i] + 0.5 * h * e2.alpha[i];
     }
     eval(pl, q, v, c, s, w, t2, &e3);
@@ -290,7 +303,7 @@ static void step_drive(vp_plant_t *pl) {
     }
     for (int i = 0; i < 2; i++) {
         w3[i] = w[i];
-        rot(cb[i], sb[i], h * w[i], &c[i], &s[i]);
+        rot_small(cf[i], sf[i], h * (w[i] - pl->w[i]), &c[i], &s[i]);
         w[i] = pl->w[i] + h * e3.alpha[i];
     }
     eval(pl, q, v, c, s, w, t4, &e4);
@@ -300,8 +313,8 @@ static void step_drive(vp_plant_t *pl) {
     }
     for (int i = 0; i < 2; i++) {
         double dphi = h / 6.0 * (pl->w[i] + 2.0 * w2[i] + 2.0 * w3[i] + w[i]);
+        rot_small(cf[i], sf[i], dphi - h * pl->w[i], &pl->cph[i], &pl->sph[i]);
         pl->w[i] += h / 6.0 * (e1.alpha[i] + 2.0 * e2.alpha[i] + 2.0 * e3.alpha[i] + e4.alpha[i]);
-        rot(cb[i], sb[i], dphi, &pl->cph[i], &pl->sph[i]);
         pl->phf[i] += dphi;
         if (pl->phf[i] >= TWO_PI) {
             pl->phf[i] -= TWO_PI;
