@@ -136,5 +136,24 @@ fi
 wait $p1; r1=$?; wait $p2; r2=$?
 [ $r1 = 5 ] && [ $r2 = 6 ] && ok "parallel runs" || fail "parallel runs (got $r1 $r2)"
 
+# 12. vcan-run killed with SIGKILL leaves no UML kernel behind (UML mode only)
+if "$VR" --check 2>/dev/null | grep -q 'User-Mode Linux'; then
+  "$VR" -t 0 -- sleep 100 >/dev/null 2>&1 &
+  vp=$!
+  for _ in $(seq 1 100); do
+    ps -e -o args | grep -q "[u]mid=vcan-run-.*-$vp " && break
+    sleep 0.1
+  done
+  kill -KILL $vp
+  wait $vp 2>/dev/null
+  left=1
+  for _ in $(seq 1 50); do
+    ps -e -o args | grep -q "[u]mid=vcan-run-.*-$vp " || { left=0; break; }
+    sleep 0.1
+  done
+  [ $left = 0 ] && ok "SIGKILLed vcan-run leaves no UML processes" ||
+    fail "SIGKILLed vcan-run leaves no UML processes" "$(ps -e -o pid,args | grep "[u]mid=vcan-run-.*-$vp ")"
+fi
+
 echo "# $((n - fails))/$n passed"
 [ $fails = 0 ]
