@@ -39,7 +39,7 @@ static float clampf(float x, float lo, float hi)
 
 static int64_t cpr_q16(const vp_fw_t *fw)
 {
-    return (int64_t)fw->p.counts_per_rev << 16;
+    return (int64_t)fw->p.counts_per_rev * 65536;
 }
 
 static int64_t pos_of(const vp_fw_t *fw, int ch)
@@ -135,9 +135,9 @@ static void reset_supervision_clocks(vp_fw_t *fw)
 static void start_loops(vp_fw_t *fw)
 {
     /* bumpless: the references start where the cranks are */
-    fw->theta_v_q16 = pos_of(fw, VP_FW_CH3) << 16;
+    fw->theta_v_q16 = pos_of(fw, VP_FW_CH3) * 65536;
     fw->omega_ramp = fw->omega[VP_FW_CH3];
-    fw->gamma_ref_q16 = (int64_t)fw->gamma_counts << 16;
+    fw->gamma_ref_q16 = (int64_t)fw->gamma_counts * 65536;
     fw->gamma_rate = 0.0f;
     fw->gamma_acc = 0.0f;
     fw->integ = 0.0f;
@@ -502,7 +502,7 @@ static void control(vp_fw_t *fw)
             fw->t_gamma_moved = fw->t_now;
     }
     /* errors in rad */
-    int64_t p3q = pos_of(fw, VP_FW_CH3) << 16;
+    int64_t p3q = pos_of(fw, VP_FW_CH3) * 65536;
     int64_t e3q = fw->theta_v_q16 - p3q;
     int64_t emax = round_i64(p->master_emax / rpc * Q16);
     if (e3q > emax) { /* anti-windup of the master's integrated speed error */
@@ -515,14 +515,14 @@ static void control(vp_fw_t *fw)
     float e[2];
     e[VP_FW_CH3] = (float)e3q / Q16 * rpc;
     e[VP_FW_CH2] =
-        (float)wrap_i64(fw->gamma_ref_q16 - ((int64_t)fw->gamma_counts << 16), cq) / Q16 * rpc;
+        (float)wrap_i64(fw->gamma_ref_q16 - ((int64_t)fw->gamma_counts * 65536), cq) / Q16 * rpc;
     if (p->ctl_mode == VP_FW_CTL_BASELINE) {
         /* slave follows the virtual master angle + gamma_ref, not the measured master */
         int64_t r2 = fw->theta_v_q16 + fw->gamma_ref_q16;
-        e[VP_FW_CH2] = (float)wrap_i64(r2 - (pos_of(fw, VP_FW_CH2) << 16), cq) / Q16 * rpc;
+        e[VP_FW_CH2] = (float)wrap_i64(r2 - (pos_of(fw, VP_FW_CH2) * 65536), cq) / Q16 * rpc;
     }
     fw->gamma_err =
-        (float)wrap_i64(fw->gamma_ref_q16 - ((int64_t)fw->gamma_counts << 16), cq) / Q16 * rpc;
+        (float)wrap_i64(fw->gamma_ref_q16 - ((int64_t)fw->gamma_counts * 65536), cq) / Q16 * rpc;
     if (!fw->loop_init) {
         fw->e_prev[0] = e[0];
         fw->e_prev[1] = e[1];

@@ -1,0 +1,179 @@
+/* closed loop in process: the real plant node (vp_pnode + vp_model, torque drives, default
+ * parameters) and the firmware core through encoded frames (tests/fixture). Errors are
+ * measured on the plant's true crank angles. Label "closedloop". */
+#include "fx.h"
+
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include <cmocka.h>
+#include <math.h>
+#include <stdio.h>
+
+static fx_t fx;
+
+/* runs until LOCKED, returns the time taken or -1 */
+static double until_locked(double max_s)
+{
+    double t0 = fx_time(&fx);
+    while (fx_time(&fx) - t0 < max_s) {
+        fx_tick(&fx);
+        if (fx.fw.state == VP_ST_LOCKED)
+            return fx_time(&fx) - t0;
+        if (fx.fw.state == VP_ST_FAULT)
+            return -1.0;
+    }
+    return -1.0;
+}
+
+/* max |true gamma error| over `s` seconds */
+static double hold(double ref, double s)
+{
+    double pk = 0.0;
+    long n = lround(s * 1000.0);
+    for (long i = 0; i < n; i++) {
+        fx_tick(&fx);
+        double e = fabs(fx_gamma_true_err_deg(&fx, ref));
+        if (e > pk)
+            pk = e;
+        assert_int_equal(fx.fw.state, VP_ST_LOCKED);
+    }
+    return pk;
+}
+
+/* time until the true error enters +-band and stays for `stay` s, or -1 */
+static double reach(double ref, double band, double max_s, double stay)
+{
+    double t0 = fx_time(&fx), t_in = -1.0;
+    while (fx_time(&fx) - t0 < max_s) {
+        fx_tick(&fx);
+        double e = fabs(fx_gamma_true_err_deg(&fx, ref));
+        if (e <= band) {
+            if (t_in < 0.0)
+                t_in = fx_time(&fx);
+            if (fx_time(&fx) - t_in >= stay)
+                return t_in - t0;
+        } else {
+            t_in = -1.0;
+        }
+    }
+    return -1.0;
+}
+
+static void start_and_lock(void)
+{
+    assert_int_equal(fx_init(&fx, NULL, NULL), 0);
+    fx_run(&fx, 0.05);
+    fx_cmd(&fx, VP_CMD_START, VP_CMD_F_OMEGA | VP_CMD_F_GAMMA, 94.2477796f, 0.0f);
+    double t = until_locked(3.0);
+    printf("spin-up from rest (plant gamma -90 deg) to LOCKED at 15 Hz, gamma 0: %.3f s\n", t);
+    assert_true(t > 0.0 && t <= 3.0);
+    assert_true(fabs(fx.omega_true[1] - 94.2477796) < 1.0);
+}
+
+static void test_spinup_and_lock(void **s)
+{
+    (void)s;
+    start_and_lock();
+    fx_run(&fx, 1.0);
+    double pk = hold(0.0, 2.0);
+    printf("held gamma 0: peak true error %.4f deg\n", pk);
+    assert_true(pk < 0.15);
+    /* STATUS on the wire says the same */
+    assert_int_equal(fx.status.state, VP_ST_LOCKED);
+    assert_true(fx.status.flags & VP_STATUS_F_ENABLED);
+    assert_true(fx.status.gamma_cdeg >= -5 && fx.status.gamma_cdeg <= 5);
+    /* orbit estimate from the accelerometer: gamma 0 with the symmetric guides is the
+     * near-circular orbit of the paper's Fig. 2(b), |Delta| ~ 90 deg */
+    assert_true(fx.orbit.flags & VP_ORBIT_F_VALID);
+    assert_true(fx.orbit.x_um > 1000 && fx.orbit.y_um > 1000);
+    assert_true(fabs(fabs(fx.orbit.delta_cdeg / 100.0) - 90.0) < 10.0);
+}
+
+static void test_gamma_steps(void **s)
+{
+    (void)s;
+    start_and_lock();
+    fx_run(&fx, 0.5);
+    const float steps[3] = {-90.0f, 90.0f, 0.0f};
+    for (int i = 0; i < 3; i++) {
+        fx_cmd(&fx, VP_CMD_SET, VP_CMD_F_GAMMA, 0.0f, steps[i]);
+        double t = reach(steps[i], 0.5, 1.5, 0.2);
+        fx_run(&fx, 0.5);
+        double pk = hold(steps[i], 1.0);
+        printf("gamma -> %+.0f deg: within 0.5 deg after %.3f s, then held, peak %.4f deg\n",
+               (double)steps[i], t, pk);
+        assert_true(t > 0.0 && t < 0.6);
+        assert_true(pk < 0.15);
+    }
+}
+
+static void test_sensor_silence_and_recovery(void **s)
+{
+    (void)s;
+    start_and_lock();
+    fx_run(&fx, 0.5);
+    unsigned emcy0 = fx.n_emcy;
+    fx.drop_enc = true;
+    fx_run(&fx, 0.02);
+    assert_int_equal(fx.fw.state, VP_ST_FAULT);
+    assert_int_equal(fx.fw.fault, VP_FLT_SENSOR_TIMEOUT);
+    assert_int_equal(fx.n_emcy, emcy0 + 1u);
+    assert_int_equal(fx.emcy.vp_fault, VP_FLT_SENSOR_TIMEOUT);
+    /* zero torque, drives disabled, as the plant sees it */
+    assert_int_equal(fx.torque.cnm[0], 0);
+    assert_int_equal(fx.torque.cnm[1], 0);
+    assert_int_equal(fx.torque.flags, 0);
+    assert_true(fx.pn.tau_cmd[0] == 0.0 && fx.pn.tau_cmd[1] == 0.0);
+    fx.drop_enc = false;
+    fx_run(&fx, 0.5);
+    assert_int_equal(fx.fw.state, VP_ST_FAULT); /* no recovery without a command */
+    assert_int_equal(fx.status.fault, VP_FLT_SENSOR_TIMEOUT);
+    /* START alone does nothing; RESET then START re-locks (the cranks coast meanwhile) */
+    fx_cmd(&fx, VP_CMD_START, 0u, 0.0f, 0.0f);
+    fx_run(&fx, 0.01);
+    assert_int_equal(fx.fw.state, VP_ST_FAULT);
+    fx_cmd(&fx, VP_CMD_RESET, 0u, 0.0f, 0.0f);
+    fx_run(&fx, 0.01);
+    assert_int_equal(fx.fw.state, VP_ST_IDLE);
+    fx_cmd(&fx, VP_CMD_START, 0u, 0.0f, 0.0f);
+    double t = until_locked(4.0);
+    printf("RESET + START after sensor silence: LOCKED again after %.3f s\n", t);
+    assert_true(t > 0.0);
+    assert_true(hold(0.0, 0.5) < 0.5);
+}
+
+static void test_lock_lost_and_stop(void **s)
+{
+    (void)s;
+    start_and_lock();
+    fx_run(&fx, 0.3);
+    /* the slave drive weakens to 5 N m: it cannot carry its link load, gamma runs away */
+    fx.slave_limit_nm = 5.0;
+    fx_run(&fx, 1.0);
+    assert_int_equal(fx.fw.state, VP_ST_FAULT);
+    assert_int_equal(fx.fw.fault, VP_FLT_LOCK_LOST);
+    assert_int_equal(fx.torque.flags, 0);
+    fx.slave_limit_nm = 0.0;
+    /* a controlled stop from lock: STOPPING ramps down, then IDLE */
+    start_and_lock();
+    fx_cmd(&fx, VP_CMD_STOP, 0u, 0.0f, 0.0f);
+    fx_run(&fx, 0.01);
+    assert_int_equal(fx.fw.state, VP_ST_STOPPING);
+    fx_run(&fx, 3.0);
+    assert_int_equal(fx.fw.state, VP_ST_IDLE);
+    assert_true(fabs(fx.omega_true[1]) < 2.5);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_spinup_and_lock),
+        cmocka_unit_test(test_gamma_steps),
+        cmocka_unit_test(test_sensor_silence_and_recovery),
+        cmocka_unit_test(test_lock_lost_and_stop),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

@@ -1,0 +1,519 @@
+/* firmware core: state machine, every fault -> zero torque + fault code + EMCY, bad frames
+ * rejected and counted, SDO read/write/abort. Synthetic plant frames, no model. */
+#include "vp/fw.h"
+
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include <cmocka.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#ifndef M_PI
+#define M_PI 3.14159265358979323846
+#endif
+
+typedef struct {
+    vp_fw_t fw;
+    uint32_t t_us;
+    uint8_t ctr; /* SYNC counter */
+    uint8_t cmd_ctr;
+    double pos[2]; /* counts */
+    double vel;    /* counts per tick, both channels */
+    bool send_enc, send_sync, send_hb, acc, acc_drop;
+    uint8_t enc_flags;
+    vp_can_frame_t extra[8];
+    size_t nextra;
+    /* outputs of the last step */
+    vp_can_frame_t tx[VP_FW_TX_MAX];
+    size_t ntx;
+    vp_torque_t tq;
+    bool tq_seen;
+    vp_emcy_t emcy;
+    unsigned n_emcy;
+    vp_status_t st;
+    vp_sdo_t sdo;
+    bool sdo_seen;
+} sim_t;
+
+static sim_t S;
+
+static void sim_init(const vp_fw_params_t *p)
+{
+    memset(&S, 0, sizeof S);
+    vp_fw_params_t d;
+    if (!p) {
+        vp_fw_params_default(&d);
+        p = &d;
+    }
+    assert_int_equal(vp_fw_init(&S.fw, p), 0);
+    S.send_enc = S.send_sync = S.send_hb = true;
+    S.pos[0] = 16777216.0 - 100.0;
+    S.pos[1] = 1000.0;
+}
+
+static void add(const vp_can_frame_t *f)
+{
+    S.extra[S.nextra++] = *f;
+}
+
+static void tick(void)
+{
+    vp_can_frame_t rx[16];
+    size_t n = 0;
+    vp_can_frame_t f;
+    if (S.send_hb && S.t_us % 100000u == 0u) {
+        vp_hb_t hb = {VP_NODE_PLANT, VP_NMT_OPERATIONAL};
+        vp_encode_hb(&hb, &rx[n++]);
+    }
+    bool acc = S.acc && (S.ctr % 2u == 0u);
+    if (S.send_sync) {
+        vp_sync_t sy = {S.ctr, (uint8_t)(acc ? VP_SYNC_F_ACC : 0u)};
+        vp_encode_sync(&sy, &rx[n++]);
+    }
+    if (acc && S.send_sync && !S.acc_drop) {
+        vp_acc_t a = {{100, -100}, S.ctr, 0u};
+        vp_encode_acc(&a, &rx[n++]);
+    }
+    if (S.send_enc) {
+        vp_enc_t e;
+        e.count[0] = (uint32_t)(int64_t)floor(S.pos[0]) & 0xFFFFFFu;
+        e.count[1] = (uint32_t)(int64_t)floor(S.pos[1]) & 0xFFFFFFu;
+        e.counter = S.ctr;
+        e.flags = S.enc_flags;
+        vp_encode_enc(&e, &f);
+        rx[n++] = f;
+    }
+    for (size_t i = 0; i < S.nextra; i++)
+        rx[n++] = S.extra[i];
+    S.nextra = 0;
+    S.ntx = vp_fw_step(&S.fw, S.t_us, rx, n, S.tx, VP_FW_TX_MAX);
+    S.tq_seen = false;
+    S.sdo_seen = false;
+    for (size_t i = 0; i < S.ntx; i++) {
+        const vp_can_frame_t *o = &S.tx[i];
+        if (o->id == VP_ID_TORQUE) {
+            assert_int_equal(vp_decode_torque(o, &S.tq), VP_OK);
+            assert_int_equal(i, S.ntx - 1u); /* TORQUE last */
+            assert_int_equal(S.tq.counter, S.ctr);
+            S.tq_seen = true;
+        } else if (o->id == VP_ID_EMCY(VP_NODE_FW)) {
+            assert_int_equal(vp_decode_emcy(o, &S.emcy), VP_OK);
+            S.n_emcy++;
+        } else if (o->id == VP_ID_STATUS) {
+            assert_int_equal(vp_decode_status(o, &S.st), VP_OK);
+        } else if (o->id == VP_ID_SDO_TX(VP_NODE_FW)) {
+            assert_int_equal(vp_decode_sdo(o, false, &S.sdo), VP_OK);
+            S.sdo_seen = true;
+        }
+    }
+    if (S.send_sync)
+        S.ctr = (uint8_t)((S.ctr + 1u) & 0x0Fu);
+    S.pos[0] += S.vel;
+    S.pos[1] += S.vel;
+    S.t_us += 1000u;
+}
+
+static void ticks(int n)
+{
+    for (int i = 0; i < n; i++)
+        tick();
+}
+
+static void cmd(uint8_t c, uint8_t flags, float omega, float gamma)
+{
+    vp_cmd_t m = {c, 0u, vp_sat_i16(omega * 100.0f), vp_sat_i16(gamma * 100.0f), S.cmd_ctr, flags};
+    S.cmd_ctr = (uint8_t)((S.cmd_ctr + 1u) & 0x0Fu);
+    vp_can_frame_t f;
+    vp_encode_cmd(&m, &f);
+    add(&f);
+}
+
+static void test_boot_and_transitions(void **s)
+{
+    (void)s;
+    sim_init(NULL);
+    tick();
+    /* boot-up heartbeat is the very first frame */
+    assert_true(S.ntx >= 2u);
+    assert_int_equal(S.tx[0].id, VP_ID_HB(VP_NODE_FW));
+    assert_int_equal(S.tx[0].data[0], VP_NMT_BOOTUP);
+    assert_int_equal(S.fw.state, VP_ST_IDLE); /* first ENC: estimator valid */
+    assert_true(S.tq_seen);
+    assert_int_equal(S.tq.cnm[0], 0);
+    assert_int_equal(S.tq.flags, 0);
+    ticks(30);
+    assert_int_equal(S.st.state, VP_ST_IDLE);
+    /* START -> SPINUP, drives enabled */
+    cmd(VP_CMD_START, VP_CMD_F_OMEGA | VP_CMD_F_GAMMA, 94.25f, 0.0f);
+    tick();
+    assert_int_equal(S.fw.state, VP_ST_SPINUP);
+    assert_int_equal(S.tq.flags, VP_TQ_F_EN2 | VP_TQ_F_EN3);
+    ticks(5);
+    /* the cranks do not move here: the master pushes forward */
+    assert_true(S.fw.tau[VP_FW_CH3] > 0.0f);
+    /* STOP -> STOPPING -> IDLE once the ramp is at 0 and the cranks stand */
+    cmd(VP_CMD_STOP, 0u, 0.0f, 0.0f);
+    tick();
+    assert_int_equal(S.fw.state, VP_ST_STOPPING);
+    ticks(20);
+    assert_int_equal(S.fw.state, VP_ST_IDLE);
+    assert_int_equal(S.tq.cnm[0], 0);
+    assert_int_equal(S.tq.cnm[1], 0);
+    assert_int_equal(S.tq.flags, 0);
+    /* START while in FAULT is ignored; RESET -> IDLE; START works again */
+    S.enc_flags = VP_ENC_F_FAULT2;
+    tick();
+    assert_int_equal(S.fw.state, VP_ST_FAULT);
+    S.enc_flags = 0;
+    cmd(VP_CMD_START, 0u, 0.0f, 0.0f);
+    tick();
+    assert_int_equal(S.fw.state, VP_ST_FAULT);
+    cmd(VP_CMD_RESET, 0u, 0.0f, 0.0f);
+    tick();
+    assert_int_equal(S.fw.state, VP_ST_IDLE);
+    assert_int_equal(S.fw.fault, VP_FLT_NONE);
+    cmd(VP_CMD_START, 0u, 0.0f, 0.0f);
+    tick();
+    assert_int_equal(S.fw.state, VP_ST_SPINUP);
+    /* out-of-range CMD is rejected and counted, not acted upon */
+    uint32_t rng = S.fw.rx.bad_range;
+    cmd(VP_CMD_SET, VP_CMD_F_OMEGA, 300.0f, 0.0f);
+    tick();
+    assert_int_equal(S.fw.rx.bad_range, rng + 1u);
+    assert_true(S.fw.p.omega_ref < 100.0f);
+}
+
+/* brings the core to SPINUP with enabled drives */
+static void running(void)
+{
+    sim_init(NULL);
+    ticks(20);
+    cmd(VP_CMD_START, 0u, 0.0f, 0.0f);
+    ticks(5);
+    assert_int_equal(S.fw.state, VP_ST_SPINUP);
+}
+
+static void expect_fault(uint8_t code, uint16_t emcy_code)
+{
+    assert_int_equal(S.fw.state, VP_ST_FAULT);
+    assert_int_equal(S.fw.fault, code);
+    assert_true(S.fw.faults & (1u << (code - 1u)));
+    assert_true(S.n_emcy >= 1u);
+    assert_int_equal(S.emcy.vp_fault, code);
+    assert_int_equal(S.emcy.code, emcy_code);
+    assert_true(S.fw.tau[0] == 0.0f && S.fw.tau[1] == 0.0f);
+    if (S.send_sync) {
+        tick();
+        assert_true(S.tq_seen);
+        assert_int_equal(S.tq.cnm[0], 0);
+        assert_int_equal(S.tq.cnm[1], 0);
+        assert_int_equal(S.tq.flags, 0);
+    }
+    ticks(25);
+    assert_int_equal(S.st.fault, code);
+    assert_int_equal(S.st.state, VP_ST_FAULT);
+    /* only a RESET leaves FAULT */
+    unsigned n = S.n_emcy;
+    ticks(5);
+    assert_int_equal(S.n_emcy, n); /* EMCY once per fault entry */
+}
+
+static void test_fault_sync_timeout(void **s)
+{
+    (void)s;
+    running();
+    S.send_sync = S.send_enc = false;
+    ticks(12);
+    expect_fault(VP_FLT_SYNC_TIMEOUT, VP_EMCY_COMM);
+}
+
+static void test_fault_sensor_timeout(void **s)
+{
+    (void)s;
+    running();
+    S.send_enc = false;
+    ticks(9);
+    assert_int_equal(S.fw.state, VP_ST_SPINUP); /* missing samples are held briefly */
+    ticks(3);
+    expect_fault(VP_FLT_SENSOR_TIMEOUT, VP_EMCY_COMM);
+}
+
+static void test_fault_acc_timeout(void **s)
+{
+    (void)s;
+    running();
+    S.acc = true;
+    ticks(20);
+    assert_int_equal(S.fw.state, VP_ST_SPINUP);
+    /* SYNC keeps announcing ACC, none arrives: 50 ms allowed */
+    S.acc_drop = true;
+    ticks(45);
+    assert_int_equal(S.fw.state, VP_ST_SPINUP);
+    ticks(10);
+    expect_fault(VP_FLT_SENSOR_TIMEOUT, VP_EMCY_COMM);
+}
+
+static void test_fault_e2e_rate(void **s)
+{
+    (void)s;
+    running();
+    /* 25 corrupted CMD frames within one 100 ms window */
+    for (int i = 0; i < 5; i++) {
+        for (int k = 0; k < 5; k++) {
+            vp_cmd_t m = {VP_CMD_STOP, 0u, 0, 0, (uint8_t)k, 0u};
+            vp_can_frame_t f;
+            vp_encode_cmd(&m, &f);
+            f.data[7] ^= 0xFFu;
+            add(&f);
+        }
+        tick();
+        assert_int_equal(S.fw.state, VP_ST_SPINUP); /* never acted upon */
+    }
+    assert_true(S.fw.rx.bad_crc >= 25u);
+    ticks(110);
+    expect_fault(VP_FLT_E2E_RATE, VP_EMCY_PROTOCOL);
+}
+
+static void test_fault_overspeed(void **s)
+{
+    (void)s;
+    running();
+    S.vel = 160.0 * 16384.0 / (2.0 * M_PI) * 1e-3; /* 160 rad/s */
+    ticks(40);
+    expect_fault(VP_FLT_OVERSPEED, VP_EMCY_DEVICE);
+}
+
+static void test_fault_plant_hb(void **s)
+{
+    (void)s;
+    running();
+    S.send_hb = false;
+    ticks(300);
+    assert_int_equal(S.fw.state, VP_ST_SPINUP);
+    ticks(100);
+    expect_fault(VP_FLT_PLANT_HB, VP_EMCY_HEARTBEAT);
+}
+
+static void test_fault_encoder_and_drive(void **s)
+{
+    (void)s;
+    running();
+    S.enc_flags = VP_ENC_F_FAULT3;
+    tick();
+    expect_fault(VP_FLT_ENCODER, VP_EMCY_DEVICE);
+    running();
+    vp_emcy_t em = {VP_NODE_PLANT, VP_EMCY_COMM, 0x11u, VP_FLT_DRIVE_WDG, 0u};
+    vp_can_frame_t f;
+    vp_encode_emcy(&em, &f);
+    add(&f);
+    tick();
+    expect_fault(VP_FLT_DRIVE_WDG, VP_EMCY_DEVICE);
+}
+
+static void test_fault_lock_lost(void **s)
+{
+    (void)s;
+    running();
+    /* force LOCKED (reached in the closed-loop tests), then hold gamma 20 deg off */
+    S.fw.state = VP_ST_LOCKED;
+    S.pos[0] += 1100.0 + 16384.0 * 20.0 / 360.0; /* gamma was -1100 counts */
+    ticks(150);
+    assert_int_equal(S.fw.state, VP_ST_LOCKED);
+    ticks(60);
+    expect_fault(VP_FLT_LOCK_LOST, VP_EMCY_DEVICE);
+}
+
+static void test_bad_frames(void **s)
+{
+    (void)s;
+    sim_init(NULL);
+    ticks(3);
+    vp_rx_stats_t r0 = S.fw.rx;
+    int64_t pos0 = S.fw.est[0].pos;
+    vp_can_frame_t f;
+    /* wrong DLC SYNC */
+    vp_sync_t sy = {S.ctr, 0u};
+    vp_encode_sync(&sy, &f);
+    f.dlc = 3;
+    add(&f);
+    /* ENC with a bad CRC and a huge count jump: must not move the estimate */
+    vp_enc_t e = {{12345u, 54321u}, (uint8_t)((S.ctr + 15u) & 0xFu), 0u};
+    vp_encode_enc(&e, &f);
+    f.data[0] ^= 1u;
+    add(&f);
+    /* RTR frame */
+    vp_encode_sync(&sy, &f);
+    f.flags = VP_CAN_F_RTR;
+    add(&f);
+    /* an unknown identifier */
+    memset(&f, 0, sizeof f);
+    f.id = 0x123u;
+    f.dlc = 2;
+    add(&f);
+    tick();
+    /* the extra frames come after this tick's ENC: the stale ENC (old counter) */
+    e.counter = (uint8_t)((S.ctr + 10u) & 0xFu);
+    e.count[0] = 999u;
+    vp_encode_enc(&e, &f);
+    add(&f);
+    tick();
+    assert_int_equal(S.fw.rx.bad_dlc, r0.bad_dlc + 1u);
+    assert_int_equal(S.fw.rx.bad_crc, r0.bad_crc + 1u);
+    assert_int_equal(S.fw.rx.bad_format, r0.bad_format + 1u);
+    assert_int_equal(S.fw.rx.bad_id, r0.bad_id + 1u);
+    assert_true(S.fw.rx.stale + S.fw.rx.repeated > r0.stale + r0.repeated);
+    assert_true(llabs(S.fw.est[0].pos - pos0) < 10);
+    /* a repeated SYNC counter and a skipped one */
+    r0 = S.fw.rx;
+    uint8_t c = S.ctr;
+    S.ctr = (uint8_t)((c + 15u) & 0xFu); /* repeat of the last one */
+    tick();
+    assert_int_equal(S.fw.rx.repeated, r0.repeated + 1u);
+    S.ctr = (uint8_t)((S.ctr + 3u) & 0xFu); /* skip */
+    tick();
+    assert_int_equal(S.fw.rx.skipped, r0.skipped + 1u);
+    assert_true(vp_rx_stats_rejected(&S.fw.rx) > vp_rx_stats_rejected(&r0));
+    assert_int_equal(S.fw.state, VP_ST_IDLE);
+}
+
+static void sdo(uint8_t cs, uint16_t idx, uint8_t sub, uint32_t data)
+{
+    vp_sdo_t m = {VP_NODE_FW, cs, idx, sub, data};
+    vp_can_frame_t f;
+    vp_encode_sdo(&m, true, &f);
+    add(&f);
+    tick();
+    assert_true(S.sdo_seen);
+    assert_int_equal(S.sdo.index, idx);
+    assert_int_equal(S.sdo.sub, sub);
+}
+
+static uint32_t fbits(float v)
+{
+    uint32_t u;
+    memcpy(&u, &v, sizeof u);
+    return u;
+}
+
+static float bitsf(uint32_t u)
+{
+    float v;
+    memcpy(&v, &u, sizeof v);
+    return v;
+}
+
+static uint16_t idx_of(const char *name)
+{
+    for (uint16_t i = VP_FW_OD_PARAM; i < VP_FW_OD_PARAM + 0x100u; i++)
+        if (vp_fw_od_name(i) && strcmp(vp_fw_od_name(i), name) == 0)
+            return i;
+    fail();
+    return 0;
+}
+
+static void test_sdo(void **s)
+{
+    (void)s;
+    sim_init(NULL);
+    ticks(3);
+    /* read a parameter */
+    sdo(VP_SDO_CCS_UPLOAD, idx_of("omega_ref"), 0, 0);
+    assert_int_equal(S.sdo.cs, VP_SDO_SCS_UPLOAD_4);
+    assert_true(fabsf(bitsf(S.sdo.data) - 94.2477796f) < 1e-4f);
+    /* write, read back */
+    sdo(VP_SDO_CCS_DOWNLOAD, idx_of("gamma_ref_deg"), 0, fbits(45.0f));
+    assert_int_equal(S.sdo.cs, VP_SDO_SCS_DOWNLOAD_OK);
+    sdo(VP_SDO_CCS_UPLOAD, idx_of("gamma_ref_deg"), 0, 0);
+    assert_true(bitsf(S.sdo.data) == 45.0f);
+    /* integer parameter written as REAL32 */
+    sdo(VP_SDO_CCS_DOWNLOAD, idx_of("orbit_revs"), 0, fbits(8.0f));
+    assert_int_equal(S.sdo.cs, VP_SDO_SCS_DOWNLOAD_OK);
+    assert_int_equal(S.fw.p.orbit_revs, 8u);
+    sdo(VP_SDO_CCS_DOWNLOAD, idx_of("orbit_revs"), 0, fbits(2.5f));
+    assert_int_equal(S.sdo.cs, VP_SDO_ABORT);
+    assert_int_equal(S.sdo.data, VP_SDO_ABORT_RANGE);
+    /* out of range, NaN, and a stability violation */
+    sdo(VP_SDO_CCS_DOWNLOAD, idx_of("count_bits"), 0, fbits(40.0f));
+    assert_int_equal(S.sdo.data, VP_SDO_ABORT_RANGE);
+    sdo(VP_SDO_CCS_DOWNLOAD, idx_of("tau_max"), 0, fbits(NAN));
+    assert_int_equal(S.sdo.data, VP_SDO_ABORT_RANGE);
+    sdo(VP_SDO_CCS_DOWNLOAD, idx_of("pll_bw"), 0, fbits(600.0f));
+    assert_int_equal(S.sdo.cs, VP_SDO_ABORT);
+    assert_int_equal(S.sdo.data, VP_SDO_ABORT_RANGE);
+    assert_true(S.fw.p.pll_bw == 300.0f);
+    /* diagnostics: readable, read-only */
+    sdo(VP_SDO_CCS_UPLOAD, VP_FW_OD_DIAG + 0u, 0, 0);
+    assert_int_equal(S.sdo.cs, VP_SDO_SCS_UPLOAD_4);
+    assert_true(bitsf(S.sdo.data) == (float)VP_ST_IDLE);
+    sdo(VP_SDO_CCS_UPLOAD, VP_FW_OD_DIAG + 3u, 0, 0); /* rx_ok */
+    assert_true(bitsf(S.sdo.data) > 5.0f);
+    sdo(VP_SDO_CCS_DOWNLOAD, VP_FW_OD_DIAG + 0u, 0, fbits(3.0f));
+    assert_int_equal(S.sdo.data, VP_SDO_ABORT_READONLY);
+    /* unknown objects and subindices */
+    sdo(VP_SDO_CCS_UPLOAD, 0x3000u, 0, 0);
+    assert_int_equal(S.sdo.data, VP_SDO_ABORT_NO_OBJECT);
+    sdo(VP_SDO_CCS_UPLOAD, idx_of("omega_ref"), 1, 0);
+    assert_int_equal(S.sdo.data, VP_SDO_ABORT_NO_OBJECT);
+    sdo(VP_SDO_CCS_DOWNLOAD, 0x2FFFu, 0, 0);
+    assert_int_equal(S.sdo.data, VP_SDO_ABORT_NO_OBJECT);
+    /* wrong size and unknown command specifier */
+    sdo(0x2Bu, idx_of("omega_ref"), 0, 0);
+    assert_int_equal(S.sdo.data, VP_FW_SDO_ABORT_TYPE);
+    sdo(0xE0u, idx_of("omega_ref"), 0, 0);
+    assert_int_equal(S.sdo.data, VP_SDO_ABORT_CS);
+    /* structural parameters are locked while running, gains and targets are not */
+    cmd(VP_CMD_START, 0u, 0.0f, 0.0f);
+    tick();
+    assert_int_equal(S.fw.state, VP_ST_SPINUP);
+    sdo(VP_SDO_CCS_DOWNLOAD, idx_of("count_bits"), 0, fbits(32.0f));
+    assert_int_equal(S.sdo.data, VP_SDO_ABORT_STATE);
+    sdo(VP_SDO_CCS_DOWNLOAD, idx_of("phase_kp"), 0, fbits(900.0f));
+    assert_int_equal(S.sdo.cs, VP_SDO_SCS_DOWNLOAD_OK);
+    assert_true(S.fw.p.phase_kp == 900.0f);
+    /* SDO for another node is not answered */
+    vp_sdo_t m = {5u, VP_SDO_CCS_UPLOAD, idx_of("omega_ref"), 0, 0};
+    vp_can_frame_t f;
+    vp_encode_sdo(&m, true, &f);
+    add(&f);
+    tick();
+    assert_false(S.sdo_seen);
+}
+
+static void test_tx_capacity(void **s)
+{
+    (void)s;
+    sim_init(NULL);
+    vp_can_frame_t rx[2], tx[2];
+    vp_sync_t sy = {0u, 0u};
+    vp_encode_sync(&sy, &rx[0]);
+    vp_enc_t e = {{1u, 2u}, 0u, 0u};
+    vp_encode_enc(&e, &rx[1]);
+    /* first step wants HB + STATUS + ORBIT + LOOP + TORQUE; with 2 slots TORQUE survives */
+    size_t n = vp_fw_step(&S.fw, 0u, rx, 2, tx, 2);
+    assert_int_equal(n, 2u);
+    assert_int_equal(tx[1].id, VP_ID_TORQUE);
+    assert_true(S.fw.tx_dropped > 0u);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_boot_and_transitions),
+        cmocka_unit_test(test_fault_sync_timeout),
+        cmocka_unit_test(test_fault_sensor_timeout),
+        cmocka_unit_test(test_fault_acc_timeout),
+        cmocka_unit_test(test_fault_e2e_rate),
+        cmocka_unit_test(test_fault_overspeed),
+        cmocka_unit_test(test_fault_plant_hb),
+        cmocka_unit_test(test_fault_encoder_and_drive),
+        cmocka_unit_test(test_fault_lock_lost),
+        cmocka_unit_test(test_bad_frames),
+        cmocka_unit_test(test_sdo),
+        cmocka_unit_test(test_tx_capacity),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
