@@ -52,16 +52,18 @@ size_t fwhost_on_frame(fwhost_t *h, const vp_can_frame_t *f, vp_can_frame_t *tx,
             h->ticks_without_enc++;
             n = step(h, tx, cap);
         }
-        if (h->seen_sync) {
-            /* time advances by the SYNC count, lost SYNCs included; a repeated
-             * counter does not advance it (the core rejects the frame) */
-            h->now_us += (uint64_t)((cnt - h->last_sync_counter) & 0x0Fu) * h->io_us;
-        } else if (h->autostart) {
+        if (h->autostart && h->fw.state == VP_ST_IDLE) {
+            /* the first SYNC once the controller is up and idle */
             vp_can_frame_t c;
             h->autostart_cmd.counter = 0;
             vp_encode_cmd(&h->autostart_cmd, &c);
             append(h, &c);
             h->autostart = false;
+        }
+        if (h->seen_sync) {
+            /* time advances by the SYNC count, lost SYNCs included; a repeated
+             * counter does not advance it (the core rejects the frame) */
+            h->now_us += (uint64_t)((cnt - h->last_sync_counter) & 0x0Fu) * h->io_us;
         }
         h->seen_sync = true;
         h->last_sync_counter = cnt;

@@ -187,13 +187,14 @@ int main(int argc, char **argv)
     vp_can_frame_t tx[FWHOST_TX_MAX], f;
     uint64_t tx_frames = 0, tx_fail = 0, rx_frames = 0;
     const uint64_t t0 = hal_clock_now_ns();
-    uint64_t last_activity = t0;
     uint64_t next_timer = t0 + (uint64_t)prm.io_period_us * 1000u;
     int rc_exit = 0;
 
     while (!g_stop) {
+        /* no clock reads on the SYNC path: under User-Mode Linux every system
+         * call costs tens of microseconds */
         int64_t to_us;
-        uint64_t now = hal_clock_now_ns();
+        uint64_t now = timer ? hal_clock_now_ns() : 0;
         if (timer)
             to_us = now >= next_timer ? 0 : (int64_t)((next_timer - now) / 1000u);
         else if (h.tick_open)
@@ -209,7 +210,8 @@ int main(int argc, char **argv)
             break;
         }
         size_t n = 0;
-        now = hal_clock_now_ns();
+        if (timer)
+            now = hal_clock_now_ns();
         if (r > 0) {
             rx_frames++;
             if (have_log)
@@ -222,7 +224,6 @@ int main(int argc, char **argv)
             } else {
                 n = fwhost_on_frame(&h, &f, tx, FWHOST_TX_MAX);
             }
-            last_activity = now;
         } else if (timer) {
             /* own timer: every period, step with what arrived */
             h.now_us = (now - t0) / 1000u;
@@ -232,17 +233,18 @@ int main(int argc, char **argv)
         } else if (h.tick_open) {
             n = fwhost_close_tick(&h, tx, FWHOST_TX_MAX);
         } else {
-            n = fwhost_on_idle(&h, (now - last_activity) / 1000u, tx, FWHOST_TX_MAX);
-            last_activity = now;
+            /* silent for the whole idle timeout (a few us more, not less) */
+            n = fwhost_on_idle(&h, (uint64_t)idle_ms * 1000u, tx, FWHOST_TX_MAX);
         }
-        for (size_t k = 0; k < n && k < FWHOST_TX_MAX; k++) {
-            if (hal_can_send(&can, &tx[k]) < 0)
+        if (n > 0) {
+            uint64_t before = can.cnt.tx_frames;
+            if (hal_can_send_batch(&can, tx, n) < 0)
                 tx_fail++;
-            else {
-                tx_frames++;
-                if (have_log)
+            size_t nsent = (size_t)(can.cnt.tx_frames - before);
+            tx_frames += nsent;
+            if (have_log)
+                for (size_t k = 0; k < nsent && k < n; k++)
                     hal_canlog_write(&lg, h.now_us, &tx[k]);
-            }
         }
     }
     if (have_log)

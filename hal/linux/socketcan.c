@@ -35,8 +35,12 @@
 
 #define SC_SEND_RETRY_NS (10u * 1000u * 1000u) /* ENOBUFS: retry for up to 10 ms */
 
+#define SC_RXB 32 /* frames read per recvmmsg: a tick's burst costs one syscall */
+
 typedef struct {
     uint32_t ovfl_last; /* last cumulative kernel drop count seen (SO_RXQ_OVFL) */
+    struct can_frame rb[SC_RXB];
+    unsigned rhead, rcount; /* frames read from the kernel, not yet handed out */
 } sc_ctx_t;
 
 static uint64_t sc_now_ns(void)
@@ -424,68 +428,157 @@ static void sc_from_kernel(hal_can_t *c, const struct can_frame *cf, vp_can_fram
     hal_frame_normalize(f, &in);
 }
 
+/* reads whatever is queued, without blocking, into the context's buffer;
+ * 0 (possibly nothing read) or -errno */
+static int sc_fill(hal_can_t *c)
+{
+    sc_ctx_t *x = c->ctx;
+    struct mmsghdr mm[SC_RXB];
+    struct iovec iov[SC_RXB];
+    union {
+        char b[CMSG_SPACE(sizeof(uint32_t)) + CMSG_SPACE(sizeof(struct timeval))];
+        struct cmsghdr align;
+    } cbuf[SC_RXB];
+    memset(mm, 0, sizeof mm);
+    for (unsigned i = 0; i < SC_RXB; i++) {
+        iov[i].iov_base = &x->rb[i];
+        iov[i].iov_len = sizeof x->rb[i];
+        mm[i].msg_hdr.msg_iov = &iov[i];
+        mm[i].msg_hdr.msg_iovlen = 1;
+        mm[i].msg_hdr.msg_control = cbuf[i].b;
+        mm[i].msg_hdr.msg_controllen = sizeof cbuf[i].b;
+    }
+    x->rhead = 0;
+    x->rcount = 0;
+    int n = recvmmsg(c->fd, mm, SC_RXB, MSG_DONTWAIT, NULL);
+    if (n < 0) {
+        int e = errno;
+        if (e == EAGAIN || e == EWOULDBLOCK || e == EINTR)
+            return 0;
+        snprintf(c->err, sizeof c->err, "%s: recvmmsg: %s", c->name, strerror(e));
+        return -e;
+    }
+    unsigned k = 0;
+    for (int i = 0; i < n; i++) {
+        sc_account_drops(c, &mm[i].msg_hdr);
+        /* anything but a classic frame (CAN FD is not enabled) is ignored */
+        if (mm[i].msg_len == sizeof(struct can_frame)) {
+            if (k != (unsigned)i)
+                x->rb[k] = x->rb[i];
+            k++;
+        }
+    }
+    x->rcount = k;
+    return 0;
+}
+
+static int sc_pop(hal_can_t *c, vp_can_frame_t *f)
+{
+    sc_ctx_t *x = c->ctx;
+    sc_from_kernel(c, &x->rb[x->rhead], f);
+    x->rhead++;
+    x->rcount--;
+    return 1;
+}
+
 static int sc_recv(hal_can_t *c, vp_can_frame_t *f, int64_t timeout_us)
 {
     if (c->fd < 0) {
         snprintf(c->err, sizeof c->err, "%s: recv on a closed socket", c->name);
         return -EBADF;
     }
-    /* with a timeout: poll first, then read (2 syscalls when a frame comes;
-     * syscalls are what costs most under User-Mode Linux) */
+    sc_ctx_t *x = c->ctx;
+    if (x->rcount)
+        return sc_pop(c, f);
+    /* empty: with a timeout wait first, then read the whole burst in one call
+     * (syscalls are what costs most under User-Mode Linux) */
     uint64_t deadline = 0;
-    int64_t left = -1;
-    if (timeout_us > 0) {
-        left = timeout_us * 1000;
-        deadline = sc_now_ns() + (uint64_t)left;
-    }
-    bool wait = timeout_us != 0;
+    int64_t left = timeout_us > 0 ? timeout_us * 1000 : -1;
     for (;;) {
-        if (wait) {
+        if (timeout_us != 0) {
             int pr = sc_wait(c->fd, POLLIN, left);
             if (pr == 0)
                 return HAL_TIMEOUT;
-            if (pr < 0 && errno != EINTR) {
+            if (pr < 0) {
+                /* a signal: hand it to the caller (its stop flag), do not sit out the timeout */
                 int e = errno;
                 snprintf(c->err, sizeof c->err, "%s: poll: %s", c->name, strerror(e));
                 return -e;
             }
         }
-        struct can_frame cf;
-        memset(&cf, 0, sizeof cf);
-        struct iovec iov = {.iov_base = &cf, .iov_len = sizeof cf};
-        union {
-            char b[CMSG_SPACE(sizeof(uint32_t)) + CMSG_SPACE(sizeof(struct timeval))];
-            struct cmsghdr align;
-        } cbuf;
-        struct msghdr m;
-        memset(&m, 0, sizeof m);
-        m.msg_iov = &iov;
-        m.msg_iovlen = 1;
-        m.msg_control = cbuf.b;
-        m.msg_controllen = sizeof cbuf.b;
-        ssize_t n = recvmsg(c->fd, &m, 0);
-        if (n >= 0) {
-            sc_account_drops(c, &m);
-            if ((size_t)n == sizeof cf) {
-                sc_from_kernel(c, &cf, f);
-                return 1;
-            }
-            /* not a classic frame (CAN FD is not enabled): ignore */
-        } else if (errno != EINTR && errno != EAGAIN && errno != EWOULDBLOCK) {
-            int e = errno;
-            snprintf(c->err, sizeof c->err, "%s: recvmsg: %s", c->name, strerror(e));
-            return -e;
-        } else if (timeout_us == 0 && errno != EINTR) {
+        int r = sc_fill(c);
+        if (r < 0)
+            return r;
+        if (x->rcount)
+            return sc_pop(c, f);
+        if (timeout_us == 0)
             return HAL_TIMEOUT;
-        }
         /* interrupted, or woken without a frame: wait for the rest of the timeout */
         if (timeout_us > 0) {
             uint64_t now = sc_now_ns();
+            if (!deadline)
+                deadline = now + (uint64_t)left; /* approximate: first wake-up time */
             if (now >= deadline)
                 return HAL_TIMEOUT;
             left = (int64_t)(deadline - now);
         }
     }
+}
+
+/* several frames in one sendmmsg; falls back to sc_send frame by frame for
+ * the ones the kernel did not take (full queue handling, error reporting) */
+static int sc_send_batch(hal_can_t *c, const vp_can_frame_t *f, size_t n)
+{
+    if (c->fd < 0) {
+        snprintf(c->err, sizeof c->err, "%s: send on a closed socket", c->name);
+        return -EBADF;
+    }
+    struct can_frame cf[SC_RXB];
+    struct mmsghdr mm[SC_RXB];
+    struct iovec iov[SC_RXB];
+    size_t done = 0;
+    while (done < n) {
+        size_t k = 0;
+        bool bad = false;
+        for (; k < SC_RXB && done + k < n; k++) {
+            const vp_can_frame_t *in = &f[done + k];
+            if (hal_frame_check(in, c->err, sizeof c->err) < 0) {
+                bad = true;
+                break;
+            }
+            vp_can_frame_t nf;
+            hal_frame_normalize(&nf, in);
+            memset(&cf[k], 0, sizeof cf[k]);
+            cf[k].can_id = (nf.flags & VP_CAN_F_EXT) ? ((nf.id & CAN_EFF_MASK) | CAN_EFF_FLAG)
+                                                     : (nf.id & CAN_SFF_MASK);
+            if (nf.flags & VP_CAN_F_RTR)
+                cf[k].can_id |= CAN_RTR_FLAG;
+            cf[k].len = nf.dlc;
+            memcpy(cf[k].data, nf.data, sizeof cf[k].data);
+            iov[k].iov_base = &cf[k];
+            iov[k].iov_len = sizeof cf[k];
+            memset(&mm[k], 0, sizeof mm[k]);
+            mm[k].msg_hdr.msg_iov = &iov[k];
+            mm[k].msg_hdr.msg_iovlen = 1;
+        }
+        int sent = 0;
+        if (k > 0) {
+            sent = sendmmsg(c->fd, mm, (unsigned)k, MSG_DONTWAIT);
+            if (sent < 0)
+                sent = 0;
+            c->cnt.tx_frames += (uint64_t)sent;
+            done += (size_t)sent;
+        }
+        if (done < n && (bad || (size_t)sent < k)) {
+            /* the next frame failed (check, queue full, error): the single-frame
+             * path retries, counts and reports it */
+            int r = sc_send(c, &f[done]);
+            if (r < 0)
+                return r;
+            done++;
+        }
+    }
+    return 0;
 }
 
 static int sc_set_filters(hal_can_t *c, const hal_can_filter_t *flt, size_t n)
@@ -542,6 +635,7 @@ static void sc_close(hal_can_t *c)
 
 static const struct hal_can_ops sc_ops = {
     .send = sc_send,
+    .send_batch = sc_send_batch,
     .recv = sc_recv,
     .set_filters = sc_set_filters,
     .state = sc_state,

@@ -297,19 +297,22 @@ int main(int argc, char **argv)
         }
         uint64_t t_log = realtime ? (hal_clock_now_ns() - t_start) / 1000u : pn.t_us;
         size_t n = vp_pnode_begin_tick(&pn, tx, VP_PNODE_TX_MAX);
-        for (size_t k = 0; k < n; k++) {
-            if (hal_can_send(&can, &tx[k]) < 0) {
-                rs.tx_fail++;
-                if (!quiet)
-                    fprintf(stderr, "vp-plant: send: %s\n", can.err);
-            } else {
-                rs.tx_frames++;
-                if (have_log)
-                    hal_canlog_write(&lg, t_log, &tx[k]);
-            }
+        /* the tick's burst in one system call */
+        uint64_t before = can.cnt.tx_frames;
+        if (hal_can_send_batch(&can, tx, n) < 0) {
+            rs.tx_fail++;
+            if (!quiet)
+                fprintf(stderr, "vp-plant: send: %s\n", can.err);
         }
+        size_t nsent = (size_t)(can.cnt.tx_frames - before);
+        rs.tx_frames += nsent;
+        if (have_log)
+            for (size_t k = 0; k < nsent && k < n; k++)
+                hal_canlog_write(&lg, t_log, &tx[k]);
         /* receive: lockstep until this tick's TORQUE; realtime until the next deadline */
-        uint64_t wait_start = hal_clock_now_ns();
+        /* lockstep: no clock reads (each is a system call under User-Mode Linux);
+         * the TORQUE timeout restarts with every unrelated frame, which only
+         * lengthens a wait that is a fault anyway */
         deadline += (uint64_t)pn.io_us * 1000u;
         int got = 0;
         while (!g_stop && !got) {
@@ -318,12 +321,11 @@ int main(int argc, char **argv)
                 uint64_t now = hal_clock_now_ns();
                 left_us = now >= deadline ? 0 : (int64_t)((deadline - now) / 1000u);
             } else {
-                int64_t lim = degraded ? (int64_t)pn.io_us : ls_timeout_us;
-                left_us = lim - (int64_t)((hal_clock_now_ns() - wait_start) / 1000u);
-                if (left_us < 0)
-                    left_us = 0;
+                left_us = degraded ? (int64_t)pn.io_us : ls_timeout_us;
             }
             int r = hal_can_recv(&can, &f, left_us);
+            if (r == -EINTR)
+                continue;
             if (r < 0) {
                 fprintf(stderr, "vp-plant: receive: %s\n", can.err);
                 rc_exit = 1;

@@ -1,8 +1,9 @@
 # helpers for the HIL scripts (sourced). They run inside tools/vcan-run.
 fail() { echo "FAIL: $*" >&2; exit 1; }
 ok() { echo "ok: $*"; }
-# json FILE KEY -> value (flat JSON objects as our programs write them)
-json() { /usr/bin/python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))[sys.argv[2]])' "$1" "$2"; }
+# json FILE KEY -> value (flat one-line JSON objects as our programs write them;
+# plain sed: a Python start costs seconds under User-Mode Linux)
+json() { sed -n "s/.*\"$2\":\"\{0,1\}\([^,\"}]*\).*/\1/p" "$1"; }
 # start_fw LOGDIR ARGS... : start vp-fw in the background, wait until it listens
 start_fw() {
   local dir=$1; shift

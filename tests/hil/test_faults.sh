@@ -46,9 +46,7 @@ torque_off 30
 lock "after firmware restart"
 ok "firmware restart: idle, zero torque, then lock on command"
 stop_pid $PL_PID
-/usr/bin/python3 - "$W/plant2.json" <<'PY' || fail "plant watchdog did not trip"
-import json,sys; d=json.load(open(sys.argv[1])); sys.exit(0 if d["wdg_trips"]>=1 else 1)
-PY
+[ "$(json "$W/plant2.json" wdg_trips)" -ge 1 ] || fail "plant watchdog did not trip"
 ok "plant drive watchdog tripped while the firmware was gone"
 start_plant "$W" --summary "$W/plant3.json" -q
 expect_fault "plant replaced" "(SYNC_TIMEOUT|SENSOR_TIMEOUT|PLANT_HB|E2E_RATE|ENCODER|LOCK_LOST|OVERSPEED)"

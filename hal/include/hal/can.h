@@ -50,7 +50,11 @@ typedef struct hal_can hal_can_t;
 struct hal_can_ops {
     /* 0 sent (queued to the bus), < 0 error (counted in cnt.tx_errors, message in err) */
     int (*send)(hal_can_t *c, const vp_can_frame_t *f);
-    /* timeout_us < 0: block; 0: poll. returns 1 frame, 0 timeout, < 0 error */
+    /* optional: n frames in order, in as few system calls as the backend can;
+     * 0 all sent, < 0 the first error (frames before it were sent) */
+    int (*send_batch)(hal_can_t *c, const vp_can_frame_t *f, size_t n);
+    /* timeout_us < 0: block; 0: poll. returns 1 frame, 0 timeout, -EINTR when a signal
+     * interrupted the wait, other < 0 error */
     int (*recv)(hal_can_t *c, vp_can_frame_t *f, int64_t timeout_us);
     /* frame accepted when any filter matches; n == 0 accepts every frame (the default).
      * Only the identifier bits take part: flags (EXT/RTR) are not compared. */
@@ -71,6 +75,17 @@ struct hal_can {
 static inline int hal_can_send(hal_can_t *c, const vp_can_frame_t *f)
 {
     return c->ops->send(c, f);
+}
+static inline int hal_can_send_batch(hal_can_t *c, const vp_can_frame_t *f, size_t n)
+{
+    if (c->ops->send_batch)
+        return c->ops->send_batch(c, f, n);
+    for (size_t i = 0; i < n; i++) {
+        int r = c->ops->send(c, &f[i]);
+        if (r < 0)
+            return r;
+    }
+    return 0;
 }
 static inline int hal_can_recv(hal_can_t *c, vp_can_frame_t *f, int64_t timeout_us)
 {
