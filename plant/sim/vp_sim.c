@@ -25,42 +25,46 @@ typedef struct {
     const char *preset;
 } simopt_t;
 
-static void usage(FILE *f) {
-    fprintf(f,
-            "usage: vp-sim [options]\n"
-            "Open-loop scenarios of the vibrophase plant (Eq. 1, 3, 4 + crank drives + sensors).\n"
-            "Parameters are applied in this order: defaults, --config, --preset, then the other\n"
-            "options in command-line order (later wins).\n\n"
-            "  --config FILE.ini    read parameters (keys as in --list-params; [drive] x = y is\n"
-            "                       drive.x; [sim] duration/csv_every/periods; [event] N = t key v)\n"
-            "  --preset NAME        Fig. 2 setting (see --list-presets)\n"
-            "  --set KEY=VALUE      set any parameter (repeatable), e.g. --set m1=60\n"
-            "  --duration S         simulated time in s (default 10)\n"
-            "  --drive MODE         ideal (phi = w t + phi0 imposed) | torque | speed\n"
-            "  --torque NM          torque command at each crank, N m (implies --drive torque)\n"
-            "  --speed HZ           speed-loop reference, Hz (implies --drive speed)\n"
-            "  --csv FILE           write every state and sensor per I/O period (- = stdout)\n"
-            "  --csv-every N        write every N-th I/O period (default 1)\n"
-            "  --periods N          crank periods analysed at the end for the summary (default 10)\n"
-            "  --summary            print one JSON line with the steady-state orbit (time domain\n"
-            "                       over the last --periods and the frequency-domain solution)\n"
-            "  --seed N             sensor noise seed\n"
-            "  --event \"T KEY VAL\"  at time T s set KEY = VAL (repeatable, up to 16)\n"
-            "  --list-presets       list presets and exit\n"
-            "  --list-params        list every parameter with unit, default and meaning, and exit\n"
-            "  --print-ini          print the effective parameters as an INI file and exit\n"
-            "  --help               this text\n\n"
-            "Exit status: 0 ok, 2 bad option or parameter, 1 I/O error.\n\n"
-            "Presets:\n");
+static void usage(FILE *f)
+{
+    fprintf(
+        f,
+        "usage: vp-sim [options]\n"
+        "Open-loop scenarios of the vibrophase plant (Eq. 1, 3, 4 + crank drives + sensors).\n"
+        "Parameters are applied in this order: defaults, --config, --preset, then the other\n"
+        "options in command-line order (later wins).\n\n"
+        "  --config FILE.ini    read parameters (keys as in --list-params; [drive] x = y is\n"
+        "                       drive.x; [sim] duration/csv_every/periods; [event] N = t key v)\n"
+        "  --preset NAME        Fig. 2 setting (see --list-presets)\n"
+        "  --set KEY=VALUE      set any parameter (repeatable), e.g. --set m1=60\n"
+        "  --duration S         simulated time in s (default 10)\n"
+        "  --drive MODE         ideal (phi = w t + phi0 imposed) | torque | speed\n"
+        "  --torque NM          torque command at each crank, N m (implies --drive torque)\n"
+        "  --speed HZ           speed-loop reference, Hz (implies --drive speed)\n"
+        "  --csv FILE           write every state and sensor per I/O period (- = stdout)\n"
+        "  --csv-every N        write every N-th I/O period (default 1)\n"
+        "  --periods N          crank periods analysed at the end for the summary (default 10)\n"
+        "  --summary            print one JSON line with the steady-state orbit (time domain\n"
+        "                       over the last --periods and the frequency-domain solution)\n"
+        "  --seed N             sensor noise seed\n"
+        "  --event \"T KEY VAL\"  at time T s set KEY = VAL (repeatable, up to 16)\n"
+        "  --list-presets       list presets and exit\n"
+        "  --list-params        list every parameter with unit, default and meaning, and exit\n"
+        "  --print-ini          print the effective parameters as an INI file and exit\n"
+        "  --help               this text\n\n"
+        "Exit status: 0 ok, 2 bad option or parameter, 1 I/O error.\n\n"
+        "Presets:\n");
     for (const char *const *n = vp_params_preset_names(); *n; n++)
         fprintf(f, "  %-18s %s\n", *n, vp_params_preset_description(*n));
     fprintf(f, "\nParameters (--set KEY=VALUE or INI):\n");
     size_t np;
     const vp_param_info_t *pi = vp_params_info(&np);
-    for (size_t i = 0; i < np; i++) fprintf(f, "  %-16s [%s] %s\n", pi[i].key, pi[i].unit, pi[i].help);
+    for (size_t i = 0; i < np; i++)
+        fprintf(f, "  %-16s [%s] %s\n", pi[i].key, pi[i].unit, pi[i].help);
 }
 
-static int bad(const char *msg) {
+static int bad(const char *msg)
+{
     fprintf(stderr, "vp-sim: %s\n", msg);
     return 2;
 }
@@ -71,14 +75,18 @@ typedef struct {
     char err[300];
 } ini_ctx_t;
 
-static int sim_ini_handler(void *user, const char *section, const char *name, const char *value) {
+static int sim_ini_handler(void *user, const char *section, const char *name, const char *value)
+{
     ini_ctx_t *c = user;
     char key[128];
     if (!strcmp(section, "sim")) {
         char *end;
-        if (!strcmp(name, "duration")) c->o->duration = strtod(value, &end);
-        else if (!strcmp(name, "csv_every")) c->o->csv_every = strtol(value, &end, 10);
-        else if (!strcmp(name, "periods")) c->o->periods = (int)strtol(value, &end, 10);
+        if (!strcmp(name, "duration"))
+            c->o->duration = strtod(value, &end);
+        else if (!strcmp(name, "csv_every"))
+            c->o->csv_every = strtol(value, &end, 10);
+        else if (!strcmp(name, "periods"))
+            c->o->periods = (int)strtol(value, &end, 10);
         else {
             snprintf(c->err, sizeof c->err, "[sim] unknown key \"%s\"", name);
             return 0;
@@ -93,31 +101,35 @@ static int sim_ini_handler(void *user, const char *section, const char *name, co
         snprintf(key, sizeof key, "%s", name);
     else
         snprintf(key, sizeof key, "%s.%s", section, name);
-    if (vp_params_set(c->p, key, value, c->err, sizeof c->err)) return 0;
+    if (vp_params_set(c->p, key, value, c->err, sizeof c->err))
+        return 0;
     return 1;
 }
 
-static void print_ini(FILE *f, const vp_params_t *p, const simopt_t *o) {
+static void print_ini(FILE *f, const vp_params_t *p, const simopt_t *o)
+{
     size_t np;
     const vp_param_info_t *pi = vp_params_info(&np);
     fprintf(f, "; vibrophase plant parameters (vp-sim --config). SI units unless the key says\n"
                "; otherwise; [section] key = value is the key section.key.\n");
     char cur[32] = "";
     for (int pass = 0; pass < 2; pass++)
-    for (size_t i = 0; i + 1 < np; i++) {
-        if ((strchr(pi[i].key, '.') != NULL) != pass) continue;
-        const char *dot = strchr(pi[i].key, '.');
-        char sec[32] = "";
-        if (dot) snprintf(sec, sizeof sec, "%.*s", (int)(dot - pi[i].key), pi[i].key);
-        if (strcmp(sec, cur)) {
-            fprintf(f, "\n[%s]\n", sec);
-            snprintf(cur, sizeof cur, "%s", sec);
+        for (size_t i = 0; i + 1 < np; i++) {
+            if ((strchr(pi[i].key, '.') != NULL) != pass)
+                continue;
+            const char *dot = strchr(pi[i].key, '.');
+            char sec[32] = "";
+            if (dot)
+                snprintf(sec, sizeof sec, "%.*s", (int)(dot - pi[i].key), pi[i].key);
+            if (strcmp(sec, cur)) {
+                fprintf(f, "\n[%s]\n", sec);
+                snprintf(cur, sizeof cur, "%s", sec);
+            }
+            char v[64];
+            vp_params_get(p, pi[i].key, v, sizeof v);
+            fprintf(f, "%-12s = %-14s ; [%s] %s\n", dot ? dot + 1 : pi[i].key, v, pi[i].unit,
+                    pi[i].help);
         }
-        char v[64];
-        vp_params_get(p, pi[i].key, v, sizeof v);
-        fprintf(f, "%-12s = %-14s ; [%s] %s\n", dot ? dot + 1 : pi[i].key, v, pi[i].unit,
-                pi[i].help);
-    }
     fprintf(f, "\n[sim]\nduration     = %-14g ; [s] simulated time\n", o->duration);
     fprintf(f, "csv_every    = %-14ld ; [-] CSV row every N I/O periods\n", o->csv_every);
     fprintf(f, "periods      = %-14d ; [-] crank periods analysed for --summary\n", o->periods);
@@ -136,9 +148,11 @@ typedef struct {
     double phi0_ref, w_sum, t0, phi3_0;
 } analysis_t;
 
-static void observe(const vp_plant_t *pl, void *ctx) {
+static void observe(const vp_plant_t *pl, void *ctx)
+{
     analysis_t *a = ctx;
-    if (!a->active || a->n >= a->cap) return;
+    if (!a->active || a->n >= a->cap)
+        return;
     vp_truth_t t;
     vp_plant_truth(pl, &t);
     if (a->n == 0) {
@@ -152,16 +166,19 @@ static void observe(const vp_plant_t *pl, void *ctx) {
     a->w_sum = (t.phi[VP_CH3] - a->phi3_0) / fmax(t.t - a->t0, 1e-12);
 }
 
-static void csv_header(FILE *f) {
-    fprintf(f, "t[s],x1[m],y1[m],u2[m],u3[m],vx1[m/s],vy1[m/s],vu2[m/s],vu3[m/s],ax1[m/s2],ay1[m/s2],"
-               "phi2[rad],phi3[rad],w2[rad/s],w3[rad/s],tau_cmd2[Nm],tau_cmd3[Nm],tau_motor2[Nm],"
-               "tau_motor3[Nm],tau_load2[Nm],tau_load3[Nm],tau_fric2[Nm],tau_fric3[Nm],F2[N],F3[N],"
-               "s2[m],s3[m],p_link2[W],p_link3[W],enc2[counts],enc3[counts],index2[-],index3[-],"
-               "acc_x_raw[lsb],acc_y_raw[lsb],acc_new[-],acc_sat[-],acc_x[g],acc_y[g],disp_x[m],"
-               "disp_y[m]\n");
+static void csv_header(FILE *f)
+{
+    fprintf(f,
+            "t[s],x1[m],y1[m],u2[m],u3[m],vx1[m/s],vy1[m/s],vu2[m/s],vu3[m/s],ax1[m/s2],ay1[m/s2],"
+            "phi2[rad],phi3[rad],w2[rad/s],w3[rad/s],tau_cmd2[Nm],tau_cmd3[Nm],tau_motor2[Nm],"
+            "tau_motor3[Nm],tau_load2[Nm],tau_load3[Nm],tau_fric2[Nm],tau_fric3[Nm],F2[N],F3[N],"
+            "s2[m],s3[m],p_link2[W],p_link3[W],enc2[counts],enc3[counts],index2[-],index3[-],"
+            "acc_x_raw[lsb],acc_y_raw[lsb],acc_new[-],acc_sat[-],acc_x[g],acc_y[g],disp_x[m],"
+            "disp_y[m]\n");
 }
 
-static void csv_row(FILE *f, const vp_truth_t *t, const vp_sensors_t *s, double lsb) {
+static void csv_row(FILE *f, const vp_truth_t *t, const vp_sensors_t *s, double lsb)
+{
     fprintf(f,
             "%.7f,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.12g,%.12g,%.9g,%.9g,%.6g,"
             "%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.7g,%.7g,%.9g,%.9g,%.7g,%.7g,%lu,%lu,%u,%u,%d,%d,"
@@ -175,7 +192,8 @@ static void csv_row(FILE *f, const vp_truth_t *t, const vp_sensors_t *s, double 
             s->acc_raw[0] * lsb, s->acc_raw[1] * lsb, s->disp[0], s->disp[1]);
 }
 
-static void json_orbit(FILE *f, const char *name, const vp_orbit_t *o) {
+static void json_orbit(FILE *f, const char *name, const vp_orbit_t *o)
+{
     fprintf(f,
             "\"%s\":{\"X_mm\":%.6f,\"Y_mm\":%.6f,\"Delta_deg\":%.4f,\"ptp_x_mm\":%.6f,"
             "\"ptp_y_mm\":%.6f,\"major_deg\":%.4f,\"axis_ratio\":%.6f,\"psi_deg\":%.4f,"
@@ -185,7 +203,8 @@ static void json_orbit(FILE *f, const char *name, const vp_orbit_t *o) {
             (isfinite(o->rho) && o->rho < 1e6) ? o->rho : -1.0);
 }
 
-int main(int argc, char **argv) {
+int main(int argc, char **argv)
+{
     static vp_params_t p;
     simopt_t o = {10.0, 1, 10, NULL, 0, NULL};
     char err[300];
@@ -214,15 +233,16 @@ int main(int argc, char **argv) {
     }
     for (int i = 1; i < argc; i++) {
         if (!strcmp(argv[i], "--config")) {
-            if (i + 1 >= argc) return bad("--config needs a file");
+            if (i + 1 >= argc)
+                return bad("--config needs a file");
             ini_ctx_t c = {&p, &o, ""};
             int rc = ini_parse(argv[i + 1], sim_ini_handler, &c);
             if (rc < 0) {
-                snprintf(err, sizeof err, "%s: cannot open", argv[i + 1]);
+                snprintf(err, sizeof err, "%.200s: cannot open", argv[i + 1]);
                 return bad(err);
             }
             if (rc > 0) {
-                snprintf(err, sizeof err, "%s:%d: %s", argv[i + 1], rc,
+                snprintf(err, sizeof err, "%.100s:%d: %.180s", argv[i + 1], rc,
                          c.err[0] ? c.err : "syntax error");
                 return bad(err);
             }
@@ -230,7 +250,8 @@ int main(int argc, char **argv) {
     }
     for (int i = 1; i < argc; i++) {
         if (!strcmp(argv[i], "--preset")) {
-            if (i + 1 >= argc) return bad("--preset needs a name");
+            if (i + 1 >= argc)
+                return bad("--preset needs a name");
             o.preset = argv[++i];
             if (vp_params_preset(&p, o.preset)) {
                 snprintf(err, sizeof err, "unknown preset \"%s\" (see --list-presets)", o.preset);
@@ -253,14 +274,16 @@ int main(int argc, char **argv) {
     } while (0)
 #define SETP(k, val)                                                                               \
     do {                                                                                           \
-        if (vp_params_set(&p, k, val, err, sizeof err)) return bad(err);                           \
+        if (vp_params_set(&p, k, val, err, sizeof err))                                            \
+            return bad(err);                                                                       \
     } while (0)
         if (!strcmp(a, "--preset") || !strcmp(a, "--config")) {
             i++;
         } else if (!strcmp(a, "--set")) {
             NEEDV();
             const char *eq = strchr(v, '=');
-            if (!eq) return bad("--set expects KEY=VALUE");
+            if (!eq)
+                return bad("--set expects KEY=VALUE");
             char key[128];
             snprintf(key, sizeof key, "%.*s", (int)(eq - v), v);
             SETP(key, eq + 1);
@@ -288,12 +311,14 @@ int main(int argc, char **argv) {
             NEEDV();
             char *end;
             o.csv_every = strtol(v, &end, 10);
-            if (*end || o.csv_every < 1) return bad("--csv-every must be an integer >= 1");
+            if (*end || o.csv_every < 1)
+                return bad("--csv-every must be an integer >= 1");
         } else if (!strcmp(a, "--periods")) {
             NEEDV();
             char *end;
             o.periods = (int)strtol(v, &end, 10);
-            if (*end || o.periods < 1 || o.periods > 100000) return bad("--periods must be 1..100000");
+            if (*end || o.periods < 1 || o.periods > 100000)
+                return bad("--periods must be 1..100000");
         } else if (!strcmp(a, "--summary")) {
             o.summary = 1;
         } else if (!strcmp(a, "--seed")) {
@@ -309,17 +334,22 @@ int main(int argc, char **argv) {
             return bad(err);
         }
     }
-    if (o.csv_every < 1) return bad("[sim] csv_every must be >= 1");
-    if (!(o.duration > 0) || o.duration > 1e7) return bad("duration must be > 0 and <= 1e7 s");
-    if (o.periods < 1) return bad("[sim] periods must be >= 1");
-    if (vp_params_validate(&p, err, sizeof err)) return bad(err);
+    if (o.csv_every < 1)
+        return bad("[sim] csv_every must be >= 1");
+    if (!(o.duration > 0) || o.duration > 1e7)
+        return bad("duration must be > 0 and <= 1e7 s");
+    if (o.periods < 1)
+        return bad("[sim] periods must be >= 1");
+    if (vp_params_validate(&p, err, sizeof err))
+        return bad(err);
     if (print) {
         print_ini(stdout, &p, &o);
         return 0;
     }
 
     static vp_plant_t pl;
-    if (vp_plant_init(&pl, &p, err, sizeof err)) return bad(err);
+    if (vp_plant_init(&pl, &p, err, sizeof err))
+        return bad(err);
     FILE *csv = NULL;
     if (o.csv) {
         csv = strcmp(o.csv, "-") ? fopen(o.csv, "w") : stdout;
@@ -357,7 +387,8 @@ int main(int argc, char **argv) {
         an.y = malloc(nwin * sizeof *an.y);
         an.phi0_ref = p.phi0;
         vp_fourier_reset(&an.f);
-        if (!an.x || !an.y) return 1;
+        if (!an.x || !an.y)
+            return 1;
     }
     struct timespec ts0, ts1;
     clock_gettime(CLOCK_MONOTONIC, &ts0);
@@ -382,7 +413,8 @@ int main(int argc, char **argv) {
         fprintf(stderr, "vp-sim: %s: write error\n", o.csv);
         return 1;
     }
-    if (csv == stdout) fflush(stdout);
+    if (csv == stdout)
+        fflush(stdout);
     if (o.summary) {
         vp_orbit_t td;
         memset(&td, 0, sizeof td);

@@ -23,7 +23,8 @@
 #define M_PI 3.14159265358979323846
 #endif
 
-static double now(void) {
+static double now(void)
+{
     struct timespec t;
     clock_gettime(CLOCK_MONOTONIC, &t);
     return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
@@ -31,7 +32,8 @@ static double now(void) {
 
 static double T_SIM = 20.0;
 
-static void scenario(vp_params_t *p, const char *h_us) {
+static void scenario(vp_params_t *p, const char *h_us)
+{
     char err[200];
     vp_params_default(p);
     vp_params_preset(p, "tall-ellipse");
@@ -43,7 +45,8 @@ static void scenario(vp_params_t *p, const char *h_us) {
 }
 
 /* record x1, y1 (m) and phi3 (rad, scaled by r) at every I/O instant */
-static double plant_run(const char *h_us, double *rec, long n_io) {
+static double plant_run(const char *h_us, double *rec, long n_io)
+{
     vp_params_t p;
     scenario(&p, h_us);
     static vp_plant_t pl;
@@ -69,9 +72,11 @@ static double plant_run(const char *h_us, double *rec, long n_io) {
     return now() - t0;
 }
 
-static double max_err(const double *a, const double *b, long n) {
+static double max_err(const double *a, const double *b, long n)
+{
     double e = 0;
-    for (long i = 0; i < 3 * n; i++) e = fmax(e, fabs(a[i] - b[i]));
+    for (long i = 0; i < 3 * n; i++)
+        e = fmax(e, fabs(a[i] - b[i]));
     return e;
 }
 
@@ -82,7 +87,8 @@ typedef struct {
     long nrhs;
 } cv_user_t;
 
-static int cv_rhs(sunrealtype t, N_Vector y, N_Vector yd, void *ud) {
+static int cv_rhs(sunrealtype t, N_Vector y, N_Vector yd, void *ud)
+{
     (void)t;
     cv_user_t *u = ud;
     u->nrhs++;
@@ -90,7 +96,8 @@ static int cv_rhs(sunrealtype t, N_Vector y, N_Vector yd, void *ud) {
     return 0;
 }
 
-static double cvode_run(double rtol, double *rec, long n_io, long *nrhs, long *nsteps) {
+static double cvode_run(double rtol, double *rec, long n_io, long *nrhs, long *nsteps)
+{
     vp_params_t p;
     scenario(&p, "100");
     static vp_plant_t pl;
@@ -104,11 +111,16 @@ static double cvode_run(double rtol, double *rec, long n_io, long *nrhs, long *n
     /* absolute tolerances per component scale: 1e-2 m, 1 m/s, 1 rad, 100 rad/s, 10 N m */
     N_Vector atol = N_VNew_Serial(VP_NSTATE, ctx);
     double *a = N_VGetArrayPointer(atol);
-    for (int j = 0; j < 4; j++) a[j] = rtol * 1e-2;
-    for (int j = 4; j < 8; j++) a[j] = rtol * 1.0;
-    for (int j = 8; j < 10; j++) a[j] = rtol * 1.0;
-    for (int j = 10; j < 12; j++) a[j] = rtol * 100.0;
-    for (int j = 12; j < 14; j++) a[j] = rtol * 10.0;
+    for (int j = 0; j < 4; j++)
+        a[j] = rtol * 1e-2;
+    for (int j = 4; j < 8; j++)
+        a[j] = rtol * 1.0;
+    for (int j = 8; j < 10; j++)
+        a[j] = rtol * 1.0;
+    for (int j = 10; j < 12; j++)
+        a[j] = rtol * 100.0;
+    for (int j = 12; j < 14; j++)
+        a[j] = rtol * 10.0;
     void *mem = CVodeCreate(CV_ADAMS, ctx);
     CVodeInit(mem, cv_rhs, 0.0, y);
     CVodeSVtolerances(mem, rtol, atol);
@@ -151,8 +163,10 @@ static double cvode_run(double rtol, double *rec, long n_io, long *nrhs, long *n
     return wall;
 }
 
-int main(int argc, char **argv) {
-    if (argc > 1) T_SIM = atof(argv[1]);
+int main(int argc, char **argv)
+{
+    if (argc > 1)
+        T_SIM = atof(argv[1]);
     long n_io = lround(T_SIM / 1e-3);
     double *ref = malloc(3 * n_io * sizeof *ref), *pr = malloc(3 * n_io * sizeof *pr),
            *cr = malloc(3 * n_io * sizeof *cr);
@@ -161,7 +175,8 @@ int main(int argc, char **argv) {
            T_SIM);
     plant_run("6.25", ref, n_io);
     double best = 1e9;
-    for (int r = 0; r < 5; r++) best = fmin(best, plant_run("100", r == 0 ? pr : NULL, n_io));
+    for (int r = 0; r < 5; r++)
+        best = fmin(best, plant_run("100", r == 0 ? pr : NULL, n_io));
     double e_plant = max_err(pr, ref, n_io);
     double x_plant = T_SIM / best;
     printf("plant: %.1f sim-s/wall-s  (h = 100 us RK4, max error vs reference %.3e m)\n", x_plant,
@@ -185,7 +200,8 @@ int main(int argc, char **argv) {
         return 0;
     }
     double cbest = 1e9;
-    for (int r = 0; r < 3; r++) cbest = fmin(cbest, cvode_run(chosen, NULL, n_io, &nrhs, &nst));
+    for (int r = 0; r < 3; r++)
+        cbest = fmin(cbest, cvode_run(chosen, NULL, n_io, &nrhs, &nst));
     x_cv = T_SIM / cbest;
     printf("cvode: %.1f sim-s/wall-s  (Adams, rtol %.1e, max error %.3e m, %ld steps, %ld rhs)\n",
            x_cv, chosen, e_cv, nst, nrhs);

@@ -6,3 +6,12 @@ foreach(t presets numerics drive)
   add_test(NAME model.${t} COMMAND test_model_${t})
   set_tests_properties(model.${t} PROPERTIES LABELS "model" TIMEOUT 600)
 endforeach()
+
+# vp-sim command line: a bad parameter exits non-zero (2) with a message naming it; a summary works
+if(TARGET vp-sim)
+  add_test(NAME model.sim_bad_param COMMAND vp-sim --set m1=-1 --duration 0.1)
+  set_tests_properties(model.sim_bad_param PROPERTIES LABELS "model" WILL_FAIL TRUE)
+  add_test(NAME model.sim_summary COMMAND vp-sim --preset circle --duration 3 --set init=steady --summary)
+  set_tests_properties(model.sim_summary PROPERTIES LABELS "model"
+    PASS_REGULAR_EXPRESSION "\"axis_ratio\":0\\.99")
+endif()

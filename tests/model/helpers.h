@@ -13,7 +13,8 @@
 #endif
 #define RAD2DEG (180.0 / M_PI)
 
-static inline void must_set(vp_params_t *p, const char *k, const char *v) {
+static inline void must_set(vp_params_t *p, const char *k, const char *v)
+{
     char err[256];
     if (vp_params_set(p, k, v, err, sizeof err)) {
         fprintf(stderr, "set %s=%s: %s\n", k, v, err);
@@ -21,7 +22,8 @@ static inline void must_set(vp_params_t *p, const char *k, const char *v) {
     }
 }
 
-static inline void must_init(vp_plant_t *pl, const vp_params_t *p) {
+static inline void must_init(vp_plant_t *pl, const vp_params_t *p)
+{
     char err[256];
     if (vp_plant_init(pl, p, err, sizeof err)) {
         fprintf(stderr, "init: %s\n", err);
@@ -31,7 +33,8 @@ static inline void must_init(vp_plant_t *pl, const vp_params_t *p) {
 
 /* Analyse `periods` crank periods sampled at every physics step (samples = round(T/h)). Fills
  * fundamental (reference phi3 - phi0) and orbit shape. */
-static inline void analyse_orbit(vp_plant_t *pl, int periods, vp_orbit_t *o) {
+static inline void analyse_orbit(vp_plant_t *pl, int periods, vp_orbit_t *o)
+{
     double T = 2 * M_PI / pl->p.omega;
     size_t n = (size_t)floor(periods * T / pl->p.h + 0.5);
     double *xs = malloc(n * sizeof *xs), *ys = malloc(n * sizeof *ys);
@@ -51,10 +54,13 @@ static inline void analyse_orbit(vp_plant_t *pl, int periods, vp_orbit_t *o) {
     free(ys);
 }
 
-static inline double wrap180(double d) {
+static inline double wrap180(double d)
+{
     d = fmod(d, 360.0);
-    if (d <= -180) d += 360;
-    if (d > 180) d -= 360;
+    if (d <= -180)
+        d += 360;
+    if (d > 180)
+        d -= 360;
     return d;
 }
 #endif

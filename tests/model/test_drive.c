@@ -10,7 +10,8 @@
 
 /* Predicted steady speed for a torque command: tau = b w + Tc - mean(F ds/dphi)(w), the mean
  * reaction torque from the frequency solution at constant w. First root from below (spin-up). */
-static double predict_speed(const vp_params_t *p, double tau) {
+static double predict_speed(const vp_params_t *p, double tau)
+{
     double lo = 1.0, prev = 0;
     for (double w = 1.0; w < 400; w += 0.25) {
         vp_freq_t fs;
@@ -23,8 +24,10 @@ static double predict_speed(const vp_params_t *p, double tau) {
                 double m = 0.5 * (lo + hi);
                 vp_freq_solve(p, m, &fs);
                 need = p->b_visc * m + p->tau_coulomb - fs.tau_load_mean[VP_CH3];
-                if (need > tau) hi = m;
-                else lo = m;
+                if (need > tau)
+                    hi = m;
+                else
+                    lo = m;
             }
             return 0.5 * (lo + hi);
         }
@@ -33,7 +36,8 @@ static double predict_speed(const vp_params_t *p, double tau) {
     return -1;
 }
 
-static void test_spin_up(void **st) {
+static void test_spin_up(void **st)
+{
     (void)st;
     vp_params_t p;
     vp_params_default(&p);
@@ -43,13 +47,15 @@ static void test_spin_up(void **st) {
     must_init(&pl, &p);
     double w_pred = predict_speed(&p, 16.2);
     /* from rest: 20 s spin-up (through the 7.1 Hz support resonance), then average 3 s */
-    for (int k = 0; k < 20000; k++) vp_plant_step_io(&pl);
+    for (int k = 0; k < 20000; k++)
+        vp_plant_step_io(&pl);
     double phi0[2], t0 = vp_plant_time(&pl);
     vp_truth_t t;
     vp_plant_truth(&pl, &t);
     phi0[0] = t.phi[0];
     phi0[1] = t.phi[1];
-    for (int k = 0; k < 3000; k++) vp_plant_step_io(&pl);
+    for (int k = 0; k < 3000; k++)
+        vp_plant_step_io(&pl);
     vp_plant_truth(&pl, &t);
     for (int i = 0; i < 2; i++) {
         double w = (t.phi[i] - phi0[i]) / (t.t - t0);
@@ -61,7 +67,8 @@ static void test_spin_up(void **st) {
     /* speed ripple at 2 w from the reaction torque, and the resulting phase ripple */
 }
 
-static void test_reaction_torque_ripple(void **st) {
+static void test_reaction_torque_ripple(void **st)
+{
     (void)st;
     vp_params_t p;
     vp_params_default(&p);
@@ -91,10 +98,10 @@ static void test_reaction_torque_ripple(void **st) {
                   "|2w| %.2f N m, peak link force %.0f N\n",
                   mean, fs.tau_load_mean[VP_CH3], mx - mn, h1, h2, Fmax);
     assert_true(fabs(mean / fs.tau_load_mean[VP_CH3] - 1) < 1e-3);
-    assert_true(mean < -10 && mean > -20);      /* ~15 N m load */
-    assert_true(mx - mn > 40 && mx - mn < 90);  /* ~60 N m p-p ripple */
-    assert_true(h2 > 2 * h1);                   /* at 2 w */
-    assert_true(Fmax > 2000 && Fmax < 3500);    /* ~2.8 kN */
+    assert_true(mean < -10 && mean > -20);     /* ~15 N m load */
+    assert_true(mx - mn > 40 && mx - mn < 90); /* ~60 N m p-p ripple */
+    assert_true(h2 > 2 * h1);                  /* at 2 w */
+    assert_true(Fmax > 2000 && Fmax < 3500);   /* ~2.8 kN */
 
     /* torque drive at the mean torque: phase ripple about +-1 deg, nothing fights it */
     vp_params_default(&p);
@@ -104,7 +111,8 @@ static void test_reaction_torque_ripple(void **st) {
     snprintf(b, sizeof b, "%.10g", p.b_visc * p.omega + p.tau_coulomb - fs.tau_load_mean[VP_CH3]);
     must_set(&p, "drive.torque", b);
     must_init(&pl, &p);
-    for (int k = 0; k < 3000; k++) vp_plant_step_io(&pl);
+    for (int k = 0; k < 3000; k++)
+        vp_plant_step_io(&pl);
     double wmn = 1e9, wmx = -1e9;
     double pmn = 1e9, pmx = -1e9;
     vp_truth_t t0;
@@ -129,7 +137,8 @@ static void test_reaction_torque_ripple(void **st) {
 /* Power balance over a steady cycle in torque mode (physics-rate trapezoid). Sign analysis:
  * J w' = tau_m - tau_f + F ds/dphi, so d/dt(J w^2/2) = tau_m w - tau_f w + F s'. Over a steady
  * cycle mean(tau_m w) - mean(tau_f w) = -mean(F s') = mean power from the crank into the link. */
-static void test_power_balance(void **st) {
+static void test_power_balance(void **st)
+{
     (void)st;
     vp_params_t p;
     vp_params_default(&p);
@@ -140,7 +149,8 @@ static void test_power_balance(void **st) {
     must_set(&p, "io_us", "100");
     static vp_plant_t pl;
     must_init(&pl, &p);
-    for (int k = 0; k < 80000; k++) vp_plant_step_io(&pl); /* settle 8 s */
+    for (int k = 0; k < 80000; k++)
+        vp_plant_step_io(&pl); /* settle 8 s */
     double Pm = 0, Pf = 0, Pl = 0, W = 0;
     vp_truth_t prev, t;
     vp_plant_truth(&pl, &prev);
@@ -169,7 +179,8 @@ static void test_power_balance(void **st) {
 /* With ideal drives the model is Eq. (3)-(4) with phi = w t + phi0: compare with an independent
  * straightforward RK4 of the paper's equations (direct sin/cos, full M inverse by Gauss). */
 static void paper_rhs(const vp_params_t *p, double sbar[2], double t, const double y[8],
-                      double dy[8]) {
+                      double dy[8])
+{
     double F[2];
     for (int i = 0; i < 2; i++) {
         double phi = p->omega * t + p->phi0 + (i == 0 ? p->gamma : 0.0);
@@ -191,12 +202,14 @@ static void paper_rhs(const vp_params_t *p, double sbar[2], double t, const doub
     for (int c = 0; c < 4; c++) /* no pivoting needed: M is lower triangular */
         for (int r = c + 1; r < 4; r++) {
             double f = M[r][c] / M[c][c];
-            for (int j = c; j < 5; j++) M[r][j] -= f * M[c][j];
+            for (int j = c; j < 5; j++)
+                M[r][j] -= f * M[c][j];
         }
     double acc[4];
     for (int r = 3; r >= 0; r--) {
         double s = M[r][4];
-        for (int j = r + 1; j < 4; j++) s -= M[r][j] * acc[j];
+        for (int j = r + 1; j < 4; j++)
+            s -= M[r][j] * acc[j];
         acc[r] = s / M[r][r];
     }
     for (int j = 0; j < 4; j++) {
@@ -205,7 +218,8 @@ static void paper_rhs(const vp_params_t *p, double sbar[2], double t, const doub
     }
 }
 
-static void test_ideal_is_paper(void **st) {
+static void test_ideal_is_paper(void **st)
+{
     (void)st;
     vp_params_t p;
     vp_params_default(&p);
@@ -218,14 +232,19 @@ static void test_ideal_is_paper(void **st) {
     for (int k = 0; k < 10000; k++) {
         double t = k * h, k1[8], k2[8], k3[8], k4[8], z[8];
         paper_rhs(&p, sbar, t, y, k1);
-        for (int j = 0; j < 8; j++) z[j] = y[j] + 0.5 * h * k1[j];
+        for (int j = 0; j < 8; j++)
+            z[j] = y[j] + 0.5 * h * k1[j];
         paper_rhs(&p, sbar, t + 0.5 * h, z, k2);
-        for (int j = 0; j < 8; j++) z[j] = y[j] + 0.5 * h * k2[j];
+        for (int j = 0; j < 8; j++)
+            z[j] = y[j] + 0.5 * h * k2[j];
         paper_rhs(&p, sbar, t + 0.5 * h, z, k3);
-        for (int j = 0; j < 8; j++) z[j] = y[j] + h * k3[j];
+        for (int j = 0; j < 8; j++)
+            z[j] = y[j] + h * k3[j];
         paper_rhs(&p, sbar, t + h, z, k4);
-        for (int j = 0; j < 8; j++) y[j] += h / 6 * (k1[j] + 2 * k2[j] + 2 * k3[j] + k4[j]);
-        if (k % 10 != 9) continue;
+        for (int j = 0; j < 8; j++)
+            y[j] += h / 6 * (k1[j] + 2 * k2[j] + 2 * k3[j] + k4[j]);
+        if (k % 10 != 9)
+            continue;
         vp_plant_step_io(&pl); /* 10 physics steps */
         for (int j = 0; j < 4; j++) {
             maxd = fmax(maxd, fabs(pl.q[j] - y[j]));
@@ -233,42 +252,49 @@ static void test_ideal_is_paper(void **st) {
             amp = fmax(amp, fabs(y[j]));
         }
     }
-    print_message("ideal drive vs independent RK4 of Eq. (3)-(4): max |dq| %.3e m (amplitude %.3e)\n",
-                  maxd, amp);
+    print_message(
+        "ideal drive vs independent RK4 of Eq. (3)-(4): max |dq| %.3e m (amplitude %.3e)\n", maxd,
+        amp);
     assert_true(maxd < 1e-12); /* rounding only: same equations, same scheme */
     /* and the vp_plant_rhs export is the same model */
     double yy[VP_NSTATE], dy[VP_NSTATE], tc[2] = {0, 0}, ref[8];
     vp_plant_get_state(&pl, yy);
     vp_plant_rhs(&pl, yy, tc, dy);
     paper_rhs(&p, sbar, pl.t, yy, ref);
-    for (int j = 0; j < 8; j++) assert_true(fabs(dy[j] - ref[j]) < 1e-9 * (1 + fabs(ref[j])));
+    for (int j = 0; j < 8; j++)
+        assert_true(fabs(dy[j] - ref[j]) < 1e-9 * (1 + fabs(ref[j])));
 }
 
-static void test_speed_mode(void **st) {
+static void test_speed_mode(void **st)
+{
     (void)st;
     vp_params_t p;
     vp_params_default(&p);
     must_set(&p, "drive.mode", "speed");
     static vp_plant_t pl;
     must_init(&pl, &p);
-    for (int k = 0; k < 6000; k++) vp_plant_step_io(&pl);
+    for (int k = 0; k < 6000; k++)
+        vp_plant_step_io(&pl);
     vp_truth_t a, b;
     vp_plant_truth(&pl, &a);
-    for (int k = 0; k < 2000; k++) vp_plant_step_io(&pl);
+    for (int k = 0; k < 2000; k++)
+        vp_plant_step_io(&pl);
     vp_plant_truth(&pl, &b);
     double w = (b.phi[VP_CH3] - a.phi[VP_CH3]) / (b.t - a.t);
     double g = (b.phi[VP_CH2] - b.phi[VP_CH3]) * RAD2DEG;
-    print_message("speed mode: mean %.4f rad/s (ref %.4f), phi2 - phi3 = %.3f deg\n", w, p.omega, g);
+    print_message("speed mode: mean %.4f rad/s (ref %.4f), phi2 - phi3 = %.3f deg\n", w, p.omega,
+                  g);
     assert_true(fabs(w / p.omega - 1) < 1e-3);
     assert_true(fabs(wrap180(g + 90)) < 1.0);
     /* torque limit respected */
     assert_true(fabs(b.tau_motor[0]) <= p.tau_max + 1e-9);
 }
 
-int main(void) {
+int main(void)
+{
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_ideal_is_paper),  cmocka_unit_test(test_reaction_torque_ripple),
-        cmocka_unit_test(test_spin_up),         cmocka_unit_test(test_power_balance),
+        cmocka_unit_test(test_ideal_is_paper), cmocka_unit_test(test_reaction_torque_ripple),
+        cmocka_unit_test(test_spin_up),        cmocka_unit_test(test_power_balance),
         cmocka_unit_test(test_speed_mode),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

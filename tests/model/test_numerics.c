@@ -9,7 +9,8 @@
 #include "helpers.h"
 
 /* ideal drive, start on the exact steady orbit (K = 32), integrate T, error vs exact */
-static double ideal_error(double h_us, double T) {
+static double ideal_error(double h_us, double T)
+{
     vp_params_t p;
     vp_params_default(&p);
     vp_params_preset(&p, "circle");
@@ -30,13 +31,15 @@ static double ideal_error(double h_us, double T) {
         if ((k + 1) % (n / 8) == 0) {
             double q[4], dq[4];
             vp_freq_eval(&fs, pl.t, q, dq);
-            for (int j = 0; j < 4; j++) e = fmax(e, fabs(pl.q[j] - q[j]));
+            for (int j = 0; j < 4; j++)
+                e = fmax(e, fabs(pl.q[j] - q[j]));
         }
     }
     return e;
 }
 
-static void test_convergence_ideal(void **st) {
+static void test_convergence_ideal(void **st)
+{
     (void)st;
     double hs[] = {400, 200, 100, 50};
     double e[4];
@@ -54,7 +57,8 @@ static void test_convergence_ideal(void **st) {
 }
 
 /* torque-driven drives (nonlinear coupling): self-convergence by step halving */
-static void drive_run(double h_us, double T, double out[6]) {
+static void drive_run(double h_us, double T, double out[6])
+{
     vp_params_t p;
     vp_params_default(&p);
     char b[64];
@@ -67,22 +71,26 @@ static void drive_run(double h_us, double T, double out[6]) {
     static vp_plant_t pl;
     must_init(&pl, &p);
     long n = lround(T / (h_us * 1e-6));
-    for (long k = 0; k < n; k++) vp_plant_step(&pl);
+    for (long k = 0; k < n; k++)
+        vp_plant_step(&pl);
     vp_truth_t t;
     vp_plant_truth(&pl, &t);
     double v[6] = {t.x1, t.y1, t.u2, t.u3, t.phi[0], t.phi[1]};
     memcpy(out, v, sizeof v);
 }
 
-static void test_convergence_drive(void **st) {
+static void test_convergence_drive(void **st)
+{
     (void)st;
     double hs[] = {400, 200, 100, 50, 25};
     double r[5][6];
-    for (int i = 0; i < 5; i++) drive_run(hs[i], 0.4, r[i]);
+    for (int i = 0; i < 5; i++)
+        drive_run(hs[i], 0.4, r[i]);
     double e[4];
     for (int i = 0; i < 4; i++) {
         e[i] = 0;
-        for (int j = 0; j < 6; j++) e[i] = fmax(e[i], fabs(r[i][j] - r[4][j]) * (j < 4 ? 1 : 0.02));
+        for (int j = 0; j < 6; j++)
+            e[i] = fmax(e[i], fabs(r[i][j] - r[4][j]) * (j < 4 ? 1 : 0.02));
     }
     for (int i = 1; i < 3; i++) {
         double order = log2(e[i - 1] / e[i]);
@@ -92,7 +100,8 @@ static void test_convergence_drive(void **st) {
     }
 }
 
-static void run_bytes(unsigned char *buf, size_t n_io) {
+static void run_bytes(unsigned char *buf, size_t n_io)
+{
     vp_params_t p;
     vp_params_default(&p);
     must_set(&p, "drive.mode", "torque");
@@ -118,7 +127,8 @@ static void run_bytes(unsigned char *buf, size_t n_io) {
     }
 }
 
-static void test_determinism(void **st) {
+static void test_determinism(void **st)
+{
     (void)st;
     size_t n = 1000, sz = n * (sizeof(vp_sensors_t) + sizeof(vp_truth_t));
     unsigned char *a = calloc(1, sz), *b = calloc(1, sz);
@@ -129,12 +139,14 @@ static void test_determinism(void **st) {
     free(b);
 }
 
-static void expect_bad(const char *key, const char *value, const char *must_contain) {
+static void expect_bad(const char *key, const char *value, const char *must_contain)
+{
     vp_params_t p;
     vp_params_default(&p);
     char err[256] = "";
     int rc = vp_params_set(&p, key, value, err, sizeof err);
-    if (rc == 0) rc = vp_params_validate(&p, err, sizeof err);
+    if (rc == 0)
+        rc = vp_params_validate(&p, err, sizeof err);
     print_message("  %s=%s -> %s\n", key, value, err);
     assert_int_equal(rc, -1);
     assert_non_null(strstr(err, must_contain));
@@ -144,7 +156,8 @@ static void expect_bad(const char *key, const char *value, const char *must_cont
     }
 }
 
-static void test_bad_params(void **st) {
+static void test_bad_params(void **st)
+{
     (void)st;
     expect_bad("m1", "-1", "m1");
     expect_bad("m1", "0", "must be > 0");
@@ -191,11 +204,13 @@ static void test_bad_params(void **st) {
     assert_non_null(strstr(err, "theta3_deg"));
 }
 
-static void test_slider_kinematics(void **st) {
+static void test_slider_kinematics(void **st)
+{
     (void)st;
     /* mean by trapezoid is converged: compare with 8x refinement */
     double r = 0.02, l = 0.1, m = vp_slider_mean(r, l), m8 = 0;
-    for (int j = 0; j < 16384; j++) m8 += vp_slider_s(r, l, 2 * M_PI * j / 16384);
+    for (int j = 0; j < 16384; j++)
+        m8 += vp_slider_s(r, l, 2 * M_PI * j / 16384);
     m8 /= 16384;
     assert_true(fabs(m - m8) < 1e-16);
     /* ds/da against a central difference */
@@ -206,7 +221,8 @@ static void test_slider_kinematics(void **st) {
     assert_true(fabs(vp_slider_s(r, l, 0) - (r + l)) < 1e-15);
 }
 
-static void test_encoder_wrap_index(void **st) {
+static void test_encoder_wrap_index(void **st)
+{
     (void)st;
     vp_params_t p;
     vp_params_default(&p);
@@ -226,7 +242,7 @@ static void test_encoder_wrap_index(void **st) {
         vp_plant_sensors(&pl, &s);
         for (int i = 0; i < 2; i++) {
             uint32_t d = s.enc_count[i] - last[i]; /* modular difference */
-            assert_true(d > 0 && d < cpr / 2);    /* increases with phi, ~246 counts/ms */
+            assert_true(d > 0 && d < cpr / 2);     /* increases with phi, ~246 counts/ms */
             last[i] = s.enc_count[i];
             idx[i] += s.enc_index[i];
         }
@@ -236,12 +252,13 @@ static void test_encoder_wrap_index(void **st) {
         uint32_t want = 4294967295u + (uint32_t)expect, got = s.enc_count[VP_CH3];
         assert_true(got - want + 1u <= 2u); /* +-1 count at an edge (rounding) */
     }
-    assert_true(last[1] < 1000000u); /* wrapped */
+    assert_true(last[1] < 1000000u);           /* wrapped */
     assert_true(idx[1] >= 14 && idx[1] <= 15); /* the 15th edge falls exactly at t = 1 s */
     assert_true(idx[0] == 15 || idx[0] == 14 || idx[0] == 16);
 }
 
-static void test_accelerometer(void **st) {
+static void test_accelerometer(void **st)
+{
     (void)st;
     vp_params_t p;
     vp_params_default(&p);
@@ -260,7 +277,8 @@ static void test_accelerometer(void **st) {
         vp_plant_sensors(&pl, &s);
         vp_truth_t t;
         vp_plant_truth(&pl, &t);
-        if (!s.acc_new) continue;
+        if (!s.acc_new)
+            continue;
         nnew++;
         double gx = t.ax1 / 9.80665, gy = t.ay1 / 9.80665;
         amax = fmax(amax, hypot(gx, gy));
@@ -295,7 +313,8 @@ static void test_accelerometer(void **st) {
         vp_plant_step_io(&pl);
         vp_sensors_t s;
         vp_plant_sensors(&pl, &s);
-        if (!s.acc_new) continue;
+        if (!s.acc_new)
+            continue;
         s1 += s.acc_raw[0] * lsb;
         s2 += s.acc_raw[0] * lsb * s.acc_raw[0] * lsb;
         my += s.acc_raw[1] * lsb;
@@ -308,7 +327,8 @@ static void test_accelerometer(void **st) {
     assert_true(fabs(my / n - 1.0) < 0.001);
 }
 
-static void test_events(void **st) {
+static void test_events(void **st)
+{
     (void)st;
     vp_params_t p;
     vp_params_default(&p);
@@ -332,7 +352,8 @@ static void test_events(void **st) {
     assert_string_equal(buf, "40000");
 }
 
-int main(void) {
+int main(void)
+{
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_slider_kinematics), cmocka_unit_test(test_convergence_ideal),
         cmocka_unit_test(test_convergence_drive), cmocka_unit_test(test_determinism),

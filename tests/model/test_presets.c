@@ -13,7 +13,8 @@ typedef struct {
     vp_orbit_t td, fd; /* time domain, frequency domain */
 } result_t;
 
-static void run_preset(const char *name, result_t *r) {
+static void run_preset(const char *name, result_t *r)
+{
     vp_params_t p;
     vp_params_default(&p);
     assert_int_equal(vp_params_preset(&p, name), 0);
@@ -23,15 +24,17 @@ static void run_preset(const char *name, result_t *r) {
     static vp_plant_t pl;
     must_init(&pl, &p);
     /* from rest: slowest decay 2.0 1/s, 12 s leaves e^-24 of the transient */
-    for (int k = 0; k < 12000; k++) vp_plant_step_io(&pl);
+    for (int k = 0; k < 12000; k++)
+        vp_plant_step_io(&pl);
     analyse_orbit(&pl, 3, &r->td);
     const vp_orbit_t *a = &r->td, *b = &r->fd;
     print_message("%-17s time: X=%.5f Y=%.5f mm D=%8.3f ptp %.4f/%.4f maj=%7.3f ratio=%.4f\n", name,
                   a->X * 1e3, a->Y * 1e3, a->Delta * RAD2DEG, a->ptp_x * 1e3, a->ptp_y * 1e3,
                   a->major_angle * RAD2DEG, a->axis_ratio);
-    print_message("%-17s freq: X=%.5f Y=%.5f mm D=%8.3f ptp %.4f/%.4f maj=%7.3f ratio=%.4f psi=%.3f\n",
-                  "", b->X * 1e3, b->Y * 1e3, b->Delta * RAD2DEG, b->ptp_x * 1e3, b->ptp_y * 1e3,
-                  b->major_angle * RAD2DEG, b->axis_ratio, b->psi * RAD2DEG);
+    print_message(
+        "%-17s freq: X=%.5f Y=%.5f mm D=%8.3f ptp %.4f/%.4f maj=%7.3f ratio=%.4f psi=%.3f\n", "",
+        b->X * 1e3, b->Y * 1e3, b->Delta * RAD2DEG, b->ptp_x * 1e3, b->ptp_y * 1e3,
+        b->major_angle * RAD2DEG, b->axis_ratio, b->psi * RAD2DEG);
     /* agreement: amplitudes relative to the larger one where one channel cancels */
     double big = fmax(b->X, b->Y);
     double tolX = b->X > 0.05 * big ? 0.002 * b->X : 0.002 * big;
@@ -44,7 +47,8 @@ static void run_preset(const char *name, result_t *r) {
     assert_true(fabs(a->ptp_y - b->ptp_y) < 0.002 * big + 1e-9);
 }
 
-static void test_vertical(void **st) {
+static void test_vertical(void **st)
+{
     (void)st;
     result_t r;
     run_preset("vertical", &r);
@@ -52,7 +56,8 @@ static void test_vertical(void **st) {
     assert_true(fabs(fabs(r.td.major_angle * RAD2DEG) - 90.0) < 0.5);
 }
 
-static void test_horizontal(void **st) {
+static void test_horizontal(void **st)
+{
     (void)st;
     result_t r;
     run_preset("horizontal", &r);
@@ -60,20 +65,22 @@ static void test_horizontal(void **st) {
     assert_true(fabs(r.td.major_angle * RAD2DEG) < 0.5);
 }
 
-static void test_inclined_line(void **st) {
+static void test_inclined_line(void **st)
+{
     (void)st;
     result_t r;
     run_preset("inclined-line", &r);
     double a = r.td.major_angle * RAD2DEG;
-    assert_true(r.td.axis_ratio < 0.01);                          /* a line */
-    assert_true(fabs(a) > 10 && fabs(a) < 80);                    /* inclined */
-    assert_true(fabs(a - r.fd.major_angle * RAD2DEG) < 0.2);      /* = frequency solution */
-    assert_true(fabs(a - r.fd.psi * RAD2DEG) < 0.2);              /* = Section 2.4 formula */
+    assert_true(r.td.axis_ratio < 0.01);                     /* a line */
+    assert_true(fabs(a) > 10 && fabs(a) < 80);               /* inclined */
+    assert_true(fabs(a - r.fd.major_angle * RAD2DEG) < 0.2); /* = frequency solution */
+    assert_true(fabs(a - r.fd.psi * RAD2DEG) < 0.2);         /* = Section 2.4 formula */
     /* Delta in {0, 180}: rectilinear */
     assert_true(fabs(fabs(r.td.Delta * RAD2DEG) - 180.0) < 0.2 || fabs(r.td.Delta * RAD2DEG) < 0.2);
 }
 
-static void test_tall_ellipse(void **st) {
+static void test_tall_ellipse(void **st)
+{
     (void)st;
     result_t r;
     run_preset("tall-ellipse", &r);
@@ -82,7 +89,8 @@ static void test_tall_ellipse(void **st) {
     assert_true(r.td.ptp_y > 2 * r.td.ptp_x);
 }
 
-static void test_wide_ellipse(void **st) {
+static void test_wide_ellipse(void **st)
+{
     (void)st;
     result_t r;
     run_preset("wide-ellipse", &r);
@@ -91,7 +99,8 @@ static void test_wide_ellipse(void **st) {
     assert_true(r.td.ptp_x > 2 * r.td.ptp_y);
 }
 
-static void test_inclined_ellipse(void **st) {
+static void test_inclined_ellipse(void **st)
+{
     (void)st;
     result_t r, tall;
     run_preset("inclined-ellipse", &r);
@@ -105,7 +114,8 @@ static void test_inclined_ellipse(void **st) {
     assert_true(r.td.axis_ratio > 0.1 && r.td.axis_ratio < 0.9);
 }
 
-static void test_circle(void **st) {
+static void test_circle(void **st)
+{
     (void)st;
     result_t r;
     run_preset("circle", &r);
@@ -114,7 +124,8 @@ static void test_circle(void **st) {
     assert_true(fabs(r.td.rho - 1.0) < 0.01);
 }
 
-static void test_preset_names(void **st) {
+static void test_preset_names(void **st)
+{
     (void)st;
     const char *const *n = vp_params_preset_names();
     int count = 0;
@@ -139,11 +150,12 @@ static void test_preset_names(void **st) {
     assert_true(fabs(p.gamma * RAD2DEG + 90) < 1e-9);
 }
 
-int main(void) {
+int main(void)
+{
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_preset_names),   cmocka_unit_test(test_vertical),
-        cmocka_unit_test(test_horizontal),     cmocka_unit_test(test_inclined_line),
-        cmocka_unit_test(test_tall_ellipse),   cmocka_unit_test(test_wide_ellipse),
+        cmocka_unit_test(test_preset_names),     cmocka_unit_test(test_vertical),
+        cmocka_unit_test(test_horizontal),       cmocka_unit_test(test_inclined_line),
+        cmocka_unit_test(test_tall_ellipse),     cmocka_unit_test(test_wide_ellipse),
         cmocka_unit_test(test_inclined_ellipse), cmocka_unit_test(test_circle),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -13,7 +13,8 @@
 #endif
 #define DEG (M_PI / 180.0)
 
-void vp_params_default(vp_params_t *p) {
+void vp_params_default(vp_params_t *p)
+{
     memset(p, 0, sizeof *p);
     p->m1 = 50.0;
     p->m2[VP_CH2] = p->m2[VP_CH3] = 5.0;
@@ -60,9 +61,9 @@ void vp_params_default(vp_params_t *p) {
 }
 
 /* ---- presets (Fig. 2) ---- */
-static const char *const preset_names[] = {"baseline",     "vertical",     "horizontal",
-                                           "inclined-line", "tall-ellipse", "wide-ellipse",
-                                           "inclined-ellipse", "circle",   NULL};
+static const char *const preset_names[] = {"baseline",         "vertical",     "horizontal",
+                                           "inclined-line",    "tall-ellipse", "wide-ellipse",
+                                           "inclined-ellipse", "circle",       NULL};
 static const char *const preset_desc[] = {
     "Section 3 baseline (= vertical, gamma -90 deg)",
     "Fig. 2a curve 1: vertical line, gamma -90 deg (delta 0)",
@@ -74,26 +75,45 @@ static const char *const preset_desc[] = {
     "Fig. 2b curve 4: near-circle, gamma 0 deg (delta 90)",
 };
 
-const char *const *vp_params_preset_names(void) { return preset_names; }
+const char *const *vp_params_preset_names(void)
+{
+    return preset_names;
+}
 
-const char *vp_params_preset_description(const char *name) {
+const char *vp_params_preset_description(const char *name)
+{
     for (int i = 0; preset_names[i]; i++)
-        if (strcmp(name, preset_names[i]) == 0) return preset_desc[i];
+        if (strcmp(name, preset_names[i]) == 0)
+            return preset_desc[i];
     return NULL;
 }
 
-int vp_params_preset(vp_params_t *p, const char *name) {
+int vp_params_preset(vp_params_t *p, const char *name)
+{
     /* Presets set the paper's gamma, theta2, theta3, r2, r3 on top of the baseline machine. */
     double g, t2 = -135.0, t3 = -45.0, r2 = 0.02, r3 = 0.02;
-    if (!name) return -1;
-    if (!strcmp(name, "baseline") || !strcmp(name, "vertical")) g = -90.0;
-    else if (!strcmp(name, "horizontal")) g = 90.0;
-    else if (!strcmp(name, "inclined-line")) { g = -90.0; r2 = 0.01; r3 = 0.03; }
-    else if (!strcmp(name, "tall-ellipse")) g = -60.0;
-    else if (!strcmp(name, "wide-ellipse")) g = 60.0;
-    else if (!strcmp(name, "inclined-ellipse")) { g = -60.0; t2 = -110.0; t3 = -20.0; }
-    else if (!strcmp(name, "circle")) g = 0.0;
-    else return -1;
+    if (!name)
+        return -1;
+    if (!strcmp(name, "baseline") || !strcmp(name, "vertical"))
+        g = -90.0;
+    else if (!strcmp(name, "horizontal"))
+        g = 90.0;
+    else if (!strcmp(name, "inclined-line")) {
+        g = -90.0;
+        r2 = 0.01;
+        r3 = 0.03;
+    } else if (!strcmp(name, "tall-ellipse"))
+        g = -60.0;
+    else if (!strcmp(name, "wide-ellipse"))
+        g = 60.0;
+    else if (!strcmp(name, "inclined-ellipse")) {
+        g = -60.0;
+        t2 = -110.0;
+        t3 = -20.0;
+    } else if (!strcmp(name, "circle"))
+        g = 0.0;
+    else
+        return -1;
     p->gamma = g * DEG;
     p->theta[VP_CH2] = t2 * DEG;
     p->theta[VP_CH3] = t3 * DEG;
@@ -170,7 +190,8 @@ static const pdesc_t table[] = {
 
 static vp_param_info_t info[NTABLE + 1];
 
-const vp_param_info_t *vp_params_info(size_t *n) {
+const vp_param_info_t *vp_params_info(size_t *n)
+{
     for (size_t i = 0; i < NTABLE; i++) {
         info[i].key = table[i].key;
         info[i].unit = table[i].unit;
@@ -183,39 +204,52 @@ const vp_param_info_t *vp_params_info(size_t *n) {
     return info;
 }
 
-static const pdesc_t *find(const char *key) {
+static const pdesc_t *find(const char *key)
+{
     for (size_t i = 0; i < NTABLE; i++)
-        if (strcmp(key, table[i].key) == 0) return &table[i];
+        if (strcmp(key, table[i].key) == 0)
+            return &table[i];
     return NULL;
 }
 
-static int fail(char *err, size_t errlen, const char *fmt, const char *a, const char *b) {
-    if (err && errlen) snprintf(err, errlen, fmt, a, b);
+static int fail(char *err, size_t errlen, const char *fmt, const char *a, const char *b)
+{
+    if (err && errlen)
+        snprintf(err, errlen, fmt, a, b);
     return -1;
 }
 
-static int parse_double(const char *s, double *out) {
+static int parse_double(const char *s, double *out)
+{
     char *end;
     errno = 0;
     double v = strtod(s, &end);
-    if (end == s || errno == ERANGE) return -1;
-    while (*end == ' ' || *end == '\t') end++;
-    if (*end) return -1;
+    if (end == s || errno == ERANGE)
+        return -1;
+    while (*end == ' ' || *end == '\t')
+        end++;
+    if (*end)
+        return -1;
     *out = v;
     return 0;
 }
 
-static int parse_event(vp_event_t *e, const char *value, char *err, size_t errlen) {
+static int parse_event(vp_event_t *e, const char *value, char *err, size_t errlen)
+{
     char buf[128];
-    if (strlen(value) >= sizeof buf) return fail(err, errlen, "event: value too long: %s%s", value, "");
+    if (strlen(value) >= sizeof buf)
+        return fail(err, errlen, "event: value too long: %s%s", value, "");
     strcpy(buf, value);
     char *tok[3] = {NULL, NULL, NULL};
     int nt = 0;
     for (char *c = buf; *c && nt < 3;) {
-        while (*c == ' ' || *c == '\t' || (nt > 0 && *c == '=')) *c++ = 0;
-        if (!*c) break;
+        while (*c == ' ' || *c == '\t' || (nt > 0 && *c == '='))
+            *c++ = 0;
+        if (!*c)
+            break;
         tok[nt++] = c;
-        while (*c && *c != ' ' && *c != '\t' && !(nt > 1 && *c == '=')) c++;
+        while (*c && *c != ' ' && *c != '\t' && !(nt > 1 && *c == '='))
+            c++;
     }
     char *ts = tok[0], *k = tok[1], *v = tok[2];
     double t;
@@ -224,15 +258,18 @@ static int parse_event(vp_event_t *e, const char *value, char *err, size_t errle
                     "event: \"%s\" must be \"t_s key value\" with t_s >= 0 (seconds)%s", value, "");
     if (strlen(k) >= VP_EVENT_KEY_LEN || strlen(v) >= VP_EVENT_VAL_LEN)
         return fail(err, errlen, "event: key or value too long in \"%s\"%s", value, "");
-    if (!find(k)) return fail(err, errlen, "event: unknown parameter key \"%s\" in \"%s\"", k, value);
+    if (!find(k))
+        return fail(err, errlen, "event: unknown parameter key \"%s\" in \"%s\"", k, value);
     e->t = t;
     strcpy(e->key, k);
     strcpy(e->value, v);
     return 0;
 }
 
-int vp_params_set(vp_params_t *p, const char *key, const char *value, char *err, size_t errlen) {
-    if (!key || !value) return fail(err, errlen, "missing key or value%s%s", "", "");
+int vp_params_set(vp_params_t *p, const char *key, const char *value, char *err, size_t errlen)
+{
+    if (!key || !value)
+        return fail(err, errlen, "missing key or value%s%s", "", "");
     if (strncmp(key, "event", 5) == 0 && (key[5] == 0 || key[5] == '.')) {
         int idx;
         if (key[5] == 0) {
@@ -247,16 +284,19 @@ int vp_params_set(vp_params_t *p, const char *key, const char *value, char *err,
         if (idx >= VP_MAX_EVENTS)
             return fail(err, errlen, "%s: too many events (at most 16)%s", key, "");
         vp_event_t e;
-        if (parse_event(&e, value, err, errlen)) return -1;
+        if (parse_event(&e, value, err, errlen))
+            return -1;
         p->events[idx] = e;
         if (idx >= p->n_events) {
-            for (int i = p->n_events; i < idx; i++) p->events[i].key[0] = 0; /* empty slots */
+            for (int i = p->n_events; i < idx; i++)
+                p->events[i].key[0] = 0; /* empty slots */
             p->n_events = idx + 1;
         }
         return 0;
     }
     const pdesc_t *d = find(key);
-    if (!d) return fail(err, errlen, "unknown parameter \"%s\" (see --list-params)%s", key, "");
+    if (!d)
+        return fail(err, errlen, "unknown parameter \"%s\" (see --list-params)%s", key, "");
     char *base = (char *)p + d->off;
     double v;
     switch (d->type) {
@@ -292,53 +332,79 @@ int vp_params_set(vp_params_t *p, const char *key, const char *value, char *err,
         return 0;
     }
     case T_DRIVE:
-        if (!strcmp(value, "ideal")) p->drive_mode = VP_DRIVE_IDEAL;
-        else if (!strcmp(value, "torque")) p->drive_mode = VP_DRIVE_TORQUE;
-        else if (!strcmp(value, "speed")) p->drive_mode = VP_DRIVE_SPEED;
-        else return fail(err, errlen, "%s: \"%s\" must be ideal, torque or speed", key, value);
+        if (!strcmp(value, "ideal"))
+            p->drive_mode = VP_DRIVE_IDEAL;
+        else if (!strcmp(value, "torque"))
+            p->drive_mode = VP_DRIVE_TORQUE;
+        else if (!strcmp(value, "speed"))
+            p->drive_mode = VP_DRIVE_SPEED;
+        else
+            return fail(err, errlen, "%s: \"%s\" must be ideal, torque or speed", key, value);
         return 0;
     case T_INIT:
-        if (!strcmp(value, "rest")) p->init = VP_INIT_REST;
-        else if (!strcmp(value, "steady")) p->init = VP_INIT_STEADY;
-        else return fail(err, errlen, "%s: \"%s\" must be rest or steady", key, value);
+        if (!strcmp(value, "rest"))
+            p->init = VP_INIT_REST;
+        else if (!strcmp(value, "steady"))
+            p->init = VP_INIT_STEADY;
+        else
+            return fail(err, errlen, "%s: \"%s\" must be rest or steady", key, value);
         return 0;
     }
     return -1;
 }
 
-int vp_params_get(const vp_params_t *p, const char *key, char *buf, size_t buflen) {
+int vp_params_get(const vp_params_t *p, const char *key, char *buf, size_t buflen)
+{
     const pdesc_t *d = find(key);
-    if (!d) return -1;
+    if (!d)
+        return -1;
     const char *base = (const char *)p + d->off;
     switch (d->type) {
-    case T_DBL: snprintf(buf, buflen, "%.12g", *(const double *)base / d->scale); break;
-    case T_INT: snprintf(buf, buflen, "%d", *(const int *)base); break;
-    case T_U32: snprintf(buf, buflen, "%lu", (unsigned long)*(const uint32_t *)base); break;
-    case T_U64: snprintf(buf, buflen, "%llu", (unsigned long long)*(const uint64_t *)base); break;
+    case T_DBL:
+        snprintf(buf, buflen, "%.12g", *(const double *)base / d->scale);
+        break;
+    case T_INT:
+        snprintf(buf, buflen, "%d", *(const int *)base);
+        break;
+    case T_U32:
+        snprintf(buf, buflen, "%lu", (unsigned long)*(const uint32_t *)base);
+        break;
+    case T_U64:
+        snprintf(buf, buflen, "%llu", (unsigned long long)*(const uint64_t *)base);
+        break;
     case T_DRIVE: {
         static const char *const n[] = {"ideal", "torque", "speed"};
         snprintf(buf, buflen, "%s", n[p->drive_mode]);
         break;
     }
-    case T_INIT: snprintf(buf, buflen, "%s", p->init == VP_INIT_STEADY ? "steady" : "rest"); break;
+    case T_INIT:
+        snprintf(buf, buflen, "%s", p->init == VP_INIT_STEADY ? "steady" : "rest");
+        break;
     }
     return 0;
 }
 
-double vp_params_acc_lsb_g(const vp_params_t *p) {
+double vp_params_acc_lsb_g(const vp_params_t *p)
+{
     return 2.0 * p->acc_range_g / ldexp(1.0, p->acc_bits);
 }
 
-uint32_t vp_params_counts_per_rev(const vp_params_t *p) { return 4u * p->enc_lines; }
+uint32_t vp_params_counts_per_rev(const vp_params_t *p)
+{
+    return 4u * p->enc_lines;
+}
 
 /* ---- eigenvalues of the linear mechanical part: roots of det(K + sC + s^2 M) ---- */
-static double complex det4(double complex a[4][4]) {
+static double complex det4(double complex a[4][4])
+{
     double complex d = 1;
     for (int c = 0; c < 4; c++) {
         int piv = c;
         for (int r = c + 1; r < 4; r++)
-            if (cabs(a[r][c]) > cabs(a[piv][c])) piv = r;
-        if (a[piv][c] == 0) return 0;
+            if (cabs(a[r][c]) > cabs(a[piv][c]))
+                piv = r;
+        if (a[piv][c] == 0)
+            return 0;
         if (piv != c) {
             for (int j = 0; j < 4; j++) {
                 double complex t = a[c][j];
@@ -350,13 +416,15 @@ static double complex det4(double complex a[4][4]) {
         d *= a[c][c];
         for (int r = c + 1; r < 4; r++) {
             double complex f = a[r][c] / a[c][c];
-            for (int j = c; j < 4; j++) a[r][j] -= f * a[c][j];
+            for (int j = c; j < 4; j++)
+                a[r][j] -= f * a[c][j];
         }
     }
     return d;
 }
 
-static void mck(const vp_params_t *p, double M[4][4], double C[4][4], double K[4][4]) {
+static void mck(const vp_params_t *p, double M[4][4], double C[4][4], double K[4][4])
+{
     memset(M, 0, 16 * sizeof(double));
     memset(C, 0, 16 * sizeof(double));
     memset(K, 0, 16 * sizeof(double));
@@ -379,35 +447,41 @@ static void mck(const vp_params_t *p, double M[4][4], double C[4][4], double K[4
     }
 }
 
-double vp_params_max_eigen(const vp_params_t *p, double *slowest_decay) {
+double vp_params_max_eigen(const vp_params_t *p, double *slowest_decay)
+{
     double M[4][4], C[4][4], K[4][4];
     mck(p, M, C, K);
     double lead = p->m1 * p->m1 * p->m2[0] * p->m2[1];
     double R = sqrt(fmax(fmax(p->kx, p->ky) / p->m1, fmax(p->k[0] / p->m2[0], p->k[1] / p->m2[1])));
     R += (p->cx + p->cy) / p->m1 + p->c[0] / p->m2[0] + p->c[1] / p->m2[1];
     double complex z[8];
-    for (int i = 0; i < 8; i++) z[i] = R * cpow(0.4 + 0.9 * I, i);
+    for (int i = 0; i < 8; i++)
+        z[i] = R * cpow(0.4 + 0.9 * I, i);
     for (int it = 0; it < 500; it++) {
         double change = 0;
         for (int i = 0; i < 8; i++) {
             double complex a[4][4];
             for (int r = 0; r < 4; r++)
-                for (int c = 0; c < 4; c++) a[r][c] = K[r][c] + z[i] * (C[r][c] + z[i] * M[r][c]);
+                for (int c = 0; c < 4; c++)
+                    a[r][c] = K[r][c] + z[i] * (C[r][c] + z[i] * M[r][c]);
             double complex num = det4(a), den = lead;
             for (int j = 0; j < 8; j++)
-                if (j != i) den *= z[i] - z[j];
+                if (j != i)
+                    den *= z[i] - z[j];
             double complex dz = den != 0 ? num / den : 0;
             z[i] -= dz;
             change = fmax(change, cabs(dz) / (cabs(z[i]) + 1e-300));
         }
-        if (change < 1e-14) break;
+        if (change < 1e-14)
+            break;
     }
     double mx = 0, slow = INFINITY;
     for (int i = 0; i < 8; i++) {
         mx = fmax(mx, cabs(z[i]));
         slow = fmin(slow, -creal(z[i]));
     }
-    if (slowest_decay) *slowest_decay = slow;
+    if (slowest_decay)
+        *slowest_decay = slow;
     return mx;
 }
 
@@ -415,22 +489,25 @@ double vp_params_max_eigen(const vp_params_t *p, double *slowest_decay) {
 #define CHECK(cond, ...)                                                                           \
     do {                                                                                           \
         if (!(cond)) {                                                                             \
-            if (err && errlen) snprintf(err, errlen, __VA_ARGS__);                                 \
+            if (err && errlen)                                                                     \
+                snprintf(err, errlen, __VA_ARGS__);                                                \
             return -1;                                                                             \
         }                                                                                          \
     } while (0)
 
-static int validate_one(const vp_params_t *p, char *err, size_t errlen) {
+static int validate_one(const vp_params_t *p, char *err, size_t errlen)
+{
     static const char *const mn[] = {"m2", "m3"}, *const kn[] = {"k2", "k3"},
                              *const cn[] = {"c2", "c3"}, *const rn[] = {"r2", "r3"},
                              *const ln[] = {"l2", "l3"}, *const tn[] = {"theta2_deg", "theta3_deg"};
 #define POS(v, name, unit, max)                                                                    \
-    CHECK(isfinite(v) && (v) > 0 && (v) <= (max), "%s = %g is out of range: must be > 0 and <= %g (%s)", \
-          name, (double)(v), (double)(max), unit)
+    CHECK(isfinite(v) && (v) > 0 && (v) <= (max),                                                  \
+          "%s = %g is out of range: must be > 0 and <= %g (%s)", name, (double)(v), (double)(max), \
+          unit)
 #define NONNEG(v, name, unit, max)                                                                 \
     CHECK(isfinite(v) && (v) >= 0 && (v) <= (max),                                                 \
-          "%s = %g is out of range: must be >= 0 and <= %g (%s)", name, (double)(v), (double)(max), \
-          unit)
+          "%s = %g is out of range: must be >= 0 and <= %g (%s)", name, (double)(v),               \
+          (double)(max), unit)
     POS(p->m1, "m1", "kg", 1e6);
     POS(p->kx, "kx", "N/m", 1e12);
     POS(p->ky, "ky", "N/m", 1e12);
@@ -449,7 +526,8 @@ static int validate_one(const vp_params_t *p, char *err, size_t errlen) {
               p->theta[i] / DEG);
     }
     CHECK(isfinite(p->gamma) && fabs(p->gamma) <= 1e4,
-          "gamma_deg = %g is out of range: must be finite, |angle| <= 572958 (deg)", p->gamma / DEG);
+          "gamma_deg = %g is out of range: must be finite, |angle| <= 572958 (deg)",
+          p->gamma / DEG);
     CHECK(isfinite(p->phi0) && fabs(p->phi0) <= 1e4,
           "phi0_deg = %g is out of range: must be finite, |angle| <= 572958 (deg)", p->phi0 / DEG);
     CHECK(isfinite(p->omega) && p->omega > 0 && p->omega <= 2 * M_PI * 1000,
@@ -466,7 +544,8 @@ static int validate_one(const vp_params_t *p, char *err, size_t errlen) {
           "io_us = %g must be an integer multiple of h_us = %g", p->io_period * 1e6, p->h * 1e6);
     CHECK(p->drive_mode >= VP_DRIVE_IDEAL && p->drive_mode <= VP_DRIVE_SPEED,
           "drive.mode = %d must be ideal, torque or speed", (int)p->drive_mode);
-    CHECK(p->init == VP_INIT_REST || p->init == VP_INIT_STEADY, "init must be rest or steady%s", "");
+    CHECK(p->init == VP_INIT_REST || p->init == VP_INIT_STEADY, "init must be rest or steady%s",
+          "");
     POS(p->J, "drive.J", "kg m^2", 1e6);
     POS(p->tau_max, "drive.tau_max", "N m", 1e7);
     CHECK(isfinite(p->lag) && p->lag >= 0 && p->lag <= 1.0,
@@ -486,7 +565,8 @@ static int validate_one(const vp_params_t *p, char *err, size_t errlen) {
     CHECK(p->enc_lines >= 1 && p->enc_lines <= (1u << 24),
           "enc.lines = %lu is out of range: must be 1..16777216", (unsigned long)p->enc_lines);
     CHECK(p->enc_index == 0 || p->enc_index == 1, "enc.index = %d must be 0 or 1", p->enc_index);
-    CHECK(p->acc_enable == 0 || p->acc_enable == 1, "acc.enable = %d must be 0 or 1", p->acc_enable);
+    CHECK(p->acc_enable == 0 || p->acc_enable == 1, "acc.enable = %d must be 0 or 1",
+          p->acc_enable);
     POS(p->acc_range_g, "acc.range_g", "g", 1e4);
     CHECK(p->acc_bits >= 2 && p->acc_bits <= 16, "acc.bits = %d is out of range: must be 2..16",
           p->acc_bits);
@@ -523,16 +603,20 @@ static int validate_one(const vp_params_t *p, char *err, size_t errlen) {
 #undef NONNEG
 }
 
-static int cmp_event(const void *a, const void *b) {
+static int cmp_event(const void *a, const void *b)
+{
     const vp_event_t *x = a, *y = b;
     return (x->t > y->t) - (x->t < y->t);
 }
 
-int vp_params_validate(const vp_params_t *p, char *err, size_t errlen) {
-    if (validate_one(p, err, errlen)) return -1;
+int vp_params_validate(const vp_params_t *p, char *err, size_t errlen)
+{
+    if (validate_one(p, err, errlen))
+        return -1;
     CHECK(p->n_events >= 0 && p->n_events <= VP_MAX_EVENTS, "n_events = %d must be 0..16",
           p->n_events);
-    if (p->n_events == 0) return 0;
+    if (p->n_events == 0)
+        return 0;
     /* apply the schedule in time order to a copy; every intermediate state must be valid */
     vp_event_t ev[VP_MAX_EVENTS];
     memcpy(ev, p->events, sizeof ev);
@@ -540,7 +624,8 @@ int vp_params_validate(const vp_params_t *p, char *err, size_t errlen) {
     vp_params_t q = *p;
     q.n_events = 0;
     for (int i = 0; i < p->n_events; i++) {
-        if (!ev[i].key[0]) continue;
+        if (!ev[i].key[0])
+            continue;
         char e2[200];
         if (vp_params_set(&q, ev[i].key, ev[i].value, e2, sizeof e2) ||
             validate_one(&q, e2, sizeof e2)) {

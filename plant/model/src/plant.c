@@ -18,29 +18,37 @@
 #define TWO_PI (2.0 * M_PI)
 
 /* ---- kinematics, Eq. (1) ---- */
-double vp_slider_s(double r, double l, double a) {
+double vp_slider_s(double r, double l, double a)
+{
     double sa = sin(a);
     return r * cos(a) + sqrt(l * l - r * r * sa * sa);
 }
 
-double vp_slider_ds(double r, double l, double a) {
+double vp_slider_ds(double r, double l, double a)
+{
     double sa = sin(a), ca = cos(a);
     return -r * sa * (1.0 + r * ca / sqrt(l * l - r * r * sa * sa));
 }
 
-double vp_slider_mean(double r, double l) {
+double vp_slider_mean(double r, double l)
+{
     /* periodic analytic integrand: the trapezoid rule converges geometrically; 2048 points give
      * the mean to rounding for any r/l <= 0.99 in practice (checked in the tests) */
     const int n = 2048;
     double s = 0;
-    for (int j = 0; j < n; j++) s += vp_slider_s(r, l, TWO_PI * j / n);
+    for (int j = 0; j < n; j++)
+        s += vp_slider_s(r, l, TWO_PI * j / n);
     return s / n;
 }
 
 /* ---- random numbers (xoshiro256**, splitmix64 seeding) ---- */
-static uint64_t rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+static uint64_t rotl(uint64_t x, int k)
+{
+    return (x << k) | (x >> (64 - k));
+}
 
-static uint64_t rng_next(uint64_t s[4]) {
+static uint64_t rng_next(uint64_t s[4])
+{
     uint64_t r = rotl(s[1] * 5, 7) * 9, t = s[1] << 17;
     s[2] ^= s[0];
     s[3] ^= s[1];
@@ -51,7 +59,8 @@ static uint64_t rng_next(uint64_t s[4]) {
     return r;
 }
 
-static void rng_seed(uint64_t s[4], uint64_t seed) {
+static void rng_seed(uint64_t s[4], uint64_t seed)
+{
     for (int i = 0; i < 4; i++) {
         uint64_t z = (seed += 0x9e3779b97f4a7c15ull);
         z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
@@ -60,14 +69,16 @@ static void rng_seed(uint64_t s[4], uint64_t seed) {
     }
 }
 
-static double rng_gauss(uint64_t s[4]) {
+static double rng_gauss(uint64_t s[4])
+{
     double u1 = ((rng_next(s) >> 11) + 0.5) * 0x1.0p-53;
     double u2 = (rng_next(s) >> 11) * 0x1.0p-53;
     return sqrt(-2.0 * log(u1)) * cos(TWO_PI * u2);
 }
 
 /* ---- derived constants ---- */
-static void derive(vp_plant_t *pl) {
+static void derive(vp_plant_t *pl)
+{
     const vp_params_t *p = &pl->p;
     vp_derived_t *d = &pl->d;
     d->minv_m1 = 1.0 / p->m1;
@@ -100,15 +111,19 @@ typedef struct {
     double F[2], ds[2], sd[2], s[2], fric[2];
 } vp_eval_t;
 
-static inline double coulomb_sat(double x) {
-    if (x >= 1.0) return 1.0;
-    if (x <= -1.0) return -1.0;
+static inline double coulomb_sat(double x)
+{
+    if (x >= 1.0)
+        return 1.0;
+    if (x <= -1.0)
+        return -1.0;
     return x * (1.5 - 0.5 * x * x);
 }
 
 /* ca, sa: cos/sin of a_i = phi_i - theta_i */
 static inline void eval(const vp_plant_t *pl, const double *q, const double *v, const double *ca,
-                        const double *sa, const double *w, const double *taum, vp_eval_t *e) {
+                        const double *sa, const double *w, const double *taum, vp_eval_t *e)
+{
     const vp_derived_t *d = &pl->d;
     const vp_params_t *p = &pl->p;
     for (int i = 0; i < 2; i++) {
@@ -135,7 +150,8 @@ static inline void eval(const vp_plant_t *pl, const double *q, const double *v, 
 }
 
 /* rotate (c, s) by angle x (small: Taylor, else libm) */
-static inline void rot(double c, double s, double x, double *co, double *so) {
+static inline void rot(double c, double s, double x, double *co, double *so)
+{
     double cx, sx;
     if (fabs(x) < 0.05) {
         double x2 = x * x;
@@ -150,7 +166,8 @@ static inline void rot(double c, double s, double x, double *co, double *so) {
 }
 
 /* rotate by a tiny angle e (|e| < 1e-3: error < 1e-19), else fall back to rot() */
-static inline void rot_small(double c, double s, double e, double *co, double *so) {
+static inline void rot_small(double c, double s, double e, double *co, double *so)
+{
     if (fabs(e) < 1e-3) {
         double e2 = e * e, ce = 1.0 - 0.5 * e2, se = e * (1.0 - e2 * (1.0 / 6));
         *co = c * ce - s * se;
@@ -162,18 +179,19 @@ static inline void rot_small(double c, double s, double e, double *co, double *s
 
 static void set_angle(vp_plant_t *pl, int i, double phi);
 
-static void resync_angles(vp_plant_t *pl) {
+static void resync_angles(vp_plant_t *pl)
+{
     for (int i = 0; i < 2; i++) {
         if (pl->p.drive_mode == VP_DRIVE_IDEAL) /* imposed law phi = omega t + phi0 (+ gamma) */
-            set_angle(pl, i,
-                      pl->p.omega * pl->t + pl->p.phi0 + (i == VP_CH2 ? pl->p.gamma : 0.0));
+            set_angle(pl, i, pl->p.omega * pl->t + pl->p.phi0 + (i == VP_CH2 ? pl->p.gamma : 0.0));
         double a = pl->phf[i] - pl->p.theta[i];
         pl->cph[i] = cos(a);
         pl->sph[i] = sin(a);
     }
 }
 
-static void set_angle(vp_plant_t *pl, int i, double phi) {
+static void set_angle(vp_plant_t *pl, int i, double phi)
+{
     double r = floor(phi / TWO_PI);
     pl->rev[i] = (int64_t)r;
     pl->phf[i] = phi - r * TWO_PI;
@@ -181,13 +199,18 @@ static void set_angle(vp_plant_t *pl, int i, double phi) {
         pl->phf[i] -= TWO_PI;
         pl->rev[i]++;
     }
-    if (pl->phf[i] < 0) pl->phf[i] = 0;
+    if (pl->phf[i] < 0)
+        pl->phf[i] = 0;
 }
 
-static double clip(double x, double m) { return x > m ? m : (x < -m ? -m : x); }
+static double clip(double x, double m)
+{
+    return x > m ? m : (x < -m ? -m : x);
+}
 
 /* ---- physics step ---- */
-static void step_ideal(vp_plant_t *pl) {
+static void step_ideal(vp_plant_t *pl)
+{
     const vp_params_t *p = &pl->p;
     const double h = p->h;
     const double w[2] = {p->omega, p->omega}, tz[2] = {0, 0};
@@ -242,21 +265,24 @@ static void step_ideal(vp_plant_t *pl) {
     }
 }
 
-static void step_drive(vp_plant_t *pl) {
+static void step_drive(vp_plant_t *pl)
+{
     const vp_params_t *p = &pl->p;
     const vp_derived_t *d = &pl->d;
     const double h = p->h;
     double cmd[2];
     if (p->drive_mode == VP_DRIVE_SPEED) {
         double ref = d->w_ref;
-        if (p->speed_ramp > 0) ref = fmin(ref, pl->w_start + p->speed_ramp * pl->t);
+        if (p->speed_ramp > 0)
+            ref = fmin(ref, pl->w_start + p->speed_ramp * pl->t);
         for (int i = 0; i < 2; i++) {
             double errw = ref - pl->w[i];
             pl->speed_int[i] = clip(pl->speed_int[i] + p->speed_ki * errw * h, p->tau_max);
             cmd[i] = clip(p->speed_kp * errw + pl->speed_int[i], p->tau_max);
         }
     } else {
-        for (int i = 0; i < 2; i++) cmd[i] = clip(pl->tau_cmd_user[i], p->tau_max);
+        for (int i = 0; i < 2; i++)
+            cmd[i] = clip(pl->tau_cmd_user[i], p->tau_max);
     }
     pl->tau_cmd[0] = cmd[0];
     pl->tau_cmd[1] = cmd[1];
@@ -282,7 +308,8 @@ static void step_drive(vp_plant_t *pl) {
         q[j] = pl->q[j] + 0.5 * h * pl->v[j];
         v[j] = pl->v[j] + 0.5 * h * e1.acc[j];
     }
-    for (int i = 0; i < 2; i++) w[i] = pl->w[i] + 0.5 * h * e1.alpha[i];
+    for (int i = 0; i < 2; i++)
+        w[i] = pl->w[i] + 0.5 * h * e1.alpha[i];
     eval(pl, q, v, ch, sh, w, t2, &e2); /* stage-2 angle phi_n + h/2 w_n: off the chain */
     for (int j = 0; j < 4; j++) {
         qv2[j] = v[j];
@@ -335,9 +362,12 @@ static void step_drive(vp_plant_t *pl) {
     pl->t = (double)pl->nstep * h;
 }
 
-void vp_plant_step(vp_plant_t *pl) {
-    if (pl->p.drive_mode == VP_DRIVE_IDEAL) step_ideal(pl);
-    else step_drive(pl);
+void vp_plant_step(vp_plant_t *pl)
+{
+    if (pl->p.drive_mode == VP_DRIVE_IDEAL)
+        step_ideal(pl);
+    else
+        step_drive(pl);
     if (pl->p.acc_enable) {
         double a = pl->d.acc_a;
         const double ig = 1.0 / 9.80665;
@@ -347,14 +377,17 @@ void vp_plant_step(vp_plant_t *pl) {
 }
 
 /* ---- sensors ---- */
-static void sample_sensors(vp_plant_t *pl) {
+static void sample_sensors(vp_plant_t *pl)
+{
     const vp_params_t *p = &pl->p;
     vp_sensors_t *s = &pl->sens;
     uint32_t cpr = vp_params_counts_per_rev(p);
     for (int i = 0; i < 2; i++) {
         uint32_t frac = (uint32_t)floor(pl->phf[i] * (double)cpr / TWO_PI);
-        if (frac >= cpr) frac = cpr - 1;
-        s->enc_count[i] = p->enc_count0[i] + (uint32_t)((uint64_t)pl->rev[i] * (uint64_t)cpr) + frac;
+        if (frac >= cpr)
+            frac = cpr - 1;
+        s->enc_count[i] =
+            p->enc_count0[i] + (uint32_t)((uint64_t)pl->rev[i] * (uint64_t)cpr) + frac;
         s->enc_index[i] = (uint8_t)(p->enc_index && pl->rev[i] != pl->rev_io_start[i]);
         pl->rev_io_start[i] = pl->rev[i];
     }
@@ -365,7 +398,8 @@ static void sample_sensors(vp_plant_t *pl) {
         double full = ldexp(1.0, p->acc_bits - 1);
         for (int j = 0; j < 2; j++) {
             double g = pl->acc_f[j] + (j == 1 && p->acc_gravity ? 1.0 : 0.0);
-            if (pl->d.acc_sigma_g > 0) g += pl->d.acc_sigma_g * rng_gauss(pl->rng);
+            if (pl->d.acc_sigma_g > 0)
+                g += pl->d.acc_sigma_g * rng_gauss(pl->rng);
             double n = floor(g / pl->d.acc_lsb + 0.5);
             if (n > full - 1) {
                 n = full - 1;
@@ -386,36 +420,49 @@ static void sample_sensors(vp_plant_t *pl) {
     }
 }
 
-static void apply_events(vp_plant_t *pl) {
+static void apply_events(vp_plant_t *pl)
+{
     for (;;) {
         int best = -1;
         for (int i = 0; i < pl->p.n_events; i++) {
-            if (pl->event_done[i] || !pl->p.events[i].key[0]) continue;
-            if (pl->p.events[i].t > pl->t + 1e-9 * pl->p.h) continue;
-            if (best < 0 || pl->p.events[i].t < pl->p.events[best].t) best = i;
+            if (pl->event_done[i] || !pl->p.events[i].key[0])
+                continue;
+            if (pl->p.events[i].t > pl->t + 1e-9 * pl->p.h)
+                continue;
+            if (best < 0 || pl->p.events[i].t < pl->p.events[best].t)
+                best = i;
         }
-        if (best < 0) return;
+        if (best < 0)
+            return;
         pl->event_done[best] = 1;
         (void)vp_plant_set_param(pl, pl->p.events[best].key, pl->p.events[best].value, NULL, 0);
     }
 }
 
-void vp_plant_step_io_observe(vp_plant_t *pl, vp_observer_fn obs, void *ctx) {
-    if (pl->next_event) apply_events(pl);
+void vp_plant_step_io_observe(vp_plant_t *pl, vp_observer_fn obs, void *ctx)
+{
+    if (pl->next_event)
+        apply_events(pl);
     int n = pl->d.steps_per_io;
     for (int k = 0; k < n; k++) {
         vp_plant_step(pl);
-        if (obs) obs(pl, ctx);
+        if (obs)
+            obs(pl, ctx);
     }
     resync_angles(pl);
     sample_sensors(pl);
 }
 
-void vp_plant_step_io(vp_plant_t *pl) { vp_plant_step_io_observe(pl, NULL, NULL); }
+void vp_plant_step_io(vp_plant_t *pl)
+{
+    vp_plant_step_io_observe(pl, NULL, NULL);
+}
 
 /* ---- init / accessors ---- */
-int vp_plant_init(vp_plant_t *pl, const vp_params_t *p, char *err, size_t errlen) {
-    if (vp_params_validate(p, err, errlen)) return -1;
+int vp_plant_init(vp_plant_t *pl, const vp_params_t *p, char *err, size_t errlen)
+{
+    if (vp_params_validate(p, err, errlen))
+        return -1;
     memset(pl, 0, sizeof *pl);
     pl->p = *p;
     derive(pl);
@@ -453,12 +500,13 @@ int vp_plant_init(vp_plant_t *pl, const vp_params_t *p, char *err, size_t errlen
     pl->acc_f[1] = t.ay1 / 9.80665;
     pl->next_acc_t = 0.0;
     sample_sensors(pl);
-    if (pl->next_event) apply_events(pl);
+    if (pl->next_event)
+        apply_events(pl);
     return 0;
 }
 
-int vp_plant_set_param(vp_plant_t *pl, const char *key, const char *value, char *err,
-                       size_t errlen) {
+int vp_plant_set_param(vp_plant_t *pl, const char *key, const char *value, char *err, size_t errlen)
+{
     vp_params_t q = pl->p;
     q.n_events = 0;
     if (vp_params_set(&q, key, value, err, errlen) || vp_params_validate(&q, err, errlen))
@@ -467,20 +515,24 @@ int vp_plant_set_param(vp_plant_t *pl, const char *key, const char *value, char 
     int mode_changed = q.drive_mode != pl->p.drive_mode;
     pl->p = q;
     derive(pl);
-    if (!strcmp(key, "seed")) rng_seed(pl->rng, q.seed);
+    if (!strcmp(key, "seed"))
+        rng_seed(pl->rng, q.seed);
     if (mode_changed && q.drive_mode == VP_DRIVE_IDEAL) {
-        for (int i = 0; i < 2; i++) pl->w[i] = q.omega;
+        for (int i = 0; i < 2; i++)
+            pl->w[i] = q.omega;
     }
     if (q.drive_mode == VP_DRIVE_IDEAL && !strcmp(key, "gamma_deg")) {
         /* the imposed angle law changes: phi2 = omega t + phi0 + gamma */
         set_angle(pl, VP_CH2, q.omega * pl->t + q.phi0 + q.gamma);
         resync_angles(pl);
     }
-    if (!strncmp(key, "theta", 5)) resync_angles(pl);
+    if (!strncmp(key, "theta", 5))
+        resync_angles(pl);
     return 0;
 }
 
-void vp_plant_set_torque(vp_plant_t *pl, const double tau_cmd[2]) {
+void vp_plant_set_torque(vp_plant_t *pl, const double tau_cmd[2])
+{
     for (int i = 0; i < 2; i++) {
         pl->tau_cmd_user[i] = isfinite(tau_cmd[i]) ? tau_cmd[i] : 0.0;
         if (pl->p.drive_mode == VP_DRIVE_TORQUE)
@@ -488,11 +540,18 @@ void vp_plant_set_torque(vp_plant_t *pl, const double tau_cmd[2]) {
     }
 }
 
-double vp_plant_time(const vp_plant_t *pl) { return pl->t; }
+double vp_plant_time(const vp_plant_t *pl)
+{
+    return pl->t;
+}
 
-void vp_plant_sensors(const vp_plant_t *pl, vp_sensors_t *s) { *s = pl->sens; }
+void vp_plant_sensors(const vp_plant_t *pl, vp_sensors_t *s)
+{
+    *s = pl->sens;
+}
 
-void vp_plant_truth(const vp_plant_t *pl, vp_truth_t *t) {
+void vp_plant_truth(const vp_plant_t *pl, vp_truth_t *t)
+{
     vp_eval_t e;
     double tz[2] = {pl->taum[0], pl->taum[1]};
     memset(t, 0, sizeof *t);
@@ -530,7 +589,8 @@ void vp_plant_truth(const vp_plant_t *pl, vp_truth_t *t) {
     }
 }
 
-void vp_plant_get_state(const vp_plant_t *pl, double y[VP_NSTATE]) {
+void vp_plant_get_state(const vp_plant_t *pl, double y[VP_NSTATE])
+{
     for (int j = 0; j < 4; j++) {
         y[j] = pl->q[j];
         y[4 + j] = pl->v[j];
@@ -543,7 +603,8 @@ void vp_plant_get_state(const vp_plant_t *pl, double y[VP_NSTATE]) {
 }
 
 void vp_plant_rhs(const vp_plant_t *pl, const double y[VP_NSTATE], const double tau_cmd[2],
-                  double dy[VP_NSTATE]) {
+                  double dy[VP_NSTATE])
+{
     double ca[2], sa[2], w[2], tm[2];
     vp_eval_t e;
     int ideal = pl->p.drive_mode == VP_DRIVE_IDEAL;

@@ -11,28 +11,28 @@ extern "C" {
 
 /* Geometric description of an orbit. */
 typedef struct {
-    double X, Y;           /* fundamental amplitudes m: x1 ~ X cos(w t + psix) */
-    double psix, psiy;     /* rad */
-    double Delta;          /* psiy - psix wrapped to (-pi, pi] */
-    double rho;            /* Y / X */
-    double a, b;           /* semi-axes of the fundamental ellipse m (a >= b) */
-    double psi;            /* fundamental major-axis angle rad in (-pi/2, pi/2] (Section 2.4) */
-    double ptp_x, ptp_y;   /* peak-to-peak x1, y1 m (harmonics included) */
-    double major_angle;    /* orbit major-axis angle rad in (-pi/2, pi/2], harmonics included */
-    double axis_ratio;     /* orbit minor/major width ratio, harmonics included */
+    double X, Y;         /* fundamental amplitudes m: x1 ~ X cos(w t + psix) */
+    double psix, psiy;   /* rad */
+    double Delta;        /* psiy - psix wrapped to (-pi, pi] */
+    double rho;          /* Y / X */
+    double a, b;         /* semi-axes of the fundamental ellipse m (a >= b) */
+    double psi;          /* fundamental major-axis angle rad in (-pi/2, pi/2] (Section 2.4) */
+    double ptp_x, ptp_y; /* peak-to-peak x1, y1 m (harmonics included) */
+    double major_angle;  /* orbit major-axis angle rad in (-pi/2, pi/2], harmonics included */
+    double axis_ratio;   /* orbit minor/major width ratio, harmonics included */
 } vp_orbit_t;
 
 typedef struct {
-    int K;                       /* harmonics 1..K */
+    int K; /* harmonics 1..K */
     double omega;
     double complex_re[VP_MAX_HARMONICS + 1][4]; /* Q_k = re + i im for q = [x1 y1 u2 u3] */
     double complex_im[VP_MAX_HARMONICS + 1][4];
-    double S_re[VP_MAX_HARMONICS + 1][2];       /* base-motion harmonics S_k of s_i - sbar_i */
+    double S_re[VP_MAX_HARMONICS + 1][2]; /* base-motion harmonics S_k of s_i - sbar_i */
     double S_im[VP_MAX_HARMONICS + 1][2];
     double sbar[2];
-    double p_link[2];            /* mean power from crank into each link W */
-    double tau_load_mean[2];     /* mean reaction torque F ds/dphi N m (= -p_link / omega) */
-    vp_orbit_t orbit;            /* from the fundamental + reconstructed orbit */
+    double p_link[2];        /* mean power from crank into each link W */
+    double tau_load_mean[2]; /* mean reaction torque F ds/dphi N m (= -p_link / omega) */
+    vp_orbit_t orbit;        /* from the fundamental + reconstructed orbit */
 } vp_freq_t;
 
 /* Solve for all harmonics 1..p->harmonics at omega (p->omega if omega <= 0). 0 ok, -1 singular. */

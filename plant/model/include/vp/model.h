@@ -38,53 +38,53 @@ typedef enum { VP_DRIVE_IDEAL = 0, VP_DRIVE_TORQUE = 1, VP_DRIVE_SPEED = 2 } vp_
 typedef enum { VP_INIT_REST = 0, VP_INIT_STEADY = 1 } vp_init_mode_t;
 
 typedef struct {
-    double t;                        /* s, applied at the first I/O boundary with time >= t */
-    char key[VP_EVENT_KEY_LEN];      /* any vp_params_set key (not event.*) */
+    double t;                   /* s, applied at the first I/O boundary with time >= t */
+    char key[VP_EVENT_KEY_LEN]; /* any vp_params_set key (not event.*) */
     char value[VP_EVENT_VAL_LEN];
 } vp_event_t;
 
 typedef struct vp_params {
     /* machine (Section 3 baseline) */
-    double m1, m2[2];                /* kg; m2[VP_CH2] = m2, m2[VP_CH3] = m3 */
-    double kx, ky, cx, cy;           /* N/m, N s/m */
-    double k[2], c[2];               /* link stiffness / damping N/m, N s/m */
-    double r[2], l[2];               /* crank radius / rod length m */
-    double theta[2];                 /* guide angles rad, from x1 axis */
-    double gamma;                    /* crank-pin offset rad: phi2 = phi + gamma */
-    double phi0;                     /* initial crank angle rad (phi3(0) = phi0) */
-    double omega;                    /* crank speed rad/s (ideal drive; frequency solution) */
-    int harmonics;                   /* K, harmonics of the frequency solution (3..32) */
+    double m1, m2[2];      /* kg; m2[VP_CH2] = m2, m2[VP_CH3] = m3 */
+    double kx, ky, cx, cy; /* N/m, N s/m */
+    double k[2], c[2];     /* link stiffness / damping N/m, N s/m */
+    double r[2], l[2];     /* crank radius / rod length m */
+    double theta[2];       /* guide angles rad, from x1 axis */
+    double gamma;          /* crank-pin offset rad: phi2 = phi + gamma */
+    double phi0;           /* initial crank angle rad (phi3(0) = phi0) */
+    double omega;          /* crank speed rad/s (ideal drive; frequency solution) */
+    int harmonics;         /* K, harmonics of the frequency solution (3..32) */
     /* timing */
-    double h;                        /* physics step s */
-    double io_period;                /* I/O period s, integer multiple of h */
-    vp_init_mode_t init;             /* rest, or start on the steady-state orbit (ideal drive) */
+    double h;            /* physics step s */
+    double io_period;    /* I/O period s, integer multiple of h */
+    vp_init_mode_t init; /* rest, or start on the steady-state orbit (ideal drive) */
     /* drives */
     vp_drive_mode_t drive_mode;
-    double J;                        /* rotor inertia at the crank kg m^2 */
-    double tau_max;                  /* torque limit N m (symmetric) */
-    double lag;                      /* current-loop time constant s (0 = none) */
-    double b_visc;                   /* viscous friction N m s/rad */
-    double tau_coulomb;              /* Coulomb friction N m */
-    double w_eps;                    /* Coulomb smoothing speed rad/s */
-    double torque_cmd0;              /* initial torque command N m (torque mode) */
-    double speed_ref;                /* speed-mode reference rad/s (0 = omega) */
-    double speed_kp, speed_ki;       /* speed loop N m s/rad, N m/rad */
-    double speed_ramp;               /* speed-mode reference ramp rad/s^2 (0 = step) */
+    double J;                  /* rotor inertia at the crank kg m^2 */
+    double tau_max;            /* torque limit N m (symmetric) */
+    double lag;                /* current-loop time constant s (0 = none) */
+    double b_visc;             /* viscous friction N m s/rad */
+    double tau_coulomb;        /* Coulomb friction N m */
+    double w_eps;              /* Coulomb smoothing speed rad/s */
+    double torque_cmd0;        /* initial torque command N m (torque mode) */
+    double speed_ref;          /* speed-mode reference rad/s (0 = omega) */
+    double speed_kp, speed_ki; /* speed loop N m s/rad, N m/rad */
+    double speed_ramp;         /* speed-mode reference ramp rad/s^2 (0 = step) */
     /* encoders */
     uint32_t enc_lines;
     uint32_t enc_count0[2];
-    int enc_index;                   /* index pulse enabled */
+    int enc_index; /* index pulse enabled */
     /* accelerometer on m1 */
     int acc_enable;
     double acc_range_g;
     int acc_bits;
-    double acc_noise;                /* noise density g/sqrt(Hz) */
-    double acc_bw;                   /* Hz, first-order low-pass */
-    double acc_rate;                 /* Hz sample rate */
-    int acc_gravity;                 /* add +1 g on y */
+    double acc_noise; /* noise density g/sqrt(Hz) */
+    double acc_bw;    /* Hz, first-order low-pass */
+    double acc_rate;  /* Hz sample rate */
+    int acc_gravity;  /* add +1 g on y */
     /* displacement sensor */
     int disp_enable;
-    double disp_noise;               /* m rms */
+    double disp_noise; /* m rms */
     uint64_t seed;
     /* disturbance schedule */
     int n_events;
@@ -124,58 +124,58 @@ double vp_slider_mean(double r, double l);
 typedef struct {
     double t, x1, y1, u2, u3, vx1, vy1, vu2, vu3;
     double phi[2], dphi[2], tau_motor[2], tau_load[2], F[2], s[2], ax1, ay1;
-    double tau_cmd[2];   /* command after clipping N m */
-    double tau_fric[2];  /* friction torque N m (opposing motion) */
-    double ds_dphi[2];   /* m/rad */
-    double au[2];        /* relative accelerations of m2, m3 along guides */
-    double p_link[2];    /* power from crank into link, -F ds/dt, W */
-    double acc_filt[2];  /* accelerometer filter output g (before noise/quantization) */
+    double tau_cmd[2];  /* command after clipping N m */
+    double tau_fric[2]; /* friction torque N m (opposing motion) */
+    double ds_dphi[2];  /* m/rad */
+    double au[2];       /* relative accelerations of m2, m3 along guides */
+    double p_link[2];   /* power from crank into link, -F ds/dt, W */
+    double acc_filt[2]; /* accelerometer filter output g (before noise/quantization) */
 } vp_truth_t;
 
 typedef struct {
     uint32_t enc_count[2];
     uint8_t enc_index[2]; /* index pulse seen during last I/O period */
     int16_t acc_raw[2];
-    uint8_t acc_new;      /* a new accelerometer sample is available this I/O period */
+    uint8_t acc_new; /* a new accelerometer sample is available this I/O period */
     uint8_t acc_sat;
-    double disp[2];       /* x1, y1 m if displacement sensor enabled */
+    double disp[2]; /* x1, y1 m if displacement sensor enabled */
 } vp_sensors_t;
 
 /* Derived constants (re-derived whenever parameters change). */
 typedef struct {
     double minv_m1;
-    double ct[2], st[2];           /* cos/sin theta_i */
+    double ct[2], st[2]; /* cos/sin theta_i */
     double inv_m2[2];
     double sbar[2];
-    double r2[2], l2[2];           /* r^2, l^2 */
+    double r2[2], l2[2]; /* r^2, l^2 */
     double inv_J;
-    double e_half, e_full;         /* current-loop exp(-h/2T), exp(-h/T) */
-    double acc_a;                  /* accelerometer low-pass coefficient per physics step */
-    double acc_sigma_g;            /* white noise rms per sample g */
+    double e_half, e_full; /* current-loop exp(-h/2T), exp(-h/T) */
+    double acc_a;          /* accelerometer low-pass coefficient per physics step */
+    double acc_sigma_g;    /* white noise rms per sample g */
     double acc_lsb;
     int steps_per_io;
     double w_ref;
     double rot_c, rot_s;
-    double inv_w_eps;           /* cos/sin(omega h / 2), ideal drive */
+    double inv_w_eps; /* cos/sin(omega h / 2), ideal drive */
 } vp_derived_t;
 
 typedef struct vp_plant {
     vp_params_t p;
     vp_derived_t d;
     double q[4], v[4];
-    double phf[2];                 /* crank angle fraction in [0, 2 pi) */
-    int64_t rev[2];                /* whole revolutions */
-    double cph[2], sph[2];         /* cos/sin(phf - theta) */
+    double phf[2];         /* crank angle fraction in [0, 2 pi) */
+    int64_t rev[2];        /* whole revolutions */
+    double cph[2], sph[2]; /* cos/sin(phf - theta) */
     double w[2];
-    double taum[2];                /* motor torque (after current loop) */
+    double taum[2]; /* motor torque (after current loop) */
     double tau_cmd_user[2];
-    double tau_cmd[2];             /* clipped command in effect */
+    double tau_cmd[2]; /* clipped command in effect */
     double speed_int[2];
-    double w_start;                /* speed-mode ramp start rad/s */
-    uint64_t nstep;                /* physics steps since start */
+    double w_start; /* speed-mode ramp start rad/s */
+    uint64_t nstep; /* physics steps since start */
     double t;
-    double acc_f[2];               /* filtered acceleration g */
-    double acc_last[2];            /* last true absolute acceleration m/s^2 */
+    double acc_f[2];    /* filtered acceleration g */
+    double acc_last[2]; /* last true absolute acceleration m/s^2 */
     double next_acc_t;
     int next_event;
     uint8_t event_done[VP_MAX_EVENTS];
