@@ -156,9 +156,23 @@ static int run(unsigned mode, res_t *r, int callgrind)
     return 0;
 }
 
-static double ratio(double base, double ours)
+/* one table row; negative values mean "never" (not within the window / never LOCKED) */
+static void row(const char *name, double ours, double base, int prec)
 {
-    return ours > 0.0 ? base / ours : INFINITY;
+    char o[24], b[24], r[24];
+    if (ours < 0.0)
+        snprintf(o, sizeof o, "never");
+    else
+        snprintf(o, sizeof o, "%.*f", prec, ours);
+    if (base < 0.0)
+        snprintf(b, sizeof b, "never");
+    else
+        snprintf(b, sizeof b, "%.*f", prec, base);
+    if (ours > 0.0 && base > 0.0)
+        snprintf(r, sizeof r, "%.1f", base / ours);
+    else
+        snprintf(r, sizeof r, "-");
+    printf("%-44s %12s %12s %8s\n", name, o, b, r);
 }
 
 int main(int argc, char **argv)
@@ -173,25 +187,18 @@ int main(int argc, char **argv)
     printf("bench_fw: default plant (torque drives, J 0.05, lag 1 ms, 60 N m), 16384 counts/rev,\n"
            "          15 Hz, errors from the plant's true crank angles\n");
     printf("%-44s %12s %12s %8s\n", "figure", "phase+AFC", "baseline", "ratio");
-    printf("%-44s %12.4f %12.4f %8.1f\n", "locked gamma=0: RMS error [deg]", a.rms0, b.rms0,
-           ratio(b.rms0, a.rms0));
-    printf("%-44s %12.4f %12.4f %8.1f\n", "locked gamma=0: peak error [deg]", a.peak0, b.peak0,
-           ratio(b.peak0, a.peak0));
-    printf("%-44s %12.4f %12.4f %8.1f\n", "locked gamma=+90: RMS error [deg]", a.rms90, b.rms90,
-           ratio(b.rms90, a.rms90));
-    printf("%-44s %12.4f %12.4f %8.1f\n", "locked gamma=+90: peak error [deg]", a.peak90, b.peak90,
-           ratio(b.peak90, a.peak90));
-    printf("%-44s %12.3f %12.3f %8.1f\n", "settle -90 -> +90 to +-0.5 deg [s]", a.settle_s[0],
-           b.settle_s[0], ratio(b.settle_s[0], a.settle_s[0]));
-    printf("%-44s %12.3f %12.3f %8.1f\n", "settle +90 -> 0 (90 deg step) [s]", a.settle_s[1],
-           b.settle_s[1], ratio(b.settle_s[1], a.settle_s[1]));
-    printf("%-44s %12.3f %12.3f %8.1f\n", "settle 0 -> +90 (90 deg step) [s]", a.settle_s[2],
-           b.settle_s[2], ratio(b.settle_s[2], a.settle_s[2]));
-    printf("%-44s %12.3f %12.3f %8.1f\n", "spin-up from rest to LOCKED [s]", a.lock_s, b.lock_s,
-           ratio(b.lock_s, a.lock_s));
+    row("locked gamma=0: RMS error [deg]", a.rms0, b.rms0, 4);
+    row("locked gamma=0: peak error [deg]", a.peak0, b.peak0, 4);
+    row("locked gamma=+90: RMS error [deg]", a.rms90, b.rms90, 4);
+    row("locked gamma=+90: peak error [deg]", a.peak90, b.peak90, 4);
+    row("settle -90 -> +90 (180 deg) to +-0.5 deg [s]", a.settle_s[0], b.settle_s[0], 3);
+    row("settle +90 -> 0 (90 deg) to +-0.5 deg [s]", a.settle_s[1], b.settle_s[1], 3);
+    row("settle 0 -> +90 (90 deg) to +-0.5 deg [s]", a.settle_s[2], b.settle_s[2], 3);
+    row("spin-up from rest to LOCKED [s]", a.lock_s, b.lock_s, 3);
     printf("orbit estimate at gamma=0 (phase design): X %.0f um, Y %.0f um, Delta %.1f deg\n",
            a.orbit_x, a.orbit_y, a.orbit_d);
-    printf("(settle -1: not settled within 2 s; goals: <= 0.05 deg RMS, <= 0.15 deg peak,\n"
-           " <= 0.3 s for a 90 deg step, <= 3 s spin-up to lock)\n");
+    printf("(ratio = baseline / phase+AFC; never: not within +-0.5 deg for good inside 2 s, or\n"
+           " never LOCKED = |gamma err| <= 0.5 deg for 200 ms; goals: <= 0.05 deg RMS,\n"
+           " <= 0.15 deg peak, <= 0.3 s for a 90 deg step, <= 3 s spin-up to lock)\n");
     return (ra == 0 && rb == 0) ? 0 : 1;
 }

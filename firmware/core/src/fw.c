@@ -21,9 +21,13 @@ static int64_t wrap_i64(int64_t x, int64_t m)
     return (r > m / 2) ? r - m : r;
 }
 
-static int64_t round_i64(float x)
+/* counts (float, |c| < 2^31) to Q16 counts, rounded to the nearest 1/65536 count; goes through
+ * int32 so that no float -> int64 (soft double on the M4) conversion is needed */
+static int64_t q16_of_counts(float c)
 {
-    return (int64_t)(x >= 0.0f ? x + 0.5f : x - 0.5f);
+    float w = floorf(c);
+    int32_t fi = (int32_t)((c - w) * Q16 + 0.5f);
+    return (int64_t)(int32_t)w * 65536 + fi;
 }
 
 static int64_t floordiv_i64(int64_t x, int64_t m)
@@ -71,7 +75,7 @@ float vp_fw_gamma_ref_deg(const vp_fw_t *fw)
 
 static int64_t gamma_deg_to_q16(const vp_fw_t *fw, float deg)
 {
-    int64_t q = round_i64(deg / 360.0f * (float)fw->p.counts_per_rev * Q16);
+    int64_t q = q16_of_counts(deg / 360.0f * (float)fw->p.counts_per_rev);
     return wrap_i64(q, cpr_q16(fw));
 }
 
@@ -476,7 +480,7 @@ static void control(vp_fw_t *fw)
     float w0 = fw->omega_ramp;
     fw->omega_ramp += clampf(fw->omega_target - fw->omega_ramp, -dw, dw);
     float alpha_ref = (fw->omega_ramp - w0) / dt;
-    fw->theta_v_q16 += round_i64(fw->omega_ramp * dt / rpc * Q16);
+    fw->theta_v_q16 += q16_of_counts(fw->omega_ramp * dt / rpc);
     int64_t cq = cpr_q16(fw);
     {
         /* second-order profile: rate limit gamma_slew, acceleration limit gamma_acc, braking
@@ -488,7 +492,7 @@ static void control(vp_fw_t *fw)
         float v_des = sqrtf(2.0f * amax * fabsf(d) * 0.98f);
         v_des = (v_des > vmax ? vmax : v_des) * (d >= 0.0f ? 1.0f : -1.0f);
         float v_new = v + clampf(v_des - v, -amax * dt, amax * dt);
-        int64_t stepq = round_i64(v_new * dt * Q16);
+        int64_t stepq = q16_of_counts(v_new * dt);
         int64_t dq = wrap_i64(fw->gamma_tgt_q16 - fw->gamma_ref_q16, cq);
         if ((dq >= 0 && stepq >= dq) || (dq <= 0 && stepq <= dq) ||
             (fabsf(d) < 0.5f && fabsf(v_new) <= amax * dt)) {
@@ -504,7 +508,7 @@ static void control(vp_fw_t *fw)
     /* errors in rad */
     int64_t p3q = pos_of(fw, VP_FW_CH3) * 65536;
     int64_t e3q = fw->theta_v_q16 - p3q;
-    int64_t emax = round_i64(p->master_emax / rpc * Q16);
+    int64_t emax = q16_of_counts(p->master_emax / rpc);
     if (e3q > emax) { /* anti-windup of the master's integrated speed error */
         fw->theta_v_q16 = p3q + emax;
         e3q = emax;
@@ -528,7 +532,7 @@ static void control(vp_fw_t *fw)
         fw->e_prev[1] = e[1];
         fw->loop_init = true;
     }
-    float de[2] = {(e[0] - fw->e_prev[0]) / dt, (e[1] - fw->e_prev[1]) / dt};
+    const float de[2] = {(e[0] - fw->e_prev[0]) / dt, (e[1] - fw->e_prev[1]) / dt};
     fw->e_prev[0] = e[0];
     fw->e_prev[1] = e[1];
     float tmax = p->tau_max;

@@ -40,7 +40,7 @@ void vp_fw_est_update(vp_fw_est_t *e, uint32_t raw, uint32_t count_bits, float k
     frac += dt * kp * err;
     e->vel += dt * ki * err;
     float whole = floorf(frac);
-    e->est_int += (int64_t)whole;
+    e->est_int += (int64_t)(int32_t)whole; /* |whole| is a few hundred counts per tick */
     e->est_frac = frac - whole;
 }
 

@@ -71,12 +71,12 @@ typedef struct {
 
 /* 0x2000 + i, sub 0. Order is the wire contract: append only. */
 static const od_param_t od_params[] = {
-    P_(counts_per_rev, T_U32, F_RUNLOCK, 4.0f, 1073741824.0f),
+    P_(counts_per_rev, T_U32, F_RUNLOCK, 4.0f, 16777216.0f),
     P_(count_bits, T_U32, F_RUNLOCK, 8.0f, 32.0f),
     P_(io_period_us, T_U32, F_RUNLOCK, 100.0f, 20000.0f),
     P_(acc_lsb_g, T_F32, 0, 1e-7f, 1.0f),
-    P_(enc_offset[0], T_I32, F_RUNLOCK, -1073741824.0f, 1073741824.0f),
-    P_(enc_offset[1], T_I32, F_RUNLOCK, -1073741824.0f, 1073741824.0f),
+    P_(enc_offset[0], T_I32, F_RUNLOCK, -16777216.0f, 16777216.0f),
+    P_(enc_offset[1], T_I32, F_RUNLOCK, -16777216.0f, 16777216.0f),
     P_(omega_ref, T_F32, 0, 0.0f, 1000.0f),
     P_(gamma_ref_deg, T_F32, 0, -180.0f, 180.0f),
     P_(accel_max, T_F32, 0, 0.1f, 10000.0f),
