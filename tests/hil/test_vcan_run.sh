@@ -155,5 +155,22 @@ if "$VR" --check 2>/dev/null | grep -q 'User-Mode Linux'; then
     fail "SIGKILLed vcan-run leaves no UML processes" "$(ps -e -o pid,args | grep "[u]mid=vcan-run-.*-$vp ")"
 fi
 
+# 13. host mode, exercised where the kernel has CAN: inside vcan-run itself
+#     (in UML mode the inner vcan-run sees a kernel with CAN and uses it)
+"$VR" -t 120 -- "$VR" -v -i vcan0,vcan7,vxa:vxb -t 30 -- sh -c 'ip -br link; exit 4' >"$W/o" 2>"$W/e"
+rc=$?
+if [ $rc = 4 ] && grep -q 'mode: host kernel' "$W/e" && grep -q '^vcan7 .*UP' "$W/o" && grep -q '^vxa@vxb .*UP' "$W/o"; then
+  ok "host mode: creates vcan7 and a vxcan pair, passes status 4"
+else
+  fail "host mode (rc $rc)" "$(cat "$W/o" "$W/e")"
+fi
+"$VR" -t 120 -- setpriv --reuid=65534 --regid=65534 --clear-groups "$VR" -i vcan9 true >"$W/o" 2>"$W/e"
+rc=$?
+if [ $rc = 125 ] && grep -q 'cannot create vcan9: need CAP_NET_ADMIN' "$W/e"; then
+  ok "host mode without CAP_NET_ADMIN -> 125 with message"
+else
+  fail "host mode without CAP_NET_ADMIN (rc $rc)" "$(cat "$W/e")"
+fi
+
 echo "# $((n - fails))/$n passed"
 [ $fails = 0 ]
