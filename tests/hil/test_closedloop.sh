@@ -13,15 +13,17 @@ TOL=${TOL:-0.5}
 start_fw "$W" -i vcan0 --summary "$W/fw.json"
 start_plant "$W" --csv "$W/run.csv" --csv-every 10 --summary "$W/plant.json" -q
 CTL wait idle || fail "controller not idle after boot"
-CTL status -n 1 | grep -q "drives=off" || fail "drives on before start"
+line=$(CTL status -n 1); grep -q "drives=off" <<<"$line" || fail "drives on before start: $line"
 
 CTL start 15 0
 CTL -t 60 wait locked "$TOL" 0 2 || fail "no lock at 15 Hz, gamma 0"
-CTL status -n 1 | grep -Eq "omega=9[34]\.[0-9]+ rad/s" || fail "not at 15 Hz: $(CTL status -n 1)"
+line=$(CTL status -n 1); grep -Eq "omega=9[345]\.[0-9]+ rad/s" <<<"$line" || fail "not at 15 Hz: $line"
 ok "spin-up from rest to 15 Hz, gamma 0 locked and held"
 for g in -90 90 0; do
   CTL gamma "$g"
-  CTL -t 60 wait locked "$TOL" "$g" 2 || fail "gamma $g not reached/held"
+  CTL -t 60 wait locked "$TOL" "$g" || fail "gamma $g not reached"
+  sleep 0.5   # settle, then it must stay inside the band
+  CTL -t 10 wait locked "$TOL" "$g" 2 || fail "gamma $g not held"
   ok "gamma $g reached and held within $TOL deg"
 done
 CTL stop

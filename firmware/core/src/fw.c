@@ -354,13 +354,23 @@ static void rx_frame(vp_fw_t *fw, const vp_can_frame_t *f, txq_t *q)
     case VP_ID_CMD: {
         vp_cmd_t m;
         rc = vp_decode_cmd(f, &m);
-        if (rc == VP_OK)
-            rc = vp_seq_check(&fw->seq_cmd, m.counter);
+        if (rc == VP_OK) {
+            /* CMD is an event frame from any number of tools: the counter cannot
+             * form one sequence, so only a duplicate (same counter and payload
+             * within VP_FW_CMD_REPEAT_US) is rejected as a repeat */
+            if (fw->cmd_seen && fw->t_now - fw->t_cmd < VP_FW_CMD_REPEAT_US &&
+                memcmp(fw->cmd_last, f->data, sizeof fw->cmd_last) == 0)
+                rc = VP_E_REPEAT;
+        }
         if (rc == VP_OK && !cmd_in_range(fw, &m))
             rc = VP_E_RANGE;
         count(fw, rc);
-        if (rc == VP_OK)
+        if (rc == VP_OK) {
+            memcpy(fw->cmd_last, f->data, sizeof fw->cmd_last);
+            fw->t_cmd = fw->t_now;
+            fw->cmd_seen = true;
             handle_cmd(fw, &m);
+        }
         return;
     }
     case VP_ID_SDO_RX(VP_NODE_FW): {

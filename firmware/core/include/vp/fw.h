@@ -28,6 +28,7 @@ extern "C" {
 #define VP_FW_CH2 0
 #define VP_FW_CH3 1
 #define VP_FW_NH 4 /* harmonics of the adaptive feedforward, k = 1..VP_FW_NH */
+#define VP_FW_CMD_REPEAT_US 100000u /* identical CMD frames within this are one command */
 #define VP_FW_TX_MAX                                                                               \
     12 /* tx capacity that never drops a frame (with <= 4 SDO requests per step)                   \
         */
@@ -141,6 +142,9 @@ struct vp_fw {
     /* receive side */
     vp_rx_stats_t rx;
     vp_seq_t seq_sync, seq_enc, seq_acc, seq_cmd;
+    uint8_t cmd_last[8]; /* payload of the last accepted CMD (duplicate detection) */
+    uint32_t t_cmd;
+    bool cmd_seen;
     bool sync_pending;
     uint8_t sync_counter;
     uint8_t sync_flags;
