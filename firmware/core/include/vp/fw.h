@@ -27,7 +27,7 @@ extern "C" {
 
 #define VP_FW_CH2 0
 #define VP_FW_CH3 1
-#define VP_FW_NH 4 /* harmonics of the adaptive feedforward, k = 1..VP_FW_NH */
+#define VP_FW_NH 4                  /* harmonics of the adaptive feedforward, k = 1..VP_FW_NH */
 #define VP_FW_CMD_REPEAT_US 100000u /* identical CMD frames within this are one command */
 #define VP_FW_TX_MAX                                                                               \
     12 /* tx capacity that never drops a frame (with <= 4 SDO requests per step)                   \
