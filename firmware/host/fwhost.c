@@ -66,6 +66,7 @@ size_t fwhost_on_frame(fwhost_t *h, const vp_can_frame_t *f, vp_can_frame_t *tx,
             h->now_us += (uint64_t)((cnt - h->last_sync_counter) & 0x0Fu) * h->io_us;
         }
         h->seen_sync = true;
+        h->lockstep = (f->data[0] & VP_SYNC_F_LOCKSTEP) != 0;
         h->last_sync_counter = cnt;
         h->tick_open = true;
         append(h, f);

@@ -31,6 +31,7 @@ typedef struct {
     uint64_t rx_overflow; /* frames that did not fit before a step: counted, not silently lost */
     bool seen_sync;
     bool tick_open;
+    bool lockstep; /* the plant announced lockstep in its last SYNC */
     uint8_t last_sync_counter;
     uint64_t now_us;
     uint64_t steps;

@@ -182,7 +182,8 @@ int main(int argc, char **argv)
     signal(SIGINT, on_signal);
     signal(SIGTERM, on_signal);
     /* readiness line: scripts start the plant once the controller listens */
-    fprintf(stderr, "vp-fw: listening on %s (%s)\n", iface, timer ? "own timer" : "stepping on SYNC");
+    fprintf(stderr, "vp-fw: listening on %s (%s)\n", iface,
+            timer ? "own timer" : "stepping on SYNC");
 
     vp_can_frame_t tx[FWHOST_TX_MAX], f;
     uint64_t tx_frames = 0, tx_fail = 0, rx_frames = 0;
@@ -198,7 +199,10 @@ int main(int argc, char **argv)
         if (timer)
             to_us = now >= next_timer ? 0 : (int64_t)((next_timer - now) / 1000u);
         else if (h.tick_open)
-            to_us = 20000; /* the tick's ENC follows its SYNC in the same burst */
+            /* the tick's ENC follows its SYNC in the same burst; in lockstep the
+             * plant waits for us, so only a lost ENC ends the wait (generously:
+             * scheduling under User-Mode Linux can stall for tens of ms) */
+            to_us = h.lockstep ? 200000 : 2 * (int64_t)prm.io_period_us;
         else
             to_us = idle_ms * 1000;
         int r = hal_can_recv(&can, &f, to_us);
@@ -257,11 +261,15 @@ int main(int argc, char **argv)
                     "{\"node\":\"fw\",\"steps\":%" PRIu64 ",\"idle_steps\":%" PRIu64
                     ",\"ticks_without_enc\":%" PRIu64 ",\"rx_frames\":%" PRIu64
                     ",\"rx_overflow\":%" PRIu64 ",\"tx_frames\":%" PRIu64 ",\"tx_fail\":%" PRIu64
-                    ",\"rx_ok\":%u,\"rx_rejected\":%u,\"state\":\"%s\",\"fault\":\"%s\","
+                    ",\"rx_ok\":%u,\"rx_rejected\":%u,\"rx_bad_id\":%u,\"rx_bad_dlc\":%u,"
+                    "\"rx_bad_crc\":%u,\"rx_repeated\":%u,\"rx_skipped\":%u,\"rx_stale\":%u,"
+                    "\"rx_bad_range\":%u,\"state\":\"%s\",\"fault\":\"%s\","
                     "\"rx_dropped\":%" PRIu64 "}\n",
                     h.steps, h.idle_steps, h.ticks_without_enc, rx_frames, h.rx_overflow, tx_frames,
-                    tx_fail, fw->rx.ok, vp_rx_stats_rejected(&fw->rx), vp_state_str(fw->state),
-                    vp_fault_str(fw->fault), can.cnt.rx_dropped);
+                    tx_fail, fw->rx.ok, vp_rx_stats_rejected(&fw->rx), fw->rx.bad_id,
+                    fw->rx.bad_dlc, fw->rx.bad_crc, fw->rx.repeated, fw->rx.skipped, fw->rx.stale,
+                    fw->rx.bad_range, vp_state_str(fw->state), vp_fault_str(fw->fault),
+                    can.cnt.rx_dropped);
             if (o != stdout)
                 fclose(o);
         }
