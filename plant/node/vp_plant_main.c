@@ -46,7 +46,7 @@ static void usage(FILE *o)
         "  -n, --ticks N           stop after N ticks (default: run until signalled)\n"
         "  -d, --duration S        stop after S simulated seconds\n"
         "      --realtime          pace ticks on CLOCK_MONOTONIC deadlines (default lockstep)\n"
-        "      --lockstep-timeout MS  wait at most MS for a tick's TORQUE (default 1000);\n"
+        "      --lockstep-timeout MS  wait at most MS for a tick's TORQUE (default 100);\n"
         "                          a timeout is counted and the tick proceeds\n"
         "      --wdg-ms MS         drive watchdog: torque off after MS without TORQUE (default "
         "20)\n"
@@ -101,7 +101,7 @@ int main(int argc, char **argv)
     uint64_t max_ticks = 0;
     double duration = 0.0;
     int realtime = 0, quiet = 0, csv_every = 1;
-    long ls_timeout_ms = 1000, wdg_ms = 20, wait_peer_ms = 0;
+    long ls_timeout_ms = 100, wdg_ms = 20, wait_peer_ms = 0;
     char err[256];
     const char *sets[128];
     int nsets = 0;
@@ -310,18 +310,24 @@ int main(int argc, char **argv)
             for (size_t k = 0; k < nsent && k < n; k++)
                 hal_canlog_write(&lg, t_log, &tx[k]);
         /* receive: lockstep until this tick's TORQUE; realtime until the next deadline */
-        /* lockstep: no clock reads (each is a system call under User-Mode Linux);
-         * the TORQUE timeout restarts with every unrelated frame, which only
-         * lengthens a wait that is a fault anyway */
+        /* lockstep: the clock is read only once an unrelated frame interrupts the
+         * wait (each read is a system call under User-Mode Linux); the wait is
+         * then bounded from that frame on */
         deadline += (uint64_t)pn.io_us * 1000u;
         int got = 0;
+        uint64_t wait_t0 = 0;
         while (!g_stop && !got) {
             int64_t left_us;
+            const int64_t lim = degraded ? (int64_t)pn.io_us : ls_timeout_us;
             if (realtime) {
                 uint64_t now = hal_clock_now_ns();
                 left_us = now >= deadline ? 0 : (int64_t)((deadline - now) / 1000u);
+            } else if (wait_t0) {
+                left_us = lim - (int64_t)((hal_clock_now_ns() - wait_t0) / 1000u);
+                if (left_us < 0)
+                    left_us = 0;
             } else {
-                left_us = degraded ? (int64_t)pn.io_us : ls_timeout_us;
+                left_us = lim;
             }
             int r = hal_can_recv(&can, &f, left_us);
             if (r == -EINTR)
@@ -350,6 +356,8 @@ int main(int argc, char **argv)
             if (have_log)
                 hal_canlog_write(&lg, realtime ? (hal_clock_now_ns() - t_start) / 1000u : pn.t_us,
                                  &f);
+            if (!realtime && !wait_t0)
+                wait_t0 = hal_clock_now_ns();
             if (vp_pnode_rx(&pn, &f) == 1) {
                 if (!realtime) {
                     got = 1;

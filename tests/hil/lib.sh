@@ -27,7 +27,7 @@ CTL() { "$BIN/vpctl" -i vcan0 "$@"; }
 # torque_off N: the next N TORQUE frames on the bus all command zero with drives disabled
 torque_off() {
   local n=${1:-20} lines
-  lines=$(timeout 10 candump -n "$n" vcan0,182:7FF) || fail "no TORQUE frames on the bus"
+  lines=$(timeout 10 candump -n "$n" vcan0,182:7FF 2>&1) || { cat "$W"/*.err >&2; ps -ef > /tmp/vp-flt-ps.txt 2>&1; sleep 1; fail "no TORQUE frames on the bus: $lines"; }
   while read -r _ _ _ b0 b1 b2 b3 b4 _; do
     [ "$b0$b1$b2$b3" = "00000000" ] || fail "non-zero torque after fault: $b0 $b1 $b2 $b3"
     [ $(( 0x$b4 & 0x30 )) -eq 0 ] || fail "drives still enabled after fault (flags 0x$b4)"

@@ -7,7 +7,7 @@ set -euo pipefail
 BIN=$1
 . "$(dirname "$0")/lib.sh"
 W=$(mktemp -d /tmp/vp-cl.XXXXXX)
-trap 'kill -TERM ${PL_PID:-} ${FW_PID:-} 2>/dev/null; rm -rf "$W"' EXIT
+trap 'kill -TERM ${PL_PID:-} ${FW_PID:-} 2>/dev/null || true; rm -rf "$W"' EXIT
 TOL=${TOL:-0.5}
 
 start_fw "$W" -i vcan0 --summary "$W/fw.json"

@@ -7,13 +7,16 @@ set -euo pipefail
 BIN=$1
 . "$(dirname "$0")/lib.sh"
 W=$(mktemp -d /tmp/vp-flt.XXXXXX)
-trap 'kill -TERM ${PL_PID:-} ${FW_PID:-} 2>/dev/null; kill -CONT ${PL_PID:-} 2>/dev/null; rm -rf "$W"' EXIT
+trap 'kill -CONT ${PL_PID:-} 2>/dev/null || true; kill -TERM ${PL_PID:-} ${FW_PID:-} 2>/dev/null || true; rm -rf "$W"' EXIT
 TOL=${TOL:-0.5}
 
-lock() { CTL start 15 0; CTL -t 60 wait locked "$TOL" 0 1 || fail "no lock: $1"; }
+lock() {
+  CTL -t 20 wait idle || fail "controller not idle before start: $1"
+  CTL start 15 0
+  CTL -t 60 wait locked "$TOL" 0 1 || fail "no lock: $1"
+}
 recover() {
   CTL reset
-  CTL -t 10 wait idle || fail "reset did not clear the fault ($1)"
   lock "recovery after $1"
   ok "$1: reset + start recovered lock"
 }
@@ -59,9 +62,9 @@ kill -CONT $PL_PID
 torque_off 30
 recover "bus silence"
 
-# 4. a burst of corrupted frames: ENC with a broken CRC, as fast as possible
-for i in $(seq 1 400); do echo "181#0011223344550${i: -1}00"; done > "$W/burst.txt"
-while read -r fr; do cansend vcan0 "$fr"; done < "$W/burst.txt"
+# 4. a burst of corrupted frames: 400 ENC frames with incrementing payloads
+#    (CRC wrong) from one process (cangen, can-utils), no gap
+cangen vcan0 -I 181 -L 8 -D i -g 0 -n 400
 expect_fault "corrupted burst" "E2E_RATE"
 torque_off 30
 recover "corrupted burst"
