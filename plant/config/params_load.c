@@ -16,7 +16,11 @@ static int on_kv(void *user, const char *section, const char *name, const char *
 {
     ini_ctx_t *c = user;
     char key[96], e[192];
-    if (section && section[0])
+    /* the same mapping as vp-sim: [plant]/[machine] (or none) hold the bare
+     * keys, [sim] holds vp-sim's run options (not plant parameters) */
+    if (section && strcmp(section, "sim") == 0)
+        return 1;
+    if (section && section[0] && strcmp(section, "plant") != 0 && strcmp(section, "machine") != 0)
         snprintf(key, sizeof key, "%s.%s", section, name);
     else
         snprintf(key, sizeof key, "%s", name);

@@ -1,7 +1,8 @@
 /*
  * Plant parameters from the outside world: a preset, an INI file (inih) and
  * KEY=VALUE overrides, in that order, then validated. INI sections map to key
- * prefixes: [drive] mode = torque  ->  "drive.mode". The one loader used by
+ * prefixes: [drive] mode = torque  ->  "drive.mode"; [plant]/[machine] hold bare
+ * keys; [sim] (vp-sim's run options) is skipped. The one loader used by
  * vp-sim, vp-plant and the tools, so that a file means the same everywhere.
  */
 #ifndef VP_PARAMS_LOAD_H
