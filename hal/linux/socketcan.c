@@ -327,6 +327,20 @@ hal_can_state_t hal_socketcan_link_state(const char *ifname)
 
 /* ---- raw socket ------------------------------------------------------------ */
 
+/* a checked frame in the kernel's layout (the single and the batched send share it) */
+static void sc_to_kernel(const vp_can_frame_t *f, struct can_frame *cf)
+{
+    vp_can_frame_t nf;
+    hal_frame_normalize(&nf, f);
+    memset(cf, 0, sizeof *cf);
+    cf->can_id = (nf.flags & VP_CAN_F_EXT) ? ((nf.id & CAN_EFF_MASK) | CAN_EFF_FLAG)
+                                           : (nf.id & CAN_SFF_MASK);
+    if (nf.flags & VP_CAN_F_RTR)
+        cf->can_id |= CAN_RTR_FLAG;
+    cf->len = nf.dlc;
+    memcpy(cf->data, nf.data, sizeof cf->data);
+}
+
 static int sc_send(hal_can_t *c, const vp_can_frame_t *f)
 {
     if (c->fd < 0) {
@@ -338,16 +352,8 @@ static int sc_send(hal_can_t *c, const vp_can_frame_t *f)
         c->cnt.tx_errors++;
         return rc;
     }
-    vp_can_frame_t nf;
-    hal_frame_normalize(&nf, f);
     struct can_frame cf;
-    memset(&cf, 0, sizeof cf);
-    cf.can_id = (nf.flags & VP_CAN_F_EXT) ? ((nf.id & CAN_EFF_MASK) | CAN_EFF_FLAG)
-                                          : (nf.id & CAN_SFF_MASK);
-    if (nf.flags & VP_CAN_F_RTR)
-        cf.can_id |= CAN_RTR_FLAG;
-    cf.len = nf.dlc;
-    memcpy(cf.data, nf.data, sizeof cf.data);
+    sc_to_kernel(f, &cf);
 
     uint64_t deadline = 0;
     for (;;) {
@@ -386,7 +392,7 @@ static int sc_send(hal_can_t *c, const vp_can_frame_t *f)
     c->cnt.tx_errors++;
     snprintf(c->err, sizeof c->err,
              "%s: transmit queue full for %u ms (ENOBUFS), frame 0x%03X not sent", c->name,
-             (unsigned)(SC_SEND_RETRY_NS / 1000000u), (unsigned)nf.id);
+             (unsigned)(SC_SEND_RETRY_NS / 1000000u), (unsigned)f->id);
     return -ENOBUFS;
 }
 
@@ -546,15 +552,7 @@ static int sc_send_batch(hal_can_t *c, const vp_can_frame_t *f, size_t n)
                 bad = true;
                 break;
             }
-            vp_can_frame_t nf;
-            hal_frame_normalize(&nf, in);
-            memset(&cf[k], 0, sizeof cf[k]);
-            cf[k].can_id = (nf.flags & VP_CAN_F_EXT) ? ((nf.id & CAN_EFF_MASK) | CAN_EFF_FLAG)
-                                                     : (nf.id & CAN_SFF_MASK);
-            if (nf.flags & VP_CAN_F_RTR)
-                cf[k].can_id |= CAN_RTR_FLAG;
-            cf[k].len = nf.dlc;
-            memcpy(cf[k].data, nf.data, sizeof cf[k].data);
+            sc_to_kernel(in, &cf[k]);
             iov[k].iov_base = &cf[k];
             iov[k].iov_len = sizeof cf[k];
             memset(&mm[k], 0, sizeof mm[k]);
