@@ -32,7 +32,7 @@ static double now(void)
 
 static double T_SIM = 20.0;
 
-static void scenario(vp_params_t *p, const char *h_us)
+static void scenario(vp_params_t *p, const char *h_us, const char *integrator)
 {
     char err[200];
     vp_params_default(p);
@@ -42,13 +42,15 @@ static void scenario(vp_params_t *p, const char *h_us)
     vp_params_set(p, "init", "steady", err, sizeof err);
     vp_params_set(p, "h_us", h_us, err, sizeof err);
     vp_params_set(p, "disp.enable", "1", err, sizeof err);
+    vp_params_set(p, "integrator", integrator, err, sizeof err);
 }
 
 /* record x1, y1 (m) and phi3 (rad, scaled by r) at every I/O instant */
-static double plant_run(const char *h_us, double *rec, long n_io)
+static double plant_run(const char *h_us, const char *integrator, double *rec, long n_io,
+                        uint64_t *n_ab)
 {
     vp_params_t p;
-    scenario(&p, h_us);
+    scenario(&p, h_us, integrator);
     static vp_plant_t pl;
     char err[200];
     if (vp_plant_init(&pl, &p, err, sizeof err)) {
@@ -68,8 +70,11 @@ static double plant_run(const char *h_us, double *rec, long n_io)
             rec[3 * k + 2] = ((double)pl.rev[1] * 2 * M_PI + pl.phf[1]) * 0.02;
         }
     }
+    double wall = now() - t0;
     (void)sink;
-    return now() - t0;
+    if (n_ab)
+        *n_ab = pl.n_ab;
+    return wall;
 }
 
 static double max_err(const double *a, const double *b, long n)
@@ -99,7 +104,7 @@ static int cv_rhs(sunrealtype t, N_Vector y, N_Vector yd, void *ud)
 static double cvode_run(double rtol, double *rec, long n_io, long *nrhs, long *nsteps)
 {
     vp_params_t p;
-    scenario(&p, "100");
+    scenario(&p, "100", "auto");
     static vp_plant_t pl;
     char err[200];
     vp_plant_init(&pl, &p, err, sizeof err);
@@ -167,37 +172,61 @@ int main(int argc, char **argv)
 {
     if (argc > 1)
         T_SIM = atof(argv[1]);
+    if (!(T_SIM >= 0.1 && T_SIM <= 1000)) {
+        fprintf(stderr, "usage: bench_plant [seconds 0.1..1000]\n");
+        return 2;
+    }
     long n_io = lround(T_SIM / 1e-3);
     double *ref = malloc(3 * n_io * sizeof *ref), *pr = malloc(3 * n_io * sizeof *pr),
-           *cr = malloc(3 * n_io * sizeof *cr);
+           *rk = malloc(3 * n_io * sizeof *rk), *cr = malloc(3 * n_io * sizeof *cr);
+    if (!ref || !pr || !rk || !cr)
+        return 1;
     printf("scenario: tall-ellipse, torque drives 16.25 N m, current loop, encoders, accelerometer "
            "(noise), displacement sensor; %.0f s simulated, io 1 ms\n",
            T_SIM);
-    plant_run("6.25", ref, n_io);
-    double best = 1e9;
-    for (int r = 0; r < 5; r++)
-        best = fmin(best, plant_run("100", r == 0 ? pr : NULL, n_io));
-    double e_plant = max_err(pr, ref, n_io);
+    /* reference: a different method (plain RK4) at h/32, converged to rounding */
+    plant_run("3.125", "rk4", ref, n_io, NULL);
+    double best = 1e9, best_rk = 1e9;
+    uint64_t n_ab = 0;
+    for (int r = 0; r < 5; r++) {
+        best = fmin(best, plant_run("100", "auto", r == 0 ? pr : NULL, n_io, &n_ab));
+        best_rk = fmin(best_rk, plant_run("100", "rk4", r == 0 ? rk : NULL, n_io, NULL));
+    }
+    double e_plant = max_err(pr, ref, n_io), e_rk = max_err(rk, ref, n_io);
     double x_plant = T_SIM / best;
-    printf("plant: %.1f sim-s/wall-s  (h = 100 us RK4, max error vs reference %.3e m)\n", x_plant,
-           e_plant);
-    /* CVODE tolerance scan */
-    double chosen = -1, e_cv = 0, x_cv = 0;
+    printf("plant: %.1f sim-s/wall-s  (h = 100 us, integrator auto: %.4f %% of the steps Adams-6, "
+           "max error vs reference %.3e m)\n",
+           x_plant, 100.0 * (double)n_ab / (T_SIM / 100e-6), e_plant);
+    printf("plant: %.1f sim-s/wall-s  (h = 100 us, integrator rk4, max error %.3e m) for "
+           "comparison\n",
+           T_SIM / best_rk, e_rk);
+    /* CVODE tolerance scan: the loosest rtol whose error is not larger than the plant's */
+    double chosen = -1, e_cv = 0, x_cv = 0, best_rtol = -1, best_e = INFINITY;
     long nrhs = 0, nst = 0;
-    for (double rtol = 1e-5; rtol >= 1e-13; rtol /= sqrt(10.0)) {
+    for (double rtol = 1e-5; rtol >= 0.9e-14; rtol /= sqrt(10.0)) {
         long a, b;
         cvode_run(rtol, cr, n_io, &a, &b);
         double e = max_err(cr, ref, n_io);
         printf("  cvode rtol %.1e: max error %.3e m, %ld steps, %ld rhs\n", rtol, e, b, a);
+        if (e < best_e) {
+            best_e = e;
+            best_rtol = rtol;
+        }
         if (e <= e_plant) {
             chosen = rtol;
             e_cv = e;
             break;
         }
     }
-    if (chosen < 0) {
-        printf("cvode: did not reach the plant's accuracy in the scan\n");
-        return 0;
+    int matched = chosen > 0;
+    if (!matched) {
+        /* CVODE's error floor lies above the plant's error: compare with its most accurate
+         * setting, which is still less accurate; the ratio is then a lower bound */
+        chosen = best_rtol;
+        e_cv = best_e;
+        printf("cvode: does not reach the plant's accuracy (%.3e m) at any tolerance; its most "
+               "accurate run (rtol %.1e, %.3e m) is used\n",
+               e_plant, chosen, e_cv);
     }
     double cbest = 1e9;
     for (int r = 0; r < 3; r++)
@@ -205,9 +234,11 @@ int main(int argc, char **argv)
     x_cv = T_SIM / cbest;
     printf("cvode: %.1f sim-s/wall-s  (Adams, rtol %.1e, max error %.3e m, %ld steps, %ld rhs)\n",
            x_cv, chosen, e_cv, nst, nrhs);
-    printf("ratio: %.1f\n", x_plant / x_cv);
+    printf("ratio: %s%.1f  (plant sim-s/wall-s over cvode's, plant error %.3e m vs cvode %.3e m)\n",
+           matched ? "" : ">= ", x_plant / x_cv, e_plant, e_cv);
     free(ref);
     free(pr);
+    free(rk);
     free(cr);
     return 0;
 }

@@ -218,18 +218,20 @@ static void paper_rhs(const vp_params_t *p, double sbar[2], double t, const doub
     }
 }
 
-static void test_ideal_is_paper(void **st)
+/* integrator rk4: the same scheme, so rounding only; integrator auto (Adams-6): against the
+ * independent RK4 run with 8 sub-steps per tick (converged to ~1e-14 m). */
+static double ideal_vs_paper(const char *integrator, int nsub)
 {
-    (void)st;
     vp_params_t p;
     vp_params_default(&p);
     vp_params_preset(&p, "inclined-ellipse");
     must_set(&p, "phi0_deg", "17");
+    must_set(&p, "integrator", integrator);
     static vp_plant_t pl;
     must_init(&pl, &p);
     double sbar[2] = {vp_slider_mean(p.r[0], p.l[0]), vp_slider_mean(p.r[1], p.l[1])};
-    double y[8] = {0}, h = p.h, maxd = 0, amp = 0;
-    for (int k = 0; k < 10000; k++) {
+    double y[8] = {0}, h = p.h / nsub, maxd = 0, amp = 0;
+    for (int k = 0; k < 10000 * nsub; k++) {
         double t = k * h, k1[8], k2[8], k3[8], k4[8], z[8];
         paper_rhs(&p, sbar, t, y, k1);
         for (int j = 0; j < 8; j++)
@@ -243,7 +245,7 @@ static void test_ideal_is_paper(void **st)
         paper_rhs(&p, sbar, t + h, z, k4);
         for (int j = 0; j < 8; j++)
             y[j] += h / 6 * (k1[j] + 2 * k2[j] + 2 * k3[j] + k4[j]);
-        if (k % 10 != 9)
+        if (k % (10 * nsub) != 10 * nsub - 1)
             continue;
         vp_plant_step_io(&pl); /* 10 physics steps */
         for (int j = 0; j < 4; j++) {
@@ -252,10 +254,9 @@ static void test_ideal_is_paper(void **st)
             amp = fmax(amp, fabs(y[j]));
         }
     }
-    print_message(
-        "ideal drive vs independent RK4 of Eq. (3)-(4): max |dq| %.3e m (amplitude %.3e)\n", maxd,
-        amp);
-    assert_true(maxd < 1e-12); /* rounding only: same equations, same scheme */
+    print_message("ideal drive (%s) vs independent RK4 of Eq. (3)-(4) at h/%d: max |dq| %.3e m "
+                  "(amplitude %.3e)\n",
+                  integrator, nsub, maxd, amp);
     /* and the vp_plant_rhs export is the same model */
     double yy[VP_NSTATE], dy[VP_NSTATE], tc[2] = {0, 0}, ref[8];
     vp_plant_get_state(&pl, yy);
@@ -263,6 +264,14 @@ static void test_ideal_is_paper(void **st)
     paper_rhs(&p, sbar, pl.t, yy, ref);
     for (int j = 0; j < 8; j++)
         assert_true(fabs(dy[j] - ref[j]) < 1e-9 * (1 + fabs(ref[j])));
+    return maxd;
+}
+
+static void test_ideal_is_paper(void **st)
+{
+    (void)st;
+    assert_true(ideal_vs_paper("rk4", 1) < 1e-12); /* rounding only: same equations, same scheme */
+    assert_true(ideal_vs_paper("auto", 8) < 1e-12);
 }
 
 static void test_speed_mode(void **st)

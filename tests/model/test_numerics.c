@@ -9,7 +9,7 @@
 #include "helpers.h"
 
 /* ideal drive, start on the exact steady orbit (K = 32), integrate T, error vs exact */
-static double ideal_error(double h_us, double T)
+static double ideal_error(double h_us, double T, const char *integrator)
 {
     vp_params_t p;
     vp_params_default(&p);
@@ -20,6 +20,7 @@ static double ideal_error(double h_us, double T)
     must_set(&p, "io_us", b);
     must_set(&p, "harmonics", "32");
     must_set(&p, "init", "steady");
+    must_set(&p, "integrator", integrator);
     static vp_plant_t pl;
     must_init(&pl, &p);
     vp_freq_t fs;
@@ -38,26 +39,35 @@ static double ideal_error(double h_us, double T)
     return e;
 }
 
+/* RK4 (integrator = rk4) and the default Adams-6 with RK4 start-up (integrator = auto) */
 static void test_convergence_ideal(void **st)
 {
     (void)st;
     double hs[] = {400, 200, 100, 50};
-    double e[4];
+    double e[4], ea[4];
     for (int i = 0; i < 4; i++) {
-        e[i] = ideal_error(hs[i], 0.4);
-        print_message("ideal  h=%5.0f us  max error vs exact steady state %.3e m\n", hs[i], e[i]);
+        e[i] = ideal_error(hs[i], 0.4, "rk4");
+        ea[i] = ideal_error(hs[i], 0.4, "auto");
+        print_message(
+            "ideal  h=%5.0f us  max error vs exact steady state: rk4 %.3e m, auto %.3e m\n", hs[i],
+            e[i], ea[i]);
     }
     for (int i = 1; i < 4; i++) {
-        double order = log2(e[i - 1] / e[i]);
-        print_message("ideal  order %.0f->%.0f us: %.3f\n", hs[i - 1], hs[i], order);
+        double order = log2(e[i - 1] / e[i]), oa = log2(ea[i - 1] / ea[i]);
+        print_message("ideal  order %.0f->%.0f us: rk4 %.3f, auto %.3f\n", hs[i - 1], hs[i], order,
+                      oa);
         assert_true(order > 3.8 && order < 4.3);
+        if (i < 3) /* 100 -> 50 us reaches rounding (~1e-15 m) */
+            assert_true(oa > 5.6 && oa < 6.6);
     }
     /* accuracy at the default tick: relative to the 8 mm orbit */
     assert_true(e[2] < 1e-9);
+    assert_true(ea[2] < 1e-12);
+    assert_true(ea[3] < 1e-14);
 }
 
 /* torque-driven drives (nonlinear coupling): self-convergence by step halving */
-static void drive_run(double h_us, double T, double out[6])
+static void drive_run(double h_us, double T, const char *integrator, double out[6])
 {
     vp_params_t p;
     vp_params_default(&p);
@@ -68,6 +78,7 @@ static void drive_run(double h_us, double T, double out[6])
     must_set(&p, "drive.mode", "torque");
     must_set(&p, "drive.torque", "16.2");
     must_set(&p, "init", "steady");
+    must_set(&p, "integrator", integrator);
     static vp_plant_t pl;
     must_init(&pl, &p);
     long n = lround(T / (h_us * 1e-6));
@@ -82,22 +93,105 @@ static void drive_run(double h_us, double T, double out[6])
 static void test_convergence_drive(void **st)
 {
     (void)st;
-    double hs[] = {400, 200, 100, 50, 25};
-    double r[5][6];
-    for (int i = 0; i < 5; i++)
-        drive_run(hs[i], 0.4, r[i]);
-    double e[4];
-    for (int i = 0; i < 4; i++) {
-        e[i] = 0;
-        for (int j = 0; j < 6; j++)
-            e[i] = fmax(e[i], fabs(r[i][j] - r[4][j]) * (j < 4 ? 1 : 0.02));
+    static const char *const integ[] = {"rk4", "auto"};
+    for (int m = 0; m < 2; m++) {
+        double hs[] = {400, 200, 100, 50, 25};
+        double r[5][6];
+        for (int i = 0; i < 5; i++)
+            drive_run(hs[i], 0.4, integ[m], r[i]);
+        double e[4];
+        for (int i = 0; i < 4; i++) {
+            e[i] = 0;
+            for (int j = 0; j < 6; j++)
+                e[i] = fmax(e[i], fabs(r[i][j] - r[4][j]) * (j < 4 ? 1 : 0.02));
+        }
+        for (int i = 1; i < 3; i++) {
+            double order = log2(e[i - 1] / e[i]);
+            print_message("torque %-4s h=%5.0f->%.0f us: diff %.3e -> %.3e, order %.3f\n", integ[m],
+                          hs[i - 1], hs[i], e[i - 1], e[i], order);
+            if (m == 0)
+                assert_true(order > 3.5 && order < 4.6);
+            else
+                assert_true(order > 5.5 && order < 6.7);
+        }
     }
-    for (int i = 1; i < 3; i++) {
-        double order = log2(e[i - 1] / e[i]);
-        print_message("torque h=%5.0f->%.0f us: diff %.3e -> %.3e, order %.3f\n", hs[i - 1], hs[i],
-                      e[i - 1], e[i], order);
-        assert_true(order > 3.5 && order < 4.6);
+}
+
+/* Adams coefficients: the formulas integrate polynomials up to degree 5 exactly (nodes t = -j,
+ * j = 0..5, over [0, 1]): sum b_j (-j)^k = 1/(k+1), sum bb_j (-j)^k = 1/((k+1)(k+2)). */
+static void test_adams_coefficients(void **st)
+{
+    (void)st;
+    const double *b, *bb;
+    vp_adams_coefficients(&b, &bb);
+    for (int k = 0; k < VP_AB_ORDER; k++) {
+        double sb = 0, sbb = 0, mag = 0;
+        for (int j = 0; j < VP_AB_ORDER; j++) {
+            double f = pow(-(double)j, k);
+            sb += b[j] * f;
+            sbb += bb[j] * f;
+            mag += fabs(b[j] * f);
+        }
+        print_message("adams k=%d: sum b t^k = %.17g (1/%d), sum bb t^k = %.17g\n", k, sb, k + 1,
+                      sbb);
+        assert_true(fabs(sb - 1.0 / (k + 1)) < 1e-15 * mag);
+        assert_true(fabs(sbb - 1.0 / ((k + 1) * (k + 2))) < 1e-15 * mag);
     }
+    /* and not degree 6: the order is exactly 6 */
+    double sb = 0;
+    for (int j = 0; j < VP_AB_ORDER; j++)
+        sb += b[j] * pow(-(double)j, VP_AB_ORDER);
+    assert_true(fabs(sb - 1.0 / (VP_AB_ORDER + 1)) > 0.1);
+}
+
+/* The auto integrator switches methods: RK4 from rest (standstill, Coulomb region) and after a
+ * parameter change, Adams while the cranks run. Its trajectory through those switches must agree
+ * with a converged reference (rk4 at h/16) as closely as RK4 at the default tick does. */
+static void switch_run(const char *h_us, const char *integrator, double out[6], uint64_t n[2])
+{
+    vp_params_t p;
+    vp_params_default(&p);
+    vp_params_preset(&p, "tall-ellipse");
+    must_set(&p, "h_us", h_us);
+    must_set(&p, "drive.mode", "torque");
+    must_set(&p, "drive.torque", "20");
+    must_set(&p, "integrator", integrator);
+    must_set(&p, "event", "0.5 m1 60");
+    must_set(&p, "event", "0.8 drive.torque 17");
+    static vp_plant_t pl;
+    must_init(&pl, &p);
+    for (int k = 0; k < 1200; k++)
+        vp_plant_step_io(&pl);
+    vp_truth_t t;
+    vp_plant_truth(&pl, &t);
+    double v[6] = {t.x1, t.y1, t.u2, t.u3, t.phi[0] * 0.02, t.phi[1] * 0.02};
+    memcpy(out, v, sizeof v);
+    n[0] = pl.n_ab;
+    n[1] = pl.n_rk4;
+}
+
+static void test_integrator_switching(void **st)
+{
+    (void)st;
+    double ref[6], a[6], r[6];
+    uint64_t na[2], nr[2], nf[2];
+    switch_run("6.25", "rk4", ref, nf);
+    switch_run("100", "auto", a, na);
+    switch_run("100", "rk4", r, nr);
+    double ea = 0, er = 0;
+    for (int j = 0; j < 6; j++) {
+        ea = fmax(ea, fabs(a[j] - ref[j]));
+        er = fmax(er, fabs(r[j] - ref[j]));
+    }
+    print_message(
+        "spin-up from rest + 2 parameter events, 1.2 s: auto %llu Adams + %llu RK4 steps, "
+        "error %.3e m; rk4 error %.3e m\n",
+        (unsigned long long)na[0], (unsigned long long)na[1], ea, er);
+    assert_true(nr[0] == 0 && nr[1] == 12000);
+    assert_true(na[0] + na[1] == 12000);
+    assert_true(na[1] >= 3 * (VP_AB_ORDER - 1)); /* start, and a restart after each event */
+    assert_true(na[0] > 11000);
+    assert_true(ea <= er);
 }
 
 static void run_bytes(unsigned char *buf, size_t n_io)
@@ -182,6 +276,7 @@ static void test_bad_params(void **st)
     expect_bad("m1", "abc", "not a finite number");
     expect_bad("no.such.key", "1", "unknown parameter");
     expect_bad("drive.mode", "turbo", "ideal, torque or speed");
+    expect_bad("integrator", "euler", "auto or rk4");
     expect_bad("event", "0.5 m1 -3", "m1");
     expect_bad("event", "0.5 bogus 3", "unknown parameter key");
     expect_bad("event", "-1 m1 3", "t_s >= 0");
@@ -355,10 +450,11 @@ static void test_events(void **st)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_slider_kinematics), cmocka_unit_test(test_convergence_ideal),
-        cmocka_unit_test(test_convergence_drive), cmocka_unit_test(test_determinism),
-        cmocka_unit_test(test_bad_params),        cmocka_unit_test(test_encoder_wrap_index),
-        cmocka_unit_test(test_accelerometer),     cmocka_unit_test(test_events),
+        cmocka_unit_test(test_slider_kinematics),    cmocka_unit_test(test_convergence_ideal),
+        cmocka_unit_test(test_convergence_drive),    cmocka_unit_test(test_adams_coefficients),
+        cmocka_unit_test(test_integrator_switching), cmocka_unit_test(test_determinism),
+        cmocka_unit_test(test_bad_params),           cmocka_unit_test(test_encoder_wrap_index),
+        cmocka_unit_test(test_accelerometer),        cmocka_unit_test(test_events),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -123,7 +123,7 @@ int vp_params_preset(vp_params_t *p, const char *name)
 }
 
 /* ---- key table ---- */
-typedef enum { T_DBL, T_INT, T_U32, T_U64, T_DRIVE, T_INIT } ptype_t;
+typedef enum { T_DBL, T_INT, T_U32, T_U64, T_DRIVE, T_INIT, T_INTEG } ptype_t;
 typedef struct {
     const char *key;
     ptype_t type;
@@ -156,6 +156,8 @@ static const pdesc_t table[] = {
     {"freq_hz", T_DBL, O(omega), 2 * M_PI, "Hz", "crank speed omega/2pi (ideal drive, 0..1000]"},
     {"harmonics", T_INT, O(harmonics), 1, "-", "harmonics of the frequency solution (3..32)"},
     {"h_us", T_DBL, O(h), 1e-6, "us", "physics step (RK4 stability limit checked)"},
+    {"integrator", T_INTEG, O(integrator), 1, "-",
+     "auto (6th-order Adams while the cranks run, RK4 elsewhere) | rk4"},
     {"io_us", T_DBL, O(io_period), 1e-6, "us", "I/O period, integer multiple of h"},
     {"init", T_INIT, O(init), 1, "-", "initial state: rest | steady (steady-state orbit)"},
     {"drive.mode", T_DRIVE, O(drive_mode), 1, "-", "ideal | torque | speed"},
@@ -341,6 +343,14 @@ int vp_params_set(vp_params_t *p, const char *key, const char *value, char *err,
         else
             return fail(err, errlen, "%s: \"%s\" must be ideal, torque or speed", key, value);
         return 0;
+    case T_INTEG:
+        if (!strcmp(value, "auto"))
+            p->integrator = VP_INTEG_AUTO;
+        else if (!strcmp(value, "rk4"))
+            p->integrator = VP_INTEG_RK4;
+        else
+            return fail(err, errlen, "%s: \"%s\" must be auto or rk4", key, value);
+        return 0;
     case T_INIT:
         if (!strcmp(value, "rest"))
             p->init = VP_INIT_REST;
@@ -379,6 +389,9 @@ int vp_params_get(const vp_params_t *p, const char *key, char *buf, size_t bufle
     }
     case T_INIT:
         snprintf(buf, buflen, "%s", p->init == VP_INIT_STEADY ? "steady" : "rest");
+        break;
+    case T_INTEG:
+        snprintf(buf, buflen, "%s", p->integrator == VP_INTEG_RK4 ? "rk4" : "auto");
         break;
     }
     return 0;
@@ -485,6 +498,23 @@ double vp_params_max_eigen(const vp_params_t *p, double *slowest_decay)
     return mx;
 }
 
+double vp_params_lambda_max(const vp_params_t *p, int coulomb)
+{
+    double lmax = vp_params_max_eigen(p, NULL);
+    if (p->drive_mode != VP_DRIVE_IDEAL) {
+        double lc = coulomb ? 1.5 * p->tau_coulomb / (p->w_eps * p->J) : 0.0; /* sat slope */
+        double lv = p->b_visc / p->J;
+        double lk = p->drive_mode == VP_DRIVE_SPEED ? p->speed_kp / p->J : 0.0;
+        for (int i = 0; i < 2; i++) { /* link stiffness seen through the crank */
+            double g = p->r[i] * (1 + p->r[i] / sqrt(p->l[i] * p->l[i] - p->r[i] * p->r[i]));
+            lmax = fmax(lmax, sqrt(p->k[i] * g * g / p->J));
+            lmax = fmax(lmax, p->c[i] * g * g / p->J);
+        }
+        lmax = fmax(lmax, lc + lv + lk);
+    }
+    return lmax;
+}
+
 /* ---- validation ---- */
 #define CHECK(cond, ...)                                                                           \
     do {                                                                                           \
@@ -580,20 +610,12 @@ static int validate_one(const vp_params_t *p, char *err, size_t errlen)
     CHECK(p->disp_enable == 0 || p->disp_enable == 1, "disp.enable = %d must be 0 or 1",
           p->disp_enable);
     NONNEG(p->disp_noise, "disp.noise_um", "m x 1e-6", 1.0);
+    CHECK(p->integrator == VP_INTEG_AUTO || p->integrator == VP_INTEG_RK4,
+          "integrator = %d must be auto or rk4", (int)p->integrator);
     /* Tick small enough for RK4 stability (boundary 2.78 on the real axis, 2.83 on the imaginary
-     * axis) at the system's highest natural frequency, with margin: h |lambda|max <= 2. */
-    double lmax = vp_params_max_eigen(p, NULL);
-    if (p->drive_mode != VP_DRIVE_IDEAL) {
-        double lc = 1.5 * p->tau_coulomb / (p->w_eps * p->J); /* smoothed Coulomb slope */
-        double lv = p->b_visc / p->J;
-        double lk = p->drive_mode == VP_DRIVE_SPEED ? p->speed_kp / p->J : 0.0;
-        for (int i = 0; i < 2; i++) { /* link stiffness seen through the crank */
-            double g = p->r[i] * (1 + p->r[i] / sqrt(p->l[i] * p->l[i] - p->r[i] * p->r[i]));
-            lmax = fmax(lmax, sqrt(p->k[i] * g * g / p->J));
-            lmax = fmax(lmax, p->c[i] * g * g / p->J);
-        }
-        lmax = fmax(lmax, lc + lv + lk);
-    }
+     * axis) at the system's highest natural frequency, with margin: h |lambda|max <= 2. (The
+     * Adams steps have a smaller stability region; the plant only takes them where it holds.) */
+    double lmax = vp_params_lambda_max(p, 1);
     CHECK(p->h * lmax <= 2.0,
           "h_us = %g is too large: the highest natural frequency is %.6g rad/s, RK4 needs "
           "h_us <= %.6g (h |lambda|max <= 2)",

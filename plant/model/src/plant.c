@@ -100,14 +100,43 @@ static void derive(vp_plant_t *pl)
     d->steps_per_io = (int)floor(p->io_period / p->h + 0.5);
     d->w_ref = p->speed_ref > 0 ? p->speed_ref : p->omega;
     d->inv_w_eps = 1.0 / p->w_eps;
-    d->rot_c = cos(0.5 * p->h * p->omega);
-    d->rot_s = sin(0.5 * p->h * p->omega);
+    d->rot_c = cos(p->h * p->omega);
+    d->rot_s = sin(p->h * p->omega);
+    const double hs = p->h / VP_RK4_SUB;
+    d->e_half_s = p->lag > 0 ? exp(-0.5 * hs / p->lag) : 0.0;
+    d->e_full_s = p->lag > 0 ? exp(-hs / p->lag) : 0.0;
+    d->lag_i1 = p->lag > 0 ? p->lag * (1.0 - d->e_full) : 0.0;
+    d->lag_i2 = p->lag > 0 ? p->lag * (p->h - p->lag * (1.0 - d->e_full)) : 0.0;
+    /* Adams (order 6, form for y'' = f) is stable for h |lambda| up to about 0.09 on the negative
+     * real axis and on lightly damped oscillations far beyond; keep h |lambda| <= 0.05 without
+     * the standstill Coulomb slope (the plant steps RK4 there), and |w| h <= 0.1 for accuracy
+     * (its error constant beats RK4's up to about 0.16 per harmonic). */
+    d->ab_ok = p->integrator == VP_INTEG_AUTO && p->h * vp_params_lambda_max(p, 0) <= 0.05 &&
+               (p->drive_mode != VP_DRIVE_IDEAL || p->omega * p->h <= 0.1);
+    d->w_ab_lo = 1000.0 * p->w_eps + 4.0 * p->h * (p->tau_max + p->tau_coulomb) * d->inv_J;
+    d->w_ab_hi = 0.1 / p->h;
+}
+
+/* ---- Adams coefficients for y'' = f (order VP_AB_ORDER = 6, equidistant, newest first) ----
+ * v+ = v + h sum_j b_j f_{n-j},  x+ = x + h v + h^2 sum_j bb_j f_{n-j}: the integrals over one step
+ * of the polynomial through f_n .. f_{n-5}, plain (b) and with the kernel (t_{n+1} - t)/h (bb).
+ * Exact rationals over 10080 (sum b = 1, sum bb = 1/2; tests check exactness on t^k, k <= 5). */
+static const double ab_b[VP_AB_ORDER] = {29939.0 / 10080,  -55461.0 / 10080, 69874.0 / 10080,
+                                         -51086.0 / 10080, 20139.0 / 10080,  -3325.0 / 10080};
+static const double ab_bb[VP_AB_ORDER] = {10852.0 / 10080,  -15487.0 / 10080, 18752.0 / 10080,
+                                          -13474.0 / 10080, 5260.0 / 10080,   -863.0 / 10080};
+
+void vp_adams_coefficients(const double **b, const double **bb)
+{
+    *b = ab_b;
+    *bb = ab_bb;
 }
 
 /* ---- model core ---- */
 typedef struct {
-    double acc[4];   /* qdd */
-    double alpha[2]; /* crank angular acceleration */
+    double acc[4];     /* qdd */
+    double alpha[2];   /* crank angular acceleration */
+    double alpha_r[2]; /* the same without the motor torque: (F ds/dphi - friction) / J */
     double F[2], ds[2], sd[2], s[2], fric[2];
 } vp_eval_t;
 
@@ -145,7 +174,8 @@ static inline void eval(const vp_plant_t *pl, const double *q, const double *v, 
     for (int i = 0; i < 2; i++) {
         e->acc[2 + i] = -e->F[i] * d->inv_m2[i] - (ax * d->ct[i] + ay * d->st[i]);
         e->fric[i] = p->b_visc * w[i] + p->tau_coulomb * coulomb_sat(w[i] * d->inv_w_eps);
-        e->alpha[i] = (taum[i] - e->fric[i] + e->F[i] * e->ds[i]) * d->inv_J;
+        e->alpha_r[i] = (e->F[i] * e->ds[i] - e->fric[i]) * d->inv_J;
+        e->alpha[i] = e->alpha_r[i] + taum[i] * d->inv_J;
     }
 }
 
@@ -153,7 +183,11 @@ static inline void eval(const vp_plant_t *pl, const double *q, const double *v, 
 static inline void rot(double c, double s, double x, double *co, double *so)
 {
     double cx, sx;
-    if (fabs(x) < 0.05) {
+    if (fabs(x) < 0.02) { /* truncation below x^8/8! < 6.4e-19 */
+        double x2 = x * x;
+        cx = 1.0 - x2 * (1.0 / 2 - x2 * (1.0 / 24 - x2 * (1.0 / 720)));
+        sx = x * (1.0 - x2 * (1.0 / 6 - x2 * (1.0 / 120 - x2 * (1.0 / 5040))));
+    } else if (fabs(x) < 0.05) {
         double x2 = x * x;
         cx = 1.0 - x2 * (1.0 / 2 - x2 * (1.0 / 24 - x2 * (1.0 / 720 - x2 * (1.0 / 40320))));
         sx = x * (1.0 - x2 * (1.0 / 6 - x2 * (1.0 / 120 - x2 * (1.0 / 5040 - x2 / 362880.0))));
@@ -203,81 +237,84 @@ static void set_angle(vp_plant_t *pl, int i, double phi)
         pl->phf[i] = 0;
 }
 
+/* advance the (revolutions, fraction) angle of crank i by dphi */
+static inline void advance_angle(vp_plant_t *pl, int i, double dphi)
+{
+    pl->phf[i] += dphi;
+    if (pl->phf[i] >= TWO_PI) {
+        pl->phf[i] -= TWO_PI;
+        pl->rev[i]++;
+    } else if (pl->phf[i] < 0) {
+        pl->phf[i] += TWO_PI;
+        pl->rev[i]--;
+    }
+    if (pl->phf[i] >= TWO_PI || pl->phf[i] < 0) { /* huge step: renormalise */
+        double phi = (double)pl->rev[i] * TWO_PI + pl->phf[i];
+        set_angle(pl, i, phi);
+    }
+}
+
 static double clip(double x, double m)
 {
     return x > m ? m : (x < -m ? -m : x);
 }
 
-/* ---- physics step ---- */
-static void step_ideal(vp_plant_t *pl)
+/* the right-hand side must be re-evaluated and the Adams history rebuilt (start, parameter
+ * change, imposed angle change) */
+static void history_reset(vp_plant_t *pl)
 {
-    const vp_params_t *p = &pl->p;
-    const double h = p->h;
-    const double w[2] = {p->omega, p->omega}, tz[2] = {0, 0};
-    double c1[2], s1[2], c2[2], s2[2], c4[2], s4[2];
-    double q[4], v[4];
-    vp_eval_t e1, e2, e3, e4;
-    const double ch = pl->d.rot_c, sh = pl->d.rot_s;
-    for (int i = 0; i < 2; i++) {
-        c1[i] = pl->cph[i];
-        s1[i] = pl->sph[i];
-        c2[i] = c1[i] * ch - s1[i] * sh;
-        s2[i] = s1[i] * ch + c1[i] * sh;
-        c4[i] = c2[i] * ch - s2[i] * sh;
-        s4[i] = s2[i] * ch + c2[i] * sh;
-    }
-    eval(pl, pl->q, pl->v, c1, s1, w, tz, &e1);
-    for (int j = 0; j < 4; j++) {
-        q[j] = pl->q[j] + 0.5 * h * pl->v[j];
-        v[j] = pl->v[j] + 0.5 * h * e1.acc[j];
-    }
-    eval(pl, q, v, c2, s2, w, tz, &e2);
-    double v2[4];
-    for (int j = 0; j < 4; j++) {
-        v2[j] = v[j];
-        q[j] = pl->q[j] + 0.5 * h * v[j];
-        v[j] = pl->v[j] + 0.5 * h * e2.acc[j];
-    }
-    eval(pl, q, v, c2, s2, w, tz, &e3);
-    double v3[4];
-    for (int j = 0; j < 4; j++) {
-        v3[j] = v[j];
-        q[j] = pl->q[j] + h * v[j];
-        v[j] = pl->v[j] + h * e3.acc[j];
-    }
-    eval(pl, q, v, c4, s4, w, tz, &e4);
-    for (int j = 0; j < 4; j++) {
-        pl->q[j] += h / 6.0 * (pl->v[j] + 2.0 * v2[j] + 2.0 * v3[j] + v[j]);
-        pl->v[j] += h / 6.0 * (e1.acc[j] + 2.0 * e2.acc[j] + 2.0 * e3.acc[j] + e4.acc[j]);
-    }
-    pl->acc_last[0] = e4.acc[0]; /* at t + h (stage-4 state, error O(h^2 w^2) relative) */
-    pl->acc_last[1] = e4.acc[1];
-    pl->nstep++;
-    pl->t = (double)pl->nstep * h;
-    for (int i = 0; i < 2; i++) {
-        pl->cph[i] = c4[i];
-        pl->sph[i] = s4[i];
-        pl->phf[i] += p->omega * h; /* exact value restored in resync_angles */
-        if (pl->phf[i] >= TWO_PI) {
-            pl->phf[i] -= TWO_PI;
-            pl->rev[i]++;
-        }
-    }
+    pl->hist_valid = 0;
+    pl->hist_run = 0;
 }
 
-static void step_drive(vp_plant_t *pl)
+/* both cranks in the Adams regime: clear of the smoothed-Coulomb region (stiff at standstill)
+ * and slow enough per step for 6th order to beat RK4 */
+static inline int adams_regime(const vp_plant_t *pl)
+{
+    if (pl->p.drive_mode == VP_DRIVE_IDEAL)
+        return 1;
+    for (int i = 0; i < 2; i++) {
+        double a = fabs(pl->w[i]);
+        if (a < pl->d.w_ab_lo || a > pl->d.w_ab_hi)
+            return 0;
+    }
+    return 1;
+}
+
+/* evaluate the right-hand side at the current state and push it onto the history */
+static void history_push(vp_plant_t *pl)
+{
+    vp_eval_t e;
+    eval(pl, pl->q, pl->v, pl->cph, pl->sph, pl->w, pl->taum, &e);
+    for (int k = VP_AB_ORDER - 1; k > 0; k--)
+        for (int j = 0; j < 6; j++)
+            pl->hist[k][j] = pl->hist[k - 1][j];
+    for (int j = 0; j < 4; j++)
+        pl->hist[0][j] = e.acc[j];
+    for (int i = 0; i < 2; i++)
+        pl->hist[0][4 + i] = pl->p.drive_mode == VP_DRIVE_IDEAL ? 0.0 : e.alpha_r[i];
+    pl->hist_valid = 1;
+    if (adams_regime(pl))
+        pl->hist_run += pl->hist_run < VP_AB_ORDER;
+    else
+        pl->hist_run = 0;
+    pl->acc_last[0] = e.acc[0]; /* true acceleration at the new step point */
+    pl->acc_last[1] = e.acc[1];
+}
+
+/* motor torque command held over the next physics step (ZOH) */
+static void drive_command(vp_plant_t *pl, double cmd[2])
 {
     const vp_params_t *p = &pl->p;
-    const vp_derived_t *d = &pl->d;
-    const double h = p->h;
-    double cmd[2];
-    if (p->drive_mode == VP_DRIVE_SPEED) {
-        double ref = d->w_ref;
+    if (p->drive_mode == VP_DRIVE_IDEAL) {
+        cmd[0] = cmd[1] = 0.0;
+    } else if (p->drive_mode == VP_DRIVE_SPEED) {
+        double ref = pl->d.w_ref;
         if (p->speed_ramp > 0)
             ref = fmin(ref, pl->w_start + p->speed_ramp * pl->t);
         for (int i = 0; i < 2; i++) {
             double errw = ref - pl->w[i];
-            pl->speed_int[i] = clip(pl->speed_int[i] + p->speed_ki * errw * h, p->tau_max);
+            pl->speed_int[i] = clip(pl->speed_int[i] + p->speed_ki * errw * p->h, p->tau_max);
             cmd[i] = clip(p->speed_kp * errw + pl->speed_int[i], p->tau_max);
         }
     } else {
@@ -286,12 +323,22 @@ static void step_drive(vp_plant_t *pl)
     }
     pl->tau_cmd[0] = cmd[0];
     pl->tau_cmd[1] = cmd[1];
+}
+
+/* One classical RK4 step of size h on [q, v, phi, w], the current loop exact at the stage times
+ * (e_h = exp(-h/2T), e_f = exp(-h/T)). f0: right-hand side at the current state (history layout)
+ * or NULL. Ideal drive: w = omega, no crank dynamics. */
+static void step_rk4(vp_plant_t *pl, double h, double e_h, double e_f, const double cmd[2],
+                     const double *f0)
+{
+    const vp_params_t *p = &pl->p;
+    const int ideal = p->drive_mode == VP_DRIVE_IDEAL;
     double t1[2], t2[2], t4[2];
     for (int i = 0; i < 2; i++) {
-        double dt0 = pl->taum[i] - cmd[i];
-        t1[i] = pl->taum[i];
-        t2[i] = cmd[i] + dt0 * d->e_half;
-        t4[i] = cmd[i] + dt0 * d->e_full;
+        double dt0 = ideal ? 0.0 : pl->taum[i] - cmd[i];
+        t1[i] = p->lag > 0 ? pl->taum[i] : cmd[i];
+        t2[i] = cmd[i] + dt0 * e_h;
+        t4[i] = cmd[i] + dt0 * e_f;
     }
     double c[2], s[2], q[4], v[4], w[2], cb[2], sb[2];
     double qv2[4], qv3[4], w2[2], w3[2];
@@ -303,7 +350,16 @@ static void step_drive(vp_plant_t *pl)
         rot(cb[i], sb[i], 0.5 * h * pl->w[i], &ch[i], &sh[i]);
         rot(cb[i], sb[i], h * pl->w[i], &cf[i], &sf[i]);
     }
-    eval(pl, pl->q, pl->v, cb, sb, pl->w, t1, &e1);
+    if (f0) {
+        for (int j = 0; j < 4; j++)
+            e1.acc[j] = f0[j];
+        for (int i = 0; i < 2; i++)
+            e1.alpha[i] = f0[4 + i] + t1[i] * pl->d.inv_J;
+    } else {
+        eval(pl, pl->q, pl->v, cb, sb, pl->w, t1, &e1);
+    }
+    if (ideal)
+        e1.alpha[0] = e1.alpha[1] = 0.0;
     for (int j = 0; j < 4; j++) {
         q[j] = pl->q[j] + 0.5 * h * pl->v[j];
         v[j] = pl->v[j] + 0.5 * h * e1.acc[j];
@@ -311,6 +367,8 @@ static void step_drive(vp_plant_t *pl)
     for (int i = 0; i < 2; i++)
         w[i] = pl->w[i] + 0.5 * h * e1.alpha[i];
     eval(pl, q, v, ch, sh, w, t2, &e2); /* stage-2 angle phi_n + h/2 w_n: off the chain */
+    if (ideal)
+        e2.alpha[0] = e2.alpha[1] = 0.0;
     for (int j = 0; j < 4; j++) {
         qv2[j] = v[j];
         q[j] = pl->q[j] + 0.5 * h * v[j];
@@ -323,6 +381,8 @@ static void step_drive(vp_plant_t *pl)
         w[i] = pl->w[i] + 0.5 * h * e2.alpha[i];
     }
     eval(pl, q, v, c, s, w, t2, &e3);
+    if (ideal)
+        e3.alpha[0] = e3.alpha[1] = 0.0;
     for (int j = 0; j < 4; j++) {
         qv3[j] = v[j];
         q[j] = pl->q[j] + h * v[j];
@@ -334,6 +394,8 @@ static void step_drive(vp_plant_t *pl)
         w[i] = pl->w[i] + h * e3.alpha[i];
     }
     eval(pl, q, v, c, s, w, t4, &e4);
+    if (ideal)
+        e4.alpha[0] = e4.alpha[1] = 0.0;
     for (int j = 0; j < 4; j++) {
         pl->q[j] += h / 6.0 * (pl->v[j] + 2.0 * qv2[j] + 2.0 * qv3[j] + v[j]);
         pl->v[j] += h / 6.0 * (e1.acc[j] + 2.0 * e2.acc[j] + 2.0 * e3.acc[j] + e4.acc[j]);
@@ -342,32 +404,75 @@ static void step_drive(vp_plant_t *pl)
         double dphi = h / 6.0 * (pl->w[i] + 2.0 * w2[i] + 2.0 * w3[i] + w[i]);
         rot_small(cf[i], sf[i], dphi - h * pl->w[i], &pl->cph[i], &pl->sph[i]);
         pl->w[i] += h / 6.0 * (e1.alpha[i] + 2.0 * e2.alpha[i] + 2.0 * e3.alpha[i] + e4.alpha[i]);
-        pl->phf[i] += dphi;
-        if (pl->phf[i] >= TWO_PI) {
-            pl->phf[i] -= TWO_PI;
-            pl->rev[i]++;
-        } else if (pl->phf[i] < 0) {
-            pl->phf[i] += TWO_PI;
-            pl->rev[i]--;
-        }
-        if (pl->phf[i] >= TWO_PI || pl->phf[i] < 0) { /* huge step: renormalise */
-            double phi = (double)pl->rev[i] * TWO_PI + pl->phf[i];
-            set_angle(pl, i, phi);
-        }
-        pl->taum[i] = t4[i];
+        advance_angle(pl, i, dphi);
+        pl->taum[i] = ideal ? 0.0 : t4[i];
     }
-    pl->acc_last[0] = e4.acc[0]; /* at t + h (stage-4 state, error O(h^2 w^2) relative) */
-    pl->acc_last[1] = e4.acc[1];
-    pl->nstep++;
-    pl->t = (double)pl->nstep * h;
+}
+
+/* One Adams step (order 6) from the history; the motor torque (ZOH command through the exact
+ * first-order lag) enters the crank equation additively and is integrated in closed form, so
+ * the multistep formula only sees the smooth remainder. */
+static void step_adams(vp_plant_t *pl, const double cmd[2])
+{
+    const vp_params_t *p = &pl->p;
+    const vp_derived_t *d = &pl->d;
+    const double h = p->h, hh = h * h;
+    double sv[6], sq[6];
+    for (int j = 0; j < 6; j++) { /* oldest first: only the newest term is on the critical path */
+        double a = 0.0, b = 0.0;
+        for (int k = VP_AB_ORDER - 1; k >= 0; k--) {
+            a += ab_b[k] * pl->hist[k][j];
+            b += ab_bb[k] * pl->hist[k][j];
+        }
+        sv[j] = a;
+        sq[j] = b;
+    }
+    for (int j = 0; j < 4; j++) {
+        pl->q[j] += h * pl->v[j] + hh * sq[j];
+        pl->v[j] += h * sv[j];
+    }
+    if (p->drive_mode == VP_DRIVE_IDEAL) {
+        for (int i = 0; i < 2; i++) {
+            double c = pl->cph[i], s = pl->sph[i];
+            pl->cph[i] = c * d->rot_c - s * d->rot_s;
+            pl->sph[i] = s * d->rot_c + c * d->rot_s;
+            advance_angle(pl, i, p->omega * h); /* exact value restored in resync_angles */
+        }
+        return;
+    }
+    for (int i = 0; i < 2; i++) {
+        double dt0 = pl->taum[i] - cmd[i];
+        double i1 = cmd[i] * h + dt0 * d->lag_i1;        /* int taum dt */
+        double i2 = 0.5 * cmd[i] * hh + dt0 * d->lag_i2; /* int (t_n+1 - t) taum dt */
+        double dphi = h * pl->w[i] + hh * sq[4 + i] + i2 * d->inv_J;
+        pl->w[i] += h * sv[4 + i] + i1 * d->inv_J;
+        pl->taum[i] = cmd[i] + dt0 * d->e_full;
+        rot(pl->cph[i], pl->sph[i], dphi, &pl->cph[i], &pl->sph[i]);
+        advance_angle(pl, i, dphi);
+    }
 }
 
 void vp_plant_step(vp_plant_t *pl)
 {
-    if (pl->p.drive_mode == VP_DRIVE_IDEAL)
-        step_ideal(pl);
-    else
-        step_drive(pl);
+    double cmd[2];
+    drive_command(pl, cmd);
+    if (!pl->hist_valid)
+        history_push(pl);
+    if (pl->d.ab_ok && pl->hist_run >= VP_AB_ORDER) {
+        step_adams(pl, cmd);
+        pl->n_ab++;
+    } else if (pl->p.integrator == VP_INTEG_RK4) {
+        step_rk4(pl, pl->p.h, pl->d.e_half, pl->d.e_full, cmd, pl->hist[0]);
+        pl->n_rk4++;
+    } else { /* building the Adams history: RK4 sub-steps keep the start-up error below it */
+        const double hs = pl->p.h / VP_RK4_SUB;
+        for (int k = 0; k < VP_RK4_SUB; k++)
+            step_rk4(pl, hs, pl->d.e_half_s, pl->d.e_full_s, cmd, k == 0 ? pl->hist[0] : NULL);
+        pl->n_rk4++;
+    }
+    pl->nstep++;
+    pl->t = (double)pl->nstep * pl->p.h;
+    history_push(pl);
     if (pl->p.acc_enable) {
         double a = pl->d.acc_a;
         const double ig = 1.0 / 9.80665;
@@ -515,6 +620,7 @@ int vp_plant_set_param(vp_plant_t *pl, const char *key, const char *value, char 
     int mode_changed = q.drive_mode != pl->p.drive_mode;
     pl->p = q;
     derive(pl);
+    history_reset(pl); /* the right-hand side changed: the Adams history is stale */
     if (!strcmp(key, "seed"))
         rng_seed(pl->rng, q.seed);
     if (mode_changed && q.drive_mode == VP_DRIVE_IDEAL) {

@@ -36,6 +36,12 @@ extern "C" {
 
 typedef enum { VP_DRIVE_IDEAL = 0, VP_DRIVE_TORQUE = 1, VP_DRIVE_SPEED = 2 } vp_drive_mode_t;
 typedef enum { VP_INIT_REST = 0, VP_INIT_STEADY = 1 } vp_init_mode_t;
+/* Integrator: auto = 6th-order Adams for the second-order system where it is stable and accurate
+ * (running cranks), RK4 elsewhere (start-up history, standstill, after parameter changes); rk4 =
+ * classical RK4 on every step. See plant/README.md, "Integrator choice". */
+typedef enum { VP_INTEG_AUTO = 0, VP_INTEG_RK4 = 1 } vp_integrator_t;
+#define VP_AB_ORDER 6 /* Adams order */
+#define VP_RK4_SUB 4  /* RK4 sub-steps per physics step while the Adams history builds up */
 
 typedef struct {
     double t;                   /* s, applied at the first I/O boundary with time >= t */
@@ -58,6 +64,7 @@ typedef struct vp_params {
     double h;            /* physics step s */
     double io_period;    /* I/O period s, integer multiple of h */
     vp_init_mode_t init; /* rest, or start on the steady-state orbit (ideal drive) */
+    vp_integrator_t integrator;
     /* drives */
     vp_drive_mode_t drive_mode;
     double J;                  /* rotor inertia at the crank kg m^2 */
@@ -111,6 +118,10 @@ int vp_params_get(const vp_params_t *p, const char *key, char *buf, size_t bufle
 /* Highest natural frequency |lambda|max of the linear mechanical part (rad/s), from the roots of
  * det(K + sC + s^2 M) = 0. Also returns the slowest decay rate (min -Re lambda) if non-NULL. */
 double vp_params_max_eigen(const vp_params_t *p, double *slowest_decay);
+/* Largest |lambda| (rad/s) the integrator sees: the mechanical modes and, with real drives, the
+ * link stiffness and damping seen through the crank, viscous friction and the speed loop; plus the
+ * smoothed-Coulomb slope at standstill if coulomb != 0. */
+double vp_params_lambda_max(const vp_params_t *p, int coulomb);
 
 /* Crank-slider kinematics, Eq. (1): s(a), ds/da, a = angle between crank and guide axis. */
 double vp_slider_s(double r, double l, double a);
@@ -149,14 +160,18 @@ typedef struct {
     double sbar[2];
     double r2[2], l2[2]; /* r^2, l^2 */
     double inv_J;
-    double e_half, e_full; /* current-loop exp(-h/2T), exp(-h/T) */
-    double acc_a;          /* accelerometer low-pass coefficient per physics step */
-    double acc_sigma_g;    /* white noise rms per sample g */
+    double e_half, e_full;     /* current-loop exp(-h/2T), exp(-h/T) */
+    double e_half_s, e_full_s; /* the same for the RK4 start-up sub-step h/VP_RK4_SUB */
+    double lag_i1, lag_i2;     /* T (1 - e_full), T (h - T (1 - e_full)): exact lag integrals */
+    int ab_ok;                 /* Adams allowed by the parameters (stability and accuracy) */
+    double w_ab_lo, w_ab_hi;   /* Adams only while w_ab_lo <= |w| <= w_ab_hi on both cranks */
+    double acc_a;              /* accelerometer low-pass coefficient per physics step */
+    double acc_sigma_g;        /* white noise rms per sample g */
     double acc_lsb;
     int steps_per_io;
     double w_ref;
-    double rot_c, rot_s;
-    double inv_w_eps; /* cos/sin(omega h / 2), ideal drive */
+    double rot_c, rot_s; /* cos/sin(omega h), ideal drive */
+    double inv_w_eps;
 } vp_derived_t;
 
 typedef struct vp_plant {
@@ -182,6 +197,12 @@ typedef struct vp_plant {
     uint64_t rng[4];
     vp_sensors_t sens;
     int64_t rev_io_start[2];
+    /* integrator history: accelerations at the last VP_AB_ORDER step points, newest first:
+     * [0..3] = q'', [4..5] = crank acceleration without the motor torque (integrated exactly) */
+    double hist[VP_AB_ORDER][6];
+    int hist_valid; /* hist[0] is the right-hand side at the current state */
+    int hist_run;   /* consecutive step points in the Adams regime (saturates at VP_AB_ORDER) */
+    uint64_t n_ab, n_rk4; /* physics steps taken by each method */
 } vp_plant_t;
 
 int vp_plant_init(vp_plant_t *pl, const vp_params_t *p, char *err, size_t errlen);
@@ -204,6 +225,8 @@ int vp_plant_set_param(vp_plant_t *pl, const char *key, const char *value, char 
  * tau_cmd = clipped command held over the step. Ideal drive: phi, w rows give omega, 0. */
 void vp_plant_rhs(const vp_plant_t *pl, const double y[VP_NSTATE], const double tau_cmd[2],
                   double dy[VP_NSTATE]);
+/* The Adams coefficients the plant uses (VP_AB_ORDER each, newest first), for tests. */
+void vp_adams_coefficients(const double **b, const double **bb);
 /* Copy of the current state in that layout. */
 void vp_plant_get_state(const vp_plant_t *pl, double y[VP_NSTATE]);
 
