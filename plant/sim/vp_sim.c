@@ -437,6 +437,8 @@ int main(int argc, char **argv)
             fprintf(f, ",\"freq_tau_load_Nm\":[%.4f,%.4f],\"freq_p_link_W\":[%.3f,%.3f]",
                     fs.tau_load_mean[0], fs.tau_load_mean[1], fs.p_link[0], fs.p_link[1]);
         }
+        fprintf(f, ",\"steps_adams\":%llu,\"steps_rk4\":%llu", (unsigned long long)pl.n_ab,
+                (unsigned long long)pl.n_rk4);
         fprintf(f, ",\"wall_s\":%.4f,\"realtime_x\":%.1f}\n", wall,
                 wall > 0 ? vp_plant_time(&pl) / wall : 0.0);
         free(an.x);

@@ -69,11 +69,19 @@ static void rng_seed(uint64_t s[4], uint64_t seed)
     }
 }
 
-static double rng_gauss(uint64_t s[4])
+/* standard normal deviates by Box-Muller, both of each pair used (the second one is kept) */
+static double rng_gauss(vp_plant_t *pl)
 {
-    double u1 = ((rng_next(s) >> 11) + 0.5) * 0x1.0p-53;
-    double u2 = (rng_next(s) >> 11) * 0x1.0p-53;
-    return sqrt(-2.0 * log(u1)) * cos(TWO_PI * u2);
+    if (pl->gauss_have) {
+        pl->gauss_have = 0;
+        return pl->gauss_spare;
+    }
+    double u1 = ((rng_next(pl->rng) >> 11) + 0.5) * 0x1.0p-53;
+    double u2 = (rng_next(pl->rng) >> 11) * 0x1.0p-53;
+    double r = sqrt(-2.0 * log(u1)), a = TWO_PI * u2;
+    pl->gauss_spare = r * sin(a);
+    pl->gauss_have = 1;
+    return r * cos(a);
 }
 
 /* ---- derived constants ---- */
@@ -504,7 +512,7 @@ static void sample_sensors(vp_plant_t *pl)
         for (int j = 0; j < 2; j++) {
             double g = pl->acc_f[j] + (j == 1 && p->acc_gravity ? 1.0 : 0.0);
             if (pl->d.acc_sigma_g > 0)
-                g += pl->d.acc_sigma_g * rng_gauss(pl->rng);
+                g += pl->d.acc_sigma_g * rng_gauss(pl);
             double n = floor(g / pl->d.acc_lsb + 0.5);
             if (n > full - 1) {
                 n = full - 1;
@@ -519,7 +527,7 @@ static void sample_sensors(vp_plant_t *pl)
     }
     if (p->disp_enable) {
         for (int j = 0; j < 2; j++)
-            s->disp[j] = pl->q[j] + (p->disp_noise > 0 ? p->disp_noise * rng_gauss(pl->rng) : 0.0);
+            s->disp[j] = pl->q[j] + (p->disp_noise > 0 ? p->disp_noise * rng_gauss(pl) : 0.0);
     } else {
         s->disp[0] = s->disp[1] = 0.0;
     }
@@ -621,8 +629,10 @@ int vp_plant_set_param(vp_plant_t *pl, const char *key, const char *value, char 
     pl->p = q;
     derive(pl);
     history_reset(pl); /* the right-hand side changed: the Adams history is stale */
-    if (!strcmp(key, "seed"))
+    if (!strcmp(key, "seed")) {
         rng_seed(pl->rng, q.seed);
+        pl->gauss_have = 0;
+    }
     if (mode_changed && q.drive_mode == VP_DRIVE_IDEAL) {
         for (int i = 0; i < 2; i++)
             pl->w[i] = q.omega;

@@ -195,6 +195,8 @@ typedef struct vp_plant {
     int next_event;
     uint8_t event_done[VP_MAX_EVENTS];
     uint64_t rng[4];
+    double gauss_spare; /* second deviate of the last Box-Muller pair */
+    int gauss_have;
     vp_sensors_t sens;
     int64_t rev_io_start[2];
     /* integrator history: accelerations at the last VP_AB_ORDER step points, newest first:
