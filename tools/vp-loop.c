@@ -87,9 +87,11 @@ int main(int argc, char **argv)
                 fwsets[nfw++] = optarg;
             break;
         case O_AUTO:
-            if (sscanf(optarg, "%f,%f", &as_hz, &as_deg) != 2 || !(as_hz >= 0 && as_hz < 100) ||
-                !(as_deg >= -180 && as_deg <= 180)) {
-                fprintf(stderr, "vp-loop: --autostart '%s': expected HZ,DEG\n", optarg);
+            if (fwhost_parse_autostart(optarg, &as_hz, &as_deg) != 0) {
+                fprintf(stderr,
+                        "vp-loop: --autostart '%s': expected HZ,DEG with 0 <= HZ < 100, "
+                        "-180 <= DEG <= 180\n",
+                        optarg);
                 return 2;
             }
             autostart = 1;

@@ -84,6 +84,19 @@ static int parse_float(const char *s, float lo, float hi, float *out, const char
     return 0;
 }
 
+static int parse_count(const char *s, long lo, long hi, int *out, const char *what)
+{
+    char *end;
+    errno = 0;
+    long v = strtol(s, &end, 10);
+    if (*end || end == s || errno || v < lo || v > hi) {
+        fprintf(stderr, "vpctl: %s '%s' must be an integer in [%ld, %ld]\n", what, s, lo, hi);
+        return -1;
+    }
+    *out = (int)v;
+    return 0;
+}
+
 static double now_s(void)
 {
     return (double)hal_clock_now_ns() * 1e-9;
@@ -273,9 +286,10 @@ int main(int argc, char **argv)
         for (int i = 0; i < na; i++) {
             if (strcmp(av[i], "-w") == 0)
                 watch = 1;
-            else if (strcmp(av[i], "-n") == 0 && i + 1 < na)
-                count = atoi(av[++i]);
-            else {
+            else if (strcmp(av[i], "-n") == 0 && i + 1 < na) {
+                if (parse_count(av[++i], 1, 1000000, &count, "status -n") != 0)
+                    return 2;
+            } else {
                 fprintf(stderr, "vpctl: status: unknown argument '%s'\n", av[i]);
                 return 2;
             }

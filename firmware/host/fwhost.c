@@ -1,5 +1,6 @@
 #include "fwhost.h"
 
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -22,6 +23,22 @@ void fwhost_autostart(fwhost_t *h, float omega_rad_s, float gamma_deg)
     h->autostart_cmd.gamma_cdeg = vp_sat_i16(gamma_deg * 100.0f);
     h->autostart_cmd.flags = VP_CMD_F_OMEGA | VP_CMD_F_GAMMA;
     h->autostart = true;
+}
+
+int fwhost_parse_autostart(const char *arg, float *hz, float *deg)
+{
+    char *end;
+    errno = 0;
+    float f = strtof(arg, &end);
+    if (end == arg || *end != ',')
+        return -1;
+    const char *s = end + 1;
+    float g = strtof(s, &end);
+    if (end == s || *end || errno || !(f >= 0.0f && f < 100.0f) || !(g >= -180.0f && g <= 180.0f))
+        return -1;
+    *hz = f;
+    *deg = g;
+    return 0;
 }
 
 static void append(fwhost_t *h, const vp_can_frame_t *f)

@@ -44,6 +44,8 @@ typedef struct {
 int fwhost_init(fwhost_t *h, const vp_fw_params_t *p);
 /* request a START at the first tick, injected as a CMD frame (same path as a tool's) */
 void fwhost_autostart(fwhost_t *h, float omega_rad_s, float gamma_deg);
+/* the HZ,DEG argument of --autostart: 0 <= HZ < 100, -180 <= DEG <= 180; 0 ok, -1 bad */
+int fwhost_parse_autostart(const char *arg, float *hz, float *deg);
 /* feed one received frame; returns the number of frames to send (written to tx) */
 size_t fwhost_on_frame(fwhost_t *h, const vp_can_frame_t *f, vp_can_frame_t *tx, size_t cap);
 /* a tick was opened by SYNC but its ENC did not come: step without it */

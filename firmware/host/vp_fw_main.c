@@ -113,8 +113,7 @@ int main(int argc, char **argv)
             timer = 1;
             break;
         case O_AUTO:
-            if (sscanf(optarg, "%f,%f", &as_hz, &as_deg) != 2 ||
-                !(as_hz >= 0.0f && as_hz < 100.0f) || !(as_deg >= -180.0f && as_deg <= 180.0f)) {
+            if (fwhost_parse_autostart(optarg, &as_hz, &as_deg) != 0) {
                 fprintf(stderr,
                         "vp-fw: --autostart '%s': expected HZ,DEG with 0 <= HZ < 100, "
                         "-180 <= DEG <= 180\n",

@@ -9,7 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#define CANLOG_BUFSZ (256u * 1024u)
+#define CANLOG_BUFSZ ((size_t)256 * 1024)
 
 int hal_canlog_open(hal_canlog_t *lg, const char *path, const char *iface, char *err, size_t errlen)
 {

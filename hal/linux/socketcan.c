@@ -17,6 +17,7 @@
 #include <linux/rtnetlink.h>
 #include <net/if.h>
 #include <poll.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -33,7 +34,7 @@
 #define SO_RXQ_OVFL 40
 #endif
 
-#define SC_SEND_RETRY_NS (10u * 1000u * 1000u) /* ENOBUFS: retry for up to 10 ms */
+#define SC_SEND_RETRY_NS (UINT64_C(10) * 1000 * 1000) /* ENOBUFS: retry for up to 10 ms */
 
 #define SC_RXB 32 /* frames read per recvmmsg: a tick's burst costs one syscall */
 
@@ -76,11 +77,17 @@ static int sc_sysfs_type(const char *ifname)
     FILE *fp = fopen(path, "r");
     if (!fp)
         return -1;
-    int type = -1;
-    if (fscanf(fp, "%d", &type) != 1)
-        type = -1;
+    char line[32];
+    const char *got = fgets(line, sizeof line, fp);
     fclose(fp);
-    return type;
+    if (!got)
+        return -1;
+    char *end;
+    errno = 0;
+    long type = strtol(line, &end, 10);
+    if (end == line || (*end != '\n' && *end != '\0') || errno || type < 0 || type > 0xFFFF)
+        return -1; /* not an ARPHRD_* value (16 bits, like sa_family_t) */
+    return (int)type;
 }
 
 /* rtnetlink link kind (IFLA_INFO_KIND: "can", "vcan", "vxcan", ...). 0 ok, < 0 error */
@@ -451,6 +458,7 @@ static int sc_fill(hal_can_t *c)
         iov[i].iov_len = sizeof x->rb[i];
         mm[i].msg_hdr.msg_iov = &iov[i];
         mm[i].msg_hdr.msg_iovlen = 1;
+        /* cppcheck-suppress legacyUninitvar ; FP: cbuf[i].b only decays to a pointer here */
         mm[i].msg_hdr.msg_control = cbuf[i].b;
         mm[i].msg_hdr.msg_controllen = sizeof cbuf[i].b;
     }

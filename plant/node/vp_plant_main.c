@@ -294,6 +294,10 @@ int main(int argc, char **argv)
                 if (late > rs.max_late_ns)
                     rs.max_late_ns = late;
             }
+            /* overrun: started a whole period late, i.e. the previous tick's work (or the
+             * scheduler) ate this tick's slot; the ticks then follow back to back to catch up */
+            if (late >= (int64_t)pn.io_us * 1000)
+                rs.overruns++;
         }
         uint64_t t_log = realtime ? (hal_clock_now_ns() - t_start) / 1000u : pn.t_us;
         size_t n = vp_pnode_begin_tick(&pn, tx, VP_PNODE_TX_MAX);
@@ -358,22 +362,23 @@ int main(int argc, char **argv)
                                  &f);
             if (!realtime && !wait_t0)
                 wait_t0 = hal_clock_now_ns();
+            /* degraded: any TORQUE, even one that came too late for its tick, shows the peer
+             * is back; wait for it with the full lockstep timeout again from now on (with the
+             * one-period wait, a peer slower than a period would never catch up) */
+            if (degraded && f.id == VP_ID_TORQUE) {
+                degraded = 0;
+                if (!quiet)
+                    fprintf(stderr, "vp-plant: tick %" PRIu64 ": TORQUE seen, lockstep resumed\n",
+                            pn.tick);
+            }
             if (vp_pnode_rx(&pn, &f) == 1) {
-                if (!realtime) {
+                if (!realtime)
                     got = 1;
-                    if (degraded && !quiet)
-                        fprintf(stderr,
-                                "vp-plant: tick %" PRIu64 ": TORQUE again, lockstep resumed\n",
-                                pn.tick);
-                    degraded = 0;
-                }
             }
         }
         vp_pnode_end_tick(&pn);
         if (csv && pn.tick % (uint64_t)csv_every == 0)
             csv_row(csv, &pn);
-        if (realtime && hal_clock_now_ns() > deadline)
-            rs.overruns++;
     }
 
     double wall = (double)(hal_clock_now_ns() - t_start) * 1e-9;

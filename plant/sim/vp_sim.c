@@ -121,7 +121,7 @@ static void print_ini(FILE *f, const vp_params_t *p, const simopt_t *o)
             char sec[32] = "";
             if (dot)
                 snprintf(sec, sizeof sec, "%.*s", (int)(dot - pi[i].key), pi[i].key);
-            if (strcmp(sec, cur)) {
+            if (strcmp(sec, cur) != 0) {
                 fprintf(f, "\n[%s]\n", sec);
                 snprintf(cur, sizeof cur, "%s", sec);
             }

@@ -178,8 +178,15 @@ static void row(const char *name, double ours, double base, int prec)
 int main(int argc, char **argv)
 {
     if (argc >= 3 && strcmp(argv[1], "--callgrind") == 0) {
+        char *end;
+        unsigned long mode = strtoul(argv[2], &end, 10);
+        if (end == argv[2] || *end || (mode != VP_FW_CTL_PHASE && mode != VP_FW_CTL_BASELINE)) {
+            fprintf(stderr, "bench_fw: --callgrind '%s': design 0 (phase) or 1 (baseline)\n",
+                    argv[2]);
+            return 2;
+        }
         res_t r;
-        return run((unsigned)atoi(argv[2]), &r, 1) == 0 ? 0 : 1;
+        return run((unsigned)mode, &r, 1) == 0 ? 0 : 1;
     }
     res_t a, b;
     int ra = run(VP_FW_CTL_PHASE, &a, 0);

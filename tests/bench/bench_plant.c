@@ -170,9 +170,13 @@ static double cvode_run(double rtol, double *rec, long n_io, long *nrhs, long *n
 
 int main(int argc, char **argv)
 {
-    if (argc > 1)
-        T_SIM = atof(argv[1]);
-    if (!(T_SIM >= 0.1 && T_SIM <= 1000)) {
+    const char *rest = ""; /* what follows the number; "" (nothing, 0.0) is out of range */
+    if (argc > 1) {
+        char *end;
+        T_SIM = strtod(argv[1], &end);
+        rest = end;
+    }
+    if (*rest || !(T_SIM >= 0.1 && T_SIM <= 1000)) {
         fprintf(stderr, "usage: bench_plant [seconds 0.1..1000]\n");
         return 2;
     }
@@ -203,7 +207,8 @@ int main(int argc, char **argv)
     /* CVODE tolerance scan: the loosest rtol whose error is not larger than the plant's */
     double chosen = -1, e_cv = 0, x_cv = 0, best_rtol = -1, best_e = INFINITY;
     long nrhs = 0, nst = 0;
-    for (double rtol = 1e-5; rtol >= 0.9e-14; rtol /= sqrt(10.0)) {
+    for (int k = 0; k <= 18; k++) { /* half-decade steps, 1e-5 down to 1e-14 */
+        const double rtol = 1e-5 * pow(10.0, -0.5 * k);
         long a, b;
         cvode_run(rtol, cr, n_io, &a, &b);
         double e = max_err(cr, ref, n_io);

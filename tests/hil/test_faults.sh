@@ -64,8 +64,11 @@ recover "bus silence"
 
 # 4. a burst of corrupted frames: 400 ENC frames with incrementing payloads
 #    (CRC wrong) from one process (cangen, can-utils), no gap
+#    Each has a 1-in-256 chance to pass the CRC-8 and then 1-in-16 to match the
+#    tick's counter: such a frame carries implausible counts, which the firmware
+#    reports as ENCODER (drives on) -- also a correct end of this scenario.
 cangen vcan0 -I 181 -L 8 -D i -g 0 -n 400
-expect_fault "corrupted burst" "E2E_RATE"
+expect_fault "corrupted burst" "(E2E_RATE|ENCODER)"
 torque_off 30
 recover "corrupted burst"
 

@@ -224,6 +224,7 @@ static void test_link_down_up(void **state)
     if (rc == -EPERM) {
         hal_can_close(&a);
         skip(); /* no CAP_NET_ADMIN */
+        return; /* not reached (skip() longjmps), but cmocka 1.1 does not declare it noreturn */
     }
     assert_int_equal(rc, 0);
     assert_int_equal(hal_socketcan_open(&b, IF, NULL, err, sizeof err), -ENETDOWN);
@@ -270,7 +271,7 @@ static void log_traffic(hal_can_t *tx, hal_can_t *rx, const char *path)
         assert_int_equal(hal_can_send(tx, &f), 0);
         vp_can_frame_t r;
         assert_int_equal(hal_can_recv(rx, &r, 1000000), 1);
-        hal_canlog_write(&lg, 1000u * i, &r);
+        hal_canlog_write(&lg, (uint64_t)i * 1000u, &r);
     }
     assert_int_equal(hal_canlog_close(&lg), 0);
 }

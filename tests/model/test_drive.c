@@ -13,7 +13,8 @@
 static double predict_speed(const vp_params_t *p, double tau)
 {
     double lo = 1.0, prev = 0;
-    for (double w = 1.0; w < 400; w += 0.25) {
+    for (int iw = 0; iw < 1596; iw++) {
+        double w = 1.0 + 0.25 * iw;
         vp_freq_t fs;
         vp_freq_solve(p, w, &fs);
         double need = p->b_visc * w + p->tau_coulomb - fs.tau_load_mean[VP_CH3];
@@ -205,7 +206,7 @@ static void paper_rhs(const vp_params_t *p, double sbar[2], double t, const doub
             for (int j = c; j < 5; j++)
                 M[r][j] -= f * M[c][j];
         }
-    double acc[4];
+    double acc[4] = {0};
     for (int r = 3; r >= 0; r--) {
         double s = M[r][4];
         for (int j = r + 1; j < 4; j++)

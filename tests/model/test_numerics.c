@@ -43,27 +43,29 @@ static double ideal_error(double h_us, double T, const char *integrator)
 static void test_convergence_ideal(void **st)
 {
     (void)st;
-    double hs[] = {400, 200, 100, 50};
+    /* (at 400 us h |lambda|max = 0.044 > 0.03: auto uses RK4 there, so its sequence is 200 -> 25)
+     */
+    double hs[] = {400, 200, 100, 50}, ha[] = {200, 100, 50, 25};
     double e[4], ea[4];
     for (int i = 0; i < 4; i++) {
         e[i] = ideal_error(hs[i], 0.4, "rk4");
-        ea[i] = ideal_error(hs[i], 0.4, "auto");
-        print_message(
-            "ideal  h=%5.0f us  max error vs exact steady state: rk4 %.3e m, auto %.3e m\n", hs[i],
-            e[i], ea[i]);
+        ea[i] = ideal_error(ha[i], 0.4, "auto");
+        print_message("ideal  max error vs exact steady state: rk4 h=%3.0f us %.3e m, auto h=%3.0f "
+                      "us %.3e m\n",
+                      hs[i], e[i], ha[i], ea[i]);
     }
     for (int i = 1; i < 4; i++) {
         double order = log2(e[i - 1] / e[i]), oa = log2(ea[i - 1] / ea[i]);
-        print_message("ideal  order %.0f->%.0f us: rk4 %.3f, auto %.3f\n", hs[i - 1], hs[i], order,
-                      oa);
+        print_message("ideal  order rk4 %.0f->%.0f us: %.3f, auto %.0f->%.0f us: %.3f\n", hs[i - 1],
+                      hs[i], order, ha[i - 1], ha[i], oa);
         assert_true(order > 3.8 && order < 4.3);
-        if (i < 3) /* 100 -> 50 us reaches rounding (~1e-15 m) */
+        if (i < 2) /* 100 -> 50 us reaches rounding (~1e-15 m) */
             assert_true(oa > 5.6 && oa < 6.6);
     }
     /* accuracy at the default tick: relative to the 8 mm orbit */
     assert_true(e[2] < 1e-9);
-    assert_true(ea[2] < 1e-12);
-    assert_true(ea[3] < 1e-14);
+    assert_true(ea[1] < 1e-12);
+    assert_true(ea[2] < 1e-14);
 }
 
 /* torque-driven drives (nonlinear coupling): self-convergence by step halving */
@@ -95,7 +97,9 @@ static void test_convergence_drive(void **st)
     (void)st;
     static const char *const integ[] = {"rk4", "auto"};
     for (int m = 0; m < 2; m++) {
-        double hs[] = {400, 200, 100, 50, 25};
+        /* auto: 200 us is the largest tick inside the Adams range (h |lambda|max <= 0.03) */
+        double hs0[] = {400, 200, 100, 50, 25}, hs1[] = {200, 100, 50, 25, 12.5};
+        const double *hs = m == 0 ? hs0 : hs1;
         double r[5][6];
         for (int i = 0; i < 5; i++)
             drive_run(hs[i], 0.4, integ[m], r[i]);
@@ -111,9 +115,11 @@ static void test_convergence_drive(void **st)
                           hs[i - 1], hs[i], e[i - 1], e[i], order);
             if (m == 0)
                 assert_true(order > 3.5 && order < 4.6);
-            else
+            else if (i == 1) /* 100 -> 50 us is at rounding (2e-15 m) */
                 assert_true(order > 5.5 && order < 6.7);
         }
+        if (m == 1)
+            assert_true(e[1] < 1e-12 && e[2] < 1e-14);
     }
 }
 
@@ -189,9 +195,91 @@ static void test_integrator_switching(void **st)
         (unsigned long long)na[0], (unsigned long long)na[1], ea, er);
     assert_true(nr[0] == 0 && nr[1] == 12000);
     assert_true(na[0] + na[1] == 12000);
-    assert_true(na[1] >= 3 * (VP_AB_ORDER - 1)); /* start, and a restart after each event */
+    assert_true(na[1] >= (uint64_t)(3 * (VP_AB_ORDER - 1))); /* start + restart per event */
     assert_true(na[0] > 11000);
     assert_true(ea <= er);
+}
+
+/* Ideal drives with events that change the imposed angle law (freq_hz, phi0_deg) and a switch
+ * torque -> ideal: angles and speed follow at once and the history restarts, so both integrators
+ * keep their accuracy (a stale history or speed made them first order). */
+static double ideal_events_run(const char *h_us, const char *integrator, const char *ev1,
+                               const char *ev2, const char *mode)
+{
+    vp_params_t p;
+    vp_params_default(&p);
+    vp_params_preset(&p, "circle");
+    must_set(&p, "h_us", h_us);
+    must_set(&p, "drive.mode", mode);
+    must_set(&p, "drive.torque", "16.2");
+    must_set(&p, "init", "steady");
+    must_set(&p, "integrator", integrator);
+    must_set(&p, "event", ev1);
+    must_set(&p, "event", ev2);
+    static vp_plant_t pl;
+    must_init(&pl, &p);
+    for (int k = 0; k < 600; k++)
+        vp_plant_step_io(&pl);
+    vp_truth_t t;
+    vp_plant_truth(&pl, &t);
+    return t.x1 + 1e3 * t.y1; /* both coordinates, distinguishable */
+}
+
+static void test_ideal_events(void **st)
+{
+    (void)st;
+    static const char *const ev[3][3] = {{"0.2 freq_hz 15.5", "0.4 freq_hz 14", "ideal"},
+                                         {"0.2 phi0_deg 30", "0.4 gamma_deg 45", "ideal"},
+                                         {"0.2 drive.mode ideal", "0.4 freq_hz 16", "torque"}};
+    for (int c = 0; c < 3; c++) {
+        double ref = ideal_events_run("6.25", "rk4", ev[c][0], ev[c][1], ev[c][2]);
+        double ea = fabs(ideal_events_run("100", "auto", ev[c][0], ev[c][1], ev[c][2]) - ref);
+        double er = fabs(ideal_events_run("100", "rk4", ev[c][0], ev[c][1], ev[c][2]) - ref);
+        print_message("events {%s, %s} from %s: error auto %.3e, rk4 %.3e (x1 + 1e3 y1, m)\n",
+                      ev[c][0], ev[c][1], ev[c][2], ea, er);
+        assert_true(ea < 1e-10);
+        assert_true(er < 1e-8);
+    }
+}
+
+/* lag = 0: command changes jump the crank acceleration, so the plant keeps to RK4 */
+static void test_lag0_uses_rk4(void **st)
+{
+    (void)st;
+    vp_params_t p;
+    vp_params_default(&p);
+    must_set(&p, "drive.mode", "speed");
+    must_set(&p, "drive.lag_ms", "0");
+    must_set(&p, "init", "steady");
+    static vp_plant_t pl;
+    must_init(&pl, &p);
+    for (int k = 0; k < 100; k++)
+        vp_plant_step_io(&pl);
+    assert_int_equal(pl.n_ab, 0);
+    assert_int_equal(pl.n_rk4, 1000);
+}
+
+/* a sensor-only parameter change (event) leaves the true trajectory bit for bit unchanged */
+static void test_sensor_event_keeps_trajectory(void **st)
+{
+    (void)st;
+    double q[2][8];
+    for (int r = 0; r < 2; r++) {
+        vp_params_t p;
+        vp_params_default(&p);
+        must_set(&p, "drive.mode", "torque");
+        must_set(&p, "drive.torque", "16.2");
+        must_set(&p, "init", "steady");
+        if (r)
+            must_set(&p, "event", "0.1 acc.noise_ug 300");
+        static vp_plant_t pl;
+        must_init(&pl, &p);
+        for (int k = 0; k < 300; k++)
+            vp_plant_step_io(&pl);
+        memcpy(q[r], pl.q, sizeof pl.q);
+        memcpy(q[r] + 4, pl.v, sizeof pl.v);
+    }
+    assert_memory_equal(q[0], q[1], sizeof q[0]);
 }
 
 static void run_bytes(unsigned char *buf, size_t n_io)
@@ -309,7 +397,8 @@ static void test_slider_kinematics(void **st)
     m8 /= 16384;
     assert_true(fabs(m - m8) < 1e-16);
     /* ds/da against a central difference */
-    for (double a = -3; a < 3; a += 0.37) {
+    for (int ia = 0; ia < 17; ia++) {
+        double a = -3 + 0.37 * ia;
         double d = (vp_slider_s(r, l, a + 1e-6) - vp_slider_s(r, l, a - 1e-6)) / 2e-6;
         assert_true(fabs(d - vp_slider_ds(r, l, a)) < 1e-9);
     }
@@ -450,11 +539,19 @@ static void test_events(void **st)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_slider_kinematics),    cmocka_unit_test(test_convergence_ideal),
-        cmocka_unit_test(test_convergence_drive),    cmocka_unit_test(test_adams_coefficients),
-        cmocka_unit_test(test_integrator_switching), cmocka_unit_test(test_determinism),
-        cmocka_unit_test(test_bad_params),           cmocka_unit_test(test_encoder_wrap_index),
-        cmocka_unit_test(test_accelerometer),        cmocka_unit_test(test_events),
+        cmocka_unit_test(test_slider_kinematics),
+        cmocka_unit_test(test_convergence_ideal),
+        cmocka_unit_test(test_convergence_drive),
+        cmocka_unit_test(test_adams_coefficients),
+        cmocka_unit_test(test_integrator_switching),
+        cmocka_unit_test(test_ideal_events),
+        cmocka_unit_test(test_lag0_uses_rk4),
+        cmocka_unit_test(test_sensor_event_keeps_trajectory),
+        cmocka_unit_test(test_determinism),
+        cmocka_unit_test(test_bad_params),
+        cmocka_unit_test(test_encoder_wrap_index),
+        cmocka_unit_test(test_accelerometer),
+        cmocka_unit_test(test_events),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -21,11 +21,12 @@ typedef struct {
 static void hex(const vp_can_frame_t *f, char *out)
 {
     static const char h[] = "0123456789ABCDEF";
-    for (uint8_t i = 0; i < f->dlc && i < 8u; i++) {
+    const size_t n = f->dlc > 8u ? 8u : f->dlc;
+    for (size_t i = 0; i < n; i++) {
         out[2 * i] = h[f->data[i] >> 4];
         out[2 * i + 1] = h[f->data[i] & 15u];
     }
-    out[2 * (f->dlc > 8u ? 8u : f->dlc)] = '\0';
+    out[2 * n] = '\0';
 }
 
 static uint64_t t_now = 1700000000000000ull;

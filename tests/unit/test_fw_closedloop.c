@@ -110,6 +110,27 @@ static void test_gamma_steps(void **s)
     }
 }
 
+/* Lost frames on the wire (every 11th SYNC, every 7th ENC) while locked: the time master's next
+ * SYNC is accepted and the loss counted, the PLL bridges the missing samples (before, two ticks
+ * of motion in one sample read as double speed and tripped OVERSPEED); the lock holds. */
+static void test_lost_frames_hold_lock(void **s)
+{
+    (void)s;
+    start_and_lock();
+    fx_run(&fx, 0.5);
+    fx.lose_sync_every = 11;
+    fx.lose_enc_every = 7;
+    double pk = hold(0.0, 2.0);
+    printf("every 11th SYNC and 7th ENC lost for 2 s: peak true error %.4f deg, sync_lost %u, "
+           "enc_lost %u, state %u\n",
+           pk, (unsigned)fx.fw.sync_lost, (unsigned)fx.fw.enc_lost, (unsigned)fx.fw.state);
+    assert_int_equal(fx.fw.state, VP_ST_LOCKED);
+    assert_int_equal(fx.fw.faults, 0);
+    assert_true(fx.fw.sync_lost >= 150u);
+    assert_true(fx.fw.enc_lost >= 400u);
+    assert_true(pk < 0.4); /* measured 0.22 deg (lock band 0.5) */
+}
+
 static void test_sensor_silence_and_recovery(void **s)
 {
     (void)s;
@@ -172,6 +193,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_spinup_and_lock),
         cmocka_unit_test(test_gamma_steps),
+        cmocka_unit_test(test_lost_frames_hold_lock),
         cmocka_unit_test(test_sensor_silence_and_recovery),
         cmocka_unit_test(test_lock_lost_and_stop),
     };

@@ -61,7 +61,7 @@ static run_t run_pll(float bw, uint32_t bits, double x0, double v_rad, double se
         double x = x0 + vc * (double)k * (double)DT;
         int64_t q = (int64_t)floor(x);
         uint32_t raw = (uint32_t)((uint64_t)q & mask);
-        vp_fw_est_update(&e, raw, bits, kp, ki, DT);
+        vp_fw_est_update(&e, raw, bits, kp, ki, DT, 0u);
         if (k == 0)
             first = q;
         int64_t want = (int64_t)(q - first) + (int64_t)((uint64_t)first & mask);
@@ -121,8 +121,36 @@ static void test_converges_from_zero_speed(void **s)
     float kp = 600.0f, ki = kp * kp / 4.0f;
     double vc = 94.2477796 * CPR / (2.0 * M_PI);
     for (int k = 0; k <= 60; k++)
-        vp_fw_est_update(&e, (uint32_t)floor(1000.0 + vc * k * 1e-3), 24u, kp, ki, DT);
+        vp_fw_est_update(&e, (uint32_t)floor(1000.0 + vc * k * 1e-3), 24u, kp, ki, DT, 0u);
     assert_true(fabs((double)e.vel - vc) < 0.01 * vc);
+}
+
+/* a step beyond max_step re-seeds the estimator (speed 0, position = the new counts) and is
+ * reported; a step at the limit is motion; both across the 24-bit wrap */
+static void test_jump_limit(void **s)
+{
+    (void)s;
+    vp_fw_est_t e;
+    vp_fw_est_reset(&e);
+    float kp = 600.0f, ki = kp * kp / 4.0f;
+    uint32_t raw = 0xFFFF00u, lim = 800u;
+    for (int k = 0; k < 500; k++) { /* 400 counts per tick through the wrap */
+        assert_int_equal(vp_fw_est_update(&e, raw & 0xFFFFFFu, 24u, kp, ki, DT, lim), 0);
+        raw += 400u;
+    }
+    assert_true(fabsf(e.vel - 400000.0f) < 100.0f);
+    int64_t pos = e.pos;
+    raw = e.last_raw + lim; /* exactly the limit: motion */
+    assert_int_equal(vp_fw_est_update(&e, raw & 0xFFFFFFu, 24u, kp, ki, DT, lim), 0);
+    assert_true(e.pos == pos + (int64_t)lim);
+    raw += 3000000u; /* a jump */
+    assert_int_equal(vp_fw_est_update(&e, raw & 0xFFFFFFu, 24u, kp, ki, DT, lim), 1);
+    assert_true(e.valid && e.vel == 0.0f);
+    assert_true(e.pos == (int64_t)(raw & 0xFFFFFFu) && e.est_int == e.pos);
+    raw -= 5000000u; /* backwards too */
+    assert_int_equal(vp_fw_est_update(&e, raw & 0xFFFFFFu, 24u, kp, ki, DT, lim), 1);
+    /* no limit: the same step is unwrapped as motion */
+    assert_int_equal(vp_fw_est_update(&e, (raw + 3000000u) & 0xFFFFFFu, 24u, kp, ki, DT, 0u), 0);
 }
 
 static void test_gain_check(void **s)
@@ -180,6 +208,7 @@ int main(void)
         cmocka_unit_test(test_wrap24),
         cmocka_unit_test(test_wrap32),
         cmocka_unit_test(test_converges_from_zero_speed),
+        cmocka_unit_test(test_jump_limit),
         cmocka_unit_test(test_gain_check),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

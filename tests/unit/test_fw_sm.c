@@ -320,11 +320,62 @@ static void test_fault_lock_lost(void **s)
     running();
     /* force LOCKED (reached in the closed-loop tests), then hold gamma 20 deg off */
     S.fw.state = VP_ST_LOCKED;
-    S.pos[0] += 1100.0 + 16384.0 * 20.0 / 360.0; /* gamma was -1100 counts */
-    ticks(150);
+    for (int i = 0; i < 10; i++) { /* gamma was -1100 counts; move it at a plausible rate */
+        S.pos[0] += (1100.0 + 16384.0 * 20.0 / 360.0) / 10.0;
+        tick();
+    }
+    ticks(140);
     assert_int_equal(S.fw.state, VP_ST_LOCKED);
     ticks(60);
     expect_fault(VP_FLT_LOCK_LOST, VP_EMCY_DEVICE);
+}
+
+/* Encoder counts that jump by more than a crank can turn in one tick (plant replaced, counter
+ * reset): with the drives on an ENCODER fault; idle, the estimators are re-seeded and counted.
+ * After a data gap (SYNC timeout) the estimators start again from the next sample. */
+static void test_encoder_jump(void **s)
+{
+    (void)s;
+    sim_init(NULL);
+    ticks(20);
+    assert_int_equal(S.fw.state, VP_ST_IDLE);
+    S.pos[1] += 5e6;
+    ticks(3);
+    assert_int_equal(S.fw.state, VP_ST_IDLE);
+    assert_int_equal(S.fw.enc_jumps, 1u);
+    assert_true(fabsf(S.fw.omega[0]) < 1.0f && fabsf(S.fw.omega[1]) < 1.0f);
+    float v = 0.0f;
+    uint16_t di = VP_FW_OD_DIAG;
+    while (vp_fw_od_name(di) && strcmp(vp_fw_od_name(di), "enc_jumps") != 0)
+        di++;
+    assert_non_null(vp_fw_od_name(di));
+    assert_int_equal(vp_fw_od_read(&S.fw, di, 0u, &v), 0u);
+    assert_true(v == 1.0f);
+    /* below the limit: real motion, no jump (a step of 700 counts = 268 rad/s for one tick) */
+    S.pos[0] += 700.0;
+    tick();
+    assert_int_equal(S.fw.enc_jumps, 1u);
+    ticks(200);
+    /* drives on: a jump is an encoder fault */
+    running();
+    S.pos[0] += 4e6;
+    tick();
+    assert_int_equal(S.fw.enc_jumps, 1u);
+    expect_fault(VP_FLT_ENCODER, VP_EMCY_DEVICE);
+    /* data gap: estimators invalidated, no speed carried over the gap */
+    running();
+    S.send_sync = S.send_enc = false;
+    ticks(12);
+    expect_fault(VP_FLT_SYNC_TIMEOUT, VP_EMCY_COMM);
+    assert_false(S.fw.est[0].valid || S.fw.est[1].valid);
+    S.send_sync = S.send_enc = true;
+    S.pos[0] += 3e6; /* e.g. a restarted plant with other counts */
+    ticks(30);
+    assert_int_equal(S.fw.enc_jumps, 0u); /* re-seeded, not a jump */
+    assert_true(fabsf(S.fw.omega[0]) < 1.0f && fabsf(S.fw.omega[1]) < 1.0f);
+    cmd(VP_CMD_RESET, 0u, 0.0f, 0.0f);
+    tick();
+    assert_int_equal(S.fw.state, VP_ST_IDLE);
 }
 
 static void test_bad_frames(void **s)
@@ -373,10 +424,21 @@ static void test_bad_frames(void **s)
     S.ctr = (uint8_t)((c + 15u) & 0xFu); /* repeat of the last one */
     tick();
     assert_int_equal(S.fw.rx.repeated, r0.repeated + 1u);
-    S.ctr = (uint8_t)((S.ctr + 3u) & 0xFu); /* skip */
-    tick();
-    assert_int_equal(S.fw.rx.skipped, r0.skipped + 1u);
     assert_true(vp_rx_stats_rejected(&S.fw.rx) > vp_rx_stats_rejected(&r0));
+    /* a skipped one: SYNCs were lost; this one is valid and fresh, so it is accepted (its
+     * tick runs, the sample is used) and the loss is counted; the PLL bridges the gap */
+    r0 = S.fw.rx;
+    uint32_t lost0 = S.fw.sync_lost, el0 = S.fw.enc_lost, t0 = S.fw.ticks;
+    S.ctr = (uint8_t)((S.ctr + 3u) & 0xFu); /* SYNCs ctr+1 .. ctr+3 lost */
+    S.t_us += 3000u;
+    S.pos[0] += 3 * S.vel;
+    S.pos[1] += 3 * S.vel;
+    tick();
+    assert_int_equal(S.fw.rx.skipped, r0.skipped);
+    assert_int_equal(vp_rx_stats_rejected(&S.fw.rx), vp_rx_stats_rejected(&r0));
+    assert_int_equal(S.fw.sync_lost, lost0 + 3u);
+    assert_int_equal(S.fw.ticks, t0 + 1u);
+    assert_true(S.fw.enc_lost >= el0 + 3u);
     assert_int_equal(S.fw.state, VP_ST_IDLE);
 }
 
@@ -502,17 +564,12 @@ static void test_tx_capacity(void **s)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_boot_and_transitions),
-        cmocka_unit_test(test_fault_sync_timeout),
-        cmocka_unit_test(test_fault_sensor_timeout),
-        cmocka_unit_test(test_fault_acc_timeout),
-        cmocka_unit_test(test_fault_e2e_rate),
-        cmocka_unit_test(test_fault_overspeed),
-        cmocka_unit_test(test_fault_plant_hb),
-        cmocka_unit_test(test_fault_encoder_and_drive),
-        cmocka_unit_test(test_fault_lock_lost),
-        cmocka_unit_test(test_bad_frames),
-        cmocka_unit_test(test_sdo),
+        cmocka_unit_test(test_boot_and_transitions), cmocka_unit_test(test_fault_sync_timeout),
+        cmocka_unit_test(test_fault_sensor_timeout), cmocka_unit_test(test_fault_acc_timeout),
+        cmocka_unit_test(test_fault_e2e_rate),       cmocka_unit_test(test_fault_overspeed),
+        cmocka_unit_test(test_fault_plant_hb),       cmocka_unit_test(test_fault_encoder_and_drive),
+        cmocka_unit_test(test_fault_lock_lost),      cmocka_unit_test(test_encoder_jump),
+        cmocka_unit_test(test_bad_frames),           cmocka_unit_test(test_sdo),
         cmocka_unit_test(test_tx_capacity),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

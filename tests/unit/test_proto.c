@@ -154,12 +154,12 @@ static void test_roundtrip_status(void **st)
 {
     (void)st;
     vp_can_frame_t f;
-    for (uint8_t s = 0; s <= VP_ST_FAULT; s++) {
-        const vp_status_t in = {.state = s,
+    for (int s = 0; s <= VP_ST_FAULT; s++) {
+        const vp_status_t in = {.state = (uint8_t)s,
                                 .fault = (uint8_t)(s + 4u),
                                 .gamma_cdeg = (s & 1u) ? 18000 : -18000,
                                 .omega_crads = (s & 1u) ? INT16_MAX : INT16_MIN,
-                                .counter = s,
+                                .counter = (uint8_t)s,
                                 .flags = VP_STATUS_F_ENABLED};
         vp_status_t out;
         vp_encode_status(&in, &f);
@@ -208,8 +208,8 @@ static void test_roundtrip_cmd(void **st)
 {
     (void)st;
     vp_can_frame_t f;
-    for (uint8_t c = 0; c <= VP_CMD_SET; c++) {
-        const vp_cmd_t in = {.cmd = c,
+    for (int c = 0; c <= VP_CMD_SET; c++) {
+        const vp_cmd_t in = {.cmd = (uint8_t)c,
                              .mode = (uint8_t)(c & 1u),
                              .omega_crads = (int16_t)(c * 1000),
                              .gamma_cdeg = (int16_t)(-4500 * c),
@@ -350,6 +350,7 @@ static void test_bad_frames_e2e(void **st)
     vp_encode_orbit(&(vp_orbit_t){.x_um = 1, .counter = 1}, &good[6]);
     vp_encode_loop(&(vp_loop_t){.faults = 1, .counter = 1}, &good[7]);
     vp_encode_cmd(&(vp_cmd_t){.cmd = 1, .counter = 1}, &good[8]);
+    /* cppcheck-suppress uninitvar ; FP of cppcheck 2.10 on arrays of enum-returning fn ptrs */
     const decode_fn fns[9] = {dec_sync,   dec_enc,   dec_acc,  dec_disp, dec_torque,
                               dec_status, dec_orbit, dec_loop, dec_cmd};
     vp_rx_stats_t stats = {0};

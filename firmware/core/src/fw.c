@@ -87,6 +87,8 @@ void vp_fw_apply_params(vp_fw_t *fw, const vp_fw_params_t *np)
     fw->pll_kp = 2.0f * np->pll_bw;
     fw->pll_ki = 0.25f * fw->pll_kp * fw->pll_kp;
     fw->rad_per_count = VP_FW_TWO_PI / (float)np->counts_per_rev;
+    /* the largest plausible encoder step per tick: twice the overspeed limit, plus margin */
+    fw->enc_max_step = (uint32_t)(2.0f * np->overspeed * fw->dt / fw->rad_per_count) + 16u;
     fw->gamma_tgt_q16 = gamma_deg_to_q16(fw, np->gamma_ref_deg);
     if (geom)
         fw->gamma_ref_q16 = wrap_i64(fw->gamma_ref_q16, cpr_q16(fw));
@@ -126,6 +128,14 @@ static void enter_fault(vp_fw_t *fw, uint8_t code)
     fw->emcy_pending = true;
     fw->enabled = false;
     fw->tau[0] = fw->tau[1] = 0.0f;
+    if (code == VP_FLT_SYNC_TIMEOUT || code == VP_FLT_SENSOR_TIMEOUT || code == VP_FLT_ENCODER) {
+        /* a gap in (or a break of) the encoder data: the PLL's prediction is stale, start the
+         * estimators again from the next sample instead of tracking the gap as motion */
+        for (int ch = 0; ch < 2; ch++) {
+            vp_fw_est_reset(&fw->est[ch]);
+            fw->omega[ch] = 0.0f;
+        }
+    }
 }
 
 static void reset_supervision_clocks(vp_fw_t *fw)
@@ -302,6 +312,12 @@ static void rx_frame(vp_fw_t *fw, const vp_can_frame_t *f, txq_t *q)
         rc = vp_decode_sync(f, &m);
         if (rc == VP_OK)
             rc = vp_seq_check(&fw->seq_sync, m.counter);
+        if (rc == VP_E_SEQ) {
+            /* the time master's tick, valid and fresh, after lost SYNCs: accept it and count
+             * the loss (E2E "OK, some data lost"); the tick's time comes from the counter */
+            fw->sync_lost += (uint32_t)((m.counter - fw->sync_counter - 1u) & 0x0Fu);
+            rc = VP_OK;
+        }
         count(fw, rc);
         if (rc != VP_OK)
             return;
@@ -484,13 +500,16 @@ static void control(vp_fw_t *fw)
 {
     const vp_fw_params_t *p = &fw->p;
     float dt = fw->dt;
+    /* time since the last control tick: more than one period when samples were lost (the
+     * virtual master, ramps, rates and integrators follow real time, not the call count) */
+    const float el = dt * (float)fw->n_elapsed;
     float rpc = fw->rad_per_count;
     /* references: acceleration-limited speed, slew-limited gamma (shortest way round) */
-    float dw = p->accel_max * dt;
+    float dw = p->accel_max * el;
     float w0 = fw->omega_ramp;
     fw->omega_ramp += clampf(fw->omega_target - fw->omega_ramp, -dw, dw);
-    float alpha_ref = (fw->omega_ramp - w0) / dt;
-    fw->theta_v_q16 += q16_of_counts(fw->omega_ramp * dt / rpc);
+    float alpha_ref = (fw->omega_ramp - w0) / el;
+    fw->theta_v_q16 += q16_of_counts(fw->omega_ramp * el / rpc);
     int64_t cq = cpr_q16(fw);
     {
         /* second-order profile: rate limit gamma_slew, acceleration limit gamma_acc, braking
@@ -542,7 +561,7 @@ static void control(vp_fw_t *fw)
         fw->e_prev[1] = e[1];
         fw->loop_init = true;
     }
-    const float de[2] = {(e[0] - fw->e_prev[0]) / dt, (e[1] - fw->e_prev[1]) / dt};
+    const float de[2] = {(e[0] - fw->e_prev[0]) / el, (e[1] - fw->e_prev[1]) / el};
     fw->e_prev[0] = e[0];
     fw->e_prev[1] = e[1];
     float tmax = p->tau_max;
@@ -553,7 +572,7 @@ static void control(vp_fw_t *fw)
             float t = u + acc_ff;
             /* conditional integration (anti-windup) */
             if (!((t >= tmax && e[ch] > 0.0f) || (t <= -tmax && e[ch] < 0.0f)))
-                fw->base_integ[ch] = clampf(fw->base_integ[ch] + p->phase_ki * e[ch] * dt,
+                fw->base_integ[ch] = clampf(fw->base_integ[ch] + p->phase_ki * e[ch] * el,
                                             -p->phase_ilim, p->phase_ilim);
             fw->u_fb[ch] = u;
             fw->u_ff[ch] = 0.0f;
@@ -591,7 +610,7 @@ static void control(vp_fw_t *fw)
     float couple = p->couple_ff * (fw->u_fb[VP_FW_CH3] + acc_ff) + p->model_J * fw->gamma_acc;
     float t2 = fw->u_fb[VP_FW_CH2] + fw->u_ff[VP_FW_CH2] + couple;
     if (!((t2 >= tmax && eg > 0.0f) || (t2 <= -tmax && eg < 0.0f)))
-        fw->integ = clampf(fw->integ + p->phase_ki * eg * dt, -p->phase_ilim, p->phase_ilim);
+        fw->integ = clampf(fw->integ + p->phase_ki * eg * el, -p->phase_ilim, p->phase_ilim);
     fw->tau[VP_FW_CH2] = clampf(t2, -tmax, tmax);
 }
 
@@ -645,12 +664,37 @@ static void tick(vp_fw_t *fw)
 {
     fw->ticks++;
     if (fw->enc_fresh) {
+        /* ticks since the last sample (time from the SYNC counter): a lost or late sample is
+         * bridged by PLL prediction, so the next one is not read as a speed spike */
+        uint32_t n = 1u;
+        if (fw->est[0].valid && fw->est[1].valid && fw->p.io_period_us > 0u) {
+            n = ((uint32_t)(fw->t_now - fw->t_enc) + fw->p.io_period_us / 2u) / fw->p.io_period_us;
+            if (n < 1u)
+                n = 1u;
+            if (n > 64u) { /* far too long: start again (supervision faults long before) */
+                vp_fw_est_reset(&fw->est[0]);
+                vp_fw_est_reset(&fw->est[1]);
+                n = 1u;
+            }
+        }
+        fw->enc_lost += n - 1u;
+        fw->n_elapsed = n;
         fw->t_enc = fw->t_now;
+        bool jump = false;
         for (int ch = 0; ch < 2; ch++) {
-            vp_fw_est_update(&fw->est[ch], fw->enc.count[ch], fw->p.count_bits, fw->pll_kp,
-                             fw->pll_ki, fw->dt);
+            for (uint32_t k = 1u; k < n; k++)
+                vp_fw_est_predict(&fw->est[ch], fw->dt);
+            if (vp_fw_est_update(&fw->est[ch], fw->enc.count[ch], fw->p.count_bits, fw->pll_kp,
+                                 fw->pll_ki, fw->dt, fw->enc_max_step * n)) {
+                fw->enc_jumps++;
+                jump = true;
+            }
             fw->omega[ch] = fw->est[ch].vel * fw->rad_per_count;
         }
+        /* a jump is not crank motion: with the drives on it is an encoder fault, otherwise the
+         * estimators have simply been re-seeded on the new counts */
+        if (jump && fw->enabled)
+            enter_fault(fw, VP_FLT_ENCODER);
         fw->gamma_counts = (int32_t)wrap_i64(pos_of(fw, VP_FW_CH2) - pos_of(fw, VP_FW_CH3),
                                              (int64_t)fw->p.counts_per_rev);
         if (fw->state == VP_ST_BOOT)

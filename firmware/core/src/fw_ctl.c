@@ -10,17 +10,32 @@ void vp_fw_est_reset(vp_fw_est_t *e)
     memset(e, 0, sizeof *e);
 }
 
-void vp_fw_est_update(vp_fw_est_t *e, uint32_t raw, uint32_t count_bits, float kp, float ki,
-                      float dt)
+static void est_seed(vp_fw_est_t *e, uint32_t raw)
+{
+    e->last_raw = raw;
+    e->pos = (int64_t)raw;
+    e->est_int = e->pos;
+    e->est_frac = 0.0f;
+    e->vel = 0.0f;
+    e->valid = true;
+}
+
+void vp_fw_est_predict(vp_fw_est_t *e, float dt)
+{
+    if (!e->valid)
+        return;
+    float frac = e->est_frac + dt * e->vel;
+    float whole = floorf(frac);
+    e->est_int += (int64_t)(int32_t)whole;
+    e->est_frac = frac - whole;
+}
+
+int vp_fw_est_update(vp_fw_est_t *e, uint32_t raw, uint32_t count_bits, float kp, float ki,
+                     float dt, uint32_t max_step)
 {
     if (!e->valid) {
-        e->last_raw = raw;
-        e->pos = (int64_t)raw;
-        e->est_int = e->pos;
-        e->est_frac = 0.0f;
-        e->vel = 0.0f;
-        e->valid = true;
-        return;
+        est_seed(e, raw);
+        return 0;
     }
     int64_t d;
     if (count_bits >= 32u) {
@@ -32,6 +47,10 @@ void vp_fw_est_update(vp_fw_est_t *e, uint32_t raw, uint32_t count_bits, float k
         if (u & (1u << (count_bits - 1u)))
             d -= (int64_t)1 << count_bits;
     }
+    if (max_step > 0u && (d > (int64_t)max_step || d < -(int64_t)max_step)) {
+        est_seed(e, raw);
+        return 1;
+    }
     e->last_raw = raw;
     e->pos += d;
     /* PLL (ODrive style): predict, then correct with the integer-exact innovation */
@@ -42,6 +61,7 @@ void vp_fw_est_update(vp_fw_est_t *e, uint32_t raw, uint32_t count_bits, float k
     float whole = floorf(frac);
     e->est_int += (int64_t)(int32_t)whole; /* |whole| is a few hundred counts per tick */
     e->est_frac = frac - whole;
+    return 0;
 }
 
 /* ---- polynomials (coefficient i multiplies z^i) ---------------------------- */

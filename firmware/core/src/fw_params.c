@@ -142,6 +142,9 @@ static const char *const od_diag_names[] = {
     "gamma_ref_deg_slewed",
     "sdo_requests",
     "tx_dropped",
+    "enc_jumps",
+    "sync_lost",
+    "enc_lost",
 };
 #define N_OD_DIAG (sizeof od_diag_names / sizeof od_diag_names[0])
 
@@ -313,8 +316,14 @@ static float diag(const vp_fw_t *fw, unsigned i)
         return vp_fw_gamma_ref_deg(fw);
     case 22:
         return (float)fw->sdo_requests;
-    default:
+    case 23:
         return (float)fw->tx_dropped;
+    case 24:
+        return (float)fw->enc_jumps;
+    case 25:
+        return (float)fw->sync_lost;
+    default:
+        return (float)fw->enc_lost;
     }
 }
 

@@ -305,7 +305,8 @@ int vp_params_set(vp_params_t *p, const char *key, const char *value, char *err,
     case T_DBL:
         if (parse_double(value, &v) || !isfinite(v))
             return fail(err, errlen, "%s: \"%s\" is not a finite number", key, value);
-        *(double *)base = v * d->scale;
+        v *= d->scale; /* fields are written and read through memcpy: no type punning */
+        memcpy(base, &v, sizeof v);
         return 0;
     case T_INT:
     case T_U32:
@@ -321,15 +322,18 @@ int vp_params_set(vp_params_t *p, const char *key, const char *value, char *err,
             if (d->type == T_U32) {
                 if (u > 0xFFFFFFFFull)
                     return fail(err, errlen, "%s: \"%s\" must be 0..4294967295", key, value);
-                *(uint32_t *)base = (uint32_t)u;
+                uint32_t x = (uint32_t)u;
+                memcpy(base, &x, sizeof x);
             } else {
-                *(uint64_t *)base = (uint64_t)u;
+                uint64_t x = (uint64_t)u;
+                memcpy(base, &x, sizeof x);
             }
         } else {
             long n = strtol(value, &end, 0);
             if (end == value || *end || errno || n < -1000000000L || n > 1000000000L)
                 return fail(err, errlen, "%s: \"%s\" is not an integer", key, value);
-            *(int *)base = (int)n;
+            int x = (int)n;
+            memcpy(base, &x, sizeof x);
         }
         return 0;
     }
@@ -370,18 +374,30 @@ int vp_params_get(const vp_params_t *p, const char *key, char *buf, size_t bufle
         return -1;
     const char *base = (const char *)p + d->off;
     switch (d->type) {
-    case T_DBL:
-        snprintf(buf, buflen, "%.12g", *(const double *)base / d->scale);
+    case T_DBL: {
+        double x;
+        memcpy(&x, base, sizeof x);
+        snprintf(buf, buflen, "%.12g", x / d->scale);
         break;
-    case T_INT:
-        snprintf(buf, buflen, "%d", *(const int *)base);
+    }
+    case T_INT: {
+        int x;
+        memcpy(&x, base, sizeof x);
+        snprintf(buf, buflen, "%d", x);
         break;
-    case T_U32:
-        snprintf(buf, buflen, "%lu", (unsigned long)*(const uint32_t *)base);
+    }
+    case T_U32: {
+        uint32_t x;
+        memcpy(&x, base, sizeof x);
+        snprintf(buf, buflen, "%lu", (unsigned long)x);
         break;
-    case T_U64:
-        snprintf(buf, buflen, "%llu", (unsigned long long)*(const uint64_t *)base);
+    }
+    case T_U64: {
+        uint64_t x;
+        memcpy(&x, base, sizeof x);
+        snprintf(buf, buflen, "%llu", (unsigned long long)x);
         break;
+    }
     case T_DRIVE: {
         static const char *const n[] = {"ideal", "torque", "speed"};
         snprintf(buf, buflen, "%s", n[p->drive_mode]);

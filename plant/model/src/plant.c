@@ -113,14 +113,25 @@ static void derive(vp_plant_t *pl)
     const double hs = p->h / VP_RK4_SUB;
     d->e_half_s = p->lag > 0 ? exp(-0.5 * hs / p->lag) : 0.0;
     d->e_full_s = p->lag > 0 ? exp(-hs / p->lag) : 0.0;
-    d->lag_i1 = p->lag > 0 ? p->lag * (1.0 - d->e_full) : 0.0;
-    d->lag_i2 = p->lag > 0 ? p->lag * (p->h - p->lag * (1.0 - d->e_full)) : 0.0;
-    /* Adams (order 6, form for y'' = f) is stable for h |lambda| up to about 0.09 on the negative
-     * real axis and on lightly damped oscillations far beyond; keep h |lambda| <= 0.05 without
-     * the standstill Coulomb slope (the plant steps RK4 there), and |w| h <= 0.1 for accuracy
-     * (its error constant beats RK4's up to about 0.16 per harmonic). */
-    d->ab_ok = p->integrator == VP_INTEG_AUTO && p->h * vp_params_lambda_max(p, 0) <= 0.05 &&
-               (p->drive_mode != VP_DRIVE_IDEAL || p->omega * p->h <= 0.1);
+    if (p->lag > 0) { /* x = h/T: T (1 - e^-x) and T^2 (x - (1 - e^-x)), no cancellation */
+        double x = p->h / p->lag, em = -expm1(-x), r;
+        if (x < 1e-3) /* x - (1 - e^-x) = x^2/2 - x^3/6 + x^4/24 - ... */
+            r = x * x * (0.5 - x * (1.0 / 6 - x * (1.0 / 24 - x / 120)));
+        else
+            r = x - em;
+        d->lag_i1 = p->lag * em;
+        d->lag_i2 = p->lag * p->lag * r;
+    } else {
+        d->lag_i1 = d->lag_i2 = 0.0;
+    }
+    /* Adams (order 6, form for y'' = f) is stable for h |lambda| up to 0.044 for critically
+     * damped modes (0.09 on the negative real axis, far more for lightly damped oscillations);
+     * keep h |lambda| <= 0.03 without the standstill Coulomb slope (the plant steps RK4 there),
+     * and |w| h <= 0.1 for accuracy (its error constant beats RK4's up to about 0.16 per
+     * harmonic). Real drives need a current-loop lag > 0: with lag 0 every command change is a
+     * jump in the crank acceleration, which costs a multistep method its order. */
+    d->ab_ok = p->integrator == VP_INTEG_AUTO && p->h * vp_params_lambda_max(p, 0) <= 0.03 &&
+               (p->drive_mode == VP_DRIVE_IDEAL ? p->omega * p->h <= 0.1 : p->lag > 0);
     d->w_ab_lo = 1000.0 * p->w_eps + 4.0 * p->h * (p->tau_max + p->tau_coulomb) * d->inv_J;
     d->w_ab_hi = 0.1 / p->h;
 }
@@ -469,10 +480,11 @@ void vp_plant_step(vp_plant_t *pl)
     if (pl->d.ab_ok && pl->hist_run >= VP_AB_ORDER) {
         step_adams(pl, cmd);
         pl->n_ab++;
-    } else if (pl->p.integrator == VP_INTEG_RK4) {
+    } else if (!pl->d.ab_ok) { /* integrator rk4, or parameters outside the Adams range */
         step_rk4(pl, pl->p.h, pl->d.e_half, pl->d.e_full, cmd, pl->hist[0]);
         pl->n_rk4++;
-    } else { /* building the Adams history: RK4 sub-steps keep the start-up error below it */
+    } else { /* building the history, standstill, fast cranks: RK4 sub-steps keep the error of
+              * these steps below the Adams steps' (4x the cost, for a few steps) */
         const double hs = pl->p.h / VP_RK4_SUB;
         for (int k = 0; k < VP_RK4_SUB; k++)
             step_rk4(pl, hs, pl->d.e_half_s, pl->d.e_full_s, cmd, k == 0 ? pl->hist[0] : NULL);
@@ -625,21 +637,22 @@ int vp_plant_set_param(vp_plant_t *pl, const char *key, const char *value, char 
     if (vp_params_set(&q, key, value, err, errlen) || vp_params_validate(&q, err, errlen))
         return -1;
     q.n_events = pl->p.n_events;
-    int mode_changed = q.drive_mode != pl->p.drive_mode;
     pl->p = q;
     derive(pl);
-    history_reset(pl); /* the right-hand side changed: the Adams history is stale */
     if (!strcmp(key, "seed")) {
         rng_seed(pl->rng, q.seed);
         pl->gauss_have = 0;
     }
-    if (mode_changed && q.drive_mode == VP_DRIVE_IDEAL) {
+    /* sensor-only keys leave the dynamics (and the trajectory, bit for bit) alone */
+    if (!strcmp(key, "seed") || !strncmp(key, "acc.", 4) || !strncmp(key, "disp.", 5) ||
+        !strncmp(key, "enc.", 4))
+        return 0;
+    history_reset(pl); /* the right-hand side changed: the Adams history is stale */
+    if (q.drive_mode == VP_DRIVE_IDEAL) {
+        /* the imposed law phi = omega t + phi0 (+ gamma) holds from now on (freq_hz, phi0_deg,
+         * gamma_deg or the switch to ideal): angles and speed follow at once */
         for (int i = 0; i < 2; i++)
             pl->w[i] = q.omega;
-    }
-    if (q.drive_mode == VP_DRIVE_IDEAL && !strcmp(key, "gamma_deg")) {
-        /* the imposed angle law changes: phi2 = omega t + phi0 + gamma */
-        set_angle(pl, VP_CH2, q.omega * pl->t + q.phi0 + q.gamma);
         resync_angles(pl);
     }
     if (!strncmp(key, "theta", 5))

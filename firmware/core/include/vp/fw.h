@@ -105,9 +105,15 @@ typedef struct {
 } vp_fw_est_t;
 
 void vp_fw_est_reset(vp_fw_est_t *e);
-/* unwraps raw (count_bits wide) into e->pos and runs one PLL update with kp, ki (1/s, 1/s^2) */
-void vp_fw_est_update(vp_fw_est_t *e, uint32_t raw, uint32_t count_bits, float kp, float ki,
-                      float dt);
+/* Unwraps raw (count_bits wide) into e->pos and runs one PLL update with kp, ki (1/s, 1/s^2).
+ * A step larger than max_step counts (0: no limit) is not motion the crank can make in one tick
+ * (counter replaced, plant restarted, corrupted source): the estimator is re-seeded at raw with
+ * zero speed and 1 is returned; otherwise 0. */
+int vp_fw_est_update(vp_fw_est_t *e, uint32_t raw, uint32_t count_bits, float kp, float ki,
+                     float dt, uint32_t max_step);
+
+/* PLL prediction only, for a tick whose sample was lost: the estimate runs on at its speed */
+void vp_fw_est_predict(vp_fw_est_t *e, float dt);
 
 /* adaptive harmonic feedforward of one channel */
 typedef struct {
@@ -159,6 +165,11 @@ struct vp_fw {
     uint32_t sdo_requests;
     uint32_t tx_dropped;
     uint32_t ticks;
+    uint32_t enc_jumps;    /* encoder steps beyond max_step (estimator re-seeded) */
+    uint32_t sync_lost;    /* SYNCs missing between accepted ones (counter skips) */
+    uint32_t enc_lost;     /* ticks bridged by PLL prediction (sample missing or late) */
+    uint32_t n_elapsed;    /* ticks since the previous sample (1 normally) */
+    uint32_t enc_max_step; /* counts per tick: twice the overspeed limit */
     /* estimation */
     vp_fw_est_t est[2];
     int32_t gamma_counts; /* measured gamma, (-cpr/2, cpr/2] */
