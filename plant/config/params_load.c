@@ -6,48 +6,48 @@
 
 typedef struct {
     vp_params_t *p;
-    char *err;
-    size_t errlen;
-    const char *path;
-    int failed;
+    char e[256];     /* first error (without file and line) */
+    const char *own; /* a program's own section, or NULL */
+    vp_ini_section_fn fn;
+    void *user;
 } ini_ctx_t;
 
 static int on_kv(void *user, const char *section, const char *name, const char *value)
 {
     ini_ctx_t *c = user;
-    char key[96], e[192];
-    /* the same mapping as vp-sim: [plant]/[machine] (or none) hold the bare
-     * keys, [sim] holds vp-sim's run options (not plant parameters) */
+    char key[96];
+    if (section && c->own && strcmp(section, c->own) == 0)
+        return c->fn(c->user, name, value, c->e, sizeof c->e) == 0;
+    /* [plant]/[machine] (or none) hold the bare keys, [sim] holds vp-sim's run options (not
+     * plant parameters), any other section is a key prefix */
     if (section && strcmp(section, "sim") == 0)
         return 1;
     if (section && section[0] && strcmp(section, "plant") != 0 && strcmp(section, "machine") != 0)
         snprintf(key, sizeof key, "%s.%s", section, name);
     else
         snprintf(key, sizeof key, "%s", name);
-    if (vp_params_set(c->p, key, value, e, sizeof e) != 0) {
-        if (!c->failed)
-            snprintf(c->err, c->errlen, "%s: %s", c->path, e);
-        c->failed = 1;
-        return 0;
-    }
-    return 1;
+    return vp_params_set(c->p, key, value, c->e, sizeof c->e) == 0;
 }
 
-int vp_params_load_ini(vp_params_t *p, const char *path, char *err, size_t errlen)
+int vp_params_load_ini_ex(vp_params_t *p, const char *path, const char *section,
+                          vp_ini_section_fn fn, void *user, char *err, size_t errlen)
 {
-    ini_ctx_t c = {p, err, errlen, path, 0};
+    ini_ctx_t c = {p, "", fn ? section : NULL, fn, user};
     int r = ini_parse(path, on_kv, &c);
-    if (c.failed)
-        return -1;
     if (r == -1) {
         snprintf(err, errlen, "%s: cannot open", path);
         return -1;
     }
-    if (r != 0) {
-        snprintf(err, errlen, "%s:%d: syntax error", path, r);
+    if (r != 0) { /* inih: the first line whose handler failed, or a syntax error */
+        snprintf(err, errlen, "%s:%d: %s", path, r, c.e[0] ? c.e : "syntax error");
         return -1;
     }
     return 0;
+}
+
+int vp_params_load_ini(vp_params_t *p, const char *path, char *err, size_t errlen)
+{
+    return vp_params_load_ini_ex(p, path, NULL, NULL, NULL, err, errlen);
 }
 
 int vp_params_set_kv(vp_params_t *p, const char *kv, char *err, size_t errlen)

@@ -151,12 +151,12 @@ int vp_pnode_rx(vp_pnode_t *pn, const vp_can_frame_t *f)
         vp_rc_t rc = vp_decode_torque(f, &m);
         if (rc == VP_OK) {
             /* the torque sequence follows the plant's own SYNC sequence: a frame
-             * second one in the same tick is a repeat, one that does not
-             * answer the current SYNC is stale (sampled at an older SYNC) */
-            if (pn->torque_this_tick)
+             * that does not answer the current SYNC is stale (it answers an older
+             * one, e.g. arriving late in real-time mode); a second answer to the
+             * current SYNC in the same tick is a repeat */
+            rc = vp_check_fresh(m.counter, pn->sync_counter);
+            if (rc == VP_OK && pn->torque_this_tick)
                 rc = VP_E_REPEAT;
-            else
-                rc = vp_check_fresh(m.counter, pn->sync_counter);
         }
         vp_rx_stats_count(&pn->rx, rc);
         if (rc != VP_OK)

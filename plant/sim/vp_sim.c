@@ -1,13 +1,13 @@
 /* vp-sim: open-loop scenarios of the vibrophase plant, CSV log and JSON orbit summary. */
 #define _POSIX_C_SOURCE 200809L
 #include <errno.h>
-#include <ini.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
 
+#include "params_load.h"
 #include "vp/freq.h"
 #include "vp/model.h"
 
@@ -69,41 +69,26 @@ static int bad(const char *msg)
     return 2;
 }
 
-typedef struct {
-    vp_params_t *p;
-    simopt_t *o;
-    char err[300];
-} ini_ctx_t;
-
-static int sim_ini_handler(void *user, const char *section, const char *name, const char *value)
+/* [sim] in an INI file: vp-sim's own run options */
+static int sim_section(void *user, const char *name, const char *value, char *err, size_t errlen)
 {
-    ini_ctx_t *c = user;
-    char key[128];
-    if (!strcmp(section, "sim")) {
-        char *end;
-        if (!strcmp(name, "duration"))
-            c->o->duration = strtod(value, &end);
-        else if (!strcmp(name, "csv_every"))
-            c->o->csv_every = strtol(value, &end, 10);
-        else if (!strcmp(name, "periods"))
-            c->o->periods = (int)strtol(value, &end, 10);
-        else {
-            snprintf(c->err, sizeof c->err, "[sim] unknown key \"%s\"", name);
-            return 0;
-        }
-        if (*end) {
-            snprintf(c->err, sizeof c->err, "[sim] %s: \"%s\" is not a number", name, value);
-            return 0;
-        }
-        return 1;
+    simopt_t *o = user;
+    char *end;
+    if (!strcmp(name, "duration"))
+        o->duration = strtod(value, &end);
+    else if (!strcmp(name, "csv_every"))
+        o->csv_every = strtol(value, &end, 10);
+    else if (!strcmp(name, "periods"))
+        o->periods = (int)strtol(value, &end, 10);
+    else {
+        snprintf(err, errlen, "[sim] unknown key \"%s\"", name);
+        return -1;
     }
-    if (!section[0] || !strcmp(section, "plant") || !strcmp(section, "machine"))
-        snprintf(key, sizeof key, "%s", name);
-    else
-        snprintf(key, sizeof key, "%s.%s", section, name);
-    if (vp_params_set(c->p, key, value, c->err, sizeof c->err))
-        return 0;
-    return 1;
+    if (end == value || *end) {
+        snprintf(err, errlen, "[sim] %s: \"%s\" is not a number", name, value);
+        return -1;
+    }
+    return 0;
 }
 
 static void print_ini(FILE *f, const vp_params_t *p, const simopt_t *o)
@@ -235,17 +220,8 @@ int main(int argc, char **argv)
         if (!strcmp(argv[i], "--config")) {
             if (i + 1 >= argc)
                 return bad("--config needs a file");
-            ini_ctx_t c = {&p, &o, ""};
-            int rc = ini_parse(argv[i + 1], sim_ini_handler, &c);
-            if (rc < 0) {
-                snprintf(err, sizeof err, "%.200s: cannot open", argv[i + 1]);
+            if (vp_params_load_ini_ex(&p, argv[i + 1], "sim", sim_section, &o, err, sizeof err))
                 return bad(err);
-            }
-            if (rc > 0) {
-                snprintf(err, sizeof err, "%.100s:%d: %.180s", argv[i + 1], rc,
-                         c.err[0] ? c.err : "syntax error");
-                return bad(err);
-            }
         }
     }
     for (int i = 1; i < argc; i++) {

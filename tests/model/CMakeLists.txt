@@ -15,3 +15,8 @@ if(TARGET vp-sim)
   set_tests_properties(model.sim_summary PROPERTIES LABELS "model"
     PASS_REGULAR_EXPRESSION "\"axis_ratio\":0\\.99")
 endif()
+if(TARGET vp-sim)
+  add_test(NAME model.sim_config
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_sim_config.sh $<TARGET_FILE:vp-sim> ${CMAKE_SOURCE_DIR})
+  set_tests_properties(model.sim_config PROPERTIES LABELS "model" TIMEOUT 120)
+endif()

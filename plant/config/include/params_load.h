@@ -16,8 +16,15 @@
 extern "C" {
 #endif
 
-/* 0 ok, -1 with a message naming the file/line/key */
+/* 0 ok, -1 with a message naming the file, line and key */
 int vp_params_load_ini(vp_params_t *p, const char *path, char *err, size_t errlen);
+/* A program's own section (e.g. vp-sim's [sim] run options): called for every key of a section
+ * named `section`; returns 0 when taken, -1 with a message in err (the load fails). */
+typedef int (*vp_ini_section_fn)(void *user, const char *name, const char *value, char *err,
+                                 size_t errlen);
+/* vp_params_load_ini, with the keys of [section] handed to fn instead of being skipped */
+int vp_params_load_ini_ex(vp_params_t *p, const char *path, const char *section,
+                          vp_ini_section_fn fn, void *user, char *err, size_t errlen);
 /* "key=value" */
 int vp_params_set_kv(vp_params_t *p, const char *kv, char *err, size_t errlen);
 /* preset (may be NULL), then config file (may be NULL), then sets; validates. 0 ok, -1 */
