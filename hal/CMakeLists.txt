@@ -2,6 +2,7 @@
 #   vp_hal        common code of every backend (pure)
 #   vp_hal_mem    in-memory CAN bus (pure, no OS calls)
 #   vp_hal_linux  SocketCAN raw sockets + libsocketcan link control, POSIX clock, candump log file
+#   vp_hal_cli    command line of the host programs: stop signals, "-" outputs, option numbers
 # GLOBAL: vp_uml_executable() links it from other directories
 pkg_check_modules(SOCKETCAN REQUIRED IMPORTED_TARGET GLOBAL libsocketcan)
 
@@ -26,16 +27,22 @@ target_include_directories(vp_hal_linux PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inclu
 target_link_libraries(vp_hal_linux PUBLIC vp_hal vp_proto PkgConfig::SOCKETCAN)
 target_compile_options(vp_hal_linux PRIVATE ${VP_WARNINGS})
 
+set(VP_HAL_CLI_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/linux/cli.c)
+add_library(vp_hal_cli STATIC ${VP_HAL_CLI_SOURCES})
+target_include_directories(vp_hal_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_compile_options(vp_hal_cli PRIVATE ${VP_WARNINGS})
+
 # vp_uml_executable(<name> <sources>... [LIBS <libs>...])
 # A program meant to run inside tools/vcan-run (User-Mode Linux), linked with
-# vp_hal_linux, vp_hal_mem and vp_proto. AddressSanitizer cannot run under UML
-# (see tools/vcan-run --help), so with VP_SANITIZE the program is built from
-# the sources of those libraries with UBSan only, instead of linking the
-# ASan-instrumented archives.
+# vp_hal_linux, vp_hal_mem, vp_hal_cli and vp_proto. AddressSanitizer cannot
+# run under UML (see tools/vcan-run --help), so with VP_SANITIZE the program is
+# built from the sources of those libraries with UBSan only, instead of linking
+# the ASan-instrumented archives.
 set(VP_HAL_UML_SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/common/can_common.c
   ${CMAKE_CURRENT_SOURCE_DIR}/mem/membus.c
   ${VP_HAL_LINUX_SOURCES}
+  ${VP_HAL_CLI_SOURCES}
   CACHE INTERNAL "HAL sources compiled into UML programs")
 set(VP_HAL_DIR ${CMAKE_CURRENT_SOURCE_DIR} CACHE INTERNAL "")
 function(vp_uml_executable name)
@@ -43,7 +50,7 @@ function(vp_uml_executable name)
   add_executable(${name} ${U_UNPARSED_ARGUMENTS})
   target_compile_options(${name} PRIVATE ${VP_WARNINGS})
   if(NOT VP_SANITIZE)
-    target_link_libraries(${name} PRIVATE vp_hal_linux vp_hal_mem ${U_LIBS})
+    target_link_libraries(${name} PRIVATE vp_hal_linux vp_hal_mem vp_hal_cli ${U_LIBS})
     return()
   endif()
   get_target_property(_psrc vp_proto SOURCES)

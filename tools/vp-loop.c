@@ -6,19 +6,17 @@
  */
 #define _GNU_SOURCE
 #include "fwhost.h"
+#include "hal/cli.h"
 #include "hal/clock.h"
 #include "hal/log.h"
 #include "hal/membus.h"
 #include "params_load.h"
 #include "vp/pnode.h"
 
-#include <errno.h>
 #include <getopt.h>
 #include <inttypes.h>
 #include <math.h>
 #include <stdio.h>
-#include <stdlib.h>
-#include <string.h>
 
 static void usage(FILE *o)
 {
@@ -59,12 +57,9 @@ int main(int argc, char **argv)
                                        {0, 0, 0, 0}};
     int c;
     while ((c = getopt_long(argc, argv, "n:c:p:s:f:l:h", lo, NULL)) != -1) {
-        char *end;
         switch (c) {
         case 'n':
-            errno = 0;
-            ticks = strtoull(optarg, &end, 10);
-            if (errno || *end || optarg[0] == '-' || ticks == 0) {
+            if (hal_cli_parse_u64(optarg, &ticks) != 0 || ticks == 0) {
                 fprintf(stderr, "vp-loop: --ticks: '%s' is not a positive count\n", optarg);
                 return 2;
             }
@@ -201,7 +196,7 @@ int main(int argc, char **argv)
     if (g <= -180.0)
         g += 360.0;
     if (sumpath) {
-        FILE *o = strcmp(sumpath, "-") == 0 ? stdout : fopen(sumpath, "w");
+        FILE *o = hal_cli_open_out(sumpath);
         if (o) {
             fprintf(o,
                     "{\"node\":\"loop\",\"ticks\":%" PRIu64 ",\"wall_s\":%.6f,\"ticks_per_s\":%.1f,"
@@ -214,8 +209,7 @@ int main(int argc, char **argv)
                     vp_rx_stats_rejected(&fh.fw.rx), vp_state_str(fh.fw.state),
                     vp_fault_str(fh.fw.fault), pc.cnt.rx_dropped + fc.cnt.rx_dropped,
                     tr.dphi[VP_CH3], g);
-            if (o != stdout)
-                fclose(o);
+            hal_cli_close_out(o);
         }
     }
     hal_can_close(&pc);

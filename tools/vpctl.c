@@ -6,12 +6,12 @@
 #define _GNU_SOURCE
 #include "fwhost.h"
 #include "hal/can.h"
+#include "hal/cli.h"
 #include "hal/clock.h"
 #include "hal/socketcan.h"
 #include "vp/fw.h"
 #include "vp/proto.h"
 
-#include <errno.h>
 #include <getopt.h>
 #include <math.h>
 #include <stdio.h>
@@ -86,10 +86,8 @@ static int parse_float(const char *s, float lo, float hi, float *out, const char
 
 static int parse_count(const char *s, long lo, long hi, int *out, const char *what)
 {
-    char *end;
-    errno = 0;
-    long v = strtol(s, &end, 10);
-    if (*end || end == s || errno || v < lo || v > hi) {
+    long v;
+    if (hal_cli_parse_long(s, lo, hi, &v) != 0) {
         fprintf(stderr, "vpctl: %s '%s' must be an integer in [%ld, %ld]\n", what, s, lo, hi);
         return -1;
     }
@@ -218,15 +216,12 @@ int main(int argc, char **argv)
         case 'i':
             iface = optarg;
             break;
-        case 't': {
-            char *end;
-            g_timeout = strtod(optarg, &end);
-            if (*end || !(g_timeout > 0) || g_timeout > 86400) {
+        case 't':
+            if (hal_cli_parse_positive(optarg, 86400.0, &g_timeout) != 0) {
                 fprintf(stderr, "vpctl: -t '%s': positive seconds expected\n", optarg);
                 return 2;
             }
             break;
-        }
         case 'h':
             usage(stdout);
             return 0;

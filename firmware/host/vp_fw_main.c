@@ -6,6 +6,7 @@
 #define _GNU_SOURCE
 #include "fwhost.h"
 #include "hal/can.h"
+#include "hal/cli.h"
 #include "hal/clock.h"
 #include "hal/log.h"
 #include "hal/socketcan.h"
@@ -14,17 +15,7 @@
 #include <getopt.h>
 #include <inttypes.h>
 #include <math.h>
-#include <signal.h>
 #include <stdio.h>
-#include <stdlib.h>
-#include <string.h>
-
-static volatile sig_atomic_t g_stop;
-static void on_signal(int sig)
-{
-    (void)sig;
-    g_stop = 1;
-}
 
 static void usage(FILE *o)
 {
@@ -95,7 +86,6 @@ int main(int argc, char **argv)
                                        {0, 0, 0, 0}};
     int c;
     while ((c = getopt_long(argc, argv, "i:s:l:qh", lo, NULL)) != -1) {
-        char *end;
         switch (c) {
         case 'i':
             iface = optarg;
@@ -123,8 +113,7 @@ int main(int argc, char **argv)
             autostart = 1;
             break;
         case O_IDLE:
-            idle_ms = strtol(optarg, &end, 10);
-            if (*end || idle_ms < 1 || idle_ms > 60000) {
+            if (hal_cli_parse_long(optarg, 1, 60000, &idle_ms) != 0) {
                 fprintf(stderr, "vp-fw: --idle-ms: '%s' not in [1, 60000]\n", optarg);
                 return 2;
             }
@@ -178,8 +167,7 @@ int main(int argc, char **argv)
         }
         have_log = 1;
     }
-    signal(SIGINT, on_signal);
-    signal(SIGTERM, on_signal);
+    hal_cli_catch_stop_signals();
     /* readiness line: scripts start the plant once the controller listens */
     fprintf(stderr, "vp-fw: listening on %s (%s)\n", iface,
             timer ? "own timer" : "stepping on SYNC");
@@ -190,7 +178,7 @@ int main(int argc, char **argv)
     uint64_t next_timer = t0 + (uint64_t)prm.io_period_us * 1000u;
     int rc_exit = 0;
 
-    while (!g_stop) {
+    while (!hal_cli_stop_requested()) {
         /* no clock reads on the SYNC path: under User-Mode Linux every system
          * call costs tens of microseconds */
         int64_t to_us;
@@ -254,7 +242,7 @@ int main(int argc, char **argv)
         hal_canlog_close(&lg);
     const vp_fw_t *fw = &h.fw;
     if (sumpath) {
-        FILE *o = strcmp(sumpath, "-") == 0 ? stdout : fopen(sumpath, "w");
+        FILE *o = hal_cli_open_out(sumpath);
         if (o) {
             fprintf(o,
                     "{\"node\":\"fw\",\"steps\":%" PRIu64 ",\"idle_steps\":%" PRIu64
@@ -269,8 +257,7 @@ int main(int argc, char **argv)
                     fw->rx.bad_dlc, fw->rx.bad_crc, fw->rx.repeated, fw->rx.skipped, fw->rx.stale,
                     fw->rx.bad_range, vp_state_str(fw->state), vp_fault_str(fw->fault),
                     can.cnt.rx_dropped);
-            if (o != stdout)
-                fclose(o);
+            hal_cli_close_out(o);
         }
     }
     if (!quiet)

@@ -7,7 +7,7 @@ target_compile_options(vp_pnode PRIVATE ${VP_WARNINGS})
 
 if(TARGET vp_hal_linux)
   add_executable(vp-plant vp_plant_main.c)
-  target_link_libraries(vp-plant PRIVATE vp_pnode vp_params_load vp_hal_linux m)
+  target_link_libraries(vp-plant PRIVATE vp_pnode vp_params_load vp_hal_linux vp_hal_cli m)
   target_compile_options(vp-plant PRIVATE ${VP_WARNINGS})
   set_target_properties(vp-plant PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 endif()

@@ -10,6 +10,7 @@
  */
 #define _GNU_SOURCE
 #include "hal/can.h"
+#include "hal/cli.h"
 #include "hal/clock.h"
 #include "hal/log.h"
 #include "hal/socketcan.h"
@@ -17,20 +18,12 @@
 #include "vp/pnode.h"
 
 #include <errno.h>
+#include <float.h>
 #include <getopt.h>
 #include <inttypes.h>
 #include <math.h>
-#include <signal.h>
 #include <stdio.h>
-#include <stdlib.h>
 #include <string.h>
-
-static volatile sig_atomic_t g_stop;
-static void on_signal(int sig)
-{
-    (void)sig;
-    g_stop = 1;
-}
 
 static void usage(FILE *o)
 {
@@ -127,7 +120,6 @@ int main(int argc, char **argv)
                                        {0, 0, 0, 0}};
     int c;
     while ((c = getopt_long(argc, argv, "i:c:p:s:n:d:l:qh", lo, NULL)) != -1) {
-        char *end = NULL;
         switch (c) {
         case 'i':
             iface = optarg;
@@ -146,16 +138,13 @@ int main(int argc, char **argv)
             sets[nsets++] = optarg;
             break;
         case 'n':
-            errno = 0;
-            max_ticks = strtoull(optarg, &end, 10);
-            if (errno || *end || optarg[0] == '-') {
+            if (hal_cli_parse_u64(optarg, &max_ticks) != 0) {
                 fprintf(stderr, "vp-plant: --ticks: '%s' is not a tick count\n", optarg);
                 return 2;
             }
             break;
         case 'd':
-            duration = strtod(optarg, &end);
-            if (*end || !(duration > 0.0) || !isfinite(duration)) {
+            if (hal_cli_parse_positive(optarg, DBL_MAX, &duration) != 0) {
                 fprintf(stderr, "vp-plant: --duration: '%s' is not a positive time in s\n", optarg);
                 return 2;
             }
@@ -167,9 +156,16 @@ int main(int argc, char **argv)
         case O_WDG:
         case O_WAIT:
         case O_CSVE: {
-            long v = strtol(optarg, &end, 10);
-            if (*end || v < 0 || v > 3600000 || (c != O_WAIT && v == 0)) {
-                fprintf(stderr, "vp-plant: %s: '%s' out of range\n", argv[optind - 1], optarg);
+            long v;
+            const long min_v = c == O_WAIT ? 0 : 1;
+            if (hal_cli_parse_long(optarg, min_v, 3600000, &v) != 0) {
+                /* optind cannot name the option: "--opt=value" is one argv element */
+                const char *name = c == O_LST    ? "--lockstep-timeout"
+                                   : c == O_WDG  ? "--wdg-ms"
+                                   : c == O_WAIT ? "--wait-peer"
+                                                 : "--csv-every";
+                fprintf(stderr, "vp-plant: %s: '%s' must be an integer %ld..3600000\n", name,
+                        optarg, min_v);
                 return 2;
             }
             if (c == O_LST)
@@ -250,7 +246,7 @@ int main(int argc, char **argv)
     }
     FILE *csv = NULL;
     if (csvpath) {
-        csv = strcmp(csvpath, "-") == 0 ? stdout : fopen(csvpath, "w");
+        csv = hal_cli_open_out(csvpath);
         if (!csv) {
             fprintf(stderr, "vp-plant: %s: %s\n", csvpath, strerror(errno));
             return 1;
@@ -259,8 +255,7 @@ int main(int argc, char **argv)
                      "tau_cmd3_Nm,tau_m2_Nm,tau_m3_Nm,tau_load3_Nm,x1_m,y1_m,enable\n");
     }
 
-    signal(SIGINT, on_signal);
-    signal(SIGTERM, on_signal);
+    hal_cli_catch_stop_signals();
 
     run_stats_t rs;
     memset(&rs, 0, sizeof rs);
@@ -270,7 +265,7 @@ int main(int argc, char **argv)
 
     if (wait_peer_ms > 0) {
         uint64_t t0 = hal_clock_now_ns();
-        while (!g_stop) {
+        while (!hal_cli_stop_requested()) {
             int64_t left = wait_peer_ms * 1000 - (int64_t)((hal_clock_now_ns() - t0) / 1000u);
             if (left <= 0)
                 break;
@@ -286,7 +281,7 @@ int main(int argc, char **argv)
     uint64_t deadline = t_start;
     int degraded = 0; /* lockstep peer missing: wait one period per tick until it answers */
 
-    while (!g_stop && (max_ticks == 0 || pn.tick < max_ticks)) {
+    while (!hal_cli_stop_requested() && (max_ticks == 0 || pn.tick < max_ticks)) {
         if (realtime) {
             int64_t late = hal_clock_sleep_until_ns(deadline);
             if (late > 200000) { /* woke more than 0.2 ms after the deadline */
@@ -320,7 +315,7 @@ int main(int argc, char **argv)
         deadline += (uint64_t)pn.io_us * 1000u;
         int got = 0;
         uint64_t wait_t0 = 0;
-        while (!g_stop && !got) {
+        while (!hal_cli_stop_requested() && !got) {
             int64_t left_us;
             const int64_t lim = degraded ? (int64_t)pn.io_us : ls_timeout_us;
             if (realtime) {
@@ -339,7 +334,7 @@ int main(int argc, char **argv)
             if (r < 0) {
                 fprintf(stderr, "vp-plant: receive: %s\n", can.err);
                 rc_exit = 1;
-                g_stop = 1;
+                hal_cli_request_stop();
                 break;
             }
             if (r == 0) {
@@ -382,8 +377,7 @@ int main(int argc, char **argv)
     }
 
     double wall = (double)(hal_clock_now_ns() - t_start) * 1e-9;
-    if (csv && csv != stdout)
-        fclose(csv);
+    hal_cli_close_out(csv);
     if (have_log && hal_canlog_close(&lg) != 0) {
         fprintf(stderr, "vp-plant: log write failed\n");
         rc_exit = 1;
@@ -391,7 +385,7 @@ int main(int argc, char **argv)
     vp_truth_t tr;
     vp_plant_truth(&pn.plant, &tr);
     if (sumpath) {
-        FILE *o = strcmp(sumpath, "-") == 0 ? stdout : fopen(sumpath, "w");
+        FILE *o = hal_cli_open_out(sumpath);
         if (o) {
             fprintf(o,
                     "{\"node\":\"plant\",\"mode\":\"%s\",\"ticks\":%" PRIu64 ",\"sim_s\":%.6f,"
@@ -409,8 +403,7 @@ int main(int argc, char **argv)
                     pn.ignored, pn.ticks_without_torque, pn.wdg_trips, rs.lockstep_timeouts,
                     rs.late_ticks, rs.overruns, (double)rs.max_late_ns * 1e-3, can.cnt.rx_dropped,
                     tr.dphi[VP_CH3], wrap180((tr.phi[VP_CH2] - tr.phi[VP_CH3]) * 180.0 / M_PI));
-            if (o != stdout)
-                fclose(o);
+            hal_cli_close_out(o);
         }
     }
     if (!quiet)

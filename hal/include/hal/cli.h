@@ -1,0 +1,44 @@
+/*
+ * HAL seam: the command line of the host programs (vp-plant, vp-fw, vp-loop,
+ * vpctl). Stop on SIGINT/SIGTERM, output files where "-" is stdout, and the
+ * checks of numeric option values. Nothing here prints: each program words its
+ * own messages (and exits 2 on a bad value).
+ */
+#ifndef HAL_CLI_H
+#define HAL_CLI_H
+
+#include <stdint.h>
+#include <stdio.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* from now on SIGINT and SIGTERM request a stop (the handler stays installed,
+ * SA_RESTART; a wait in ppoll, as in hal_can_recv, still returns -EINTR) */
+void hal_cli_catch_stop_signals(void);
+/* 1 once a stop was requested, by a signal or by hal_cli_request_stop */
+int hal_cli_stop_requested(void);
+/* requests a stop as a signal would (e.g. after a fatal receive error) */
+void hal_cli_request_stop(void);
+
+/* path "-" is stdout, anything else is opened for writing ("w");
+ * NULL with errno set if fopen fails */
+FILE *hal_cli_open_out(const char *path);
+/* closes what hal_cli_open_out returned (stdout and NULL are left alone);
+ * 0, or EOF as fclose returns it */
+int hal_cli_close_out(FILE *fp);
+
+/* The whole of s as strtol/strtoull/strtod read it; an empty string or a leading
+ * blank is rejected. 0 with *out set, or -1 (*out untouched). */
+/* a base-10 integer in [lo, hi] */
+int hal_cli_parse_long(const char *s, long lo, long hi, long *out);
+/* a base-10 count: no sign, fits in 64 bits (0 is accepted) */
+int hal_cli_parse_u64(const char *s, uint64_t *out);
+/* a finite number > 0 and <= max (DBL_MAX: any finite positive number) */
+int hal_cli_parse_positive(const char *s, double max, double *out);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

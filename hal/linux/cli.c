@@ -1,0 +1,101 @@
+/* hal/cli.h on POSIX: sigaction, stdio, strto*. */
+#define _POSIX_C_SOURCE 200809L
+
+#include "hal/cli.h"
+
+#include <ctype.h>
+#include <errno.h>
+#include <math.h>
+#include <signal.h>
+#include <stdlib.h>
+#include <string.h>
+
+static volatile sig_atomic_t g_stop;
+
+static void on_stop_signal(int sig)
+{
+    (void)sig;
+    g_stop = 1;
+}
+
+void hal_cli_catch_stop_signals(void)
+{
+    /* what signal() does on glibc with _GNU_SOURCE/_DEFAULT_SOURCE (BSD semantics), which
+     * the programs called before: the handler stays, SA_RESTART, the signal blocked in it */
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_stop_signal;
+    sa.sa_flags = SA_RESTART;
+    sigemptyset(&sa.sa_mask);
+    sigaddset(&sa.sa_mask, SIGINT);
+    sigaction(SIGINT, &sa, NULL);
+    sigemptyset(&sa.sa_mask);
+    sigaddset(&sa.sa_mask, SIGTERM);
+    sigaction(SIGTERM, &sa, NULL);
+}
+
+int hal_cli_stop_requested(void)
+{
+    return g_stop != 0;
+}
+
+void hal_cli_request_stop(void)
+{
+    g_stop = 1;
+}
+
+FILE *hal_cli_open_out(const char *path)
+{
+    return strcmp(path, "-") == 0 ? stdout : fopen(path, "w");
+}
+
+int hal_cli_close_out(FILE *fp)
+{
+    if (!fp || fp == stdout)
+        return 0;
+    return fclose(fp);
+}
+
+/* the value must start with its first character: no empty string, no leading blank */
+static int bad_start(const char *s)
+{
+    return !s || !*s || isspace((unsigned char)s[0]);
+}
+
+int hal_cli_parse_long(const char *s, long lo, long hi, long *out)
+{
+    if (bad_start(s))
+        return -1;
+    char *end;
+    errno = 0;
+    long v = strtol(s, &end, 10);
+    if (errno || *end || v < lo || v > hi)
+        return -1;
+    *out = v;
+    return 0;
+}
+
+int hal_cli_parse_u64(const char *s, uint64_t *out)
+{
+    if (bad_start(s) || s[0] == '+')
+        return -1;
+    char *end;
+    errno = 0;
+    unsigned long long v = strtoull(s, &end, 10);
+    if (errno || *end || s[0] == '-')
+        return -1;
+    *out = (uint64_t)v;
+    return 0;
+}
+
+int hal_cli_parse_positive(const char *s, double max, double *out)
+{
+    if (bad_start(s))
+        return -1;
+    char *end;
+    double v = strtod(s, &end);
+    if (*end || !(v > 0.0) || !isfinite(v) || v > max)
+        return -1;
+    *out = v;
+    return 0;
+}

@@ -1,0 +1,6 @@
+# the user tools in tools/ that are scripts, run against real programs
+if(TARGET vp-sim)
+  add_test(NAME tools.vp_plot
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_vp_plot.sh $<TARGET_FILE:vp-sim> ${CMAKE_SOURCE_DIR})
+  set_tests_properties(tools.vp_plot PROPERTIES LABELS "tools" TIMEOUT 120)
+endif()
