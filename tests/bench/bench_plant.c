@@ -206,13 +206,20 @@ int main(int argc, char **argv)
            T_SIM / best_rk, e_rk);
     /* CVODE tolerance scan: the loosest rtol whose error is not larger than the plant's */
     double chosen = -1, e_cv = 0, x_cv = 0, best_rtol = -1, best_e = INFINITY;
+    double near_x = 0, near_rtol = -1, near_e = 0; /* fastest run within 10x the plant's error */
     long nrhs = 0, nst = 0;
     for (int k = 0; k <= 18; k++) { /* half-decade steps, 1e-5 down to 1e-14 */
         const double rtol = 1e-5 * pow(10.0, -0.5 * k);
         long a, b;
-        cvode_run(rtol, cr, n_io, &a, &b);
+        const double w = cvode_run(rtol, cr, n_io, &a, &b); /* one timed run, recording */
         double e = max_err(cr, ref, n_io);
-        printf("  cvode rtol %.1e: max error %.3e m, %ld steps, %ld rhs\n", rtol, e, b, a);
+        printf("  cvode rtol %.1e: max error %.3e m, %ld steps, %ld rhs, ~%.0f sim-s/wall-s\n",
+               rtol, e, b, a, T_SIM / w);
+        if (e <= 10 * e_plant && T_SIM / w > near_x) {
+            near_x = T_SIM / w;
+            near_rtol = rtol;
+            near_e = e;
+        }
         if (e < best_e) {
             best_e = e;
             best_rtol = rtol;
@@ -241,6 +248,10 @@ int main(int argc, char **argv)
            x_cv, chosen, e_cv, nst, nrhs);
     printf("ratio: %s%.1f  (plant sim-s/wall-s over cvode's, plant error %.3e m vs cvode %.3e m)\n",
            matched ? "" : ">= ", x_plant / x_cv, e_plant, e_cv);
+    if (near_rtol > 0) /* a conservative figure: CVODE allowed 10x the plant's error */
+        printf("ratio: %.1f against the fastest cvode run within 10x the plant's error (rtol %.1e, "
+               "%.3e m, ~%.0f sim-s/wall-s, one run)\n",
+               x_plant / near_x, near_rtol, near_e, near_x);
     free(ref);
     free(pr);
     free(rk);
