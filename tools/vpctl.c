@@ -28,12 +28,18 @@ static void usage(FILE *o)
         "  start [HZ [GAMMA_DEG]]   spin up (default 15 Hz) and lock gamma (default: current ref)\n"
         "  stop                     controlled spin-down, drives off\n"
         "  reset                    clear faults (the only way out of FAULT)\n"
-        "  gamma DEG                set the gamma reference (slew-limited)\n"
+        "  gamma DEG                phase mode: set the gamma reference (slew-limited)\n"
+        "  orbit ZETA_DEG           orbit mode: gamma is corrected from the measured orbit until\n"
+        "                           its aspect angle atan2(Y, X) is ZETA (0 < ZETA < 90; 45:\n"
+        "                           X = Y); 'gamma' returns to the phase mode\n"
         "  freq HZ                  set the crank frequency reference\n"
         "  status [-n N] [-w]       print STATUS/ORBIT/LOOP (N reports, or watch until ^C)\n"
-        "  wait STATE [TOL_DEG]     wait until the controller is in STATE (idle, spinup, locked,\n"
-        "                           fault, ...) and, if TOL_DEG is given, |gamma error| <= TOL;\n"
+        "  wait STATE [TOL_DEG [GAMMA_DEG [HOLD_S]]]\n"
+        "                           wait until the controller is in STATE (idle, spinup, locked,\n"
+        "                           fault, ...) and, if TOL_DEG is given, |gamma error| <= TOL\n"
+        "                           (or |gamma - GAMMA| <= TOL), held for HOLD_S;\n"
         "                           exit 0 when reached, 1 on timeout\n"
+        "  wait orbit [HOLD_S]      wait until LOCKED in orbit mode with the orbit at its target\n"
         "  get NAME                 read a controller parameter (SDO upload)\n"
         "  set NAME VALUE           write a controller parameter (SDO download)\n"
         "  params                   read and print every parameter\n\n"
@@ -47,13 +53,35 @@ static void usage(FILE *o)
 static hal_can_t g_can;
 static double g_timeout = -1.0;
 static uint8_t g_counter;
+static const char *g_iface = "vcan0";
+static int g_open;
 
-static int send_cmd(uint8_t code, int have_hz, float hz, int have_gamma, float gamma)
+/* the bus is opened on first use, after the command line has been checked */
+static int bus(void)
+{
+    if (g_open)
+        return 0;
+    char err[256];
+    hal_socketcan_opts_t so = {0};
+    if (hal_socketcan_open(&g_can, g_iface, &so, err, sizeof err) != 0) {
+        fprintf(stderr, "vpctl: %s\n", err);
+        return -1;
+    }
+    g_open = 1;
+    return 0;
+}
+
+/* mode: VP_MODE_* with F_MODE set, or -1 to leave the controller's mode as it is */
+static int send_cmd(uint8_t code, int mode, int have_hz, float hz, int have_gamma, float gamma)
 {
     vp_cmd_t m;
     vp_can_frame_t f;
     memset(&m, 0, sizeof m);
     m.cmd = code;
+    if (mode >= 0) {
+        m.mode = (uint8_t)mode;
+        m.flags |= VP_CMD_F_MODE;
+    }
     if (have_hz) {
         m.omega_crads = vp_sat_i16(2.0f * (float)M_PI * hz * 100.0f);
         m.flags |= VP_CMD_F_OMEGA;
@@ -64,6 +92,8 @@ static int send_cmd(uint8_t code, int have_hz, float hz, int have_gamma, float g
     }
     m.counter = g_counter;
     vp_encode_cmd(&m, &f);
+    if (bus() != 0)
+        return 1;
     if (hal_can_send(&g_can, &f) < 0) {
         fprintf(stderr, "vpctl: send: %s\n", g_can.err);
         return 1;
@@ -111,6 +141,8 @@ typedef struct {
 static int monitor_once(mon_t *m, double deadline)
 {
     vp_can_frame_t f;
+    if (bus() != 0)
+        return -2;
     double left = deadline - now_s();
     if (left <= 0)
         return -1;
@@ -142,9 +174,13 @@ static void print_status(const mon_t *m)
         printf(" gamma_ref=%.2f deg gamma_err=%.3f deg faults=0x%04X", m->lp.gamma_ref_cdeg * 0.01,
                m->lp.gamma_err_mdeg * 0.001, (unsigned)m->lp.faults);
     if (m->have_orb)
-        printf(" X=%.3f mm Y=%.3f mm delta=%.2f deg%s", m->orb.x_um * 1e-3, m->orb.y_um * 1e-3,
-               m->orb.delta_cdeg * 0.01,
+        printf(" X=%.3f mm Y=%.3f mm delta=%.2f deg zeta=%.2f deg%s", m->orb.x_um * 1e-3,
+               m->orb.y_um * 1e-3, m->orb.delta_cdeg * 0.01,
+               atan2((double)m->orb.y_um, (double)m->orb.x_um) * 180.0 / M_PI,
                (m->orb.flags & VP_ORBIT_F_VALID) ? "" : " (orbit not valid)");
+    if (m->have_lp && (m->lp.flags & VP_LOOP_F_ORBIT))
+        printf(" mode=orbit%s%s", (m->lp.flags & VP_LOOP_F_ORBIT_OK) ? " orbit=reached" : "",
+               (m->lp.flags & VP_LOOP_F_ORBIT_SAT) ? " orbit=trim-limit" : "");
     printf("\n");
     fflush(stdout);
 }
@@ -162,6 +198,8 @@ static int sdo(uint8_t cs, uint16_t index, uint32_t data, uint32_t *out)
     vp_sdo_t q = {VP_NODE_FW, cs, index, 0, data}, a;
     vp_can_frame_t f;
     vp_encode_sdo(&q, true, &f);
+    if (bus() != 0)
+        return -1;
     if (hal_can_send(&g_can, &f) < 0) {
         fprintf(stderr, "vpctl: send: %s\n", g_can.err);
         return -1;
@@ -209,12 +247,16 @@ static uint32_t f2u(float f)
 
 int main(int argc, char **argv)
 {
-    const char *iface = "vcan0";
     int c;
+    for (int i = 1; i < argc && argv[i][0] == '-'; i++)
+        if (strcmp(argv[i], "--help") == 0) {
+            usage(stdout);
+            return 0;
+        }
     while ((c = getopt(argc, argv, "+i:t:h")) != -1) {
         switch (c) {
         case 'i':
-            iface = optarg;
+            g_iface = optarg;
             break;
         case 't':
             if (hal_cli_parse_positive(optarg, 86400.0, &g_timeout) != 0) {
@@ -237,12 +279,6 @@ int main(int argc, char **argv)
     const char *cmd = argv[optind];
     int na = argc - optind - 1;
     char **av = argv + optind + 1;
-    char err[256];
-    hal_socketcan_opts_t so = {0};
-    if (hal_socketcan_open(&g_can, iface, &so, err, sizeof err) != 0) {
-        fprintf(stderr, "vpctl: %s\n", err);
-        return 1;
-    }
     g_counter = (uint8_t)((hal_clock_now_ns() / 1000000u) & 0x0Fu);
     int rc = 0;
     float a = 0, b = 0;
@@ -257,11 +293,19 @@ int main(int argc, char **argv)
                 return 2;
             hg = 1;
         }
-        rc = send_cmd(VP_CMD_START, 1, hz, hg, b);
+        rc = send_cmd(VP_CMD_START, hg ? VP_MODE_PHASE : -1, 1, hz, hg, b);
     } else if (strcmp(cmd, "stop") == 0) {
-        rc = send_cmd(VP_CMD_STOP, 0, 0, 0, 0);
+        rc = send_cmd(VP_CMD_STOP, -1, 0, 0, 0, 0);
     } else if (strcmp(cmd, "reset") == 0) {
-        rc = send_cmd(VP_CMD_RESET, 0, 0, 0, 0);
+        rc = send_cmd(VP_CMD_RESET, -1, 0, 0, 0, 0);
+    } else if (strcmp(cmd, "orbit") == 0) {
+        if (na != 1) {
+            fprintf(stderr, "vpctl: orbit needs one value: the aspect angle zeta (deg)\n");
+            return 2;
+        }
+        if (parse_float(av[0], 0.01f, 89.99f, &a, "zeta (deg)") != 0)
+            return 2;
+        rc = send_cmd(VP_CMD_SET, VP_MODE_ORBIT, 0, 0, 1, a);
     } else if (strcmp(cmd, "gamma") == 0 || strcmp(cmd, "freq") == 0) {
         if (na != 1) {
             fprintf(stderr, "vpctl: %s needs one value\n", cmd);
@@ -270,11 +314,11 @@ int main(int argc, char **argv)
         if (cmd[0] == 'g') {
             if (parse_float(av[0], -180.0f, 180.0f, &a, "gamma (deg)") != 0)
                 return 2;
-            rc = send_cmd(VP_CMD_SET, 0, 0, 1, a);
+            rc = send_cmd(VP_CMD_SET, VP_MODE_PHASE, 0, 0, 1, a);
         } else {
             if (parse_float(av[0], 0.0f, 60.0f, &a, "frequency (Hz)") != 0)
                 return 2;
-            rc = send_cmd(VP_CMD_SET, 1, a, 0, 0);
+            rc = send_cmd(VP_CMD_SET, -1, 1, a, 0, 0);
         }
     } else if (strcmp(cmd, "status") == 0) {
         int count = 1, watch = 0;
@@ -312,22 +356,31 @@ int main(int argc, char **argv)
             fprintf(stderr, "vpctl: wait STATE [TOL_DEG [GAMMA_DEG [HOLD_S]]]\n");
             return 2;
         }
-        int want = parse_state(av[0]);
+        const int orbit = strcasecmp(av[0], "orbit") == 0;
+        int want = orbit ? VP_ST_LOCKED : parse_state(av[0]);
         if (want < 0) {
-            fprintf(stderr, "vpctl: unknown state '%s' (boot idle spinup locked stopping fault)\n",
+            fprintf(stderr,
+                    "vpctl: unknown state '%s' (boot idle spinup locked stopping fault orbit)\n",
                     av[0]);
             return 2;
         }
         float tol = -1.0f, gtarget = 0.0f, hold = 0.0f;
         int have_g = 0;
-        if (na >= 2 && parse_float(av[1], 0.0f, 180.0f, &tol, "tolerance (deg)") != 0)
+        if (orbit) {
+            if (na > 2) {
+                fprintf(stderr, "vpctl: wait orbit [HOLD_S]\n");
+                return 2;
+            }
+            if (na == 2 && parse_float(av[1], 0.0f, 3600.0f, &hold, "hold time (s)") != 0)
+                return 2;
+        } else if (na >= 2 && parse_float(av[1], 0.0f, 180.0f, &tol, "tolerance (deg)") != 0)
             return 2;
-        if (na >= 3) {
+        if (!orbit && na >= 3) {
             if (parse_float(av[2], -180.0f, 180.0f, &gtarget, "gamma (deg)") != 0)
                 return 2;
             have_g = 1;
         }
-        if (na >= 4 && parse_float(av[3], 0.0f, 3600.0f, &hold, "hold time (s)") != 0)
+        if (!orbit && na >= 4 && parse_float(av[3], 0.0f, 3600.0f, &hold, "hold time (s)") != 0)
             return 2;
         if (g_timeout < 0)
             g_timeout = 30.0;
@@ -346,6 +399,9 @@ int main(int argc, char **argv)
             if (r != 1)
                 continue;
             int in = m.st.state == want;
+            if (in && orbit)
+                in = m.have_lp && (m.lp.flags & VP_LOOP_F_ORBIT) &&
+                     (m.lp.flags & VP_LOOP_F_ORBIT_OK);
             if (in && tol >= 0) {
                 double e = have_g ? fmod(m.st.gamma_cdeg * 0.01 - gtarget + 540.0, 360.0) - 180.0
                                   : (m.have_lp ? m.lp.gamma_err_mdeg * 0.001 : 1e9);
@@ -419,6 +475,7 @@ int main(int argc, char **argv)
         usage(stderr);
         rc = 2;
     }
-    hal_can_close(&g_can);
+    if (g_open)
+        hal_can_close(&g_can);
     return rc;
 }

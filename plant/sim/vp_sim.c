@@ -179,11 +179,15 @@ static void csv_row(FILE *f, const vp_truth_t *t, const vp_sensors_t *s, double 
 
 static void json_orbit(FILE *f, const char *name, const vp_orbit_t *o)
 {
+    /* Delta is undefined when X or Y vanishes (a line along an axis): null, not noise */
+    char delta[32] = "null";
+    if (fmin(o->X, o->Y) > 1e-6 * fmax(o->X, o->Y))
+        snprintf(delta, sizeof delta, "%.4f", o->Delta * RAD2DEG);
     fprintf(f,
-            "\"%s\":{\"X_mm\":%.6f,\"Y_mm\":%.6f,\"Delta_deg\":%.4f,\"ptp_x_mm\":%.6f,"
+            "\"%s\":{\"X_mm\":%.6f,\"Y_mm\":%.6f,\"Delta_deg\":%s,\"ptp_x_mm\":%.6f,"
             "\"ptp_y_mm\":%.6f,\"major_deg\":%.4f,\"axis_ratio\":%.6f,\"psi_deg\":%.4f,"
             "\"rho\":%.6f}", /* -1: X ~ 0 */
-            name, o->X * 1e3, o->Y * 1e3, o->Delta * RAD2DEG, o->ptp_x * 1e3, o->ptp_y * 1e3,
+            name, o->X * 1e3, o->Y * 1e3, delta, o->ptp_x * 1e3, o->ptp_y * 1e3,
             o->major_angle * RAD2DEG, o->axis_ratio, o->psi * RAD2DEG,
             (isfinite(o->rho) && o->rho < 1e6) ? o->rho : -1.0);
 }

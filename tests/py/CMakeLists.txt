@@ -15,3 +15,11 @@ add_test(NAME py.canlog
           --vectors $<TARGET_FILE:proto_vectors>)
 set_tests_properties(py.dbc py.canlog PROPERTIES LABELS "unit;py" TIMEOUT 120
   ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
+
+# the plant against an independent numpy solution of the paper's equations (harmonic balance)
+if(TARGET vp-sim)
+  add_test(NAME py.paper_reference
+    COMMAND ${VP_SYS_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_paper_reference.py $<TARGET_FILE:vp-sim>)
+  set_tests_properties(py.paper_reference PROPERTIES LABELS "model;py" TIMEOUT 300
+    ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
+endif()

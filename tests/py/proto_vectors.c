@@ -149,15 +149,18 @@ static void vectors(void)
     }
 
     const vp_loop_t loop[] = {
-        {0, 0, 0, 0, 0}, {18000, INT16_MIN, 0x01FF, 15, 0}, {-18000, INT16_MAX, 0x0021, 6, 0}};
+        {0, 0, 0, 0, 0},
+        {18000, INT16_MIN, 0x01FF, 15, VP_LOOP_F_ORBIT | VP_LOOP_F_ORBIT_OK},
+        {-18000, INT16_MAX, 0x0021, 6, VP_LOOP_F_ORBIT | VP_LOOP_F_ORBIT_SAT}};
     for (size_t i = 0; i < sizeof loop / sizeof loop[0]; i++) {
         const vp_loop_t *m = &loop[i];
         vp_encode_loop(m, &f);
         const sig_t s[] = {{"GammaRef", m->gamma_ref_cdeg * 0.01},
                            {"GammaErr", m->gamma_err_mdeg * 0.001},
                            {"Faults", m->faults},
-                           {"Counter", m->counter},
-                           {"CRC", f.data[7]}};
+                           E2E(f, m->counter, m->flags, BIT("F_Orbit", m->flags, VP_LOOP_F_ORBIT),
+                               BIT("F_OrbitOk", m->flags, VP_LOOP_F_ORBIT_OK),
+                               BIT("F_OrbitSat", m->flags, VP_LOOP_F_ORBIT_SAT))};
         emit("LOOP", &f, s, sizeof s / sizeof s[0]);
     }
 

@@ -11,6 +11,7 @@
 #include <cmocka.h>
 #include <math.h>
 #include <stdio.h>
+#include <string.h>
 
 static fx_t fx;
 
@@ -188,6 +189,155 @@ static void test_lock_lost_and_stop(void **s)
     assert_true(fabs(fx.omega_true[1]) < 2.5);
 }
 
+/* ---- orbit mode ------------------------------------------------------------------- */
+
+/* aspect angle zeta = atan2(Y, X) of the plant's TRUE body motion: fundamental of x1, y1 over
+ * `revs` whole master revolutions (lock-in at the true master angle) */
+static double true_zeta_deg(int revs)
+{
+    const vp_plant_t *pl = &fx.pn.plant;
+    double sx_re = 0, sx_im = 0, sy_re = 0, sy_im = 0;
+    int64_t r0 = pl->rev[1];
+    while (pl->rev[1] == r0) /* start at a revolution boundary */
+        fx_tick(&fx);
+    r0 = pl->rev[1];
+    while (pl->rev[1] - r0 < revs) {
+        fx_tick(&fx);
+        double c = cos(pl->phf[1]), sn = sin(pl->phf[1]);
+        sx_re += pl->q[0] * c;
+        sx_im -= pl->q[0] * sn;
+        sy_re += pl->q[1] * c;
+        sy_im -= pl->q[1] * sn;
+    }
+    return atan2(hypot(sy_re, sy_im), hypot(sx_re, sx_im)) * 57.29577951308232;
+}
+
+static void start_and_lock_plant(const vp_params_t *pp)
+{
+    assert_int_equal(fx_init(&fx, pp, NULL), 0);
+    fx_run(&fx, 0.05);
+    fx_cmd(&fx, VP_CMD_START, VP_CMD_F_OMEGA | VP_CMD_F_GAMMA, 94.2477796f, 0.0f);
+    assert_true(until_locked(3.0) > 0.0);
+}
+
+/* runs until the firmware reports the orbit target reached twice in a row; time or -1 */
+static double until_orbit(double max_s)
+{
+    double t0 = fx_time(&fx);
+    uint32_t seen = fx.fw.orbit_updates;
+    int ok = 0;
+    while (fx_time(&fx) - t0 < max_s) {
+        fx_tick(&fx);
+        assert_int_equal(fx.fw.state, VP_ST_LOCKED);
+        if (fx.fw.orbit_updates != seen) {
+            seen = fx.fw.orbit_updates;
+            printf("  t %.3f update %u: zeta %.3f -> gamma target %.3f\n", fx_time(&fx), seen,
+                   (double)fx.fw.zeta_deg, (double)fx.fw.p.gamma_ref_deg);
+            ok = fx.fw.orbit_reached ? ok + 1 : 0;
+            if (ok >= 2)
+                return fx_time(&fx) - t0;
+        }
+    }
+    return -1.0;
+}
+
+static void test_orbit_mode_reaches_target(void **s)
+{
+    (void)s;
+    start_and_lock_plant(NULL);
+    fx_run(&fx, 1.5);
+    double z0 = true_zeta_deg(8);
+    printf("phase mode, gamma 0: true zeta %.3f deg (near-circle)\n", z0);
+    assert_true(fabs(z0 - 45.0) < 0.5);
+    /* a flatter orbit: zeta 30 deg (on the symmetric baseline gamma = 2 (45 - zeta) = 30) */
+    fx_cmd_mode(&fx, VP_CMD_SET, VP_CMD_F_MODE | VP_CMD_F_GAMMA, VP_MODE_ORBIT, 0.0f, 30.0f);
+    double t = until_orbit(20.0);
+    double z = true_zeta_deg(8);
+    printf("orbit mode, zeta 30: reached after %.2f s, %u updates, gamma %.2f deg, true zeta "
+           "%.3f deg, LOOP flags 0x%02x\n",
+           t, fx.fw.orbit_updates, (double)vp_fw_gamma_ref_deg(&fx.fw), z, fx.loop.flags);
+    assert_true(t > 0.0);
+    assert_true(fabs(z - 30.0) < 0.5);
+    assert_true(fabsf(vp_fw_gamma_ref_deg(&fx.fw) - 30.0f) < 3.0f);
+    fx_run(&fx, 0.2);
+    assert_true(fx.loop.flags & VP_LOOP_F_ORBIT);
+    assert_true(fx.loop.flags & VP_LOOP_F_ORBIT_OK);
+    assert_false(fx.loop.flags & VP_LOOP_F_ORBIT_SAT);
+    /* back to the phase mode: gamma target given, the orbit loop stops */
+    fx_cmd_mode(&fx, VP_CMD_SET, VP_CMD_F_MODE | VP_CMD_F_GAMMA, VP_MODE_PHASE, 0.0f, 0.0f);
+    assert_true(reach(0.0, 0.5, 2.0, 0.5) >= 0.0);
+    uint32_t n = fx.fw.orbit_updates;
+    fx_run(&fx, 2.0);
+    assert_int_equal(fx.fw.orbit_updates, n);
+    assert_int_equal(fx.fw.mode, VP_MODE_PHASE);
+    assert_false(fx.loop.flags & VP_LOOP_F_ORBIT);
+}
+
+/* branch mismatch (k2 +20 %): gamma from the nominal model misses the orbit; the orbit loop
+ * finds the gamma that gives it */
+static void test_orbit_mode_corrects_mismatch(void **s)
+{
+    (void)s;
+    vp_params_t pp;
+    fx_default_plant(&pp);
+    pp.k[VP_CH2] *= 1.2;
+    start_and_lock_plant(&pp);
+    fx_run(&fx, 1.5);
+    double z0 = true_zeta_deg(8);
+    printf("k2 +20 %%, phase mode gamma 0: true zeta %.3f deg (nominal 45)\n", z0);
+    assert_true(fabs(z0 - 45.0) > 3.0);
+    fx_cmd_mode(&fx, VP_CMD_SET, VP_CMD_F_MODE | VP_CMD_F_GAMMA, VP_MODE_ORBIT, 0.0f, 45.0f);
+    double t = until_orbit(20.0);
+    double z = true_zeta_deg(8);
+    printf("k2 +20 %%, orbit mode zeta 45: reached after %.2f s, gamma %.2f deg, true zeta %.3f "
+           "deg\n",
+           t, (double)vp_fw_gamma_ref_deg(&fx.fw), z);
+    assert_true(t > 0.0);
+    assert_true(fabs(z - 45.0) < 0.5);
+    assert_true(vp_fw_gamma_ref_deg(&fx.fw) < -5.0f); /* the correction is real */
+}
+
+/* bad orbit commands are rejected and counted, nothing changes; the trim limit holds */
+static void test_orbit_mode_limits(void **s)
+{
+    (void)s;
+    start_and_lock_plant(NULL);
+    uint32_t bad = fx.fw.rx.bad_range;
+    /* entering the orbit mode without a target, zeta out of (0, 90) */
+    fx_cmd_mode(&fx, VP_CMD_SET, VP_CMD_F_MODE, VP_MODE_ORBIT, 0.0f, 0.0f);
+    fx_run(&fx, 0.01);
+    fx_cmd_mode(&fx, VP_CMD_SET, VP_CMD_F_MODE | VP_CMD_F_GAMMA, VP_MODE_ORBIT, 0.0f, 0.0f);
+    fx_run(&fx, 0.01);
+    fx_cmd_mode(&fx, VP_CMD_SET, VP_CMD_F_MODE | VP_CMD_F_GAMMA, VP_MODE_ORBIT, 0.0f, 90.0f);
+    fx_run(&fx, 0.01);
+    fx_cmd_mode(&fx, VP_CMD_SET, VP_CMD_F_MODE | VP_CMD_F_GAMMA, VP_MODE_ORBIT, 0.0f, -30.0f);
+    fx_run(&fx, 0.01);
+    assert_int_equal(fx.fw.rx.bad_range - bad, 4);
+    assert_int_equal(fx.fw.mode, VP_MODE_PHASE);
+    assert_true(fabsf(vp_fw_gamma_ref_deg(&fx.fw)) < 1e-3f);
+    /* a trim limit of 8 deg: zeta 20 needs gamma 50, the loop stops at 8 and says so */
+    float v = 8.0f;
+    uint32_t u;
+    memcpy(&u, &v, sizeof u);
+    fx_sdo(&fx, VP_SDO_CCS_DOWNLOAD, (uint16_t)(VP_FW_OD_PARAM + 47u), 0u, u);
+    fx_run(&fx, 0.01);
+    assert_int_equal(fx.sdo.cs, VP_SDO_SCS_DOWNLOAD_OK);
+    assert_true(fx.fw.p.orbit_trim_max_deg == 8.0f);
+    fx_cmd_mode(&fx, VP_CMD_SET, VP_CMD_F_MODE | VP_CMD_F_GAMMA, VP_MODE_ORBIT, 0.0f, 20.0f);
+    fx_run(&fx, 8.0);
+    printf("trim limit 8 deg, zeta 20: gamma %.2f deg, LOOP flags 0x%02x\n",
+           (double)vp_fw_gamma_ref_deg(&fx.fw), fx.loop.flags);
+    assert_true(fabsf(vp_fw_gamma_ref_deg(&fx.fw) - 8.0f) < 1e-3f);
+    assert_true(fx.loop.flags & VP_LOOP_F_ORBIT_SAT);
+    assert_false(fx.loop.flags & VP_LOOP_F_ORBIT_OK);
+    assert_int_equal(fx.fw.state, VP_ST_LOCKED);
+    /* in the orbit mode a CMD without F_MODE carrying GammaRef is a new zeta target */
+    fx_cmd_mode(&fx, VP_CMD_SET, VP_CMD_F_GAMMA, VP_MODE_PHASE, 0.0f, 44.0f);
+    fx_run(&fx, 0.01);
+    assert_int_equal(fx.fw.mode, VP_MODE_ORBIT);
+    assert_true(fx.fw.zeta_ref_deg == 44.0f);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -196,6 +346,9 @@ int main(void)
         cmocka_unit_test(test_lost_frames_hold_lock),
         cmocka_unit_test(test_sensor_silence_and_recovery),
         cmocka_unit_test(test_lock_lost_and_stop),
+        cmocka_unit_test(test_orbit_mode_reaches_target),
+        cmocka_unit_test(test_orbit_mode_corrects_mismatch),
+        cmocka_unit_test(test_orbit_mode_limits),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

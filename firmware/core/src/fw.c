@@ -107,6 +107,7 @@ int vp_fw_init(vp_fw_t *fw, const vp_fw_params_t *p)
     vp_fw_apply_params(fw, p);
     fw->state = VP_ST_BOOT;
     fw->mode = VP_MODE_PHASE;
+    fw->zeta_ref_deg = 45.0f;
     vp_seq_reset(&fw->seq_sync);
     vp_seq_reset(&fw->seq_enc);
     vp_seq_reset(&fw->seq_acc);
@@ -173,12 +174,52 @@ static void set_state(vp_fw_t *fw, uint8_t st)
         fw->tau[0] = fw->tau[1] = 0.0f;
 }
 
+static void set_gamma_target(vp_fw_t *fw, float deg)
+{
+    fw->p.gamma_ref_deg = deg;
+    fw->gamma_tgt_q16 = gamma_deg_to_q16(fw, deg);
+}
+
+static float wrap180(float d)
+{ /* to (-180, 180] */
+    d = fmodf(d, 360.0f);
+    if (d > 180.0f)
+        d -= 360.0f;
+    if (d <= -180.0f)
+        d += 360.0f;
+    return d;
+}
+
+int vp_fw_set_orbit_target(vp_fw_t *fw, float zeta_deg)
+{
+    if (!(zeta_deg > 0.0f && zeta_deg < 90.0f))
+        return -1;
+    fw->mode = VP_MODE_ORBIT;
+    fw->zeta_ref_deg = zeta_deg;
+    fw->orbit_gamma0 = fw->p.gamma_ref_deg;
+    fw->orbit_phase = VP_FW_ORB_WAIT;
+    fw->orbit_reached = false;
+    fw->orbit_sat = false;
+    return 0;
+}
+
+void vp_fw_set_phase_mode(vp_fw_t *fw)
+{
+    fw->mode = VP_MODE_PHASE;
+    fw->orbit_phase = VP_FW_ORB_WAIT;
+    fw->orbit_reached = false;
+    fw->orbit_sat = false;
+}
+
+float vp_fw_orbit_trim_deg(const vp_fw_t *fw)
+{
+    return fw->mode == VP_MODE_ORBIT ? wrap180(fw->p.gamma_ref_deg - fw->orbit_gamma0) : 0.0f;
+}
+
 void vp_fw_command(vp_fw_t *fw, uint8_t cmd, uint8_t flags, float omega, float gamma_deg)
 {
-    if (flags & VP_CMD_F_GAMMA) {
-        fw->p.gamma_ref_deg = gamma_deg;
-        fw->gamma_tgt_q16 = gamma_deg_to_q16(fw, gamma_deg);
-    }
+    if (flags & VP_CMD_F_GAMMA)
+        set_gamma_target(fw, gamma_deg);
     bool new_omega = false;
     if (flags & VP_CMD_F_OMEGA) {
         new_omega = omega != fw->p.omega_ref;
@@ -223,21 +264,40 @@ void vp_fw_command(vp_fw_t *fw, uint8_t cmd, uint8_t flags, float omega, float g
     }
 }
 
+/* the mode a CMD asks for: its own when F_MODE, else the present one */
+static uint8_t cmd_mode(const vp_fw_t *fw, const vp_cmd_t *c)
+{
+    return (c->flags & VP_CMD_F_MODE) ? c->mode : fw->mode;
+}
+
 static bool cmd_in_range(const vp_fw_t *fw, const vp_cmd_t *c)
 {
     float omega = (float)c->omega_crads * 0.01f;
     float gamma = (float)c->gamma_cdeg * 0.01f;
-    return !(((c->flags & VP_CMD_F_OMEGA) && (omega < 0.0f || omega >= fw->p.overspeed)) ||
-             ((c->flags & VP_CMD_F_GAMMA) && (gamma <= -180.0f || gamma > 180.0f)));
+    if ((c->flags & VP_CMD_F_OMEGA) && (omega < 0.0f || omega >= fw->p.overspeed))
+        return false;
+    if (cmd_mode(fw, c) == VP_MODE_ORBIT) {
+        /* the GammaRef field is the zeta target; entering the orbit mode needs one */
+        if (c->flags & VP_CMD_F_GAMMA)
+            return gamma > 0.0f && gamma < 90.0f;
+        return fw->mode == VP_MODE_ORBIT;
+    }
+    return !((c->flags & VP_CMD_F_GAMMA) && (gamma <= -180.0f || gamma > 180.0f));
 }
 
 static void handle_cmd(vp_fw_t *fw, const vp_cmd_t *c)
 {
     float omega = (float)c->omega_crads * 0.01f;
     float gamma = (float)c->gamma_cdeg * 0.01f;
-    if (c->flags & VP_CMD_F_MODE)
-        fw->mode = c->mode;
-    vp_fw_command(fw, c->cmd, c->flags, omega, gamma);
+    uint8_t flags = c->flags;
+    if (cmd_mode(fw, c) == VP_MODE_ORBIT) {
+        if (flags & VP_CMD_F_GAMMA)
+            (void)vp_fw_set_orbit_target(fw, gamma); /* in range: checked on reception */
+        flags &= (uint8_t)~VP_CMD_F_GAMMA;           /* not a gamma target */
+    } else if (flags & VP_CMD_F_MODE) {
+        vp_fw_set_phase_mode(fw);
+    }
+    vp_fw_command(fw, c->cmd, flags, omega, gamma);
 }
 
 /* ---- tx helpers --------------------------------------------------------------- */
@@ -427,6 +487,11 @@ static void orbit_sample(vp_fw_t *fw, float ph3)
 {
     vp_fw_orbit_t *o = &fw->orbit;
     int64_t rev = floordiv_i64(pos_of(fw, VP_FW_CH3), (int64_t)fw->p.counts_per_rev);
+    if (o->wait_rev) { /* a restarted block begins at a revolution boundary */
+        if (rev == o->rev_start)
+            return;
+        o->wait_rev = false;
+    }
     if (o->n == 0u)
         o->rev_start = rev;
     int64_t drev = rev - o->rev_start;
@@ -451,6 +516,7 @@ static void orbit_sample(vp_fw_t *fw, float ph3)
         } else {
             o->valid = false;
         }
+        o->seq++;
         o->sx_re = o->sx_im = o->sy_re = o->sy_im = 0.0f;
         o->omega_sum = 0.0f;
         o->n = o->omega_n = 0u;
@@ -466,6 +532,62 @@ static void orbit_sample(vp_fw_t *fw, float ph3)
     o->omega_sum += fw->omega[VP_FW_CH3];
     o->omega_n++;
     o->n++;
+}
+
+/* a fresh lock-in block (the old one saw the transient), from the next revolution boundary
+ * on: a block must span whole revolutions or the lock-in leaks the fundamental's image */
+static void orbit_restart_block(vp_fw_t *fw)
+{
+    vp_fw_orbit_t *o = &fw->orbit;
+    o->sx_re = o->sx_im = o->sy_re = o->sy_im = 0.0f;
+    o->omega_sum = 0.0f;
+    o->n = o->omega_n = 0u;
+    o->rev_start = floordiv_i64(pos_of(fw, VP_FW_CH3), (int64_t)fw->p.counts_per_rev);
+    o->wait_rev = true;
+}
+
+/* ---- orbit loop (VP_MODE_ORBIT): step, settle, measure, correct ------------------- */
+/* Runs while LOCKED. After the gamma reference has stood still for orbit_settle_us a fresh
+ * estimate over orbit_revs revolutions is taken; its aspect angle zeta = atan2(Y, X) against
+ * the target gives the next gamma step, orbit_gain * error, at most orbit_step_max_deg, and
+ * the trim from the gamma the target was set at is held within orbit_trim_max_deg. */
+static void orbit_loop(vp_fw_t *fw)
+{
+    const vp_fw_params_t *p = &fw->p;
+    if (fw->mode != VP_MODE_ORBIT || fw->state != VP_ST_LOCKED) {
+        fw->orbit_phase = VP_FW_ORB_WAIT;
+        fw->orbit_reached = false; /* speed change, stop, fault: the orbit is not the one seen */
+        return;
+    }
+    if (fw->gamma_ref_q16 != fw->gamma_tgt_q16 ||
+        (uint32_t)(fw->t_now - fw->t_gamma_moved) < p->orbit_settle_us) {
+        fw->orbit_phase = VP_FW_ORB_WAIT;
+        return;
+    }
+    if (fw->orbit_phase == VP_FW_ORB_WAIT) {
+        orbit_restart_block(fw);
+        fw->orbit_seq = fw->orbit.seq;
+        fw->orbit_phase = VP_FW_ORB_MEASURE;
+        return;
+    }
+    if (fw->orbit.seq == fw->orbit_seq)
+        return; /* block not complete yet */
+    fw->orbit_seq = fw->orbit.seq;
+    if (!fw->orbit.valid)
+        return; /* no usable estimate (too slow): gamma held */
+    fw->zeta_deg = atan2f(fw->orbit.y_um, fw->orbit.x_um) / VP_FW_DEG;
+    float err = fw->zeta_ref_deg - fw->zeta_deg;
+    fw->orbit_reached = fabsf(err) <= p->orbit_tol_deg;
+    fw->orbit_updates++;
+    float dg = clampf(p->orbit_gain * err, -p->orbit_step_max_deg, p->orbit_step_max_deg);
+    float trim = wrap180(p->gamma_ref_deg - fw->orbit_gamma0) + dg;
+    fw->orbit_sat = fabsf(trim) > p->orbit_trim_max_deg;
+    trim = clampf(trim, -p->orbit_trim_max_deg, p->orbit_trim_max_deg);
+    float g = wrap180(fw->orbit_gamma0 + trim);
+    if (g != p->gamma_ref_deg) {
+        set_gamma_target(fw, g);
+        fw->orbit_phase = VP_FW_ORB_WAIT;
+    }
 }
 
 /* ---- control tick ------------------------------------------------------------------ */
@@ -707,6 +829,7 @@ static void tick(vp_fw_t *fw)
         }
         if (running(fw))
             control(fw);
+        orbit_loop(fw);
     } else if (fw->acc_fresh) {
         fw->t_acc = fw->t_now;
     }
@@ -822,6 +945,9 @@ size_t vp_fw_step(vp_fw_t *fw, uint32_t now_us, const vp_can_frame_t *rx, size_t
         lp.faults = fw->faults;
         lp.counter = fw->ctr_loop;
         lp.flags = 0u;
+        if (fw->mode == VP_MODE_ORBIT)
+            lp.flags = (uint8_t)(VP_LOOP_F_ORBIT | (fw->orbit_reached ? VP_LOOP_F_ORBIT_OK : 0u) |
+                                 (fw->orbit_sat ? VP_LOOP_F_ORBIT_SAT : 0u));
         fw->ctr_loop = (uint8_t)((fw->ctr_loop + 1u) & 0x0Fu);
         vp_encode_loop(&lp, &f);
         push(fw, &q, &f);

@@ -18,6 +18,8 @@ void vp_fw_apply_params(vp_fw_t *fw, const vp_fw_params_t *np);
 int vp_fw_loop_check(const vp_fw_params_t *p);
 /* closed-loop complementary sensitivity T(e^{j w dt}) of channel ch's loop */
 vp_cpx_t vp_fw_loop_T(const vp_fw_params_t *p, int ch, float w);
+/* orbit mode: gamma target minus the gamma the zeta target was set at, deg (0 in phase mode) */
+float vp_fw_orbit_trim_deg(const vp_fw_t *fw);
 void vp_fw_afc_update_comp(vp_fw_afc_t *a, const vp_fw_params_t *p, int ch, float omega);
 
 #endif

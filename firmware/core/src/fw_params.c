@@ -51,6 +51,13 @@ void vp_fw_params_default(vp_fw_params_t *p)
     p->e2e_window_us = 100000u;
     p->e2e_max_rej = 20u;
     p->orbit_revs = 4u;
+    /* zeta = 45 - gamma/2 on the symmetric baseline: sensitivity -0.5; gain -1.4 corrects 70 %
+     * of an error per update and stays stable for sensitivities from -0.18 to -1.4 */
+    p->orbit_gain = -1.4f;
+    p->orbit_step_max_deg = 10.0f;
+    p->orbit_settle_us = 1000000u; /* three support-mode time constants (2 zeta w = 2.2 /s) */
+    p->orbit_tol_deg = 0.5f;
+    p->orbit_trim_max_deg = 60.0f;
 }
 
 enum { T_F32 = 0, T_U32 = 1, T_I32 = 2 };
@@ -114,6 +121,11 @@ static const od_param_t od_params[] = {
     P_(orbit_revs, T_U32, 0, 1.0f, 1000.0f),
     P_(gamma_acc_dps2, T_F32, 0, 1.0f, 1e7f),
     P_(afc_hold_us, T_U32, 0, 0.0f, 6e7f),
+    P_(orbit_gain, T_F32, 0, -100.0f, 100.0f),
+    P_(orbit_step_max_deg, T_F32, 0, 0.01f, 90.0f),
+    P_(orbit_settle_us, T_U32, 0, 0.0f, 6e7f),
+    P_(orbit_tol_deg, T_F32, 0, 0.01f, 45.0f),
+    P_(orbit_trim_max_deg, T_F32, 0, 0.0f, 180.0f),
 };
 #define N_OD_PARAMS (sizeof od_params / sizeof od_params[0])
 
@@ -145,6 +157,11 @@ static const char *const od_diag_names[] = {
     "enc_jumps",
     "sync_lost",
     "enc_lost",
+    "mode",
+    "zeta_ref_deg",
+    "zeta_deg",
+    "orbit_updates",
+    "orbit_trim_deg",
 };
 #define N_OD_DIAG (sizeof od_diag_names / sizeof od_diag_names[0])
 
@@ -322,8 +339,18 @@ static float diag(const vp_fw_t *fw, unsigned i)
         return (float)fw->enc_jumps;
     case 25:
         return (float)fw->sync_lost;
-    default:
+    case 26:
         return (float)fw->enc_lost;
+    case 27:
+        return (float)fw->mode;
+    case 28:
+        return fw->zeta_ref_deg;
+    case 29:
+        return fw->zeta_deg;
+    case 30:
+        return (float)fw->orbit_updates;
+    default:
+        return vp_fw_orbit_trim_deg(fw);
     }
 }
 

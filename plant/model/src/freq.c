@@ -22,12 +22,15 @@ static double wrap_pi(double a)
 }
 
 static double wrap_half(double a)
-{ /* to (-pi/2, pi/2] */
+{ /* to (-pi/2, pi/2]; within 1e-6 rad of -pi/2 counts as +pi/2 (a vertical axis is +90 deg,
+   * never a printed -90.0000 from rounding a hair past +90) */
     a = fmod(a, M_PI);
     if (a <= -0.5 * M_PI)
         a += M_PI;
     if (a > 0.5 * M_PI)
         a -= M_PI;
+    if (a < -0.5 * M_PI + 1e-6)
+        a += M_PI;
     return a;
 }
 

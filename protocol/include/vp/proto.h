@@ -55,14 +55,14 @@ typedef struct {
 #define VP_ID_NMT 0x000u
 #define VP_ID_SYNC 0x080u
 #define VP_ID_EMCY(node) (0x080u + (node))
-#define VP_ID_ENC 0x181u      /* plant TPDO1 */
-#define VP_ID_ACC 0x281u      /* plant TPDO2 */
-#define VP_ID_DISP 0x381u     /* plant TPDO3 (optional displacement sensor) */
-#define VP_ID_TORQUE 0x182u   /* firmware TPDO1 -> plant */
-#define VP_ID_STATUS 0x282u   /* firmware TPDO2 */
-#define VP_ID_ORBIT 0x382u    /* firmware TPDO3 */
-#define VP_ID_LOOP 0x482u     /* firmware TPDO4 */
-#define VP_ID_CMD 0x202u      /* firmware RPDO1 <- tools */
+#define VP_ID_ENC 0x181u                     /* plant TPDO1 */
+#define VP_ID_ACC 0x281u                     /* plant TPDO2 */
+#define VP_ID_DISP 0x381u                    /* plant TPDO3 (optional displacement sensor) */
+#define VP_ID_TORQUE 0x182u                  /* firmware TPDO1 -> plant */
+#define VP_ID_STATUS 0x282u                  /* firmware TPDO2 */
+#define VP_ID_ORBIT 0x382u                   /* firmware TPDO3 */
+#define VP_ID_LOOP 0x482u                    /* firmware TPDO4 */
+#define VP_ID_CMD 0x202u                     /* firmware RPDO1 <- tools */
 #define VP_ID_SDO_TX(node) (0x580u + (node)) /* server -> client */
 #define VP_ID_SDO_RX(node) (0x600u + (node)) /* client -> server */
 #define VP_ID_HB(node) (0x700u + (node))
@@ -92,14 +92,14 @@ typedef struct {
 
 typedef enum {
     VP_OK = 0,
-    VP_E_ID = -1,      /* identifier not handled by this decoder/receiver */
-    VP_E_DLC = -2,     /* wrong length */
-    VP_E_CRC = -3,     /* CRC mismatch */
-    VP_E_REPEAT = -4,  /* alive counter equal to the previous one */
-    VP_E_SEQ = -5,     /* alive counter skipped (out of sequence) */
-    VP_E_STALE = -6,   /* sampled at an older SYNC than the current one */
-    VP_E_RANGE = -7,   /* field value out of its defined range */
-    VP_E_FORMAT = -8   /* RTR / extended / error frame where a data frame is expected */
+    VP_E_ID = -1,     /* identifier not handled by this decoder/receiver */
+    VP_E_DLC = -2,    /* wrong length */
+    VP_E_CRC = -3,    /* CRC mismatch */
+    VP_E_REPEAT = -4, /* alive counter equal to the previous one */
+    VP_E_SEQ = -5,    /* alive counter skipped (out of sequence) */
+    VP_E_STALE = -6,  /* sampled at an older SYNC than the current one */
+    VP_E_RANGE = -7,  /* field value out of its defined range */
+    VP_E_FORMAT = -8  /* RTR / extended / error frame where a data frame is expected */
 } vp_rc_t;
 
 const char *vp_rc_str(vp_rc_t rc);
@@ -110,7 +110,8 @@ uint8_t vp_crc8(uint32_t id, const uint8_t *data, size_t n);
 /* writes counter/flags and CRC into a frame whose id, dlc and payload are set */
 void vp_e2e_seal(vp_can_frame_t *f, uint8_t counter, uint8_t flags);
 /* checks format, dlc == expected and CRC; extracts counter (0..15) and flags (high nibble) */
-vp_rc_t vp_e2e_open(const vp_can_frame_t *f, uint8_t expected_dlc, uint8_t *counter, uint8_t *flags);
+vp_rc_t vp_e2e_open(const vp_can_frame_t *f, uint8_t expected_dlc, uint8_t *counter,
+                    uint8_t *flags);
 
 /* per-identifier sequence state of a receiver */
 typedef struct {
@@ -161,7 +162,7 @@ typedef struct {
     uint8_t flags;
 } vp_enc_t;
 
-#define VP_ACC_F_SAT 0x10u /* a sample was clipped at the range */
+#define VP_ACC_F_SAT 0x10u              /* a sample was clipped at the range */
 #define VP_ACC_LSB_G (16.0f / 32768.0f) /* default range +-16 g, 16 bit */
 typedef struct {
     int16_t raw[2]; /* x, y in sensor LSB */
@@ -179,7 +180,7 @@ typedef struct {
 #define VP_TQ_F_EN3 0x20u
 #define VP_TORQUE_LSB_NM 0.01f
 typedef struct {
-    int16_t cnm[2]; /* torque command, 0.01 N·m, [0] channel 2, [1] channel 3 */
+    int16_t cnm[2];  /* torque command, 0.01 N·m, [0] channel 2, [1] channel 3 */
     uint8_t counter; /* = counter of the SYNC answered */
     uint8_t flags;
 } vp_torque_t;
@@ -224,11 +225,11 @@ typedef struct {
 } vp_status_t;
 
 typedef struct {
-    uint16_t x_um;       /* fundamental amplitude X of x1, micrometres */
-    uint16_t y_um;       /* fundamental amplitude Y of y1 */
-    int16_t delta_cdeg;  /* phase psi_y - psi_x, 0.01 deg */
+    uint16_t x_um;      /* fundamental amplitude X of x1, micrometres */
+    uint16_t y_um;      /* fundamental amplitude Y of y1 */
+    int16_t delta_cdeg; /* phase psi_y - psi_x, 0.01 deg */
     uint8_t counter;
-    uint8_t flags;       /* bit 4: estimate valid */
+    uint8_t flags; /* bit 4: estimate valid */
 } vp_orbit_t;
 #define VP_ORBIT_F_VALID 0x10u
 
@@ -239,6 +240,9 @@ typedef struct {
     uint8_t counter;
     uint8_t flags;
 } vp_loop_t;
+#define VP_LOOP_F_ORBIT 0x10u     /* orbit mode: gamma_ref is set by the orbit loop */
+#define VP_LOOP_F_ORBIT_OK 0x20u  /* orbit mode: the last orbit estimate is at its target */
+#define VP_LOOP_F_ORBIT_SAT 0x40u /* orbit mode: gamma held at the trim limit */
 
 /* CMD: tools -> firmware */
 typedef enum {

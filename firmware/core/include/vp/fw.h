@@ -86,6 +86,13 @@ typedef struct {
     uint32_t e2e_window_us;     /* E2E rejection-rate window */
     uint32_t e2e_max_rej;       /* rejections per window that trip VP_FLT_E2E_RATE */
     uint32_t orbit_revs;        /* whole revolutions per orbit estimate */
+    /* orbit loop (VP_MODE_ORBIT): gamma corrected from the measured orbit so that the aspect
+     * angle zeta = atan2(Y, X) of the fundamental orbit reaches its target */
+    float orbit_gain;         /* deg of gamma per deg of zeta error, per orbit update (0: hold) */
+    float orbit_step_max_deg; /* largest gamma change per update */
+    uint32_t orbit_settle_us; /* wait after the gamma reference stopped before measuring */
+    float orbit_tol_deg;      /* |zeta error| for "orbit reached" */
+    float orbit_trim_max_deg; /* |gamma target - gamma when the zeta target was set| limit */
 } vp_fw_params_t;
 
 void vp_fw_params_default(vp_fw_params_t *p);
@@ -131,7 +138,15 @@ typedef struct {
     uint32_t omega_n;
     float x_um, y_um, delta_deg;
     bool valid;
+    uint32_t seq;  /* completed estimates */
+    bool wait_rev; /* restarted: collect from the next revolution boundary */
 } vp_fw_orbit_t;
+
+/* orbit loop phases */
+#define VP_FW_ORB_WAIT 0u    /* gamma reference moving or settling */
+#define VP_FW_ORB_MEASURE 1u /* a fresh lock-in block is being collected */
+
+/* LOOP.flags */
 
 struct vp_fw {
     vp_fw_params_t p;
@@ -202,6 +217,15 @@ struct vp_fw {
     uint32_t t_status, t_orbit, t_hb_tx;
     uint8_t ctr_status, ctr_orbit, ctr_loop;
     vp_fw_orbit_t orbit;
+    /* orbit loop (VP_MODE_ORBIT) */
+    float zeta_ref_deg;     /* target aspect angle atan2(Y, X), (0, 90) deg */
+    float zeta_deg;         /* last measured aspect angle */
+    float orbit_gamma0;     /* gamma target (deg) when the zeta target was set: trim origin */
+    uint32_t orbit_seq;     /* estimate sequence number the loop has used */
+    uint32_t orbit_updates; /* corrections computed */
+    uint8_t orbit_phase;    /* VP_FW_ORB_* */
+    bool orbit_reached;     /* last estimate within orbit_tol_deg of the target */
+    bool orbit_sat;         /* gamma held at the trim limit */
 };
 typedef struct vp_fw vp_fw_t;
 
@@ -221,6 +245,13 @@ const char *vp_fw_od_name(uint16_t index);
 
 /* commands without going through a CMD frame (tests, host tools) */
 void vp_fw_command(vp_fw_t *fw, uint8_t cmd, uint8_t flags, float omega, float gamma_deg);
+
+/* orbit mode: from now on gamma is corrected so that zeta = atan2(Y, X) reaches zeta_deg,
+ * 0 < zeta_deg < 90 (45: equal amplitudes, towards 0 a flat, towards 90 a tall orbit); -1 when
+ * out of range (nothing changed). vp_fw_set_phase_mode() returns to the phase mode with the
+ * present gamma target. */
+int vp_fw_set_orbit_target(vp_fw_t *fw, float zeta_deg);
+void vp_fw_set_phase_mode(vp_fw_t *fw);
 
 /* convenience read-outs */
 float vp_fw_gamma_deg(const vp_fw_t *fw);     /* measured gamma */
