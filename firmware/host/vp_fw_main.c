@@ -5,6 +5,7 @@
  */
 #define _GNU_SOURCE
 #include "fwhost.h"
+#include "fwhost_ini.h"
 #include "hal/can.h"
 #include "hal/cli.h"
 #include "hal/clock.h"
@@ -22,8 +23,12 @@ static void usage(FILE *o)
     fprintf(
         o, "usage: vp-fw [options]\n"
            "The vibrophase controller (encoder phase/speed estimation, speed and gamma phase\n"
-           "lock, supervision) as a CAN node on a Linux host.\n\n"
+           "lock, orbit mode, supervision) as a CAN node on a Linux host.\n\n"
            "  -i, --iface IF        CAN interface (default vcan0)\n"
+           "  -c, --config FILE.ini controller parameters from an INI file ([fw] NAME = VALUE;\n"
+           "                        errors name file and line); applied in command-line\n"
+           "                        order with --set (later wins)\n"
+           "      --print-ini       print the effective parameters as an INI file and exit\n"
            "  -s, --set NAME=VALUE  set a controller parameter before start (repeatable;\n"
            "                        names as listed by --list-params; also writable at run\n"
            "                        time over SDO 0x602, see vpctl)\n"
@@ -72,8 +77,10 @@ int main(int argc, char **argv)
     vp_fw_params_t prm;
     vp_fw_params_default(&prm);
 
-    enum { O_LIST = 256, O_TIMER, O_AUTO, O_IDLE, O_SUM };
+    enum { O_LIST = 256, O_TIMER, O_AUTO, O_IDLE, O_SUM, O_PRINT };
     static const struct option lo[] = {{"iface", required_argument, 0, 'i'},
+                                       {"config", required_argument, 0, 'c'},
+                                       {"print-ini", no_argument, 0, O_PRINT},
                                        {"set", required_argument, 0, 's'},
                                        {"list-params", no_argument, 0, O_LIST},
                                        {"timer", no_argument, 0, O_TIMER},
@@ -85,8 +92,18 @@ int main(int argc, char **argv)
                                        {"help", no_argument, 0, 'h'},
                                        {0, 0, 0, 0}};
     int c;
-    while ((c = getopt_long(argc, argv, "i:s:l:qh", lo, NULL)) != -1) {
+    int print_ini = 0;
+    while ((c = getopt_long(argc, argv, "i:c:s:l:qh", lo, NULL)) != -1) {
         switch (c) {
+        case 'c':
+            if (fwhost_params_load_ini(&prm, optarg, err, sizeof err) != 0) {
+                fprintf(stderr, "vp-fw: %s\n", err);
+                return 2;
+            }
+            break;
+        case O_PRINT:
+            print_ini = 1;
+            break;
         case 'i':
             iface = optarg;
             break;
@@ -138,6 +155,10 @@ int main(int argc, char **argv)
     if (optind < argc) {
         fprintf(stderr, "vp-fw: unexpected argument '%s'\n", argv[optind]);
         return 2;
+    }
+    if (print_ini) {
+        fwhost_params_print_ini(&prm, stdout);
+        return 0;
     }
     const char *bad = NULL;
     if (vp_fw_params_check(&prm, &bad) != 0) {

@@ -1,0 +1,119 @@
+/* Controller parameters <-> INI (inih); see fwhost_ini.h. */
+#include "fwhost_ini.h"
+
+#include "fwhost.h"
+
+#include <ini.h>
+#include <stdio.h>
+#include <string.h>
+
+#define MAX_KEYS 128
+
+typedef struct {
+    char kv[MAX_KEYS][160];
+    int n;
+    char e[200]; /* first error of the handler (inih gives its line) */
+} load_t;
+
+static int on_key(void *user, const char *section, const char *name, const char *value)
+{
+    load_t *l = user;
+    if (strcmp(section, "fw") != 0) {
+        snprintf(l->e, sizeof l->e, "key '%s' outside the [fw] section (section '%s')", name,
+                 section);
+        return 0;
+    }
+    if (l->n >= MAX_KEYS) {
+        snprintf(l->e, sizeof l->e, "more than %d keys", MAX_KEYS);
+        return 0;
+    }
+    size_t len = strlen(name);
+    for (int i = 0; i < l->n; i++)
+        if (strncmp(l->kv[i], name, len) == 0 && l->kv[i][len] == '=') {
+            snprintf(l->e, sizeof l->e, "'%s' given twice", name);
+            return 0;
+        }
+    if ((size_t)snprintf(l->kv[l->n], sizeof l->kv[0], "%s=%s", name, value) >= sizeof l->kv[0]) {
+        snprintf(l->e, sizeof l->e, "'%s': value too long", name);
+        return 0;
+    }
+    l->n++;
+    return 1;
+}
+
+/* line of "NAME =" in the file (inih's handler has no line number in Debian's build) */
+static int line_of(const char *path, const char *kv)
+{
+    const char *eq = strchr(kv, '=');
+    size_t len = (size_t)(eq - kv);
+    FILE *f = fopen(path, "r");
+    char buf[512];
+    int ln = 0, found = 0;
+    while (f && !found && fgets(buf, sizeof buf, f)) {
+        ln++;
+        const char *s = buf + strspn(buf, " \t");
+        if (strncmp(s, kv, len) == 0 && (s[len] == '=' || s[len] == ' ' || s[len] == '\t'))
+            found = 1;
+    }
+    if (f)
+        fclose(f);
+    return found ? ln : 0;
+}
+
+int fwhost_params_load_ini(vp_fw_params_t *p, const char *path, char *err, size_t errlen)
+{
+    static load_t l; /* large: not on the stack */
+    memset(&l, 0, sizeof l);
+    int rc = ini_parse(path, on_key, &l);
+    if (rc == -1) {
+        snprintf(err, errlen, "%s: cannot open", path);
+        return -1;
+    }
+    if (rc != 0) {
+        snprintf(err, errlen, "%s:%d: %s", path, rc, l.e[0] ? l.e : "syntax error");
+        return -1;
+    }
+    /* apply in file order; a value refused only for consistency with a later one is retried
+     * once the others are in */
+    vp_fw_params_t np = *p;
+    int done[MAX_KEYS] = {0}, left = l.n;
+    char msg[256] = "";
+    while (left > 0) {
+        int progress = 0;
+        for (int i = 0; i < l.n; i++)
+            if (!done[i] && fwhost_param_set_kv(&np, l.kv[i], msg, sizeof msg) == 0) {
+                done[i] = 1;
+                left--;
+                progress = 1;
+            }
+        if (!progress)
+            break;
+    }
+    for (int i = 0; i < l.n && left > 0; i++)
+        if (!done[i]) { /* the first key that cannot be applied, with its reason */
+            (void)fwhost_param_set_kv(&np, l.kv[i], msg, sizeof msg);
+            snprintf(err, errlen, "%s:%d: %s", path, line_of(path, l.kv[i]), msg);
+            return -1;
+        }
+    *p = np;
+    return 0;
+}
+
+void fwhost_params_print_ini(const vp_fw_params_t *p, FILE *f)
+{
+    static vp_fw_t tmp;
+    fprintf(f, "; vibrophase controller parameters (vp-fw --config); names and ranges:\n"
+               "; vp-fw --list-params. Also writable at run time over SDO (vpctl set).\n"
+               "[fw]\n");
+    if (vp_fw_init(&tmp, p) != 0) {
+        fprintf(f, "; (parameters inconsistent)\n");
+        return;
+    }
+    for (uint16_t i = 0; i < 0x100u; i++) {
+        const char *n = vp_fw_od_name((uint16_t)(VP_FW_OD_PARAM + i));
+        float v;
+        if (!n || vp_fw_od_read(&tmp, (uint16_t)(VP_FW_OD_PARAM + i), 0, &v) != 0)
+            continue;
+        fprintf(f, "%-20s = %.9g\n", n, (double)v);
+    }
+}

@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# vp-fw --config (controller parameters from INI, inih) and --print-ini: the printed
+# defaults read back to the same bytes; values that are consistent only together load in
+# any order; --set after --config wins; every bad file exits 2 naming file, line and key.
+# usage: test_fw_config.sh VP_FW
+set -euo pipefail
+FW=$1
+W=$(mktemp -d); trap 'rm -rf "$W"' EXIT
+fail() { echo "FAIL: $*" >&2; exit 1; }
+"$FW" --print-ini >"$W/a.ini"
+grep -Eq '^phase_kp +=' "$W/a.ini" && grep -Eq '^orbit_gain +=' "$W/a.ini" || fail "keys missing in --print-ini"
+"$FW" --config "$W/a.ini" --print-ini >"$W/b.ini"
+cmp "$W/a.ini" "$W/b.ini" || fail "--print-ini does not round-trip"
+# lock_tol_deg 6 alone is refused (must stay below lock_lost_deg 5): together with 10 it loads
+printf '[fw]\nlock_tol_deg = 6   ; deg\nlock_lost_deg = 10\nphase_kp = 900\n' >"$W/c.ini"
+"$FW" -c "$W/c.ini" --set phase_kp=800 --print-ini >"$W/d.ini"
+grep -Eq '^lock_tol_deg += 6$' "$W/d.ini" || fail "lock_tol_deg not 6: $(grep lock_tol "$W/d.ini")"
+grep -Eq '^lock_lost_deg += 10$' "$W/d.ini" || fail "lock_lost_deg not 10"
+grep -Eq '^phase_kp += 800$' "$W/d.ini" || fail "--set after --config did not win: $(grep phase_kp "$W/d.ini")"
+expect2() { # file content, message regex
+  printf '%b' "$1" >"$W/bad.ini"
+  set +e; msg=$("$FW" --config "$W/bad.ini" --print-ini 2>&1 >/dev/null); rc=$?; set -e
+  [ $rc -eq 2 ] || fail "exit $rc (want 2) for: $1"
+  grep -Eq "$2" <<<"$msg" || fail "message '$msg' does not match '$2'"
+  echo "ok: $msg"
+}
+expect2 '[fw]\nphase_kp = 12x\n' 'bad\.ini:2: phase_kp: .12x. is not a number'
+expect2 '[fw]\n\nturbo = 1\n' 'bad\.ini:3: unknown controller parameter .turbo.'
+expect2 'phase_kp = 1\n' 'bad\.ini:1: key .phase_kp. outside the \[fw\] section'
+expect2 '[fw]\npll_bw = 600\n' 'bad\.ini:2: pll_bw = 600 refused: value out of range'
+expect2 '[fw]\nlock_tol_deg = 6\n' 'bad\.ini:2: lock_tol_deg = 6 refused'
+expect2 '[fw]\nphase_kp = 1\nphase_kp = 2\n' "bad\\.ini:3: 'phase_kp' given twice"
+expect2 '[fw\n' 'bad\.ini:1: syntax error'
+set +e; msg=$("$FW" --config "$W/none.ini" 2>&1); rc=$?; set -e
+[ $rc -eq 2 ] && grep -q "none.ini: cannot open" <<<"$msg" || fail "missing file: $rc $msg"
+echo "ok: all vp-fw INI cases"
