@@ -248,12 +248,11 @@ static uint32_t f2u(float f)
 int main(int argc, char **argv)
 {
     int c;
-    for (int i = 1; i < argc && argv[i][0] == '-'; i++)
-        if (strcmp(argv[i], "--help") == 0) {
-            usage(stdout);
-            return 0;
-        }
-    while ((c = getopt(argc, argv, "+i:t:h")) != -1) {
+    static const struct option lo[] = {{"iface", required_argument, 0, 'i'},
+                                       {"timeout", required_argument, 0, 't'},
+                                       {"help", no_argument, 0, 'h'},
+                                       {0, 0, 0, 0}};
+    while ((c = getopt_long(argc, argv, "+i:t:h", lo, NULL)) != -1) {
         switch (c) {
         case 'i':
             g_iface = optarg;
@@ -346,7 +345,9 @@ int main(int argc, char **argv)
                 got++;
                 deadline = now_s() + g_timeout;
             } else if (r < 0) {
-                fprintf(stderr, "vpctl: no STATUS from the controller within %.1f s\n", g_timeout);
+                if (r == -1)
+                    fprintf(stderr, "vpctl: no STATUS from the controller within %.1f s\n",
+                            g_timeout);
                 rc = 1;
                 break;
             }

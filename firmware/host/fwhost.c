@@ -21,7 +21,8 @@ void fwhost_autostart(fwhost_t *h, float omega_rad_s, float gamma_deg)
     h->autostart_cmd.cmd = VP_CMD_START;
     h->autostart_cmd.omega_crads = vp_sat_i16(omega_rad_s * 100.0f);
     h->autostart_cmd.gamma_cdeg = vp_sat_i16(gamma_deg * 100.0f);
-    h->autostart_cmd.flags = VP_CMD_F_OMEGA | VP_CMD_F_GAMMA;
+    h->autostart_cmd.mode = VP_MODE_PHASE; /* explicit: GammaRef is a gamma */
+    h->autostart_cmd.flags = VP_CMD_F_OMEGA | VP_CMD_F_GAMMA | VP_CMD_F_MODE;
     h->autostart = true;
 }
 
@@ -176,6 +177,16 @@ int fwhost_param_set_kv(vp_fw_params_t *p, const char *kv, char *err, size_t err
         return -1;
     }
     uint32_t ab = vp_fw_od_write(&tmp, index, 0, v);
+    vp_fw_params_t alone = *p;
+    const char *bad = NULL;
+    if (ab == VP_SDO_ABORT_RANGE && vp_fw_param_set(&alone, index, v) == 0 &&
+        vp_fw_params_check(&alone, &bad) != 0) {
+        snprintf(err, errlen,
+                 "%s = %g refused: in range, but inconsistent with the other "
+                 "parameters (check fails on %s)",
+                 name, (double)v, bad ? bad : "?");
+        return -1;
+    }
     if (ab != 0) {
         snprintf(err, errlen, "%s = %g refused: %s (SDO abort 0x%08X)", name, (double)v,
                  fwhost_sdo_abort_str(ab), (unsigned)ab);

@@ -4,7 +4,9 @@
 #include "fwhost.h"
 
 #include <ini.h>
+#include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #define MAX_KEYS 128
@@ -12,12 +14,14 @@
 typedef struct {
     char kv[MAX_KEYS][160];
     int n;
-    char e[200]; /* first error of the handler (inih gives its line) */
+    char e[200]; /* first error of the handler (inih returns its line) */
 } load_t;
 
 static int on_key(void *user, const char *section, const char *name, const char *value)
 {
     load_t *l = user;
+    if (l->e[0])
+        return 0; /* inih goes on after an error: keep the first message, take no more keys */
     if (strcmp(section, "fw") != 0) {
         snprintf(l->e, sizeof l->e, "key '%s' outside the [fw] section (section '%s')", name,
                  section);
@@ -73,28 +77,52 @@ int fwhost_params_load_ini(vp_fw_params_t *p, const char *path, char *err, size_
         snprintf(err, errlen, "%s:%d: %s", path, rc, l.e[0] ? l.e : "syntax error");
         return -1;
     }
-    /* apply in file order; a value refused only for consistency with a later one is retried
-     * once the others are in */
+    /* every value with its type and range check, then the whole set once for consistency
+     * (values that are valid only together load in any order) */
     vp_fw_params_t np = *p;
-    int done[MAX_KEYS] = {0}, left = l.n;
-    char msg[256] = "";
-    while (left > 0) {
-        int progress = 0;
-        for (int i = 0; i < l.n; i++)
-            if (!done[i] && fwhost_param_set_kv(&np, l.kv[i], msg, sizeof msg) == 0) {
-                done[i] = 1;
-                left--;
-                progress = 1;
-            }
-        if (!progress)
-            break;
-    }
-    for (int i = 0; i < l.n && left > 0; i++)
-        if (!done[i]) { /* the first key that cannot be applied, with its reason */
-            (void)fwhost_param_set_kv(&np, l.kv[i], msg, sizeof msg);
-            snprintf(err, errlen, "%s:%d: %s", path, line_of(path, l.kv[i]), msg);
+    for (int i = 0; i < l.n; i++) {
+        char name[64];
+        const char *eq = strchr(l.kv[i], '=');
+        size_t len = (size_t)(eq - l.kv[i]);
+        snprintf(name, sizeof name, "%.*s", (int)(len < sizeof name ? len : sizeof name - 1),
+                 l.kv[i]);
+        uint16_t index;
+        if (fwhost_param_find(name, &index) != 0 || index >= VP_FW_OD_DIAG) {
+            snprintf(err, errlen,
+                     "%s:%d: unknown controller parameter '%s' (see vp-fw "
+                     "--list-params)",
+                     path, line_of(path, l.kv[i]), name);
             return -1;
         }
+        char *end;
+        float v = strtof(eq + 1, &end);
+        if (*end || end == eq + 1 || !isfinite(v)) {
+            snprintf(err, errlen, "%s:%d: %s: '%s' is not a number", path, line_of(path, l.kv[i]),
+                     name, eq + 1);
+            return -1;
+        }
+        uint32_t ab = vp_fw_param_set(&np, index, v);
+        if (ab != 0) {
+            snprintf(err, errlen, "%s:%d: %s = %g refused: %s (SDO abort 0x%08X)", path,
+                     line_of(path, l.kv[i]), name, (double)v, fwhost_sdo_abort_str(ab),
+                     (unsigned)ab);
+            return -1;
+        }
+    }
+    const char *bad = NULL;
+    if (vp_fw_params_check(&np, &bad) != 0) {
+        snprintf(err, errlen, "%s: the parameters are inconsistent: check fails on %s%s", path,
+                 bad ? bad : "?", "");
+        for (int i = 0; bad && i < l.n; i++) {
+            size_t len = strlen(bad);
+            if (strncmp(l.kv[i], bad, len) == 0 && l.kv[i][len] == '=') {
+                snprintf(err, errlen, "%s:%d: %s: inconsistent with the other parameters", path,
+                         line_of(path, l.kv[i]), bad);
+                break;
+            }
+        }
+        return -1;
+    }
     *p = np;
     return 0;
 }

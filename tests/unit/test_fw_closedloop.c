@@ -331,11 +331,39 @@ static void test_orbit_mode_limits(void **s)
     assert_true(fx.loop.flags & VP_LOOP_F_ORBIT_SAT);
     assert_false(fx.loop.flags & VP_LOOP_F_ORBIT_OK);
     assert_int_equal(fx.fw.state, VP_ST_LOCKED);
-    /* in the orbit mode a CMD without F_MODE carrying GammaRef is a new zeta target */
+    /* a new target keeps the trim origin: still held at 8 deg */
+    fx_cmd_mode(&fx, VP_CMD_SET, VP_CMD_F_MODE | VP_CMD_F_GAMMA, VP_MODE_ORBIT, 0.0f, 21.0f);
+    fx_run(&fx, 4.0);
+    assert_true(fx.fw.zeta_ref_deg == 21.0f);
+    assert_true(fabsf(vp_fw_gamma_ref_deg(&fx.fw) - 8.0f) < 1e-3f);
+    /* in the orbit mode GammaRef without a mode in the same frame is ambiguous: rejected */
+    bad = fx.fw.rx.bad_range;
     fx_cmd_mode(&fx, VP_CMD_SET, VP_CMD_F_GAMMA, VP_MODE_PHASE, 0.0f, 44.0f);
     fx_run(&fx, 0.01);
+    assert_int_equal(fx.fw.rx.bad_range - bad, 1);
     assert_int_equal(fx.fw.mode, VP_MODE_ORBIT);
-    assert_true(fx.fw.zeta_ref_deg == 44.0f);
+    assert_true(fx.fw.zeta_ref_deg == 21.0f);
+    /* gamma belongs to the orbit loop: an SDO write of gamma_ref_deg is refused */
+    v = 150.0f;
+    memcpy(&u, &v, sizeof u);
+    fx_sdo(&fx, VP_SDO_CCS_DOWNLOAD, (uint16_t)(VP_FW_OD_PARAM + 7u), 0u, u);
+    fx_run(&fx, 0.01);
+    assert_int_equal(fx.sdo.cs, VP_SDO_ABORT);
+    assert_int_equal(fx.sdo.data, VP_SDO_ABORT_STATE);
+    assert_true(fabsf(vp_fw_gamma_ref_deg(&fx.fw) - 8.0f) < 1e-3f);
+    /* the absolute range: trim 120, target zeta 1 (gamma ~88 on the baseline, past the
+     * range) stops at orbit_gamma_max_deg 85, the line's fold is never crossed */
+    v = 120.0f;
+    memcpy(&u, &v, sizeof u);
+    fx_sdo(&fx, VP_SDO_CCS_DOWNLOAD, (uint16_t)(VP_FW_OD_PARAM + 47u), 0u, u);
+    fx_cmd_mode(&fx, VP_CMD_SET, VP_CMD_F_MODE | VP_CMD_F_GAMMA, VP_MODE_ORBIT, 0.0f, 1.0f);
+    fx_run(&fx, 25.0);
+    printf("zeta 1: gamma %.2f deg (range max 85), LOOP flags 0x%02x\n",
+           (double)vp_fw_gamma_ref_deg(&fx.fw), fx.loop.flags);
+    assert_true(vp_fw_gamma_ref_deg(&fx.fw) <= 85.0f + 1e-3f);
+    assert_true(vp_fw_gamma_ref_deg(&fx.fw) > 84.9f);
+    assert_true(fx.loop.flags & VP_LOOP_F_ORBIT_SAT);
+    assert_int_equal(fx.fw.state, VP_ST_LOCKED);
 }
 
 int main(void)

@@ -27,8 +27,15 @@ expect2() { # file content, message regex
 expect2 '[fw]\nphase_kp = 12x\n' 'bad\.ini:2: phase_kp: .12x. is not a number'
 expect2 '[fw]\n\nturbo = 1\n' 'bad\.ini:3: unknown controller parameter .turbo.'
 expect2 'phase_kp = 1\n' 'bad\.ini:1: key .phase_kp. outside the \[fw\] section'
-expect2 '[fw]\npll_bw = 600\n' 'bad\.ini:2: pll_bw = 600 refused: value out of range'
-expect2 '[fw]\nlock_tol_deg = 6\n' 'bad\.ini:2: lock_tol_deg = 6 refused'
+expect2 '[fw]\npll_bw = 600\n' 'bad\.ini:2: pll_bw: inconsistent with the other parameters'
+expect2 '[fw]\nphase_kp = -5\n' 'bad\.ini:2: phase_kp = -5 refused: value out of range'
+expect2 '[fw]\nlock_tol_deg = 6\n' 'bad\.ini: the parameters are inconsistent: check fails on lock_lost_deg'
+expect2 '[fw]\nlock_lost_deg = 0.4\n' 'bad\.ini:2: lock_lost_deg: inconsistent with the other parameters'
+# valid only together with a later key, in a direction the one-by-one check would refuse
+printf '[fw]\nmodel_J = 0.4\nphase_kd = 96\n' >"$W/e.ini"
+"$FW" -c "$W/e.ini" --print-ini | grep -Eq '^phase_kd += 96$' || fail "model_J + phase_kd together refused"
+set +e; msg=$("$FW" --set model_J=0.4 --print-ini 2>&1 >/dev/null); set -e
+grep -q "in range, but inconsistent with the other parameters" <<<"$msg" || fail "--set message: $msg"
 expect2 '[fw]\nphase_kp = 1\nphase_kp = 2\n' "bad\\.ini:3: 'phase_kp' given twice"
 expect2 '[fw\n' 'bad\.ini:1: syntax error'
 set +e; msg=$("$FW" --config "$W/none.ini" 2>&1); rc=$?; set -e

@@ -194,9 +194,10 @@ int vp_fw_set_orbit_target(vp_fw_t *fw, float zeta_deg)
 {
     if (!(zeta_deg > 0.0f && zeta_deg < 90.0f))
         return -1;
+    if (fw->mode != VP_MODE_ORBIT)
+        fw->orbit_gamma0 = fw->p.gamma_ref_deg; /* trim origin: kept over later targets */
     fw->mode = VP_MODE_ORBIT;
     fw->zeta_ref_deg = zeta_deg;
-    fw->orbit_gamma0 = fw->p.gamma_ref_deg;
     fw->orbit_phase = VP_FW_ORB_WAIT;
     fw->orbit_reached = false;
     fw->orbit_sat = false;
@@ -276,12 +277,15 @@ static bool cmd_in_range(const vp_fw_t *fw, const vp_cmd_t *c)
     float gamma = (float)c->gamma_cdeg * 0.01f;
     if ((c->flags & VP_CMD_F_OMEGA) && (omega < 0.0f || omega >= fw->p.overspeed))
         return false;
-    if (cmd_mode(fw, c) == VP_MODE_ORBIT) {
+    if ((c->flags & VP_CMD_F_MODE) && c->mode == VP_MODE_ORBIT) {
         /* the GammaRef field is the zeta target; entering the orbit mode needs one */
         if (c->flags & VP_CMD_F_GAMMA)
             return gamma > 0.0f && gamma < 90.0f;
         return fw->mode == VP_MODE_ORBIT;
     }
+    /* GammaRef without a mode in the same frame is ambiguous in the orbit mode */
+    if (fw->mode == VP_MODE_ORBIT && (c->flags & VP_CMD_F_GAMMA) && !(c->flags & VP_CMD_F_MODE))
+        return false;
     return !((c->flags & VP_CMD_F_GAMMA) && (gamma <= -180.0f || gamma > 180.0f));
 }
 
@@ -512,16 +516,21 @@ static void orbit_sample(vp_fw_t *fw, float ph3)
             if (d <= -VP_FW_PI)
                 d += VP_FW_TWO_PI;
             o->delta_deg = d / VP_FW_DEG;
-            o->valid = fabsf(w) >= fw->p.afc_min_omega;
+            /* too slow, clipped, or no motion (dead or stuck sensor): not an orbit */
+            o->valid = fabsf(w) >= fw->p.afc_min_omega && !o->sat &&
+                       o->x_um + o->y_um >= fw->p.orbit_min_um && isfinite(o->x_um + o->y_um);
         } else {
             o->valid = false;
         }
         o->seq++;
+        o->sat = false;
         o->sx_re = o->sx_im = o->sy_re = o->sy_im = 0.0f;
         o->omega_sum = 0.0f;
         o->n = o->omega_n = 0u;
         o->rev_start = rev;
     }
+    if (fw->acc.flags & VP_ACC_F_SAT)
+        o->sat = true;
     float g = fw->p.acc_lsb_g * 9.80665f;
     float ax = (float)fw->acc.raw[0] * g, ay = (float)fw->acc.raw[1] * g;
     float c = cosf(ph3), s = sinf(ph3);
@@ -542,6 +551,7 @@ static void orbit_restart_block(vp_fw_t *fw)
     o->sx_re = o->sx_im = o->sy_re = o->sy_im = 0.0f;
     o->omega_sum = 0.0f;
     o->n = o->omega_n = 0u;
+    o->sat = false;
     o->rev_start = floordiv_i64(pos_of(fw, VP_FW_CH3), (int64_t)fw->p.counts_per_rev);
     o->wait_rev = true;
 }
@@ -559,7 +569,7 @@ static void orbit_loop(vp_fw_t *fw)
         fw->orbit_reached = false; /* speed change, stop, fault: the orbit is not the one seen */
         return;
     }
-    if (fw->gamma_ref_q16 != fw->gamma_tgt_q16 ||
+    if (fw->gamma_ref_q16 != fw->gamma_tgt_q16 || fw->omega_ramp != fw->omega_target ||
         (uint32_t)(fw->t_now - fw->t_gamma_moved) < p->orbit_settle_us) {
         fw->orbit_phase = VP_FW_ORB_WAIT;
         return;
@@ -579,12 +589,23 @@ static void orbit_loop(vp_fw_t *fw)
     float err = fw->zeta_ref_deg - fw->zeta_deg;
     fw->orbit_reached = fabsf(err) <= p->orbit_tol_deg;
     fw->orbit_updates++;
-    float dg = clampf(p->orbit_gain * err, -p->orbit_step_max_deg, p->orbit_step_max_deg);
-    float trim = wrap180(p->gamma_ref_deg - fw->orbit_gamma0) + dg;
-    fw->orbit_sat = fabsf(trim) > p->orbit_trim_max_deg;
-    trim = clampf(trim, -p->orbit_trim_max_deg, p->orbit_trim_max_deg);
-    float g = wrap180(fw->orbit_gamma0 + trim);
-    if (g != p->gamma_ref_deg) {
+    /* within the tolerance: no step (every step costs a settle; noise would only dither) */
+    float dg = fw->orbit_reached ? 0.0f : p->orbit_gain * err;
+    /* the new gamma: trim window around the origin, absolute range, then one step at most
+     * from where gamma is (so a tightened limit is approached, never jumped to) */
+    float cur = p->gamma_ref_deg;
+    float want = cur + dg;
+    float lo = fmaxf(fw->orbit_gamma0 - p->orbit_trim_max_deg, p->orbit_gamma_min_deg);
+    float hi = fminf(fw->orbit_gamma0 + p->orbit_trim_max_deg, p->orbit_gamma_max_deg);
+    if (lo > hi) /* origin outside the absolute range: the range wins */
+        lo = hi = clampf(fw->orbit_gamma0, p->orbit_gamma_min_deg, p->orbit_gamma_max_deg);
+    float lim = clampf(want, lo, hi);
+    fw->orbit_sat = lim != want;
+    float g = cur + clampf(lim - cur, -p->orbit_step_max_deg, p->orbit_step_max_deg);
+    if (!isfinite(g))
+        return;
+    g = wrap180(g);
+    if (g != cur) {
         set_gamma_target(fw, g);
         fw->orbit_phase = VP_FW_ORB_WAIT;
     }

@@ -58,6 +58,9 @@ void vp_fw_params_default(vp_fw_params_t *p)
     p->orbit_settle_us = 1000000u; /* three support-mode time constants (2 zeta w = 2.2 /s) */
     p->orbit_tol_deg = 0.5f;
     p->orbit_trim_max_deg = 60.0f;
+    p->orbit_gamma_min_deg = -85.0f;
+    p->orbit_gamma_max_deg = 85.0f;
+    p->orbit_min_um = 100.0f;
 }
 
 enum { T_F32 = 0, T_U32 = 1, T_I32 = 2 };
@@ -126,6 +129,9 @@ static const od_param_t od_params[] = {
     P_(orbit_settle_us, T_U32, 0, 0.0f, 6e7f),
     P_(orbit_tol_deg, T_F32, 0, 0.01f, 45.0f),
     P_(orbit_trim_max_deg, T_F32, 0, 0.0f, 180.0f),
+    P_(orbit_gamma_min_deg, T_F32, 0, -180.0f, 180.0f),
+    P_(orbit_gamma_max_deg, T_F32, 0, -180.0f, 180.0f),
+    P_(orbit_min_um, T_F32, 0, 0.0f, 65535.0f),
 };
 #define N_OD_PARAMS (sizeof od_params / sizeof od_params[0])
 
@@ -251,6 +257,10 @@ int vp_fw_params_check(const vp_fw_params_t *p, const char **bad_name)
         *bad_name = "omega_ref";
         return -1;
     }
+    if (p->orbit_gamma_max_deg <= p->orbit_gamma_min_deg) {
+        *bad_name = "orbit_gamma_max_deg";
+        return -1;
+    }
     if (p->lock_lost_deg <= p->lock_tol_deg) {
         *bad_name = "lock_lost_deg";
         return -1;
@@ -369,6 +379,22 @@ uint32_t vp_fw_od_read(const vp_fw_t *fw, uint16_t index, uint8_t sub, float *va
     return VP_SDO_ABORT_NO_OBJECT;
 }
 
+uint32_t vp_fw_param_set(vp_fw_params_t *p, uint16_t index, float value)
+{
+    if (!(index >= VP_FW_OD_PARAM && index < VP_FW_OD_PARAM + N_OD_PARAMS))
+        return index >= VP_FW_OD_DIAG && index < VP_FW_OD_DIAG + N_OD_DIAG ? VP_SDO_ABORT_READONLY
+                                                                           : VP_SDO_ABORT_NO_OBJECT;
+    const od_param_t *d = &od_params[index - VP_FW_OD_PARAM];
+    vp_fw_params_t np = *p;
+    if (set_field(&np, d, value) != 0)
+        return VP_SDO_ABORT_RANGE;
+    float v = get_field(&np, d);
+    if (!isfinite(v) || v < d->min || v > d->max)
+        return VP_SDO_ABORT_RANGE;
+    *p = np;
+    return 0;
+}
+
 uint32_t vp_fw_od_write(vp_fw_t *fw, uint16_t index, uint8_t sub, float value)
 {
     if (sub != 0u)
@@ -379,6 +405,9 @@ uint32_t vp_fw_od_write(vp_fw_t *fw, uint16_t index, uint8_t sub, float value)
         return VP_SDO_ABORT_NO_OBJECT;
     const od_param_t *d = &od_params[index - VP_FW_OD_PARAM];
     if ((d->flags & F_RUNLOCK) && running(fw))
+        return VP_SDO_ABORT_STATE;
+    /* in the orbit mode gamma belongs to the orbit loop */
+    if (d->off == offsetof(vp_fw_params_t, gamma_ref_deg) && fw->mode == VP_MODE_ORBIT)
         return VP_SDO_ABORT_STATE;
     vp_fw_params_t np = fw->p;
     if (set_field(&np, d, value) != 0)

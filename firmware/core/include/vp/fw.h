@@ -88,11 +88,14 @@ typedef struct {
     uint32_t orbit_revs;        /* whole revolutions per orbit estimate */
     /* orbit loop (VP_MODE_ORBIT): gamma corrected from the measured orbit so that the aspect
      * angle zeta = atan2(Y, X) of the fundamental orbit reaches its target */
-    float orbit_gain;         /* deg of gamma per deg of zeta error, per orbit update (0: hold) */
-    float orbit_step_max_deg; /* largest gamma change per update */
-    uint32_t orbit_settle_us; /* wait after the gamma reference stopped before measuring */
-    float orbit_tol_deg;      /* |zeta error| for "orbit reached" */
-    float orbit_trim_max_deg; /* |gamma target - gamma when the zeta target was set| limit */
+    float orbit_gain;          /* deg of gamma per deg of zeta error, per orbit update (0: hold) */
+    float orbit_step_max_deg;  /* largest gamma change per update */
+    uint32_t orbit_settle_us;  /* wait after the gamma reference stopped before measuring */
+    float orbit_tol_deg;       /* |zeta error| for "orbit reached" */
+    float orbit_trim_max_deg;  /* |gamma - gamma when the orbit mode was entered| limit */
+    float orbit_gamma_min_deg; /* absolute gamma range of the orbit loop: on the baseline */
+    float orbit_gamma_max_deg; /* zeta(gamma) folds at the lines, gamma = -90 and +90 */
+    float orbit_min_um;        /* X + Y below this: no usable orbit estimate */
 } vp_fw_params_t;
 
 void vp_fw_params_default(vp_fw_params_t *p);
@@ -138,6 +141,7 @@ typedef struct {
     uint32_t omega_n;
     float x_um, y_um, delta_deg;
     bool valid;
+    bool sat;      /* a sample of the current block was clipped */
     uint32_t seq;  /* completed estimates */
     bool wait_rev; /* restarted: collect from the next revolution boundary */
 } vp_fw_orbit_t;
@@ -240,6 +244,9 @@ size_t vp_fw_step(vp_fw_t *fw, uint32_t now_us, const vp_can_frame_t *rx, size_t
 /* 0 ok, else an SDO abort code (VP_SDO_ABORT_*) */
 uint32_t vp_fw_od_read(const vp_fw_t *fw, uint16_t index, uint8_t sub, float *value);
 uint32_t vp_fw_od_write(vp_fw_t *fw, uint16_t index, uint8_t sub, float value);
+/* one parameter into a parameter set with its type and range check only (no consistency check
+ * with the others: vp_fw_params_check() on the whole set afterwards); 0 or an SDO abort code */
+uint32_t vp_fw_param_set(vp_fw_params_t *p, uint16_t index, float value);
 /* name of object index (NULL if none), for tools and documentation */
 const char *vp_fw_od_name(uint16_t index);
 
@@ -248,8 +255,9 @@ void vp_fw_command(vp_fw_t *fw, uint8_t cmd, uint8_t flags, float omega, float g
 
 /* orbit mode: from now on gamma is corrected so that zeta = atan2(Y, X) reaches zeta_deg,
  * 0 < zeta_deg < 90 (45: equal amplitudes, towards 0 a flat, towards 90 a tall orbit); -1 when
- * out of range (nothing changed). vp_fw_set_phase_mode() returns to the phase mode with the
- * present gamma target. */
+ * out of range (nothing changed). A new target while in the orbit mode keeps the trim origin
+ * (the gamma at which the mode was entered). vp_fw_set_phase_mode() returns to the phase mode
+ * with the present gamma target. */
 int vp_fw_set_orbit_target(vp_fw_t *fw, float zeta_deg);
 void vp_fw_set_phase_mode(vp_fw_t *fw);
 
