@@ -331,11 +331,11 @@ static void test_orbit_mode_limits(void **s)
     assert_true(fx.loop.flags & VP_LOOP_F_ORBIT_SAT);
     assert_false(fx.loop.flags & VP_LOOP_F_ORBIT_OK);
     assert_int_equal(fx.fw.state, VP_ST_LOCKED);
-    /* a new target keeps the trim origin: still held at 8 deg */
+    /* a new target opens a new trim window around where gamma is: 8 -> at most 16 */
     fx_cmd_mode(&fx, VP_CMD_SET, VP_CMD_F_MODE | VP_CMD_F_GAMMA, VP_MODE_ORBIT, 0.0f, 21.0f);
-    fx_run(&fx, 4.0);
+    fx_run(&fx, 6.0);
     assert_true(fx.fw.zeta_ref_deg == 21.0f);
-    assert_true(fabsf(vp_fw_gamma_ref_deg(&fx.fw) - 8.0f) < 1e-3f);
+    assert_true(fabsf(vp_fw_gamma_ref_deg(&fx.fw) - 16.0f) < 1e-3f);
     /* in the orbit mode GammaRef without a mode in the same frame is ambiguous: rejected */
     bad = fx.fw.rx.bad_range;
     fx_cmd_mode(&fx, VP_CMD_SET, VP_CMD_F_GAMMA, VP_MODE_PHASE, 0.0f, 44.0f);
@@ -350,7 +350,7 @@ static void test_orbit_mode_limits(void **s)
     fx_run(&fx, 0.01);
     assert_int_equal(fx.sdo.cs, VP_SDO_ABORT);
     assert_int_equal(fx.sdo.data, VP_SDO_ABORT_STATE);
-    assert_true(fabsf(vp_fw_gamma_ref_deg(&fx.fw) - 8.0f) < 1e-3f);
+    assert_true(fabsf(vp_fw_gamma_ref_deg(&fx.fw) - 16.0f) < 1e-3f);
     /* the absolute range: trim 120, target zeta 1 (gamma ~88 on the baseline, past the
      * range) stops at orbit_gamma_max_deg 85, the line's fold is never crossed */
     v = 120.0f;

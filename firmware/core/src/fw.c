@@ -194,8 +194,9 @@ int vp_fw_set_orbit_target(vp_fw_t *fw, float zeta_deg)
 {
     if (!(zeta_deg > 0.0f && zeta_deg < 90.0f))
         return -1;
-    if (fw->mode != VP_MODE_ORBIT)
-        fw->orbit_gamma0 = fw->p.gamma_ref_deg; /* trim origin: kept over later targets */
+    /* trim origin: where gamma is when the target is set (the hard bound is the absolute
+     * range orbit_gamma_min/max_deg, which no sequence of targets can widen) */
+    fw->orbit_gamma0 = fw->p.gamma_ref_deg;
     fw->mode = VP_MODE_ORBIT;
     fw->zeta_ref_deg = zeta_deg;
     fw->orbit_phase = VP_FW_ORB_WAIT;

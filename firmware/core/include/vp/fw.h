@@ -255,9 +255,9 @@ void vp_fw_command(vp_fw_t *fw, uint8_t cmd, uint8_t flags, float omega, float g
 
 /* orbit mode: from now on gamma is corrected so that zeta = atan2(Y, X) reaches zeta_deg,
  * 0 < zeta_deg < 90 (45: equal amplitudes, towards 0 a flat, towards 90 a tall orbit); -1 when
- * out of range (nothing changed). A new target while in the orbit mode keeps the trim origin
- * (the gamma at which the mode was entered). vp_fw_set_phase_mode() returns to the phase mode
- * with the present gamma target. */
+ * out of range (nothing changed). The trim window is centred on the gamma at which the target
+ * is set; the absolute range bounds every target. vp_fw_set_phase_mode() returns to the phase
+ * mode with the present gamma target. */
 int vp_fw_set_orbit_target(vp_fw_t *fw, float zeta_deg);
 void vp_fw_set_phase_mode(vp_fw_t *fw);
 
