@@ -149,20 +149,18 @@ const char *fwhost_sdo_abort_str(uint32_t code)
     }
 }
 
-int fwhost_param_set_kv(vp_fw_params_t *p, const char *kv, char *err, size_t errlen)
+int fwhost_param_parse_kv(const char *kv, char name[FWHOST_NAME_MAX], uint16_t *index, float *value,
+                          char *err, size_t errlen)
 {
-    static vp_fw_t tmp; /* the core's own object dictionary validates the value */
     const char *eq = strchr(kv, '=');
-    char name[64];
     size_t len = eq ? (size_t)(eq - kv) : 0;
-    if (!eq || len == 0 || len >= sizeof name) {
+    if (!eq || len == 0 || len >= FWHOST_NAME_MAX) {
         snprintf(err, errlen, "'%s': expected NAME=VALUE", kv);
         return -1;
     }
     memcpy(name, kv, len);
     name[len] = '\0';
-    uint16_t index;
-    if (fwhost_param_find(name, &index) != 0 || index >= VP_FW_OD_DIAG) {
+    if (fwhost_param_find(name, index) != 0 || *index >= VP_FW_OD_DIAG) {
         snprintf(err, errlen, "unknown controller parameter '%s' (see vp-fw --list-params)", name);
         return -1;
     }
@@ -172,6 +170,18 @@ int fwhost_param_set_kv(vp_fw_params_t *p, const char *kv, char *err, size_t err
         snprintf(err, errlen, "%s: '%s' is not a number", name, eq + 1);
         return -1;
     }
+    *value = v;
+    return 0;
+}
+
+int fwhost_param_set_kv(vp_fw_params_t *p, const char *kv, char *err, size_t errlen)
+{
+    static vp_fw_t tmp; /* the core's own object dictionary validates the value */
+    char name[FWHOST_NAME_MAX];
+    uint16_t index;
+    float v;
+    if (fwhost_param_parse_kv(kv, name, &index, &v, err, errlen) != 0)
+        return -1;
     if (vp_fw_init(&tmp, p) != 0) {
         snprintf(err, errlen, "controller parameters inconsistent before setting %s", name);
         return -1;

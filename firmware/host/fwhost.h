@@ -56,6 +56,11 @@ size_t fwhost_on_idle(fwhost_t *h, uint64_t elapsed_us, vp_can_frame_t *tx, size
 /* object-dictionary index of a parameter or diagnostic by name; 0 ok, -1 unknown */
 int fwhost_param_find(const char *name, uint16_t *index);
 const char *fwhost_sdo_abort_str(uint32_t code);
+/* NAME=VALUE: the parameter's name (into name), dictionary index and value, without applying
+ * it; 0 ok, -1 with message (not NAME=VALUE, unknown parameter, not a number) */
+#define FWHOST_NAME_MAX 64
+int fwhost_param_parse_kv(const char *kv, char name[FWHOST_NAME_MAX], uint16_t *index, float *value,
+                          char *err, size_t errlen);
 /* NAME=VALUE against the core's parameter table; 0 ok, -1 with message */
 int fwhost_param_set_kv(vp_fw_params_t *p, const char *kv, char *err, size_t errlen);
 

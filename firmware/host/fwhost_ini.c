@@ -4,9 +4,7 @@
 #include "fwhost.h"
 
 #include <ini.h>
-#include <math.h>
 #include <stdio.h>
-#include <stdlib.h>
 #include <string.h>
 
 #define MAX_KEYS 128
@@ -81,24 +79,11 @@ int fwhost_params_load_ini(vp_fw_params_t *p, const char *path, char *err, size_
      * (values that are valid only together load in any order) */
     vp_fw_params_t np = *p;
     for (int i = 0; i < l.n; i++) {
-        char name[64];
-        const char *eq = strchr(l.kv[i], '=');
-        size_t len = (size_t)(eq - l.kv[i]);
-        snprintf(name, sizeof name, "%.*s", (int)(len < sizeof name ? len : sizeof name - 1),
-                 l.kv[i]);
+        char name[FWHOST_NAME_MAX], msg[256];
         uint16_t index;
-        if (fwhost_param_find(name, &index) != 0 || index >= VP_FW_OD_DIAG) {
-            snprintf(err, errlen,
-                     "%s:%d: unknown controller parameter '%s' (see vp-fw "
-                     "--list-params)",
-                     path, line_of(path, l.kv[i]), name);
-            return -1;
-        }
-        char *end;
-        float v = strtof(eq + 1, &end);
-        if (*end || end == eq + 1 || !isfinite(v)) {
-            snprintf(err, errlen, "%s:%d: %s: '%s' is not a number", path, line_of(path, l.kv[i]),
-                     name, eq + 1);
+        float v;
+        if (fwhost_param_parse_kv(l.kv[i], name, &index, &v, msg, sizeof msg) != 0) {
+            snprintf(err, errlen, "%s:%d: %s", path, line_of(path, l.kv[i]), msg);
             return -1;
         }
         uint32_t ab = vp_fw_param_set(&np, index, v);
@@ -111,8 +96,8 @@ int fwhost_params_load_ini(vp_fw_params_t *p, const char *path, char *err, size_
     }
     const char *bad = NULL;
     if (vp_fw_params_check(&np, &bad) != 0) {
-        snprintf(err, errlen, "%s: the parameters are inconsistent: check fails on %s%s", path,
-                 bad ? bad : "?", "");
+        snprintf(err, errlen, "%s: the parameters are inconsistent: check fails on %s", path,
+                 bad ? bad : "?");
         for (int i = 0; bad && i < l.n; i++) {
             size_t len = strlen(bad);
             if (strncmp(l.kv[i], bad, len) == 0 && l.kv[i][len] == '=') {

@@ -266,12 +266,6 @@ void vp_fw_command(vp_fw_t *fw, uint8_t cmd, uint8_t flags, float omega, float g
     }
 }
 
-/* the mode a CMD asks for: its own when F_MODE, else the present one */
-static uint8_t cmd_mode(const vp_fw_t *fw, const vp_cmd_t *c)
-{
-    return (c->flags & VP_CMD_F_MODE) ? c->mode : fw->mode;
-}
-
 static bool cmd_in_range(const vp_fw_t *fw, const vp_cmd_t *c)
 {
     float omega = (float)c->omega_crads * 0.01f;
@@ -295,7 +289,8 @@ static void handle_cmd(vp_fw_t *fw, const vp_cmd_t *c)
     float omega = (float)c->omega_crads * 0.01f;
     float gamma = (float)c->gamma_cdeg * 0.01f;
     uint8_t flags = c->flags;
-    if (cmd_mode(fw, c) == VP_MODE_ORBIT) {
+    /* GammaRef is zeta only with Mode ORBIT in the same frame (cmd_in_range rejects the rest) */
+    if ((flags & VP_CMD_F_MODE) && c->mode == VP_MODE_ORBIT) {
         if (flags & VP_CMD_F_GAMMA)
             (void)vp_fw_set_orbit_target(fw, gamma); /* in range: checked on reception */
         flags &= (uint8_t)~VP_CMD_F_GAMMA;           /* not a gamma target */
@@ -488,6 +483,14 @@ static void rx_frame(vp_fw_t *fw, const vp_can_frame_t *f, txq_t *q)
 
 /* ---- orbit estimate: lock-in at the master crank angle over whole revolutions ------ */
 
+static void orbit_clear_block(vp_fw_orbit_t *o)
+{
+    o->sx_re = o->sx_im = o->sy_re = o->sy_im = 0.0f;
+    o->omega_sum = 0.0f;
+    o->n = o->omega_n = 0u;
+    o->sat = false;
+}
+
 static void orbit_sample(vp_fw_t *fw, float ph3)
 {
     vp_fw_orbit_t *o = &fw->orbit;
@@ -524,10 +527,7 @@ static void orbit_sample(vp_fw_t *fw, float ph3)
             o->valid = false;
         }
         o->seq++;
-        o->sat = false;
-        o->sx_re = o->sx_im = o->sy_re = o->sy_im = 0.0f;
-        o->omega_sum = 0.0f;
-        o->n = o->omega_n = 0u;
+        orbit_clear_block(o);
         o->rev_start = rev;
     }
     if (fw->acc.flags & VP_ACC_F_SAT)
@@ -549,10 +549,7 @@ static void orbit_sample(vp_fw_t *fw, float ph3)
 static void orbit_restart_block(vp_fw_t *fw)
 {
     vp_fw_orbit_t *o = &fw->orbit;
-    o->sx_re = o->sx_im = o->sy_re = o->sy_im = 0.0f;
-    o->omega_sum = 0.0f;
-    o->n = o->omega_n = 0u;
-    o->sat = false;
+    orbit_clear_block(o);
     o->rev_start = floordiv_i64(pos_of(fw, VP_FW_CH3), (int64_t)fw->p.counts_per_rev);
     o->wait_rev = true;
 }
