@@ -189,6 +189,32 @@ static void test_lock_lost_and_stop(void **s)
     assert_true(fabs(fx.omega_true[1]) < 2.5);
 }
 
+/* START while the cranks run at very different speeds (a restarted controller on a coasting
+ * machine): without the slip guard the wrapped gamma error flips sign at 180 deg and the slave
+ * either runs into OVERSPEED or into a slip limit cycle; with it, the lock is reached */
+static void test_start_with_slipped_cranks(void **s)
+{
+    (void)s;
+    const double w[][3] = {
+        {30.0, 120.0, 0.0}, {0.0, 80.0, -1.5708}, {20.0, 100.0, -1.5708}, {90.0, 10.0, 3.0}};
+    for (size_t i = 0; i < sizeof w / sizeof w[0]; i++) {
+        start_and_lock();
+        vp_fw_params_t p;
+        vp_fw_params_default(&p);
+        assert_int_equal(vp_fw_init(&fx.fw, &p), 0); /* controller restarted */
+        fx_set_crank(&fx, VP_CH2, w[i][0], w[i][2]);
+        fx_set_crank(&fx, VP_CH3, w[i][1], 0.0);
+        fx_run(&fx, 0.02);
+        fx_cmd(&fx, VP_CMD_START, VP_CMD_F_OMEGA | VP_CMD_F_GAMMA, 94.2477796f, 0.0f);
+        double t = until_locked(8.0);
+        printf("START at w2 %.0f, w3 %.0f rad/s: LOCKED after %.2f s, %u slip re-seeds\n", w[i][0],
+               w[i][1], t, fx.fw.slip_reseeds);
+        assert_true(t > 0.0);
+        assert_true(fx.fw.slip_reseeds > 0u);
+        assert_true(hold(0.0, 0.5) < 0.5);
+    }
+}
+
 /* ---- orbit mode ------------------------------------------------------------------- */
 
 /* aspect angle zeta = atan2(Y, X) of the plant's TRUE body motion: fundamental of x1, y1 over
@@ -374,6 +400,7 @@ int main(void)
         cmocka_unit_test(test_lost_frames_hold_lock),
         cmocka_unit_test(test_sensor_silence_and_recovery),
         cmocka_unit_test(test_lock_lost_and_stop),
+        cmocka_unit_test(test_start_with_slipped_cranks),
         cmocka_unit_test(test_orbit_mode_reaches_target),
         cmocka_unit_test(test_orbit_mode_corrects_mismatch),
         cmocka_unit_test(test_orbit_mode_limits),

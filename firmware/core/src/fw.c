@@ -697,6 +697,23 @@ static void control(vp_fw_t *fw)
     }
     fw->gamma_err =
         (float)wrap_i64(fw->gamma_ref_q16 - ((int64_t)fw->gamma_counts * 65536), cq) / Q16 * rpc;
+    /* slip guard: a large error outside LOCKED (START with the cranks at different speeds, a
+     * drive that could not follow) means the slave has slipped. The wrapped error would flip
+     * sign at 180 deg and the loop would push the wrong way (a slip limit cycle, or overspeed):
+     * restart the reference from the measured gamma instead, so the error stays small and the
+     * rate term pulls the slave to the master's speed; the profile then brings gamma home. */
+    if (p->ctl_mode == VP_FW_CTL_PHASE && fw->state != VP_ST_LOCKED &&
+        fabsf(fw->gamma_err) > p->slip_reseed_deg * VP_FW_DEG) {
+        fw->gamma_ref_q16 = (int64_t)fw->gamma_counts * 65536;
+        fw->gamma_rate = 0.0f;
+        fw->gamma_acc = 0.0f;
+        fw->t_gamma_moved = fw->t_now;
+        fw->integ = 0.0f;
+        fw->gamma_err = 0.0f;
+        e[VP_FW_CH2] = 0.0f;
+        fw->e_prev[VP_FW_CH2] = 0.0f;
+        fw->slip_reseeds++;
+    }
     if (!fw->loop_init) {
         fw->e_prev[0] = e[0];
         fw->e_prev[1] = e[1];

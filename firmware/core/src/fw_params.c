@@ -61,6 +61,7 @@ void vp_fw_params_default(vp_fw_params_t *p)
     p->orbit_gamma_min_deg = -85.0f;
     p->orbit_gamma_max_deg = 85.0f;
     p->orbit_min_um = 100.0f;
+    p->slip_reseed_deg = 30.0f;
 }
 
 enum { T_F32 = 0, T_U32 = 1, T_I32 = 2 };
@@ -132,6 +133,7 @@ static const od_param_t od_params[] = {
     P_(orbit_gamma_min_deg, T_F32, 0, -180.0f, 180.0f),
     P_(orbit_gamma_max_deg, T_F32, 0, -180.0f, 180.0f),
     P_(orbit_min_um, T_F32, 0, 0.0f, 65535.0f),
+    P_(slip_reseed_deg, T_F32, 0, 1.0f, 180.0f),
 };
 #define N_OD_PARAMS (sizeof od_params / sizeof od_params[0])
 
@@ -168,6 +170,7 @@ static const char *const od_diag_names[] = {
     "zeta_deg",
     "orbit_updates",
     "orbit_trim_deg",
+    "slip_reseeds",
 };
 #define N_OD_DIAG (sizeof od_diag_names / sizeof od_diag_names[0])
 
@@ -359,8 +362,10 @@ static float diag(const vp_fw_t *fw, unsigned i)
         return fw->zeta_deg;
     case 30:
         return (float)fw->orbit_updates;
-    default:
+    case 31:
         return vp_fw_orbit_trim_deg(fw);
+    default:
+        return (float)fw->slip_reseeds;
     }
 }
 

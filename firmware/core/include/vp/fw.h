@@ -96,6 +96,8 @@ typedef struct {
     float orbit_gamma_min_deg; /* absolute gamma range of the orbit loop: on the baseline */
     float orbit_gamma_max_deg; /* zeta(gamma) folds at the lines, gamma = -90 and +90 */
     float orbit_min_um;        /* X + Y below this: no usable orbit estimate */
+    float slip_reseed_deg;     /* not LOCKED and |gamma error| above this: the slave has slipped,
+                                * gamma_ref restarts from the measured gamma */
 } vp_fw_params_t;
 
 void vp_fw_params_default(vp_fw_params_t *p);
@@ -188,6 +190,7 @@ struct vp_fw {
     uint32_t sync_lost;    /* SYNCs missing between accepted ones (counter skips) */
     uint32_t enc_lost;     /* ticks bridged by PLL prediction (sample missing or late) */
     uint32_t n_elapsed;    /* ticks since the previous sample (1 normally) */
+    uint32_t slip_reseeds; /* gamma_ref restarted from the measured gamma after a slip */
     uint32_t enc_max_step; /* counts per tick: twice the overspeed limit */
     /* estimation */
     vp_fw_est_t est[2];
