@@ -167,6 +167,28 @@ static void test_sensor_silence_and_recovery(void **s)
     assert_true(hold(0.0, 0.5) < 0.5);
 }
 
+/* a spin-up that cannot converge ends in a fault with the drives off, not at the torque
+ * limit for ever: the slave drive delivers 5 N m only, less than its link load */
+static void test_spinup_timeout(void **s)
+{
+    (void)s;
+    assert_int_equal(fx_init(&fx, NULL, NULL), 0);
+    fx_run(&fx, 0.05);
+    fx.slave_limit_nm = 5.0;
+    fx_cmd(&fx, VP_CMD_START, VP_CMD_F_OMEGA | VP_CMD_F_GAMMA, 94.2477796f, 0.0f);
+    fx_run(&fx, 19.5);
+    assert_int_equal(fx.fw.state, VP_ST_SPINUP);
+    fx_run(&fx, 1.0);
+    printf("spin-up with a 5 N m slave drive: state %s, fault %s after 20.5 s\n",
+           vp_state_str(fx.fw.state), vp_fault_str(fx.fw.fault));
+    assert_int_equal(fx.fw.state, VP_ST_FAULT);
+    assert_int_equal(fx.fw.fault, VP_FLT_LOCK_LOST);
+    assert_int_equal(fx.torque.flags, 0);
+    assert_int_equal(fx.torque.cnm[0], 0);
+    assert_int_equal(fx.torque.cnm[1], 0);
+    fx.slave_limit_nm = 0.0;
+}
+
 static void test_lock_lost_and_stop(void **s)
 {
     (void)s;
@@ -400,6 +422,7 @@ int main(void)
         cmocka_unit_test(test_lost_frames_hold_lock),
         cmocka_unit_test(test_sensor_silence_and_recovery),
         cmocka_unit_test(test_lock_lost_and_stop),
+        cmocka_unit_test(test_spinup_timeout),
         cmocka_unit_test(test_start_with_slipped_cranks),
         cmocka_unit_test(test_orbit_mode_reaches_target),
         cmocka_unit_test(test_orbit_mode_corrects_mismatch),

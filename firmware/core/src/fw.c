@@ -167,6 +167,8 @@ static void set_state(vp_fw_t *fw, uint8_t st)
         return;
     if (st == VP_ST_SPINUP && (fw->state == VP_ST_IDLE))
         start_loops(fw);
+    if (st == VP_ST_SPINUP)
+        fw->t_spinup = fw->t_now;
     fw->in_tol = fw->out_tol = false;
     fw->state = st;
     fw->enabled = (st == VP_ST_SPINUP || st == VP_ST_LOCKED || st == VP_ST_STOPPING);
@@ -226,6 +228,8 @@ void vp_fw_command(vp_fw_t *fw, uint8_t cmd, uint8_t flags, float omega, float g
     if (flags & VP_CMD_F_OMEGA) {
         new_omega = omega != fw->p.omega_ref;
         fw->p.omega_ref = omega;
+        if (new_omega && fw->state == VP_ST_SPINUP)
+            fw->t_spinup = fw->t_now; /* a new spin-up: its own time limit */
     }
     switch (cmd) {
     case VP_CMD_START:
@@ -800,6 +804,11 @@ static void supervise_tick(vp_fw_t *fw)
             fw->out_tol = false;
         }
     }
+    /* a spin-up that does not converge (torque limit, a trapped resonance, a slip cycle) must
+     * not run the drives at their limit for ever */
+    if (fw->state == VP_ST_SPINUP && p->spinup_timeout_us > 0u &&
+        (uint32_t)(now - fw->t_spinup) >= p->spinup_timeout_us)
+        enter_fault(fw, VP_FLT_LOCK_LOST);
     if (fw->state == VP_ST_SPINUP) {
         bool ok = fw->omega_ramp == fw->omega_target &&
                   fabsf(fw->omega[VP_FW_CH3] - fw->omega_target) <= p->omega_tol &&

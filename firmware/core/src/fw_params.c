@@ -62,6 +62,7 @@ void vp_fw_params_default(vp_fw_params_t *p)
     p->orbit_gamma_max_deg = 85.0f;
     p->orbit_min_um = 100.0f;
     p->slip_reseed_deg = 30.0f;
+    p->spinup_timeout_us = 20000000u; /* spin-up from rest to lock takes 1.8 s */
 }
 
 enum { T_F32 = 0, T_U32 = 1, T_I32 = 2 };
@@ -134,6 +135,7 @@ static const od_param_t od_params[] = {
     P_(orbit_gamma_max_deg, T_F32, 0, -180.0f, 180.0f),
     P_(orbit_min_um, T_F32, 0, 0.0f, 65535.0f),
     P_(slip_reseed_deg, T_F32, 0, 1.0f, 180.0f),
+    P_(spinup_timeout_us, T_U32, 0, 0.0f, 6e8f),
 };
 #define N_OD_PARAMS (sizeof od_params / sizeof od_params[0])
 

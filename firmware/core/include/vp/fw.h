@@ -88,16 +88,18 @@ typedef struct {
     uint32_t orbit_revs;        /* whole revolutions per orbit estimate */
     /* orbit loop (VP_MODE_ORBIT): gamma corrected from the measured orbit so that the aspect
      * angle zeta = atan2(Y, X) of the fundamental orbit reaches its target */
-    float orbit_gain;          /* deg of gamma per deg of zeta error, per orbit update (0: hold) */
-    float orbit_step_max_deg;  /* largest gamma change per update */
-    uint32_t orbit_settle_us;  /* wait after the gamma reference stopped before measuring */
-    float orbit_tol_deg;       /* |zeta error| for "orbit reached" */
-    float orbit_trim_max_deg;  /* |gamma - gamma when the orbit mode was entered| limit */
-    float orbit_gamma_min_deg; /* absolute gamma range of the orbit loop: on the baseline */
-    float orbit_gamma_max_deg; /* zeta(gamma) folds at the lines, gamma = -90 and +90 */
-    float orbit_min_um;        /* X + Y below this: no usable orbit estimate */
-    float slip_reseed_deg;     /* not LOCKED and |gamma error| above this: the slave has slipped,
-                                * gamma_ref restarts from the measured gamma */
+    float orbit_gain;           /* deg of gamma per deg of zeta error, per orbit update (0: hold) */
+    float orbit_step_max_deg;   /* largest gamma change per update */
+    uint32_t orbit_settle_us;   /* wait after the gamma reference stopped before measuring */
+    float orbit_tol_deg;        /* |zeta error| for "orbit reached" */
+    float orbit_trim_max_deg;   /* |gamma - gamma when the orbit mode was entered| limit */
+    float orbit_gamma_min_deg;  /* absolute gamma range of the orbit loop: on the baseline */
+    float orbit_gamma_max_deg;  /* zeta(gamma) folds at the lines, gamma = -90 and +90 */
+    float orbit_min_um;         /* X + Y below this: no usable orbit estimate */
+    float slip_reseed_deg;      /* not LOCKED and |gamma error| above this: the slave has slipped,
+                                 * gamma_ref restarts from the measured gamma */
+    uint32_t spinup_timeout_us; /* SPINUP without reaching LOCKED for this long -> FAULT
+                                 * LOCK_LOST, drives off (0: no limit) */
 } vp_fw_params_t;
 
 void vp_fw_params_default(vp_fw_params_t *p);
@@ -218,6 +220,7 @@ struct vp_fw {
     vp_fw_afc_t afc[2];
     /* supervision timers */
     uint32_t t_in_tol;  /* time the lock conditions have held */
+    uint32_t t_spinup;  /* SPINUP entered (or its speed target changed) */
     uint32_t t_out_tol; /* time |gamma err| exceeded lock_lost */
     bool in_tol, out_tol;
     /* periodic tx */
