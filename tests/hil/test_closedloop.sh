@@ -35,11 +35,13 @@ line=$(CTL status -n 8 | tail -n 1)   # STATUS at 50 Hz, LOOP and ORBIT at 10 Hz
 grep -q "mode=orbit orbit=reached" <<<"$line" || fail "orbit mode not reported: $line"
 gref=$(sed -n 's/.* gamma_ref=\([-0-9.]*\) deg.*/\1/p' <<<"$line")
 awk -v g="$gref" 'BEGIN { exit !(g > 27 && g < 33) }' || fail "orbit mode gamma $gref (want about 30 on the symmetric plant)"
-# the truth: fundamental of the plant's x1, y1 over its last 1 s (lock-in at phi3)
+# the truth: fundamental of the plant's x1, y1 over its last 1 s (lock-in at phi3, Hann window)
 sleep 0.5
-zt=$(tail -n 501 "$W/run.csv" | awk -F, 'NF == 14 && $1 != "" { n++; c = cos($3); s = sin($3);
-       xr += $12 * c; xi -= $12 * s; yr += $13 * c; yi -= $13 * s }
-     END { if (n < 400) exit 1; printf "%.3f", atan2(sqrt(yr*yr + yi*yi), sqrt(xr*xr + xi*xi)) * 57.2957795 }') \
+zt=$(tail -n 501 "$W/run.csv" | awk -F, 'NF == 14 && $1 != "" { n++; p[n] = $3; x[n] = $12; y[n] = $13 }
+     END { if (n < 400) exit 1
+           for (i = 1; i <= n; i++) { w = 1 - cos(6.283185307 * (i - 0.5) / n); c = w * cos(p[i]); s = w * sin(p[i])
+             xr += x[i] * c; xi -= x[i] * s; yr += y[i] * c; yi -= y[i] * s }
+           printf "%.3f", atan2(sqrt(yr*yr + yi*yi), sqrt(xr*xr + xi*xi)) * 57.2957795 }') \
   || fail "no plant trace for the orbit check"
 awk -v z="$zt" 'BEGIN { exit !(z > 29 && z < 31) }' || fail "true zeta $zt deg (want 30 +- 1)"
 ok "orbit mode: zeta 30 reached (gamma $gref deg, true zeta $zt deg)"

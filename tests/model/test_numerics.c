@@ -492,13 +492,17 @@ static void test_accelerometer(void **st)
     must_set(&p, "acc.gravity", "1");
     must_init(&pl, &p);
     double s1 = 0, s2 = 0, my = 0;
-    int n = 0;
+    int n = 0, last = -2;
     for (int k = 0; k < 20000; k++) {
         vp_plant_step_io(&pl);
         vp_sensors_t s;
         vp_plant_sensors(&pl, &s);
         if (!s.acc_new)
             continue;
+        /* 500 Hz on the 1 kHz tick: every second tick, for 20 s (rounding of the sums of h
+         * and of 1/rate once moved a sample by one tick) */
+        assert_int_equal(k - last, 2);
+        last = k;
         s1 += s.acc_raw[0] * lsb;
         s2 += s.acc_raw[0] * lsb * s.acc_raw[0] * lsb;
         my += s.acc_raw[1] * lsb;
@@ -509,6 +513,23 @@ static void test_accelerometer(void **st)
                   expect * 1e3, my / n);
     assert_true(fabs(rms / expect - 1) < 0.05);
     assert_true(fabs(my / n - 1.0) < 0.001);
+    /* a rate that does not divide the tick: samples at the first tick at or after they are
+     * due, 2 or 3 ticks apart at 400 Hz, 4000 in 10 s */
+    must_set(&p, "acc.rate_hz", "400");
+    must_init(&pl, &p);
+    n = 0;
+    last = -3;
+    for (int k = 0; k < 10000; k++) {
+        vp_plant_step_io(&pl);
+        vp_sensors_t s;
+        vp_plant_sensors(&pl, &s);
+        if (!s.acc_new)
+            continue;
+        assert_true(k - last == 2 || k - last == 3);
+        last = k;
+        n++;
+    }
+    assert_int_equal(n, 4000);
 }
 
 static void test_events(void **st)

@@ -240,7 +240,8 @@ static void test_start_with_slipped_cranks(void **s)
 /* ---- orbit mode ------------------------------------------------------------------- */
 
 /* aspect angle zeta = atan2(Y, X) of the plant's TRUE body motion: fundamental of x1, y1 over
- * `revs` whole master revolutions (lock-in at the true master angle) */
+ * `revs` whole master revolutions (lock-in at the true master angle, Hann window over the
+ * phase span: 66.7 ticks per revolution do not fill whole revolutions) */
 static double true_zeta_deg(int revs)
 {
     const vp_plant_t *pl = &fx.pn.plant;
@@ -251,13 +252,70 @@ static double true_zeta_deg(int revs)
     r0 = pl->rev[1];
     while (pl->rev[1] - r0 < revs) {
         fx_tick(&fx);
-        double c = cos(pl->phf[1]), sn = sin(pl->phf[1]);
+        double span = (double)(pl->rev[1] - r0) + pl->phf[1] / (6.283185307179586);
+        double w = 1.0 - cos(6.283185307179586 * span / revs);
+        double c = w * cos(pl->phf[1]), sn = w * sin(pl->phf[1]);
         sx_re += pl->q[0] * c;
         sx_im -= pl->q[0] * sn;
         sy_re += pl->q[1] * c;
         sy_im -= pl->q[1] * sn;
     }
     return atan2(hypot(sy_re, sy_im), hypot(sx_re, sx_im)) * 57.29577951308232;
+}
+
+/* consecutive orbit estimates (blocks of orbit_revs revolutions): their scatter and their
+ * mean against the plant's true zeta */
+static void orbit_estimates(int n_want, double zt, double *mean, double *sd, double *range)
+{
+    uint32_t seq = fx.fw.orbit.seq;
+    double sum = 0.0, sum2 = 0.0, lo = 90.0, hi = 0.0;
+    int n = 0;
+    while (n < n_want) {
+        fx_tick(&fx);
+        if (fx.fw.orbit.seq == seq)
+            continue;
+        seq = fx.fw.orbit.seq;
+        assert_true(fx.fw.orbit.valid);
+        double z = atan2((double)fx.fw.orbit.y_um, (double)fx.fw.orbit.x_um) * 57.29577951308232;
+        sum += z;
+        sum2 += z * z;
+        lo = fmin(lo, z);
+        hi = fmax(hi, z);
+        n++;
+    }
+    *mean = sum / n;
+    *sd = sqrt(fmax(sum2 / n - *mean * *mean, 0.0));
+    *range = hi - lo;
+    printf("  %d estimates: zeta mean %.4f sd %.4f range %.4f, true %.4f deg\n", n, *mean, *sd,
+           *range, zt);
+}
+
+/* the firmware's orbit estimate at a fixed gamma (phase mode, steady state) scatters little and
+ * agrees with the plant's true zeta, also when ACC frames are lost. With a flat lock-in window
+ * the 33.3 accelerometer samples per revolution gave a 3-block pattern of +-0.17 deg (sd
+ * 0.155 deg), and unevenly spaced samples 0.18 deg outliers. */
+static void test_orbit_estimate_scatter(void **s)
+{
+    (void)s;
+    assert_int_equal(fx_init(&fx, NULL, NULL), 0);
+    fx_run(&fx, 0.05);
+    fx_cmd(&fx, VP_CMD_START, VP_CMD_F_OMEGA | VP_CMD_F_GAMMA, 94.2477796f, 30.0f);
+    assert_true(until_locked(3.0) > 0.0);
+    fx_run(&fx, 6.0); /* support transient gone */
+    double zt = true_zeta_deg(8), mean, sd, range;
+    printf("gamma 30, every ACC frame:\n");
+    orbit_estimates(30, zt, &mean, &sd, &range);
+    assert_true(sd < 0.02);
+    assert_true(range < 0.08);
+    assert_true(fabs(mean - zt) < 0.02);
+    printf("gamma 30, every 7th ACC frame lost:\n");
+    fx.lose_acc_every = 7;
+    orbit_estimates(30, zt, &mean, &sd, &range);
+    assert_true(sd < 0.02);
+    assert_true(range < 0.08);
+    assert_true(fabs(mean - zt) < 0.02);
+    assert_int_equal(fx.fw.state, VP_ST_LOCKED);
+    fx.lose_acc_every = 0;
 }
 
 static void start_and_lock_plant(const vp_params_t *pp)
@@ -424,6 +482,7 @@ int main(void)
         cmocka_unit_test(test_lock_lost_and_stop),
         cmocka_unit_test(test_spinup_timeout),
         cmocka_unit_test(test_start_with_slipped_cranks),
+        cmocka_unit_test(test_orbit_estimate_scatter),
         cmocka_unit_test(test_orbit_mode_reaches_target),
         cmocka_unit_test(test_orbit_mode_corrects_mismatch),
         cmocka_unit_test(test_orbit_mode_limits),

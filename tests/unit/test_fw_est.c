@@ -200,6 +200,12 @@ static void test_gain_check(void **s)
     vp_fw_params_default(&p);
     p.omega_ref = 200.0f; /* above overspeed */
     assert_int_equal(vp_fw_params_check(&p, &bad), -1);
+    vp_fw_params_default(&p);
+    p.orbit_tol_deg = 0.2f; /* the deadband (0.2) must stay below the tolerance */
+    assert_int_equal(vp_fw_params_check(&p, &bad), -1);
+    assert_string_equal(bad, "orbit_deadband_deg");
+    p.orbit_deadband_deg = 0.1f;
+    assert_int_equal(vp_fw_params_check(&p, &bad), 0);
 }
 
 int main(void)

@@ -490,59 +490,99 @@ static void rx_frame(vp_fw_t *fw, const vp_can_frame_t *f, txq_t *q)
 static void orbit_clear_block(vp_fw_orbit_t *o)
 {
     o->sx_re = o->sx_im = o->sy_re = o->sy_im = 0.0f;
-    o->omega_sum = 0.0f;
+    o->omega_sum = o->wsum = 0.0f;
     o->n = o->omega_n = 0u;
     o->sat = false;
 }
 
+/* the first sample of a block: the Hann window is zero there */
+static void orbit_first(vp_fw_orbit_t *o, int64_t pos, int64_t rev)
+{
+    o->rev_start = rev;
+    o->pos0 = o->prev_pos = pos;
+    o->px_re = o->px_im = o->py_re = o->py_im = o->pw = 0.0f;
+}
+
+/* the block's estimate from its windowed sums */
+static void orbit_finish(vp_fw_t *fw)
+{
+    vp_fw_orbit_t *o = &fw->orbit;
+    float w = o->omega_sum / (float)o->omega_n;
+    o->valid = false;
+    if (fabsf(w) > 1.0f && o->wsum > 0.0f) {
+        float k = 2.0f / o->wsum;
+        float ax = k * sqrtf(o->sx_re * o->sx_re + o->sx_im * o->sx_im);
+        float ay = k * sqrtf(o->sy_re * o->sy_re + o->sy_im * o->sy_im);
+        float w2 = w * w;
+        o->x_um = ax / w2 * 1e6f;
+        o->y_um = ay / w2 * 1e6f;
+        float d = atan2f(o->sy_im, o->sy_re) - atan2f(o->sx_im, o->sx_re);
+        if (d > VP_FW_PI)
+            d -= VP_FW_TWO_PI;
+        if (d <= -VP_FW_PI)
+            d += VP_FW_TWO_PI;
+        o->delta_deg = d / VP_FW_DEG;
+        /* too slow, clipped, or no motion (dead or stuck sensor): not an orbit */
+        o->valid = fabsf(w) >= fw->p.afc_min_omega && !o->sat &&
+                   o->x_um + o->y_um >= fw->p.orbit_min_um && isfinite(o->x_um + o->y_um);
+    }
+    o->seq++;
+}
+
+/* Lock-in of the accelerometer at the master's angle, over orbit_revs revolutions of phase.
+ * The fundamental is the integral over the phase span of a(phi) w(phi) e^{-j phi}, taken by
+ * the trapezoid rule between consecutive samples, with a Hann window w over the span:
+ * - the samples do not fill whole revolutions (33.3 per revolution at 15 Hz and 500 Hz): with
+ *   a flat window the partial sample at each end leaked the 2w and 3w content into the
+ *   fundamental, +-0.17 deg of zeta from block to block; the window and its slope vanish at
+ *   both ends;
+ * - samples do not come at even intervals (a lost ACC frame, a sensor clock that slips against
+ *   the tick: two samples 1 ms apart instead of 2 gave 0.18 deg outliers): each sample weighs
+ *   by the phase it covers. */
 static void orbit_sample(vp_fw_t *fw, float ph3)
 {
     vp_fw_orbit_t *o = &fw->orbit;
-    int64_t rev = floordiv_i64(pos_of(fw, VP_FW_CH3), (int64_t)fw->p.counts_per_rev);
+    int64_t pos = pos_of(fw, VP_FW_CH3);
+    int64_t rev = floordiv_i64(pos, (int64_t)fw->p.counts_per_rev);
     if (o->wait_rev) { /* a restarted block begins at a revolution boundary */
         if (rev == o->rev_start)
             return;
         o->wait_rev = false;
     }
-    if (o->n == 0u)
-        o->rev_start = rev;
-    int64_t drev = rev - o->rev_start;
-    if (drev < 0)
-        drev = -drev;
-    if (drev >= (int64_t)fw->p.orbit_revs && o->n > 8u) {
-        float w = o->omega_sum / (float)o->omega_n;
-        float k = 2.0f / (float)o->n;
-        float ax = k * sqrtf(o->sx_re * o->sx_re + o->sx_im * o->sx_im);
-        float ay = k * sqrtf(o->sy_re * o->sy_re + o->sy_im * o->sy_im);
-        if (fabsf(w) > 1.0f) {
-            float w2 = w * w;
-            o->x_um = ax / w2 * 1e6f;
-            o->y_um = ay / w2 * 1e6f;
-            float d = atan2f(o->sy_im, o->sy_re) - atan2f(o->sx_im, o->sx_re);
-            if (d > VP_FW_PI)
-                d -= VP_FW_TWO_PI;
-            if (d <= -VP_FW_PI)
-                d += VP_FW_TWO_PI;
-            o->delta_deg = d / VP_FW_DEG;
-            /* too slow, clipped, or no motion (dead or stuck sensor): not an orbit */
-            o->valid = fabsf(w) >= fw->p.afc_min_omega && !o->sat &&
-                       o->x_um + o->y_um >= fw->p.orbit_min_um && isfinite(o->x_um + o->y_um);
-        } else {
-            o->valid = false;
+    float g = fw->p.acc_lsb_g * 9.80665f;
+    float ax = (float)fw->acc.raw[0] * g, ay = (float)fw->acc.raw[1] * g;
+    if (o->n == 0u) {
+        orbit_first(o, pos, rev);
+    } else {
+        int64_t rel = pos - o->pos0;
+        if (rel < 0)
+            rel = -rel;
+        float span = (float)fw->p.counts_per_rev * (float)fw->p.orbit_revs;
+        float x = fminf((float)rel / span, 1.0f);
+        float w = 1.0f - cosf(VP_FW_TWO_PI * x);
+        float c = w * cosf(ph3), s = w * sinf(ph3);
+        float xr = ax * c, xi = -ax * s, yr = ay * c, yi = -ay * s;
+        int64_t dp = pos - o->prev_pos;
+        float h = 0.5f * (float)(dp < 0 ? -dp : dp);
+        o->sx_re += h * (o->px_re + xr);
+        o->sx_im += h * (o->px_im + xi);
+        o->sy_re += h * (o->py_re + yr);
+        o->sy_im += h * (o->py_im + yi);
+        o->wsum += h * (o->pw + w);
+        o->px_re = xr;
+        o->px_im = xi;
+        o->py_re = yr;
+        o->py_im = yi;
+        o->pw = w;
+        o->prev_pos = pos;
+        if (x >= 1.0f && o->n > 8u) { /* the span is covered: this sample opens the next */
+            orbit_finish(fw);
+            orbit_clear_block(o);
+            orbit_first(o, pos, rev);
         }
-        o->seq++;
-        orbit_clear_block(o);
-        o->rev_start = rev;
     }
     if (fw->acc.flags & VP_ACC_F_SAT)
         o->sat = true;
-    float g = fw->p.acc_lsb_g * 9.80665f;
-    float ax = (float)fw->acc.raw[0] * g, ay = (float)fw->acc.raw[1] * g;
-    float c = cosf(ph3), s = sinf(ph3);
-    o->sx_re += ax * c;
-    o->sx_im -= ax * s;
-    o->sy_re += ay * c;
-    o->sy_im -= ay * s;
     o->omega_sum += fw->omega[VP_FW_CH3];
     o->omega_n++;
     o->n++;
@@ -591,8 +631,9 @@ static void orbit_loop(vp_fw_t *fw)
     float err = fw->zeta_ref_deg - fw->zeta_deg;
     fw->orbit_reached = fabsf(err) <= p->orbit_tol_deg;
     fw->orbit_updates++;
-    /* within the tolerance: no step (every step costs a settle; noise would only dither) */
-    float dg = fw->orbit_reached ? 0.0f : p->orbit_gain * err;
+    /* within the deadband no step (every step costs a settle; noise would only dither); between
+     * the deadband and the tolerance the orbit counts as reached and is still centred */
+    float dg = fabsf(err) <= p->orbit_deadband_deg ? 0.0f : p->orbit_gain * err;
     /* the new gamma: trim window around the origin, absolute range, then one step at most
      * from where gamma is (so a tightened limit is approached, never jumped to) */
     float cur = p->gamma_ref_deg;

@@ -63,6 +63,7 @@ void vp_fw_params_default(vp_fw_params_t *p)
     p->orbit_min_um = 100.0f;
     p->slip_reseed_deg = 30.0f;
     p->spinup_timeout_us = 20000000u; /* spin-up from rest to lock takes 1.8 s */
+    p->orbit_deadband_deg = 0.2f;     /* estimate scatter 0.02-0.03 deg (sd, 4 revs) */
 }
 
 enum { T_F32 = 0, T_U32 = 1, T_I32 = 2 };
@@ -136,6 +137,7 @@ static const od_param_t od_params[] = {
     P_(orbit_min_um, T_F32, 0, 0.0f, 65535.0f),
     P_(slip_reseed_deg, T_F32, 0, 1.0f, 180.0f),
     P_(spinup_timeout_us, T_U32, 0, 0.0f, 6e8f),
+    P_(orbit_deadband_deg, T_F32, 0, 0.0f, 45.0f),
 };
 #define N_OD_PARAMS (sizeof od_params / sizeof od_params[0])
 
@@ -264,6 +266,10 @@ int vp_fw_params_check(const vp_fw_params_t *p, const char **bad_name)
     }
     if (p->orbit_gamma_max_deg <= p->orbit_gamma_min_deg) {
         *bad_name = "orbit_gamma_max_deg";
+        return -1;
+    }
+    if (p->orbit_deadband_deg >= p->orbit_tol_deg) {
+        *bad_name = "orbit_deadband_deg";
         return -1;
     }
     if (p->lock_lost_deg <= p->lock_tol_deg) {

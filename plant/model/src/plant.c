@@ -517,7 +517,11 @@ static void sample_sensors(vp_plant_t *pl)
         pl->rev_io_start[i] = pl->rev[i];
     }
     s->acc_new = 0;
-    if (p->acc_enable && pl->t >= pl->next_acc_t - 1e-9 * p->h) {
+    /* a sample is due when its time is within half a physics step: t and next_acc_t are sums
+     * of different increments (h, 1/rate), and a tolerance of 1e-9 h let the rounding decide,
+     * which at 500 Hz on a 1 kHz tick now and then moved the sampling by one tick (two samples
+     * 1 ms apart) */
+    if (p->acc_enable && pl->t >= pl->next_acc_t - 0.5 * p->h) {
         s->acc_new = 1;
         s->acc_sat = 0;
         double full = ldexp(1.0, p->acc_bits - 1);
@@ -623,7 +627,7 @@ int vp_plant_init(vp_plant_t *pl, const vp_params_t *p, char *err, size_t errlen
     vp_plant_truth(pl, &t);
     pl->acc_f[0] = t.ax1 / 9.80665;
     pl->acc_f[1] = t.ay1 / 9.80665;
-    pl->next_acc_t = 0.0;
+    pl->next_acc_t = pl->p.io_period; /* the first I/O read, then every 1/rate */
     sample_sensors(pl);
     if (pl->next_event)
         apply_events(pl);

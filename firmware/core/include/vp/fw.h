@@ -100,6 +100,9 @@ typedef struct {
                                  * gamma_ref restarts from the measured gamma */
     uint32_t spinup_timeout_us; /* SPINUP without reaching LOCKED for this long -> FAULT
                                  * LOCK_LOST, drives off (0: no limit) */
+    float orbit_deadband_deg;   /* |zeta error| at or below this: no gamma step (below
+                                 * orbit_tol_deg, so that the loop stops inside the band, not
+                                 * on its edge where estimate noise flips "reached") */
 } vp_fw_params_t;
 
 void vp_fw_params_default(vp_fw_params_t *p);
@@ -137,10 +140,14 @@ typedef struct {
 } vp_fw_afc_t;
 
 typedef struct {
-    float sx_re, sx_im, sy_re, sy_im; /* lock-in sums over the current block */
+    float sx_re, sx_im, sy_re, sy_im;     /* windowed lock-in sums over the current block */
+    float wsum;                           /* integral of the window over the phase span */
+    float px_re, px_im, py_re, py_im, pw; /* the previous sample's windowed terms */
+    int64_t prev_pos;                     /* and its master position (counts) */
     uint32_t n;
     uint32_t revs;
     int64_t rev_start;
+    int64_t pos0; /* master position (counts) of the block's first sample: window start */
     float omega_sum;
     uint32_t omega_n;
     float x_um, y_um, delta_deg;
