@@ -7,6 +7,7 @@
 #include "fwhost.h"
 #include "fwhost_ini.h"
 #include "hal/can.h"
+#include "hal/canring.h"
 #include "hal/cli.h"
 #include "hal/clock.h"
 #include "hal/log.h"
@@ -17,6 +18,7 @@
 #include <inttypes.h>
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 
 static void usage(FILE *o)
 {
@@ -39,6 +41,9 @@ static void usage(FILE *o)
            "      --idle-ms MS      bus silence after which time is advanced by the wall clock\n"
            "                        so the supervision sees the loss (default 200)\n"
            "  -l, --log FILE        record the bus as this node sees it (candump -l format)\n"
+           "      --blackbox FILE   flight recorder: keep the last 524288 frames (about 100 s of\n"
+           "                        the loop) in memory and write them to FILE (candump -l\n"
+           "                        format) at exit; no system call per frame, unlike --log\n"
            "      --summary FILE    JSON summary at exit (\"-\" = stdout)\n"
            "  -q, --quiet\n"
            "  -h, --help\n\n"
@@ -68,7 +73,7 @@ static void list_params(void)
 
 int main(int argc, char **argv)
 {
-    const char *iface = "vcan0", *logpath = NULL, *sumpath = NULL;
+    const char *iface = "vcan0", *logpath = NULL, *sumpath = NULL, *bbpath = NULL;
     int timer = 0, quiet = 0;
     long idle_ms = 200;
     int autostart = 0;
@@ -77,7 +82,7 @@ int main(int argc, char **argv)
     vp_fw_params_t prm;
     vp_fw_params_default(&prm);
 
-    enum { O_LIST = 256, O_TIMER, O_AUTO, O_IDLE, O_SUM, O_PRINT };
+    enum { O_LIST = 256, O_TIMER, O_AUTO, O_IDLE, O_SUM, O_PRINT, O_BB };
     static const struct option lo[] = {{"iface", required_argument, 0, 'i'},
                                        {"config", required_argument, 0, 'c'},
                                        {"print-ini", no_argument, 0, O_PRINT},
@@ -87,6 +92,7 @@ int main(int argc, char **argv)
                                        {"autostart", required_argument, 0, O_AUTO},
                                        {"idle-ms", required_argument, 0, O_IDLE},
                                        {"log", required_argument, 0, 'l'},
+                                       {"blackbox", required_argument, 0, O_BB},
                                        {"summary", required_argument, 0, O_SUM},
                                        {"quiet", no_argument, 0, 'q'},
                                        {"help", no_argument, 0, 'h'},
@@ -138,6 +144,9 @@ int main(int argc, char **argv)
         case 'l':
             logpath = optarg;
             break;
+        case O_BB:
+            bbpath = optarg;
+            break;
         case O_SUM:
             sumpath = optarg;
             break;
@@ -173,10 +182,32 @@ int main(int argc, char **argv)
     if (autostart)
         fwhost_autostart(&h, 2.0f * (float)M_PI * as_hz, as_deg);
 
+    /* the flight recorder: its file is opened now, so that a bad path fails before the bus
+     * is touched, and written at exit */
+    hal_canlog_t bblog;
+    hal_canring_t bb;
+    hal_canring_rec_t *bbuf = NULL;
+    if (bbpath) {
+        enum { BB_CAP = 1u << 19 };
+        bbuf = malloc(sizeof *bbuf * BB_CAP);
+        if (bbuf == NULL || hal_canring_init(&bb, bbuf, BB_CAP) != 0) {
+            fprintf(stderr, "vp-fw: --blackbox: out of memory\n");
+            return 1;
+        }
+        if (hal_canlog_open(&bblog, bbpath, iface, err, sizeof err) != 0) {
+            fprintf(stderr, "vp-fw: --blackbox: %s\n", err);
+            free(bbuf);
+            return 1;
+        }
+    }
     hal_can_t can;
     hal_socketcan_opts_t so = {0};
     if (hal_socketcan_open(&can, iface, &so, err, sizeof err) != 0) {
         fprintf(stderr, "vp-fw: %s\n", err);
+        if (bbuf) {
+            hal_canlog_close(&bblog);
+            free(bbuf);
+        }
         return 1;
     }
     hal_canlog_t lg;
@@ -228,6 +259,8 @@ int main(int argc, char **argv)
             rx_frames++;
             if (have_log)
                 hal_canlog_write(&lg, h.now_us, &f);
+            if (bbuf)
+                hal_canring_push(&bb, h.now_us, &f);
             if (timer) {
                 if (h.nrx < FWHOST_RX_MAX)
                     h.rx[h.nrx++] = f;
@@ -257,10 +290,28 @@ int main(int argc, char **argv)
             if (have_log)
                 for (size_t k = 0; k < nsent && k < n; k++)
                     hal_canlog_write(&lg, h.now_us, &tx[k]);
+            if (bbuf)
+                for (size_t k = 0; k < nsent && k < n; k++)
+                    hal_canring_push(&bb, h.now_us, &tx[k]);
         }
     }
     if (have_log)
         hal_canlog_close(&lg);
+    if (bbuf) {
+        for (size_t i = 0; i < hal_canring_count(&bb); i++) {
+            const hal_canring_rec_t *r = hal_canring_at(&bb, i);
+            hal_canlog_write(&bblog, r->t_us, &r->f);
+        }
+        if (hal_canlog_close(&bblog) != 0) {
+            fprintf(stderr, "vp-fw: --blackbox: write failed\n");
+            rc_exit = 1;
+        } else if (!quiet) {
+            fprintf(stderr,
+                    "vp-fw: blackbox: %zu frames written (%" PRIu64 " older ones overwritten)\n",
+                    hal_canring_count(&bb), hal_canring_lost(&bb));
+        }
+        free(bbuf);
+    }
     const vp_fw_t *fw = &h.fw;
     if (sumpath) {
         FILE *o = hal_cli_open_out(sumpath);

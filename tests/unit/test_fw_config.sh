@@ -40,4 +40,11 @@ expect2 '[fw]\nphase_kp = 1\nphase_kp = 2\n' "bad\\.ini:3: 'phase_kp' given twic
 expect2 '[fw\n' 'bad\.ini:1: syntax error'
 set +e; msg=$("$FW" --config "$W/none.ini" 2>&1); rc=$?; set -e
 [ $rc -eq 2 ] && grep -q "none.ini: cannot open" <<<"$msg" || fail "missing file: $rc $msg"
+# the orbit deadband must stay below the orbit tolerance (the loop stops inside the band)
+expect2 '[fw]\norbit_tol_deg = 0.2\n' 'bad\.ini: the parameters are inconsistent: check fails on orbit_deadband_deg'
+printf '[fw]\norbit_tol_deg = 0.2\norbit_deadband_deg = 0.05\n' >"$W/f.ini"
+"$FW" -c "$W/f.ini" --print-ini | grep -Eq '^orbit_deadband_deg += 0\.05' || fail "tol 0.2 + deadband 0.05 refused"
+# --blackbox: an unwritable file fails at start (exit 1, named), before the bus is opened
+set +e; msg=$("$FW" --blackbox "$W/no/such/dir/bb.log" 2>&1); rc=$?; set -e
+[ $rc -eq 1 ] && grep -q -- "--blackbox: .*bb.log" <<<"$msg" || fail "--blackbox bad path: $rc $msg"
 echo "ok: all vp-fw INI cases"
