@@ -59,12 +59,83 @@ static size_t step(fwhost_t *h, vp_can_frame_t *tx, size_t cap)
     return n;
 }
 
+static bool is_data(const vp_can_frame_t *f)
+{
+    return !(f->flags & (VP_CAN_F_EXT | VP_CAN_F_RTR | VP_CAN_F_ERR));
+}
+
+static bool is_sync(const vp_can_frame_t *f)
+{
+    return is_data(f) && f->id == VP_ID_SYNC && f->dlc >= 1u;
+}
+
+/* a frame that belongs to one tick of the plant's sensor burst */
+static bool is_tick_frame(const vp_can_frame_t *f)
+{
+    return is_data(f) &&
+           (f->id == VP_ID_SYNC || f->id == VP_ID_ENC || f->id == VP_ID_ACC || f->id == VP_ID_DISP);
+}
+
+/* the tick clock: time advances by the SYNC count, lost SYNCs included; a repeated counter
+ * does not advance it (the core rejects the frame) */
+static void count_sync(fwhost_t *h, const vp_can_frame_t *f)
+{
+    const uint8_t cnt = f->data[0] & 0x0Fu;
+    if (h->seen_sync)
+        h->now_us += (uint64_t)((cnt - h->last_sync_counter) & 0x0Fu) * h->io_us;
+    h->seen_sync = true;
+    h->lockstep = (f->data[0] & VP_SYNC_F_LOCKSTEP) != 0;
+    h->last_sync_counter = cnt;
+}
+
+size_t fwhost_drop_stale(fwhost_t *h, vp_can_frame_t *b, size_t n)
+{
+    size_t last = n;
+    for (size_t i = n; i-- > 0;) {
+        if (is_sync(&b[i])) {
+            last = i;
+            break;
+        }
+    }
+    if (last == n)
+        return n;
+    bool stale = false;
+    for (size_t i = 0; i < last && !stale; i++)
+        stale = is_tick_frame(&b[i]);
+    if (!stale)
+        return n;
+    if (h->tick_open) { /* its ENC came only now, behind newer ticks: drop the tick */
+        size_t k = 0;
+        for (size_t i = 0; i < h->nrx; i++) {
+            if (is_tick_frame(&h->rx[i]))
+                h->stale_frames++;
+            else
+                h->rx[k++] = h->rx[i];
+        }
+        h->nrx = k;
+        h->tick_open = false;
+        h->stale_ticks++;
+    }
+    size_t k = 0;
+    for (size_t i = 0; i < n; i++) {
+        if (i < last && is_tick_frame(&b[i])) {
+            if (is_sync(&b[i])) {
+                count_sync(h, &b[i]);
+                h->stale_ticks++;
+            }
+            h->stale_frames++;
+            continue;
+        }
+        b[k++] = b[i];
+    }
+    return k;
+}
+
 size_t fwhost_on_frame(fwhost_t *h, const vp_can_frame_t *f, vp_can_frame_t *tx, size_t cap)
 {
     size_t n = 0;
-    const bool data = !(f->flags & (VP_CAN_F_EXT | VP_CAN_F_RTR | VP_CAN_F_ERR));
-    if (data && f->id == VP_ID_SYNC && f->dlc >= 1u) {
-        const uint8_t cnt = f->data[0] & 0x0Fu;
+    const bool data = is_data(f);
+    if (is_sync(f)) {
         if (h->tick_open) {
             /* the previous tick never closed (its ENC was lost): run it anyway */
             h->ticks_without_enc++;
@@ -78,14 +149,7 @@ size_t fwhost_on_frame(fwhost_t *h, const vp_can_frame_t *f, vp_can_frame_t *tx,
             append(h, &c);
             h->autostart = false;
         }
-        if (h->seen_sync) {
-            /* time advances by the SYNC count, lost SYNCs included; a repeated
-             * counter does not advance it (the core rejects the frame) */
-            h->now_us += (uint64_t)((cnt - h->last_sync_counter) & 0x0Fu) * h->io_us;
-        }
-        h->seen_sync = true;
-        h->lockstep = (f->data[0] & VP_SYNC_F_LOCKSTEP) != 0;
-        h->last_sync_counter = cnt;
+        count_sync(h, f);
         h->tick_open = true;
         append(h, f);
         return n;

@@ -9,6 +9,13 @@
  * run is deterministic. Before the first SYNC the core does not run. When the
  * bus falls silent, fwhost_on_idle() advances time by the wall-clock gap and
  * steps, so the core's timeouts fire and it commands zero torque.
+ *
+ * Stale ticks: a host that fell behind its receive queue (a stalled process, a
+ * restart while the plant ran on) must not work through old ticks: its answers
+ * would be late, and with a 4-bit counter an answer 16 ticks late looks fresh to
+ * the plant -- a silent 16 ms loop delay (seen: a limit cycle at the torque
+ * limits after a controller restart). fwhost_drop_stale() keeps only the newest
+ * tick of what has queued up; the clock still counts the dropped ones.
  */
 #ifndef VP_FWHOST_H
 #define VP_FWHOST_H
@@ -37,6 +44,8 @@ typedef struct {
     uint64_t steps;
     uint64_t idle_steps;
     uint64_t ticks_without_enc;
+    uint64_t stale_ticks;  /* ticks dropped unprocessed: newer ones were already queued */
+    uint64_t stale_frames; /* their sensor frames (SYNC, ENC, ACC, DISP) */
     bool autostart;
     vp_cmd_t autostart_cmd;
 } fwhost_t;
@@ -48,6 +57,12 @@ void fwhost_autostart(fwhost_t *h, float omega_rad_s, float gamma_deg);
 int fwhost_parse_autostart(const char *arg, float *hz, float *deg);
 /* feed one received frame; returns the number of frames to send (written to tx) */
 size_t fwhost_on_frame(fwhost_t *h, const vp_can_frame_t *f, vp_can_frame_t *tx, size_t cap);
+/* frames b[0..n) were queued at once (read without waiting). If a SYNC comes after other
+ * sensor frames, everything before the last SYNC is history: those sensor frames are removed
+ * (an open tick is closed without a step), the clock advances over their SYNCs, other frames
+ * (CMD, SDO, heartbeats, EMCY) stay in order. Returns the new n; feed b[0..n) to
+ * fwhost_on_frame() as usual. */
+size_t fwhost_drop_stale(fwhost_t *h, vp_can_frame_t *b, size_t n);
 /* a tick was opened by SYNC but its ENC did not come: step without it */
 size_t fwhost_close_tick(fwhost_t *h, vp_can_frame_t *tx, size_t cap);
 /* the bus has been silent for elapsed_us of wall time */

@@ -47,7 +47,34 @@ static void usage(FILE *o)
            "      --summary FILE    JSON summary at exit (\"-\" = stdout)\n"
            "  -q, --quiet\n"
            "  -h, --help\n\n"
+           "Steps on the plant's SYNC/ENC (lockstep or real time). When ticks have queued up\n"
+           "(the process was late), only the newest is worked: the older ones are dropped and\n"
+           "counted (summary: stale_ticks), never answered late.\n"
            "Stops on SIGINT/SIGTERM. Exit status: 0 ok, 1 CAN failure, 2 bad option/parameter.\n");
+}
+
+/* frames read in one go behind a wake-up: a few ticks' bursts */
+#define FW_BATCH 64
+
+typedef struct {
+    uint64_t frames, fail;
+} tx_count_t;
+
+/* send the step's frames in one batch; record the ones the bus took */
+static void transmit(hal_can_t *can, const vp_can_frame_t *tx, size_t n, tx_count_t *out,
+                     hal_canlog_t *lg, hal_canring_t *bb, uint64_t t_us)
+{
+    uint64_t before = can->cnt.tx_frames;
+    if (hal_can_send_batch(can, tx, n) < 0)
+        out->fail++;
+    size_t nsent = (size_t)(can->cnt.tx_frames - before);
+    out->frames += nsent;
+    for (size_t k = 0; k < nsent && k < n; k++) {
+        if (lg)
+            hal_canlog_write(lg, t_us, &tx[k]);
+        if (bb)
+            hal_canring_push(bb, t_us, &tx[k]);
+    }
 }
 
 static void list_params(void)
@@ -225,7 +252,8 @@ int main(int argc, char **argv)
             timer ? "own timer" : "stepping on SYNC");
 
     vp_can_frame_t tx[FWHOST_TX_MAX], f;
-    uint64_t tx_frames = 0, tx_fail = 0, rx_frames = 0;
+    uint64_t rx_frames = 0;
+    tx_count_t out = {0, 0};
     const uint64_t t0 = hal_clock_now_ns();
     uint64_t next_timer = t0 + (uint64_t)prm.io_period_us * 1000u;
     int rc_exit = 0;
@@ -255,6 +283,29 @@ int main(int argc, char **argv)
         size_t n = 0;
         if (timer)
             now = hal_clock_now_ns();
+        if (r > 0 && !timer) {
+            /* take what has queued up behind this frame, without waiting: a backlog of
+             * ticks is history, only the newest is worked (fwhost_drop_stale) */
+            vp_can_frame_t b[FW_BATCH];
+            size_t nb = 0;
+            b[nb++] = f;
+            while (nb < FW_BATCH && hal_can_recv(&can, &b[nb], 0) == 1)
+                nb++;
+            for (size_t i = 0; i < nb; i++) {
+                rx_frames++;
+                if (have_log)
+                    hal_canlog_write(&lg, h.now_us, &b[i]);
+                if (bbuf)
+                    hal_canring_push(&bb, h.now_us, &b[i]);
+            }
+            nb = fwhost_drop_stale(&h, b, nb);
+            for (size_t i = 0; i < nb; i++) {
+                n = fwhost_on_frame(&h, &b[i], tx, FWHOST_TX_MAX);
+                if (n > 0)
+                    transmit(&can, tx, n, &out, have_log ? &lg : NULL, bbuf ? &bb : NULL, h.now_us);
+            }
+            continue;
+        }
         if (r > 0) {
             rx_frames++;
             if (have_log)
@@ -281,27 +332,13 @@ int main(int argc, char **argv)
             /* silent for the whole idle timeout (a few us more, not less) */
             n = fwhost_on_idle(&h, (uint64_t)idle_ms * 1000u, tx, FWHOST_TX_MAX);
         }
-        if (n > 0) {
-            uint64_t before = can.cnt.tx_frames;
-            if (hal_can_send_batch(&can, tx, n) < 0)
-                tx_fail++;
-            size_t nsent = (size_t)(can.cnt.tx_frames - before);
-            tx_frames += nsent;
-            if (have_log)
-                for (size_t k = 0; k < nsent && k < n; k++)
-                    hal_canlog_write(&lg, h.now_us, &tx[k]);
-            if (bbuf)
-                for (size_t k = 0; k < nsent && k < n; k++)
-                    hal_canring_push(&bb, h.now_us, &tx[k]);
-        }
+        if (n > 0)
+            transmit(&can, tx, n, &out, have_log ? &lg : NULL, bbuf ? &bb : NULL, h.now_us);
     }
     if (have_log)
         hal_canlog_close(&lg);
     if (bbuf) {
-        for (size_t i = 0; i < hal_canring_count(&bb); i++) {
-            const hal_canring_rec_t *r = hal_canring_at(&bb, i);
-            hal_canlog_write(&bblog, r->t_us, &r->f);
-        }
+        hal_canlog_write_ring(&bblog, &bb);
         if (hal_canlog_close(&bblog) != 0) {
             fprintf(stderr, "vp-fw: --blackbox: write failed\n");
             rc_exit = 1;
@@ -319,23 +356,26 @@ int main(int argc, char **argv)
             fprintf(o,
                     "{\"node\":\"fw\",\"steps\":%" PRIu64 ",\"idle_steps\":%" PRIu64
                     ",\"ticks_without_enc\":%" PRIu64 ",\"rx_frames\":%" PRIu64
-                    ",\"rx_overflow\":%" PRIu64 ",\"tx_frames\":%" PRIu64 ",\"tx_fail\":%" PRIu64
+                    ",\"rx_overflow\":%" PRIu64 ",\"stale_ticks\":%" PRIu64
+                    ",\"stale_frames\":%" PRIu64 ",\"tx_frames\":%" PRIu64 ",\"tx_fail\":%" PRIu64
                     ",\"rx_ok\":%u,\"rx_rejected\":%u,\"rx_bad_id\":%u,\"rx_bad_dlc\":%u,"
                     "\"rx_bad_crc\":%u,\"rx_repeated\":%u,\"rx_skipped\":%u,\"rx_stale\":%u,"
                     "\"rx_bad_range\":%u,\"state\":\"%s\",\"fault\":\"%s\","
                     "\"rx_dropped\":%" PRIu64 "}\n",
-                    h.steps, h.idle_steps, h.ticks_without_enc, rx_frames, h.rx_overflow, tx_frames,
-                    tx_fail, fw->rx.ok, vp_rx_stats_rejected(&fw->rx), fw->rx.bad_id,
-                    fw->rx.bad_dlc, fw->rx.bad_crc, fw->rx.repeated, fw->rx.skipped, fw->rx.stale,
-                    fw->rx.bad_range, vp_state_str(fw->state), vp_fault_str(fw->fault),
-                    can.cnt.rx_dropped);
+                    h.steps, h.idle_steps, h.ticks_without_enc, rx_frames, h.rx_overflow,
+                    h.stale_ticks, h.stale_frames, out.frames, out.fail, fw->rx.ok,
+                    vp_rx_stats_rejected(&fw->rx), fw->rx.bad_id, fw->rx.bad_dlc, fw->rx.bad_crc,
+                    fw->rx.repeated, fw->rx.skipped, fw->rx.stale, fw->rx.bad_range,
+                    vp_state_str(fw->state), vp_fault_str(fw->fault), can.cnt.rx_dropped);
             hal_cli_close_out(o);
         }
     }
     if (!quiet)
-        fprintf(stderr, "vp-fw: %" PRIu64 " steps, state %s, fault %s, %u frames rejected\n",
+        fprintf(stderr,
+                "vp-fw: %" PRIu64 " steps, state %s, fault %s, %u frames rejected, %" PRIu64
+                " stale ticks dropped\n",
                 h.steps, vp_state_str(fw->state), vp_fault_str(fw->fault),
-                vp_rx_stats_rejected(&fw->rx));
+                vp_rx_stats_rejected(&fw->rx), h.stale_ticks);
     hal_can_close(&can);
     return rc_exit;
 }

@@ -86,3 +86,11 @@ int hal_canlog_close(hal_canlog_t *lg)
     lg->vbuf = NULL;
     return lg->error ? -lg->error : 0;
 }
+
+void hal_canlog_write_ring(hal_canlog_t *lg, const hal_canring_t *r)
+{
+    for (size_t i = 0; i < hal_canring_count(r); i++) {
+        const hal_canring_rec_t *x = hal_canring_at(r, i);
+        hal_canlog_write(lg, x->t_us, &x->f);
+    }
+}

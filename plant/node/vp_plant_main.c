@@ -23,6 +23,7 @@
 #include <inttypes.h>
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 static void usage(FILE *o)
@@ -46,6 +47,9 @@ static void usage(FILE *o)
         "  -l, --log FILE          record the bus as this node sees it, candump -l format,\n"
         "                          stamped with simulated time (lockstep) or wall time\n"
         "      --log-iface NAME    interface name written in the log (default: the interface)\n"
+        "      --blackbox FILE     flight recorder: keep the last 524288 frames in memory and\n"
+        "                          write them to FILE (candump -l, same stamps as --log) at\n"
+        "                          exit; no system call per frame, unlike --log\n"
         "      --csv FILE          truth trace (time, crank angles, gamma, speeds, torques, x1, "
         "y1)\n"
         "      --csv-every N       one CSV row every N ticks (default 1)\n"
@@ -89,7 +93,7 @@ static void csv_row(FILE *fp, const vp_pnode_t *pn)
 
 int main(int argc, char **argv)
 {
-    const char *iface = "vcan0", *config = NULL, *preset = NULL, *logpath = NULL;
+    const char *iface = "vcan0", *config = NULL, *preset = NULL, *logpath = NULL, *bbpath = NULL;
     const char *log_iface = NULL, *csvpath = NULL, *sumpath = NULL;
     uint64_t max_ticks = 0;
     double duration = 0.0;
@@ -99,7 +103,7 @@ int main(int argc, char **argv)
     const char *sets[128];
     int nsets = 0;
 
-    enum { O_RT = 256, O_LST, O_WDG, O_LOGIF, O_CSV, O_CSVE, O_SUM, O_WAIT };
+    enum { O_RT = 256, O_LST, O_WDG, O_LOGIF, O_CSV, O_CSVE, O_SUM, O_WAIT, O_BB };
     static const struct option lo[] = {{"iface", required_argument, 0, 'i'},
                                        {"config", required_argument, 0, 'c'},
                                        {"preset", required_argument, 0, 'p'},
@@ -110,6 +114,7 @@ int main(int argc, char **argv)
                                        {"lockstep-timeout", required_argument, 0, O_LST},
                                        {"wdg-ms", required_argument, 0, O_WDG},
                                        {"log", required_argument, 0, 'l'},
+                                       {"blackbox", required_argument, 0, O_BB},
                                        {"log-iface", required_argument, 0, O_LOGIF},
                                        {"csv", required_argument, 0, O_CSV},
                                        {"csv-every", required_argument, 0, O_CSVE},
@@ -184,6 +189,9 @@ int main(int argc, char **argv)
         case O_LOGIF:
             log_iface = optarg;
             break;
+        case O_BB:
+            bbpath = optarg;
+            break;
         case O_CSV:
             csvpath = optarg;
             break;
@@ -228,10 +236,31 @@ int main(int argc, char **argv)
             max_ticks = n;
     }
 
+    /* flight recorder: the file opened before the bus is touched, written at exit */
+    hal_canlog_t bblog;
+    hal_canring_t bb;
+    hal_canring_rec_t *bbuf = NULL;
+    if (bbpath) {
+        enum { BB_CAP = 1u << 19 };
+        bbuf = malloc(sizeof *bbuf * BB_CAP);
+        if (bbuf == NULL || hal_canring_init(&bb, bbuf, BB_CAP) != 0) {
+            fprintf(stderr, "vp-plant: --blackbox: out of memory\n");
+            return 1;
+        }
+        if (hal_canlog_open(&bblog, bbpath, log_iface ? log_iface : iface, err, sizeof err) != 0) {
+            fprintf(stderr, "vp-plant: --blackbox: %s\n", err);
+            free(bbuf);
+            return 1;
+        }
+    }
     hal_can_t can;
     hal_socketcan_opts_t so = {0};
     if (hal_socketcan_open(&can, iface, &so, err, sizeof err) != 0) {
         fprintf(stderr, "vp-plant: %s\n", err);
+        if (bbuf) {
+            hal_canlog_close(&bblog);
+            free(bbuf);
+        }
         return 1;
     }
     hal_canlog_t lg;
@@ -308,6 +337,9 @@ int main(int argc, char **argv)
         if (have_log)
             for (size_t k = 0; k < nsent && k < n; k++)
                 hal_canlog_write(&lg, t_log, &tx[k]);
+        if (bbuf)
+            for (size_t k = 0; k < nsent && k < n; k++)
+                hal_canring_push(&bb, t_log, &tx[k]);
         /* receive: lockstep until this tick's TORQUE; realtime until the next deadline */
         /* lockstep: the clock is read only once an unrelated frame interrupts the
          * wait (each read is a system call under User-Mode Linux); the wait is
@@ -352,9 +384,13 @@ int main(int argc, char **argv)
                 break;
             }
             rs.rx_frames++;
-            if (have_log)
-                hal_canlog_write(&lg, realtime ? (hal_clock_now_ns() - t_start) / 1000u : pn.t_us,
-                                 &f);
+            if (have_log || bbuf) {
+                uint64_t t_rx = realtime ? (hal_clock_now_ns() - t_start) / 1000u : pn.t_us;
+                if (have_log)
+                    hal_canlog_write(&lg, t_rx, &f);
+                if (bbuf)
+                    hal_canring_push(&bb, t_rx, &f);
+            }
             if (!realtime && !wait_t0)
                 wait_t0 = hal_clock_now_ns();
             /* degraded: any TORQUE, even one that came too late for its tick, shows the peer
@@ -381,6 +417,14 @@ int main(int argc, char **argv)
     if (have_log && hal_canlog_close(&lg) != 0) {
         fprintf(stderr, "vp-plant: log write failed\n");
         rc_exit = 1;
+    }
+    if (bbuf) {
+        hal_canlog_write_ring(&bblog, &bb);
+        if (hal_canlog_close(&bblog) != 0) {
+            fprintf(stderr, "vp-plant: --blackbox: write failed\n");
+            rc_exit = 1;
+        }
+        free(bbuf);
     }
     vp_truth_t tr;
     vp_plant_truth(&pn.plant, &tr);

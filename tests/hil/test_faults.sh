@@ -20,16 +20,6 @@ recover() {
   lock "recovery after $1"
   ok "$1: reset + start recovered lock"
 }
-standstill() { # max_s: wait until the master crank's measured speed is below 0.5 rad/s
-  local t0=$SECONDS line w
-  while [ $((SECONDS - t0)) -lt "$1" ]; do
-    line=$(CTL status -n 1) || return 1
-    w=$(sed -n 's/.* omega=\([-0-9.]*\) rad\/s.*/\1/p' <<<"$line")
-    awk -v w="$w" 'BEGIN { exit !(w > -0.5 && w < 0.5) }' && return 0
-    sleep 0.5
-  done
-  return 1
-}
 expect_fault() { # name regex
   local line
   line=$(CTL -t 20 wait fault) || fail "$1: no fault reported"
@@ -56,22 +46,11 @@ sleep 1.5
 start_fw "$W" -i vcan0
 CTL -t 10 wait idle || fail "restarted firmware not idle"
 torque_off 30
-# Known open bug (firmware/README.md "Not done / open"): about 1 START in 5 after this restart
-# has ended, over vcan only (never in process, never with tracing on), in a limit cycle with
-# both drives at their torque limit and no lock. The controller must then stop safely by
-# itself (spin-up timeout -> LOCK_LOST, drives off) and lock on a second START from rest.
-CTL -t 20 wait idle || fail "controller not idle before start: after firmware restart"
-CTL start 15 0
-if ! CTL -t 40 wait locked "$TOL" 0 1; then
-  line=$(CTL -t 30 wait fault) || fail "after firmware restart: no lock and no safe stop"
-  grep -q "fault=LOCK_LOST" <<<"$line" && grep -q "drives=off" <<<"$line" ||
-    fail "after firmware restart: no lock, and not the spin-up timeout: $line"
-  torque_off 30
-  echo "known bug: first START after the firmware restart did not lock; stopped safely: $line"
-  CTL reset
-  standstill 60 || fail "cranks did not coast to rest after the spin-up timeout"
-  lock "after firmware restart (second START, from rest)"
-fi
+# the restarted controller comes up behind its socket queue (the plant ran on): it must work
+# only the newest tick. Working the backlog tick by tick once ended, 16 ticks behind, with its
+# stale answers aliasing as fresh (4-bit counter) -> a 16 ms loop delay, a limit cycle, no
+# lock (firmware/README.md, "the restart limit cycle"). So: the first START must lock.
+lock "after firmware restart"
 ok "firmware restart: idle, zero torque, then lock on command"
 stop_pid $PL_PID
 [ "$(json "$W/plant2.json" wdg_trips)" -ge 1 ] || fail "plant watchdog did not trip"

@@ -37,7 +37,7 @@ static void test_fill_and_wrap(void **s)
     assert_null(hal_canring_at(&r, 0));
     for (uint32_t i = 0; i < 3; i++) {
         vp_can_frame_t f = frame(0x100 + i);
-        hal_canring_push(&r, 1000u * i, &f);
+        hal_canring_push(&r, 1000ull * i, &f);
     }
     assert_int_equal(hal_canring_count(&r), 3);
     assert_int_equal(hal_canring_lost(&r), 0);
@@ -49,7 +49,7 @@ static void test_fill_and_wrap(void **s)
     /* 10 frames into 4 slots: the newest 4 (6..9), oldest first, 6 lost */
     for (uint32_t i = 3; i < 10; i++) {
         vp_can_frame_t f = frame(0x100 + i);
-        hal_canring_push(&r, 1000u * i, &f);
+        hal_canring_push(&r, 1000ull * i, &f);
     }
     assert_int_equal(hal_canring_count(&r), 4);
     assert_int_equal(hal_canring_lost(&r), 6);

@@ -5,6 +5,7 @@
 #ifndef HAL_LOG_H
 #define HAL_LOG_H
 
+#include "hal/canring.h"
 #include "vp/proto.h"
 
 #include <stdint.h>
@@ -27,6 +28,8 @@ int hal_canlog_open(hal_canlog_t *lg, const char *path, const char *iface, char 
                     size_t errlen);
 /* records one frame stamped with t_us (simulated time in lockstep, wall time otherwise) */
 void hal_canlog_write(hal_canlog_t *lg, uint64_t t_us, const vp_can_frame_t *f);
+/* records every frame of a flight recorder, oldest first */
+void hal_canlog_write_ring(hal_canlog_t *lg, const hal_canring_t *r);
 /* flushes and closes (stdout is flushed, not closed); 0, or -errno of the first write error */
 int hal_canlog_close(hal_canlog_t *lg);
 

@@ -1,0 +1,258 @@
+/*
+ * fwhost: when the core steps, and what it steps on. Above all the stale-tick rule: a host
+ * behind its receive queue works only the newest tick. Without it, an answer 16 ticks late
+ * carries the counter of the plant's current SYNC (4 bits) and is applied as fresh -- a
+ * silent 16 ms loop delay, seen over vcan after a controller restart as a limit cycle at the
+ * torque limits with no lock. The closed-loop case below reproduces that (plant node + host
+ * + core in process) and shows the rule removing it.
+ */
+#include "fwhost.h"
+#include "vp/pnode.h"
+
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+static fwhost_t h;
+
+static vp_can_frame_t sync_frame(uint8_t counter)
+{
+    vp_sync_t s = {counter & 0x0Fu, VP_SYNC_F_LOCKSTEP};
+    vp_can_frame_t f;
+    vp_encode_sync(&s, &f);
+    return f;
+}
+
+static vp_can_frame_t enc_frame(uint8_t counter, uint32_t c2, uint32_t c3)
+{
+    vp_enc_t e;
+    memset(&e, 0, sizeof e);
+    e.count[0] = c2;
+    e.count[1] = c3;
+    e.counter = counter & 0x0Fu;
+    vp_can_frame_t f;
+    vp_encode_enc(&e, &f);
+    return f;
+}
+
+static vp_can_frame_t cmd_frame(uint8_t cmd, uint8_t counter)
+{
+    vp_cmd_t c;
+    memset(&c, 0, sizeof c);
+    c.cmd = cmd;
+    c.flags = VP_CMD_F_OMEGA | VP_CMD_F_GAMMA;
+    c.omega_crads = 9425;
+    c.counter = counter;
+    vp_can_frame_t f;
+    vp_encode_cmd(&c, &f);
+    return f;
+}
+
+/* feeds b[0..n) as one queued batch; returns the TORQUE counter of the last step, or -1 */
+static int feed(vp_can_frame_t *b, size_t n, unsigned *steps)
+{
+    n = fwhost_drop_stale(&h, b, n);
+    int tq = -1;
+    for (size_t i = 0; i < n; i++) {
+        vp_can_frame_t tx[FWHOST_TX_MAX];
+        size_t m = fwhost_on_frame(&h, &b[i], tx, FWHOST_TX_MAX);
+        if (m > 0 && steps)
+            (*steps)++;
+        for (size_t k = 0; k < m; k++) {
+            vp_torque_t t;
+            if (vp_decode_torque(&tx[k], &t) == VP_OK)
+                tq = t.counter;
+        }
+    }
+    return tq;
+}
+
+static void init_host(void)
+{
+    vp_fw_params_t p;
+    vp_fw_params_default(&p);
+    assert_int_equal(fwhost_init(&h, &p), 0);
+}
+
+/* one tick per batch, or a tick split over two batches: nothing is dropped */
+static void test_normal_ticks_kept(void **s)
+{
+    (void)s;
+    init_host();
+    unsigned steps = 0;
+    for (uint8_t k = 0; k < 40; k++) {
+        vp_can_frame_t b[2] = {sync_frame(k), enc_frame(k, 1000u + k, 2000u + k)};
+        int tq;
+        if (k % 2) { /* SYNC alone, then its ENC */
+            assert_int_equal(feed(b, 1, &steps), -1);
+            tq = feed(&b[1], 1, &steps);
+        } else {
+            tq = feed(b, 2, &steps);
+        }
+        assert_int_equal(tq, k & 0x0F); /* every tick answered, with its own counter */
+    }
+    assert_int_equal(steps, 40);
+    assert_int_equal(h.stale_ticks, 0);
+    assert_int_equal(h.stale_frames, 0);
+    assert_int_equal(h.now_us, 39u * 1000u);
+}
+
+/* a backlog of 20 ticks with a START in the middle: one step, on the newest tick, with the
+ * START; the clock counts all 20 */
+static void test_backlog_newest_tick_only(void **s)
+{
+    (void)s;
+    init_host();
+    vp_can_frame_t b0[2] = {sync_frame(0), enc_frame(0, 5000u, 5000u)};
+    assert_int_equal(feed(b0, 2, NULL), 0);
+    assert_int_equal(h.fw.state, VP_ST_IDLE);
+    vp_can_frame_t b[41];
+    size_t n = 0;
+    for (uint8_t k = 1; k <= 20; k++) {
+        b[n++] = sync_frame(k);
+        b[n++] = enc_frame(k, 5000u, 5000u);
+        if (k == 7)
+            b[n++] = cmd_frame(VP_CMD_START, 1);
+    }
+    unsigned steps = 0;
+    assert_int_equal(feed(b, n, &steps), 20 & 0x0F);
+    assert_int_equal(steps, 1);
+    assert_int_equal(h.stale_ticks, 19);
+    assert_int_equal(h.stale_frames, 38);
+    assert_int_equal(h.now_us, 20u * 1000u);
+    assert_int_equal(h.fw.state, VP_ST_SPINUP); /* the CMD was not lost */
+}
+
+/* an open tick whose ENC comes only behind the next SYNC: that tick is dropped, the newer one
+ * is worked */
+static void test_open_tick_dropped_behind_newer(void **s)
+{
+    (void)s;
+    init_host();
+    vp_can_frame_t b0[2] = {sync_frame(3), enc_frame(3, 10u, 20u)};
+    assert_int_equal(feed(b0, 2, NULL), 3);
+    vp_can_frame_t b1[1] = {sync_frame(4)};
+    assert_int_equal(feed(b1, 1, NULL), -1); /* tick 4 open */
+    vp_can_frame_t b2[3] = {enc_frame(4, 11u, 21u), sync_frame(5), enc_frame(5, 12u, 22u)};
+    unsigned steps = 0;
+    assert_int_equal(feed(b2, 3, &steps), 5);
+    assert_int_equal(steps, 1);
+    assert_int_equal(h.stale_ticks, 1);
+    assert_int_equal(h.stale_frames, 2); /* SYNC 4 (held in the open tick) and ENC 4 */
+    assert_int_equal(h.ticks_without_enc, 0);
+    /* a SYNC after a lost ENC (no sensor frame before it in the batch): the open tick still
+     * runs without its ENC, as before */
+    vp_can_frame_t b3[1] = {sync_frame(6)};
+    feed(b3, 1, NULL);
+    vp_can_frame_t b4[1] = {sync_frame(7)};
+    steps = 0;
+    feed(b4, 1, &steps);
+    assert_int_equal(steps, 1);
+    assert_int_equal(h.ticks_without_enc, 1);
+    assert_int_equal(h.stale_ticks, 1);
+}
+
+/* ---- closed loop: the plant runs on while the controller (re)starts ------------------------ */
+
+static vp_pnode_t pn;
+#define QCAP 64 /* ticks the "socket" holds */
+static vp_can_frame_t q[QCAP][VP_PNODE_TX_MAX];
+static size_t qn[QCAP];
+
+/* The plant (lockstep: it waits for the TORQUE whose counter matches its SYNC) runs on alone
+ * while the controller is down, `late` ticks; then the controller is up with those ticks
+ * queued for it. drop: the host applies the stale-tick rule to everything queued; otherwise it
+ * works the queue one tick per wake-up, as a host that reads frame by frame. Returns 1 when
+ * LOCKED within 4 s of START. */
+static int restart_run(unsigned late, int drop)
+{
+    vp_params_t p;
+    vp_params_default(&p);
+    p.drive_mode = VP_DRIVE_TORQUE;
+    vp_pnode_cfg_t cfg;
+    vp_pnode_cfg_default(&cfg);
+    cfg.lockstep = true;
+    char err[128];
+    assert_int_equal(vp_pnode_init(&pn, &p, &cfg, err, sizeof err), 0);
+    init_host();
+    size_t head = 0, tail = 0; /* queued ticks [tail, head) */
+    bool begin = true;
+    unsigned ticks = 0, start_tick = late + 200u, started = 0;
+    while (ticks < start_tick + 4000u) {
+        if (begin) {
+            qn[head % QCAP] = vp_pnode_begin_tick(&pn, q[head % QCAP], VP_PNODE_TX_MAX);
+            head++;
+        }
+        assert_true(head - tail <= QCAP);
+        if (ticks >= late && tail < head) {
+            vp_can_frame_t b[QCAP * VP_PNODE_TX_MAX + 1];
+            size_t n = 0;
+            while (tail < head && (drop || n == 0)) {
+                memcpy(&b[n], q[tail % QCAP], qn[tail % QCAP] * sizeof b[0]);
+                n += qn[tail % QCAP];
+                tail++;
+            }
+            if (ticks >= start_tick && !started) {
+                b[n++] = cmd_frame(VP_CMD_START, 1);
+                started = 1;
+            }
+            if (drop)
+                n = fwhost_drop_stale(&h, b, n);
+            for (size_t i = 0; i < n; i++) {
+                vp_can_frame_t tx[FWHOST_TX_MAX];
+                size_t m = fwhost_on_frame(&h, &b[i], tx, FWHOST_TX_MAX);
+                for (size_t j = 0; j < m; j++)
+                    (void)vp_pnode_rx(&pn, &tx[j]);
+            }
+        }
+        /* the controller down: the plant's lockstep timeout lets the tick go; up: the plant
+         * waits for its answer while the controller has queued ticks to work */
+        begin = ticks < late || pn.torque_this_tick || tail == head;
+        if (begin) {
+            vp_pnode_end_tick(&pn);
+            ticks++;
+        }
+        if (started && h.fw.state == VP_ST_LOCKED) {
+            printf("  late %u, %s: LOCKED %.2f s after START (plant: %u stale answers)\n", late,
+                   drop ? "stale ticks dropped" : "queue worked tick by tick",
+                   (ticks - start_tick) * 1e-3, pn.rx.stale);
+            return 1;
+        }
+    }
+    printf("  late %u, %s: no lock in 4 s (plant: %u stale answers; controller %s, speeds %.1f "
+           "%.1f rad/s, torques %.1f %.1f N m)\n",
+           late, drop ? "stale ticks dropped" : "queue worked tick by tick", pn.rx.stale,
+           vp_state_str(h.fw.state), (double)h.fw.omega[0], (double)h.fw.omega[1],
+           (double)h.fw.tau[0], (double)h.fw.tau[1]);
+    return 0;
+}
+
+static void test_restart_behind_the_plant(void **s)
+{
+    (void)s;
+    /* 20 ticks behind at start: with the rule it answers the current SYNC from the first
+     * batch on and locks; without it it catches up only to 16 ticks behind (4 stale answers
+     * rejected, then the counters alias), every answer applied 16 ms late: no lock */
+    assert_int_equal(restart_run(20, 1), 1);
+    assert_int_equal(h.stale_ticks, 20);
+    assert_int_equal(restart_run(20, 0), 0);
+    assert_int_equal(pn.rx.stale, 4);
+    /* a short backlog is caught up either way */
+    assert_int_equal(restart_run(5, 1), 1);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_normal_ticks_kept),
+        cmocka_unit_test(test_backlog_newest_tick_only),
+        cmocka_unit_test(test_open_tick_dropped_behind_newer),
+        cmocka_unit_test(test_restart_behind_the_plant),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
