@@ -4,3 +4,8 @@ if(TARGET vp-sim)
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_vp_plot.sh $<TARGET_FILE:vp-sim> ${CMAKE_SOURCE_DIR})
   set_tests_properties(tools.vp_plot PROPERTIES LABELS "tools" TIMEOUT 120)
 endif()
+if(TARGET vp-replay AND TARGET vp-loop)
+  add_test(NAME tools.vp_replay
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_vp_replay.sh ${CMAKE_BINARY_DIR}/bin)
+  set_tests_properties(tools.vp_replay PROPERTIES LABELS "tools" TIMEOUT 120)
+endif()
