@@ -7,7 +7,6 @@
 #include "fwhost.h"
 #include "fwhost_ini.h"
 #include "hal/can.h"
-#include "hal/canring.h"
 #include "hal/cli.h"
 #include "hal/clock.h"
 #include "hal/log.h"
@@ -62,7 +61,7 @@ typedef struct {
 
 /* send the step's frames in one batch; record the ones the bus took */
 static void transmit(hal_can_t *can, const vp_can_frame_t *tx, size_t n, tx_count_t *out,
-                     hal_canlog_t *lg, hal_canring_t *bb, uint64_t t_us)
+                     hal_canlog_t *lg, hal_blackbox_t *bb, uint64_t t_us)
 {
     uint64_t before = can->cnt.tx_frames;
     if (hal_can_send_batch(can, tx, n) < 0)
@@ -72,8 +71,7 @@ static void transmit(hal_can_t *can, const vp_can_frame_t *tx, size_t n, tx_coun
     for (size_t k = 0; k < nsent && k < n; k++) {
         if (lg)
             hal_canlog_write(lg, t_us, &tx[k]);
-        if (bb)
-            hal_canring_push(bb, t_us, &tx[k]);
+        hal_blackbox_push(bb, t_us, &tx[k]);
     }
 }
 
@@ -211,30 +209,16 @@ int main(int argc, char **argv)
 
     /* the flight recorder: its file is opened now, so that a bad path fails before the bus
      * is touched, and written at exit */
-    hal_canlog_t bblog;
-    hal_canring_t bb;
-    hal_canring_rec_t *bbuf = NULL;
-    if (bbpath) {
-        enum { BB_CAP = 1u << 19 };
-        bbuf = malloc(sizeof *bbuf * BB_CAP);
-        if (bbuf == NULL || hal_canring_init(&bb, bbuf, BB_CAP) != 0) {
-            fprintf(stderr, "vp-fw: --blackbox: out of memory\n");
-            return 1;
-        }
-        if (hal_canlog_open(&bblog, bbpath, iface, err, sizeof err) != 0) {
-            fprintf(stderr, "vp-fw: --blackbox: %s\n", err);
-            free(bbuf);
-            return 1;
-        }
+    static hal_blackbox_t bb;
+    if (hal_blackbox_open(&bb, bbpath, iface, 1u << 19, err, sizeof err) != 0) {
+        fprintf(stderr, "vp-fw: --blackbox: %s\n", err);
+        return 1;
     }
     hal_can_t can;
     hal_socketcan_opts_t so = {0};
     if (hal_socketcan_open(&can, iface, &so, err, sizeof err) != 0) {
         fprintf(stderr, "vp-fw: %s\n", err);
-        if (bbuf) {
-            hal_canlog_close(&bblog);
-            free(bbuf);
-        }
+        hal_blackbox_close(&bb);
         return 1;
     }
     hal_canlog_t lg;
@@ -295,14 +279,13 @@ int main(int argc, char **argv)
                 rx_frames++;
                 if (have_log)
                     hal_canlog_write(&lg, h.now_us, &b[i]);
-                if (bbuf)
-                    hal_canring_push(&bb, h.now_us, &b[i]);
+                hal_blackbox_push(&bb, h.now_us, &b[i]);
             }
             nb = fwhost_drop_stale(&h, b, nb);
             for (size_t i = 0; i < nb; i++) {
                 n = fwhost_on_frame(&h, &b[i], tx, FWHOST_TX_MAX);
                 if (n > 0)
-                    transmit(&can, tx, n, &out, have_log ? &lg : NULL, bbuf ? &bb : NULL, h.now_us);
+                    transmit(&can, tx, n, &out, have_log ? &lg : NULL, &bb, h.now_us);
             }
             continue;
         }
@@ -310,8 +293,7 @@ int main(int argc, char **argv)
             rx_frames++;
             if (have_log)
                 hal_canlog_write(&lg, h.now_us, &f);
-            if (bbuf)
-                hal_canring_push(&bb, h.now_us, &f);
+            hal_blackbox_push(&bb, h.now_us, &f);
             if (timer) {
                 if (h.nrx < FWHOST_RX_MAX)
                     h.rx[h.nrx++] = f;
@@ -333,21 +315,21 @@ int main(int argc, char **argv)
             n = fwhost_on_idle(&h, (uint64_t)idle_ms * 1000u, tx, FWHOST_TX_MAX);
         }
         if (n > 0)
-            transmit(&can, tx, n, &out, have_log ? &lg : NULL, bbuf ? &bb : NULL, h.now_us);
+            transmit(&can, tx, n, &out, have_log ? &lg : NULL, &bb, h.now_us);
     }
     if (have_log)
         hal_canlog_close(&lg);
-    if (bbuf) {
-        hal_canlog_write_ring(&bblog, &bb);
-        if (hal_canlog_close(&bblog) != 0) {
+    if (bb.on) {
+        size_t held = hal_canring_count(&bb.ring);
+        uint64_t lost = hal_canring_lost(&bb.ring);
+        if (hal_blackbox_close(&bb) != 0) {
             fprintf(stderr, "vp-fw: --blackbox: write failed\n");
             rc_exit = 1;
         } else if (!quiet) {
             fprintf(stderr,
                     "vp-fw: blackbox: %zu frames written (%" PRIu64 " older ones overwritten)\n",
-                    hal_canring_count(&bb), hal_canring_lost(&bb));
+                    held, lost);
         }
-        free(bbuf);
     }
     const vp_fw_t *fw = &h.fw;
     if (sumpath) {

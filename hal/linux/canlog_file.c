@@ -94,3 +94,43 @@ void hal_canlog_write_ring(hal_canlog_t *lg, const hal_canring_t *r)
         hal_canlog_write(lg, x->t_us, &x->f);
     }
 }
+
+int hal_blackbox_open(hal_blackbox_t *b, const char *path, const char *iface, size_t cap, char *err,
+                      size_t errlen)
+{
+    memset(b, 0, sizeof *b);
+    if (path == NULL)
+        return 0;
+    b->buf = cap ? malloc(sizeof *b->buf * cap) : NULL;
+    if (b->buf == NULL || hal_canring_init(&b->ring, b->buf, cap) != 0) {
+        free(b->buf);
+        b->buf = NULL;
+        snprintf(err, errlen, "blackbox: no memory for %zu frames", cap);
+        return -1;
+    }
+    if (hal_canlog_open(&b->log, path, iface, err, errlen) != 0) {
+        free(b->buf);
+        b->buf = NULL;
+        return -1;
+    }
+    b->on = 1;
+    return 0;
+}
+
+void hal_blackbox_push(hal_blackbox_t *b, uint64_t t_us, const vp_can_frame_t *f)
+{
+    if (b->on)
+        hal_canring_push(&b->ring, t_us, f);
+}
+
+int hal_blackbox_close(hal_blackbox_t *b)
+{
+    if (!b->on)
+        return 0;
+    hal_canlog_write_ring(&b->log, &b->ring);
+    int rc = hal_canlog_close(&b->log);
+    free(b->buf);
+    b->buf = NULL;
+    b->on = 0;
+    return rc;
+}

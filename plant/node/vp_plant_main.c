@@ -237,30 +237,17 @@ int main(int argc, char **argv)
     }
 
     /* flight recorder: the file opened before the bus is touched, written at exit */
-    hal_canlog_t bblog;
-    hal_canring_t bb;
-    hal_canring_rec_t *bbuf = NULL;
-    if (bbpath) {
-        enum { BB_CAP = 1u << 19 };
-        bbuf = malloc(sizeof *bbuf * BB_CAP);
-        if (bbuf == NULL || hal_canring_init(&bb, bbuf, BB_CAP) != 0) {
-            fprintf(stderr, "vp-plant: --blackbox: out of memory\n");
-            return 1;
-        }
-        if (hal_canlog_open(&bblog, bbpath, log_iface ? log_iface : iface, err, sizeof err) != 0) {
-            fprintf(stderr, "vp-plant: --blackbox: %s\n", err);
-            free(bbuf);
-            return 1;
-        }
+    static hal_blackbox_t bb;
+    if (hal_blackbox_open(&bb, bbpath, log_iface ? log_iface : iface, 1u << 19, err, sizeof err) !=
+        0) {
+        fprintf(stderr, "vp-plant: --blackbox: %s\n", err);
+        return 1;
     }
     hal_can_t can;
     hal_socketcan_opts_t so = {0};
     if (hal_socketcan_open(&can, iface, &so, err, sizeof err) != 0) {
         fprintf(stderr, "vp-plant: %s\n", err);
-        if (bbuf) {
-            hal_canlog_close(&bblog);
-            free(bbuf);
-        }
+        hal_blackbox_close(&bb);
         return 1;
     }
     hal_canlog_t lg;
@@ -337,9 +324,8 @@ int main(int argc, char **argv)
         if (have_log)
             for (size_t k = 0; k < nsent && k < n; k++)
                 hal_canlog_write(&lg, t_log, &tx[k]);
-        if (bbuf)
-            for (size_t k = 0; k < nsent && k < n; k++)
-                hal_canring_push(&bb, t_log, &tx[k]);
+        for (size_t k = 0; bb.on && k < nsent && k < n; k++)
+            hal_blackbox_push(&bb, t_log, &tx[k]);
         /* receive: lockstep until this tick's TORQUE; realtime until the next deadline */
         /* lockstep: the clock is read only once an unrelated frame interrupts the
          * wait (each read is a system call under User-Mode Linux); the wait is
@@ -384,12 +370,11 @@ int main(int argc, char **argv)
                 break;
             }
             rs.rx_frames++;
-            if (have_log || bbuf) {
+            if (have_log || bb.on) {
                 uint64_t t_rx = realtime ? (hal_clock_now_ns() - t_start) / 1000u : pn.t_us;
                 if (have_log)
                     hal_canlog_write(&lg, t_rx, &f);
-                if (bbuf)
-                    hal_canring_push(&bb, t_rx, &f);
+                hal_blackbox_push(&bb, t_rx, &f);
             }
             if (!realtime && !wait_t0)
                 wait_t0 = hal_clock_now_ns();
@@ -418,13 +403,9 @@ int main(int argc, char **argv)
         fprintf(stderr, "vp-plant: log write failed\n");
         rc_exit = 1;
     }
-    if (bbuf) {
-        hal_canlog_write_ring(&bblog, &bb);
-        if (hal_canlog_close(&bblog) != 0) {
-            fprintf(stderr, "vp-plant: --blackbox: write failed\n");
-            rc_exit = 1;
-        }
-        free(bbuf);
+    if (hal_blackbox_close(&bb) != 0) {
+        fprintf(stderr, "vp-plant: --blackbox: write failed\n");
+        rc_exit = 1;
     }
     vp_truth_t tr;
     vp_plant_truth(&pn.plant, &tr);

@@ -33,6 +33,22 @@ void hal_canlog_write_ring(hal_canlog_t *lg, const hal_canring_t *r);
 /* flushes and closes (stdout is flushed, not closed); 0, or -errno of the first write error */
 int hal_canlog_close(hal_canlog_t *lg);
 
+/* A program's flight recorder: the last `cap` frames in memory (one allocation at open, no
+ * system call per frame), written to a candump log at close. Off (every call a no-op) when
+ * opened with path NULL. */
+typedef struct {
+    hal_canring_t ring;
+    hal_canring_rec_t *buf;
+    hal_canlog_t log;
+    int on;
+} hal_blackbox_t;
+/* 0 ok (also for path NULL: off), -1 with message (no memory, file not writable) */
+int hal_blackbox_open(hal_blackbox_t *b, const char *path, const char *iface, size_t cap, char *err,
+                      size_t errlen);
+void hal_blackbox_push(hal_blackbox_t *b, uint64_t t_us, const vp_can_frame_t *f);
+/* writes the held frames (oldest first) and frees; 0, or -errno of the first write error */
+int hal_blackbox_close(hal_blackbox_t *b);
+
 #ifdef __cplusplus
 }
 #endif
