@@ -82,11 +82,8 @@ int main(int argc, char **argv)
                 fwsets[nfw++] = optarg;
             break;
         case O_AUTO:
-            if (fwhost_parse_autostart(optarg, &as_hz, &as_deg) != 0) {
-                fprintf(stderr,
-                        "vp-loop: --autostart '%s': expected HZ,DEG with 0 <= HZ < 100, "
-                        "-180 <= DEG <= 180\n",
-                        optarg);
+            if (fwhost_parse_autostart(optarg, &as_hz, &as_deg, err, sizeof err) != 0) {
+                fprintf(stderr, "vp-loop: %s\n", err);
                 return 2;
             }
             autostart = 1;
@@ -131,12 +128,10 @@ int main(int argc, char **argv)
         }
     }
     static fwhost_t fh;
-    if (fwhost_init(&fh, &fp) != 0) {
-        fprintf(stderr, "vp-loop: controller refused its parameters\n");
+    if (fwhost_start(&fh, &fp, autostart, as_hz, as_deg, err, sizeof err) != 0) {
+        fprintf(stderr, "vp-loop: %s\n", err);
         return 2;
     }
-    if (autostart)
-        fwhost_autostart(&fh, 2.0f * (float)M_PI * as_hz, as_deg);
 
     static hal_membus_t bus;
     hal_membus_init(&bus, log_iface);

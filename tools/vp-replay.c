@@ -137,11 +137,8 @@ int main(int argc, char **argv)
             }
             break;
         case O_AUTO:
-            if (fwhost_parse_autostart(optarg, &as_hz, &as_deg) != 0) {
-                fprintf(stderr,
-                        "vp-replay: --autostart '%s': expected HZ,DEG with 0 <= HZ < 100, "
-                        "-180 <= DEG <= 180\n",
-                        optarg);
+            if (fwhost_parse_autostart(optarg, &as_hz, &as_deg, err, sizeof err) != 0) {
+                fprintf(stderr, "vp-replay: %s\n", err);
                 return 2;
             }
             autostart = 1;
@@ -165,19 +162,11 @@ int main(int argc, char **argv)
         return 2;
     }
     const char *logpath = argv[optind];
-    const char *bad = NULL;
-    if (vp_fw_params_check(&prm, &bad) != 0) {
-        fprintf(stderr, "vp-replay: parameter %s is out of range or inconsistent\n",
-                bad ? bad : "?");
-        return 2;
-    }
     static fwhost_t h;
-    if (fwhost_init(&h, &prm) != 0) {
-        fprintf(stderr, "vp-replay: controller refused its parameters\n");
+    if (fwhost_start(&h, &prm, autostart, as_hz, as_deg, err, sizeof err) != 0) {
+        fprintf(stderr, "vp-replay: %s\n", err);
         return 2;
     }
-    if (autostart)
-        fwhost_autostart(&h, 2.0f * (float)M_PI * as_hz, as_deg);
     FILE *in = strcmp(logpath, "-") == 0 ? stdin : fopen(logpath, "r");
     if (!in) {
         fprintf(stderr, "vp-replay: %s: %s\n", logpath, strerror(errno));

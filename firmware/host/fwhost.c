@@ -26,19 +26,42 @@ void fwhost_autostart(fwhost_t *h, float omega_rad_s, float gamma_deg)
     h->autostart = true;
 }
 
-int fwhost_parse_autostart(const char *arg, float *hz, float *deg)
+int fwhost_parse_autostart(const char *arg, float *hz, float *deg, char *err, size_t errlen)
 {
     char *end;
     errno = 0;
     float f = strtof(arg, &end);
-    if (end == arg || *end != ',')
+    bool ok = end != arg && *end == ',';
+    float g = 0.0f;
+    if (ok) {
+        const char *s = end + 1;
+        g = strtof(s, &end);
+        ok = end != s && !*end && !errno && f >= 0.0f && f < 100.0f && g >= -180.0f && g <= 180.0f;
+    }
+    if (!ok) {
+        snprintf(err, errlen,
+                 "--autostart '%s': expected HZ,DEG with 0 <= HZ < 100, -180 <= DEG <= 180", arg);
         return -1;
-    const char *s = end + 1;
-    float g = strtof(s, &end);
-    if (end == s || *end || errno || !(f >= 0.0f && f < 100.0f) || !(g >= -180.0f && g <= 180.0f))
-        return -1;
+    }
     *hz = f;
     *deg = g;
+    return 0;
+}
+
+int fwhost_start(fwhost_t *h, const vp_fw_params_t *p, bool autostart, float hz, float deg,
+                 char *err, size_t errlen)
+{
+    const char *bad = NULL;
+    if (vp_fw_params_check(p, &bad) != 0) {
+        snprintf(err, errlen, "parameter %s is out of range or inconsistent", bad ? bad : "?");
+        return -1;
+    }
+    if (fwhost_init(h, p) != 0) {
+        snprintf(err, errlen, "controller refused its parameters");
+        return -1;
+    }
+    if (autostart)
+        fwhost_autostart(h, 2.0f * (float)3.14159265358979323846 * hz, deg); /* 2 pi f */
     return 0;
 }
 

@@ -53,8 +53,14 @@ typedef struct {
 int fwhost_init(fwhost_t *h, const vp_fw_params_t *p);
 /* request a START at the first tick, injected as a CMD frame (same path as a tool's) */
 void fwhost_autostart(fwhost_t *h, float omega_rad_s, float gamma_deg);
-/* the HZ,DEG argument of --autostart: 0 <= HZ < 100, -180 <= DEG <= 180; 0 ok, -1 bad */
-int fwhost_parse_autostart(const char *arg, float *hz, float *deg);
+/* the HZ,DEG argument of --autostart: 0 <= HZ < 100, -180 <= DEG <= 180; 0 ok, -1 with the
+ * message every host program gives */
+int fwhost_parse_autostart(const char *arg, float *hz, float *deg, char *err, size_t errlen);
+/* a host program's controller: the parameter set checked as a whole (the message names the
+ * first offending parameter), the core initialised, and with `autostart` a START at the first
+ * tick at hz, deg. 0 ok, -1 with message */
+int fwhost_start(fwhost_t *h, const vp_fw_params_t *p, bool autostart, float hz, float deg,
+                 char *err, size_t errlen);
 /* feed one received frame; returns the number of frames to send (written to tx) */
 size_t fwhost_on_frame(fwhost_t *h, const vp_can_frame_t *f, vp_can_frame_t *tx, size_t cap);
 /* frames b[0..n) were queued at once (read without waiting). If a SYNC comes after other

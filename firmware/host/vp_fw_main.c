@@ -151,11 +151,8 @@ int main(int argc, char **argv)
             timer = 1;
             break;
         case O_AUTO:
-            if (fwhost_parse_autostart(optarg, &as_hz, &as_deg) != 0) {
-                fprintf(stderr,
-                        "vp-fw: --autostart '%s': expected HZ,DEG with 0 <= HZ < 100, "
-                        "-180 <= DEG <= 180\n",
-                        optarg);
+            if (fwhost_parse_autostart(optarg, &as_hz, &as_deg, err, sizeof err) != 0) {
+                fprintf(stderr, "vp-fw: %s\n", err);
                 return 2;
             }
             autostart = 1;
@@ -194,18 +191,11 @@ int main(int argc, char **argv)
         fwhost_params_print_ini(&prm, stdout);
         return 0;
     }
-    const char *bad = NULL;
-    if (vp_fw_params_check(&prm, &bad) != 0) {
-        fprintf(stderr, "vp-fw: parameter %s is out of range or inconsistent\n", bad ? bad : "?");
-        return 2;
-    }
     static fwhost_t h;
-    if (fwhost_init(&h, &prm) != 0) {
-        fprintf(stderr, "vp-fw: controller refused its parameters\n");
+    if (fwhost_start(&h, &prm, autostart, as_hz, as_deg, err, sizeof err) != 0) {
+        fprintf(stderr, "vp-fw: %s\n", err);
         return 2;
     }
-    if (autostart)
-        fwhost_autostart(&h, 2.0f * (float)M_PI * as_hz, as_deg);
 
     /* the flight recorder: its file is opened now, so that a bad path fails before the bus
      * is touched, and written at exit */
