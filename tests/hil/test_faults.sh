@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Fault tests over vcan0: plant killed and restarted, firmware killed and
-# restarted, bus silence, a burst of corrupted frames. Each must end in zero
-# torque and a reported fault; a commanded reset + start recovers lock.
+# restarted, bus silence, a burst of corrupted frames, the controller stalled.
+# Each must end in zero torque and a reported fault; a commanded reset + start
+# recovers lock.
 # usage: test_faults.sh BIN_DIR   (inside tools/vcan-run)
 set -euo pipefail
 BIN=$1
@@ -43,7 +44,7 @@ recover "plant restart"
 # 2. firmware killed: the plant's drive watchdog cuts torque; restarted firmware stays idle
 kill -KILL $FW_PID; wait $FW_PID 2>/dev/null || true
 sleep 1.5
-start_fw "$W" -i vcan0
+start_fw "$W" -i vcan0 --summary "$W/fw2.json"
 CTL -t 10 wait idle || fail "restarted firmware not idle"
 torque_off 30
 # the restarted controller comes up behind its socket queue (the plant ran on): it must work
@@ -76,5 +77,20 @@ expect_fault "corrupted burst" "(E2E_RATE|ENCODER)"
 torque_off 30
 recover "corrupted burst"
 
+# 5. the controller stalled (SIGSTOP) while locked: the plant's lockstep wait times out, it runs
+#    on (degraded) and the drive watchdog cuts torque; the controller wakes up behind a queue
+#    of stale ticks. It must work only the newest (never answer late: stale answers can alias
+#    as fresh with a 4-bit counter), see the fault and hold zero torque, then recover.
+kill -STOP $FW_PID
+sleep 0.5
+kill -CONT $FW_PID
+expect_fault "controller stalled 0.5 s" "(LOCK_LOST|PLANT_HB|SYNC_TIMEOUT|SENSOR_TIMEOUT|DRIVE_WDG|E2E_RATE|ENCODER)"
+torque_off 30
+recover "controller stall"
+
 stop_pid $PL_PID; stop_pid $FW_PID
+cat "$W/fw2.json"
+st=$(json "$W/fw2.json" stale_ticks)
+[ "${st:-0}" -ge 1 ] || fail "no stale tick dropped after the restart and the stall (stale_ticks=${st:-?})"
+ok "the controller dropped $st stale ticks instead of answering them late"
 ok "all fault scenarios end in zero torque + fault, and recover on command"
