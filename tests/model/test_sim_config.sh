@@ -5,7 +5,7 @@
 set -euo pipefail
 SIM=$1; SRC=$2
 W=$(mktemp -d); trap 'rm -rf "$W"' EXIT
-fail() { echo "FAIL: $*" >&2; exit 1; }
+. "$(dirname "$0")/../lib.sh"
 out=$("$SIM" --config "$SRC/plant/sim/baseline.ini" --duration 1 --summary)
 grep -q '"drive":"ideal"' <<<"$out" || fail "baseline.ini run: $out"
 "$SIM" --config "$SRC/plant/sim/baseline.ini" --set m1=61 --set drive.mode=torque --print-ini >"$W/a.ini"
@@ -14,10 +14,7 @@ cmp "$W/a.ini" "$W/b.ini" || fail "--print-ini does not round-trip"
 grep -Eq '^m1 += 61 ' "$W/a.ini" || fail "override not in the printed INI"
 expect2() { # expect2 FILE_CONTENT MESSAGE_REGEX
   printf '%b' "$1" >"$W/bad.ini"
-  set +e; msg=$("$SIM" --config "$W/bad.ini" --duration 0.1 2>&1); rc=$?; set -e
-  [ $rc -eq 2 ] || fail "exit $rc (want 2) for: $1"
-  grep -Eq "$2" <<<"$msg" || fail "message '$msg' does not match '$2'"
-  echo "ok: $msg"
+  expect_exit 2 "$2" "$SIM" --config "$W/bad.ini" --duration 0.1
 }
 expect2 '[sim]\nduration = 2x\n' 'bad\.ini:2: \[sim\] duration: "2x" is not a number'
 expect2 '[sim]\nspeed = 3\n' 'bad\.ini:2: \[sim\] unknown key "speed"'

@@ -6,7 +6,7 @@
 set -euo pipefail
 FW=$1
 W=$(mktemp -d); trap 'rm -rf "$W"' EXIT
-fail() { echo "FAIL: $*" >&2; exit 1; }
+. "$(dirname "$0")/../lib.sh"
 "$FW" --print-ini >"$W/a.ini"
 grep -Eq '^phase_kp +=' "$W/a.ini" && grep -Eq '^orbit_gain +=' "$W/a.ini" || fail "keys missing in --print-ini"
 "$FW" --config "$W/a.ini" --print-ini >"$W/b.ini"
@@ -19,10 +19,7 @@ grep -Eq '^lock_lost_deg += 10$' "$W/d.ini" || fail "lock_lost_deg not 10"
 grep -Eq '^phase_kp += 800$' "$W/d.ini" || fail "--set after --config did not win: $(grep phase_kp "$W/d.ini")"
 expect2() { # file content, message regex
   printf '%b' "$1" >"$W/bad.ini"
-  set +e; msg=$("$FW" --config "$W/bad.ini" --print-ini 2>&1 >/dev/null); rc=$?; set -e
-  [ $rc -eq 2 ] || fail "exit $rc (want 2) for: $1"
-  grep -Eq "$2" <<<"$msg" || fail "message '$msg' does not match '$2'"
-  echo "ok: $msg"
+  expect_exit 2 "$2" "$FW" --config "$W/bad.ini" --print-ini
 }
 expect2 '[fw]\nphase_kp = 12x\n' 'bad\.ini:2: phase_kp: .12x. is not a number'
 expect2 '[fw]\n\nturbo = 1\n' 'bad\.ini:3: unknown controller parameter .turbo.'
