@@ -209,6 +209,24 @@ int main(int argc, char **argv)
         if (sent_by_fw(&f)) {
             st.recorded++;
             if (pq.n == 0) {
+                /* the recorded controller stepped without a frame to step on: a tick whose ENC
+                 * never came (closed by its timeout) or bus silence (an idle step; vp-fw stamps
+                 * its log with its tick clock, so the gap is in the stamps) */
+                vp_can_frame_t tx[FWHOST_TX_MAX];
+                size_t n = 0;
+                if (h.tick_open)
+                    n = fwhost_close_tick(&h, tx, FWHOST_TX_MAX);
+                else if (h.seen_sync && t_us > h.now_us)
+                    n = fwhost_on_idle(&h, t_us - h.now_us, tx, FWHOST_TX_MAX);
+                for (size_t k = 0; k < n && pq.n < PEND_MAX; k++) {
+                    st.replayed++;
+                    if (have_out)
+                        hal_canlog_write(&out, t_us, &tx[k]);
+                    pq.f[(pq.head + pq.n) % PEND_MAX] = tx[k];
+                    pq.n++;
+                }
+            }
+            if (pq.n == 0) {
                 note_diff(&st, &f, NULL, t_us);
                 continue;
             }

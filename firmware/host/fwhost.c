@@ -127,31 +127,68 @@ size_t fwhost_drop_stale(fwhost_t *h, vp_can_frame_t *b, size_t n)
         stale = is_tick_frame(&b[i]);
     if (!stale)
         return n;
-    if (h->tick_open) { /* its ENC came only now, behind newer ticks: drop the tick */
-        size_t k = 0;
-        for (size_t i = 0; i < h->nrx; i++) {
-            if (is_tick_frame(&h->rx[i]))
+    /* The newest dropped SYNC is handed to the core right before the kept one (without its
+     * sensor frames), so that the core's SYNC sequence sees the kept tick as the next one: with
+     * 16 k ticks dropped, the kept SYNC alone would carry the counter of the last SYNC the core
+     * saw and be rejected as a repeat (no answer, then SYNC_TIMEOUT). */
+    vp_can_frame_t carrier;
+    bool have = false;
+    /* what the host holds for the next step: an open tick (its ENC came only now, behind newer
+     * ticks) or an earlier carrier; both are history now */
+    size_t k = 0;
+    for (size_t i = 0; i < h->nrx; i++) {
+        if (!is_tick_frame(&h->rx[i])) {
+            h->rx[k++] = h->rx[i];
+        } else if (is_sync(&h->rx[i])) {
+            if (have)
                 h->stale_frames++;
-            else
-                h->rx[k++] = h->rx[i];
+            carrier = h->rx[i];
+            have = true;
+        } else {
+            h->stale_frames++;
         }
-        h->nrx = k;
+    }
+    h->nrx = k;
+    if (h->tick_open) {
         h->tick_open = false;
         h->stale_ticks++;
     }
-    size_t k = 0;
+    k = 0;
     for (size_t i = 0; i < n; i++) {
         if (i < last && is_tick_frame(&b[i])) {
             if (is_sync(&b[i])) {
                 count_sync(h, &b[i]);
                 h->stale_ticks++;
+                if (have)
+                    h->stale_frames++;
+                carrier = b[i];
+                have = true;
+            } else {
+                h->stale_frames++;
             }
-            h->stale_frames++;
             continue;
         }
         b[k++] = b[i];
     }
+    if (have)
+        append(h, &carrier);
     return k;
+}
+
+size_t fwhost_gather(fwhost_t *h, vp_can_frame_t *b, size_t cap, size_t n,
+                     int (*recv)(void *ctx, vp_can_frame_t *f), void *ctx)
+{
+    for (;;) {
+        while (n < cap && recv(ctx, &b[n]) == 1)
+            n++;
+        if (n < cap)
+            break; /* the queue is empty */
+        size_t k = fwhost_drop_stale(h, b, n);
+        if (k == n)
+            break; /* a full batch with nothing stale: work it, the rest follows */
+        n = k;
+    }
+    return fwhost_drop_stale(h, b, n);
 }
 
 size_t fwhost_on_frame(fwhost_t *h, const vp_can_frame_t *f, vp_can_frame_t *tx, size_t cap)

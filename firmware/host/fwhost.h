@@ -69,6 +69,12 @@ size_t fwhost_on_frame(fwhost_t *h, const vp_can_frame_t *f, vp_can_frame_t *tx,
  * (CMD, SDO, heartbeats, EMCY) stay in order. Returns the new n; feed b[0..n) to
  * fwhost_on_frame() as usual. */
 size_t fwhost_drop_stale(fwhost_t *h, vp_can_frame_t *b, size_t n);
+/* b[0..n) received; reads on with recv (returns 1 with a frame, anything else: nothing more
+ * queued) into b (capacity cap) until the queue is empty, applying fwhost_drop_stale whenever b
+ * is full, so that a backlog longer than cap also ends on its newest tick. Returns the frames
+ * to feed to fwhost_on_frame(). */
+size_t fwhost_gather(fwhost_t *h, vp_can_frame_t *b, size_t cap, size_t n,
+                     int (*recv)(void *ctx, vp_can_frame_t *f), void *ctx);
 /* a tick was opened by SYNC but its ENC did not come: step without it */
 size_t fwhost_close_tick(fwhost_t *h, vp_can_frame_t *tx, size_t cap);
 /* the bus has been silent for elapsed_us of wall time */

@@ -42,13 +42,15 @@ static void usage(FILE *o)
            "  -l, --log FILE        record the bus as this node sees it (candump -l format)\n"
            "      --blackbox FILE   flight recorder: keep the last 524288 frames (about 100 s of\n"
            "                        the loop) in memory and write them to FILE (candump -l\n"
-           "                        format) at exit; no system call per frame, unlike --log\n"
+           "                        format) at exit (SIGINT/SIGTERM; after SIGKILL or a crash\n"
+           "                        the file stays empty); no system call per frame\n"
            "      --summary FILE    JSON summary at exit (\"-\" = stdout)\n"
            "  -q, --quiet\n"
            "  -h, --help\n\n"
            "Steps on the plant's SYNC/ENC (lockstep or real time). When ticks have queued up\n"
            "(the process was late), only the newest is worked: the older ones are dropped and\n"
-           "counted (summary: stale_ticks), never answered late.\n"
+           "counted (summary: stale_ticks), never answered late (not with --timer, which steps\n"
+           "with whatever arrived).\n"
            "Stops on SIGINT/SIGTERM. Exit status: 0 ok, 1 CAN failure, 2 bad option/parameter.\n");
 }
 
@@ -58,6 +60,32 @@ static void usage(FILE *o)
 typedef struct {
     uint64_t frames, fail;
 } tx_count_t;
+
+/* the receive side of a batch: one more queued frame (no waiting), recorded */
+typedef struct {
+    hal_can_t *can;
+    hal_canlog_t *lg;
+    hal_blackbox_t *bb;
+    const fwhost_t *h;
+    uint64_t *rx_frames;
+} rx_ctx_t;
+
+static void rx_record(rx_ctx_t *c, const vp_can_frame_t *f)
+{
+    (*c->rx_frames)++;
+    if (c->lg)
+        hal_canlog_write(c->lg, c->h->now_us, f);
+    hal_blackbox_push(c->bb, c->h->now_us, f);
+}
+
+static int rx_next(void *ctx, vp_can_frame_t *f)
+{
+    rx_ctx_t *c = ctx;
+    if (hal_can_recv(c->can, f, 0) != 1)
+        return 0;
+    rx_record(c, f);
+    return 1;
+}
 
 /* send the step's frames in one batch; record the ones the bus took */
 static void transmit(hal_can_t *can, const vp_can_frame_t *tx, size_t n, tx_count_t *out,
@@ -216,6 +244,8 @@ int main(int argc, char **argv)
     if (logpath) {
         if (hal_canlog_open(&lg, logpath, iface, err, sizeof err) != 0) {
             fprintf(stderr, "vp-fw: %s\n", err);
+            hal_blackbox_close(&bb);
+            hal_can_close(&can);
             return 1;
         }
         have_log = 1;
@@ -259,19 +289,12 @@ int main(int argc, char **argv)
             now = hal_clock_now_ns();
         if (r > 0 && !timer) {
             /* take what has queued up behind this frame, without waiting: a backlog of
-             * ticks is history, only the newest is worked (fwhost_drop_stale) */
+             * ticks is history, only the newest is worked (fwhost_gather) */
             vp_can_frame_t b[FW_BATCH];
-            size_t nb = 0;
-            b[nb++] = f;
-            while (nb < FW_BATCH && hal_can_recv(&can, &b[nb], 0) == 1)
-                nb++;
-            for (size_t i = 0; i < nb; i++) {
-                rx_frames++;
-                if (have_log)
-                    hal_canlog_write(&lg, h.now_us, &b[i]);
-                hal_blackbox_push(&bb, h.now_us, &b[i]);
-            }
-            nb = fwhost_drop_stale(&h, b, nb);
+            rx_ctx_t rc = {&can, have_log ? &lg : NULL, &bb, &h, &rx_frames};
+            rx_record(&rc, &f);
+            b[0] = f;
+            size_t nb = fwhost_gather(&h, b, FW_BATCH, 1, rx_next, &rc);
             for (size_t i = 0; i < nb; i++) {
                 n = fwhost_on_frame(&h, &b[i], tx, FWHOST_TX_MAX);
                 if (n > 0)

@@ -49,7 +49,8 @@ static void usage(FILE *o)
         "      --log-iface NAME    interface name written in the log (default: the interface)\n"
         "      --blackbox FILE     flight recorder: keep the last 524288 frames in memory and\n"
         "                          write them to FILE (candump -l, same stamps as --log) at\n"
-        "                          exit; no system call per frame, unlike --log\n"
+        "                          exit (not after SIGKILL or a crash); no system call per\n"
+        "                          frame\n"
         "      --csv FILE          truth trace (time, crank angles, gamma, speeds, torques, x1, "
         "y1)\n"
         "      --csv-every N       one CSV row every N ticks (default 1)\n"
@@ -255,6 +256,7 @@ int main(int argc, char **argv)
     if (logpath) {
         if (hal_canlog_open(&lg, logpath, log_iface ? log_iface : iface, err, sizeof err) != 0) {
             fprintf(stderr, "vp-plant: %s\n", err);
+            hal_blackbox_close(&bb);
             hal_can_close(&can);
             return 1;
         }
@@ -265,6 +267,10 @@ int main(int argc, char **argv)
         csv = hal_cli_open_out(csvpath);
         if (!csv) {
             fprintf(stderr, "vp-plant: %s: %s\n", csvpath, strerror(errno));
+            if (have_log)
+                hal_canlog_close(&lg);
+            hal_blackbox_close(&bb);
+            hal_can_close(&can);
             return 1;
         }
         fprintf(csv, "t_s,phi2_rad,phi3_rad,gamma_true_deg,w2_rad_s,w3_rad_s,tau_cmd2_Nm,"

@@ -315,7 +315,18 @@ static void test_orbit_estimate_scatter(void **s)
     assert_true(range < 0.08);
     assert_true(fabs(mean - zt) < 0.02);
     assert_int_equal(fx.fw.state, VP_ST_LOCKED);
+    /* a burst: 15 ms without ACC (0.22 rev, beyond the eighth of a revolution a trapezoid may
+     * bridge): the block is started again, the estimates stay right */
+    uint32_t seq0 = fx.fw.orbit.seq;
+    fx.lose_acc_every = 1;
+    fx_run(&fx, 0.015);
     fx.lose_acc_every = 0;
+    printf("gamma 30, after 15 ms without ACC:\n");
+    orbit_estimates(10, zt, &mean, &sd, &range);
+    assert_true(range < 0.08);
+    assert_true(fabs(mean - zt) < 0.02);
+    assert_true(fx.fw.orbit.seq - seq0 >= 10u);
+    assert_int_equal(fx.fw.state, VP_ST_LOCKED);
 }
 
 static void start_and_lock_plant(const vp_params_t *pp)

@@ -123,7 +123,7 @@ static void test_backlog_newest_tick_only(void **s)
     assert_int_equal(feed(b, n, &steps), 20 & 0x0F);
     assert_int_equal(steps, 1);
     assert_int_equal(h.stale_ticks, 19);
-    assert_int_equal(h.stale_frames, 38);
+    assert_int_equal(h.stale_frames, 37); /* SYNC 19 goes to the core ahead of SYNC 20 */
     assert_int_equal(h.now_us, 20u * 1000u);
     assert_int_equal(h.fw.state, VP_ST_SPINUP); /* the CMD was not lost */
 }
@@ -143,7 +143,7 @@ static void test_open_tick_dropped_behind_newer(void **s)
     assert_int_equal(feed(b2, 3, &steps), 5);
     assert_int_equal(steps, 1);
     assert_int_equal(h.stale_ticks, 1);
-    assert_int_equal(h.stale_frames, 2); /* SYNC 4 (held in the open tick) and ENC 4 */
+    assert_int_equal(h.stale_frames, 1); /* ENC 4; SYNC 4 goes to the core ahead of SYNC 5 */
     assert_int_equal(h.ticks_without_enc, 0);
     /* a SYNC after a lost ENC (no sensor frame before it in the batch): the open tick still
      * runs without its ENC, as before */
@@ -157,17 +157,124 @@ static void test_open_tick_dropped_behind_newer(void **s)
     assert_int_equal(h.stale_ticks, 1);
 }
 
+/* 16 ticks dropped: the kept SYNC has the counter of the last one the core saw. Handed over
+ * alone it was rejected as a repeat (no answer, then SYNC_TIMEOUT); with the newest dropped
+ * SYNC ahead of it the core sees consecutive ticks */
+static void test_drop_multiple_of_16(void **s)
+{
+    (void)s;
+    for (unsigned gap = 15; gap <= 33; gap++) {
+        init_host();
+        uint8_t k = 0;
+        for (; k < 6; k++) {
+            vp_can_frame_t b0[2] = {sync_frame(k), enc_frame(k, 100u, 100u)};
+            assert_int_equal(feed(b0, 2, NULL), k);
+        }
+        vp_can_frame_t b[2 * 40];
+        size_t n = 0;
+        for (unsigned j = 0; j < gap; j++, k++) {
+            b[n++] = sync_frame(k);
+            b[n++] = enc_frame(k, 100u, 100u);
+        }
+        assert_int_equal(feed(b, n, NULL), (k - 1) & 0x0F);
+        for (unsigned j = 0; j < 30; j++, k++) {
+            vp_can_frame_t b1[2] = {sync_frame(k), enc_frame(k, 100u, 100u)};
+            assert_int_equal(feed(b1, 2, NULL), k & 0x0F);
+        }
+        assert_int_equal(h.fw.state, VP_ST_IDLE);
+        assert_int_equal(h.fw.fault, VP_FLT_NONE);
+        assert_int_equal(h.stale_ticks, gap - 1u);
+        assert_int_equal(h.now_us, (uint64_t)(k - 1u) * 1000u);
+    }
+}
+
+/* a backlog longer than the batch: fwhost_gather compacts whenever the batch is full and ends on
+ * the newest tick */
+static vp_can_frame_t gq[400];
+static size_t gq_n, gq_pos;
+static int gq_recv(void *ctx, vp_can_frame_t *f)
+{
+    (void)ctx;
+    if (gq_pos >= gq_n)
+        return 0;
+    *f = gq[gq_pos++];
+    return 1;
+}
+
+static void test_gather_long_backlog(void **s)
+{
+    (void)s;
+    init_host();
+    vp_can_frame_t b0[2] = {sync_frame(0), enc_frame(0, 7u, 7u)};
+    assert_int_equal(feed(b0, 2, NULL), 0);
+    gq_n = gq_pos = 0;
+    for (uint8_t k = 1; k <= 130; k++) { /* 3 frames a tick, 390 frames */
+        gq[gq_n++] = sync_frame(k);
+        if (k == 50)
+            gq[gq_n++] = cmd_frame(VP_CMD_START, 1);
+        else
+            gq[gq_n++] = enc_frame(k, 7u, 7u); /* (tick 50 without ENC) */
+        gq[gq_n++] = enc_frame(k, 7u, 7u);
+    }
+    vp_can_frame_t b[16];
+    gq_recv(NULL, &b[0]);
+    size_t n = fwhost_gather(&h, b, 16, 1, gq_recv, NULL);
+    assert_int_equal(gq_pos, gq_n); /* everything read */
+    unsigned steps = 0;
+    int tq = -1;
+    for (size_t i = 0; i < n; i++) {
+        vp_can_frame_t tx[FWHOST_TX_MAX];
+        size_t m = fwhost_on_frame(&h, &b[i], tx, FWHOST_TX_MAX);
+        steps += m > 0;
+        for (size_t j = 0; j < m; j++) {
+            vp_torque_t t;
+            if (vp_decode_torque(&tx[j], &t) == VP_OK)
+                tq = t.counter;
+        }
+    }
+    assert_int_equal(steps, 1);
+    assert_int_equal(tq, 130 & 0x0F); /* answered: the newest tick only */
+    assert_int_equal(h.stale_ticks, 129);
+    assert_int_equal(h.now_us, 130u * 1000u);
+    assert_int_equal(h.fw.state, VP_ST_SPINUP); /* the START in the backlog was kept */
+}
+
 /* ---- closed loop: the plant runs on while the controller (re)starts ------------------------ */
 
 static vp_pnode_t pn;
-#define QCAP 64 /* ticks the "socket" holds */
+#define QCAP 256 /* ticks the "socket" holds */
 static vp_can_frame_t q[QCAP][VP_PNODE_TX_MAX];
 static size_t qn[QCAP];
+
+/* the queued ticks as a frame source for fwhost_gather */
+typedef struct {
+    size_t *tail;
+    size_t head;
+    size_t k; /* next frame of the tick at *tail */
+} qsrc_t;
+
+static int qsrc_recv(void *ctx, vp_can_frame_t *f)
+{
+    qsrc_t *s = ctx;
+    while (*s->tail < s->head && s->k >= qn[*s->tail % QCAP]) {
+        (*s->tail)++;
+        s->k = 0;
+    }
+    if (*s->tail >= s->head)
+        return 0;
+    *f = q[*s->tail % QCAP][s->k++];
+    if (s->k >= qn[*s->tail % QCAP]) {
+        (*s->tail)++;
+        s->k = 0;
+    }
+    return 1;
+}
 
 /* The plant (lockstep: it waits for the TORQUE whose counter matches its SYNC) runs on alone
  * while the controller is down, `late` ticks; then the controller is up with those ticks
  * queued for it. drop: the host applies the stale-tick rule to everything queued; otherwise it
- * works the queue one tick per wake-up, as a host that reads frame by frame. Returns 1 when
+ * works the queue one tick per wake-up, as a host that reads frame by frame. The late start is
+ * 100 ticks (about 300 frames: several 64-frame batches) or 5. Returns 1 when
  * LOCKED within 4 s of START. */
 static int restart_run(unsigned late, int drop)
 {
@@ -192,17 +299,20 @@ static int restart_run(unsigned late, int drop)
         if (ticks >= late && tail < head) {
             vp_can_frame_t b[QCAP * VP_PNODE_TX_MAX + 1];
             size_t n = 0;
-            while (tail < head && (drop || n == 0)) {
-                memcpy(&b[n], q[tail % QCAP], qn[tail % QCAP] * sizeof b[0]);
-                n += qn[tail % QCAP];
-                tail++;
-            }
             if (ticks >= start_tick && !started) {
                 b[n++] = cmd_frame(VP_CMD_START, 1);
                 started = 1;
             }
-            if (drop)
-                n = fwhost_drop_stale(&h, b, n);
+            if (drop) { /* as vp-fw: batches of 64 frames, compacted until the queue is empty */
+                qsrc_t src = {&tail, head, 0};
+                if (n == 0)
+                    qsrc_recv(&src, &b[n++]);
+                n = fwhost_gather(&h, b, 64, n, qsrc_recv, &src);
+            } else {
+                memcpy(&b[n], q[tail % QCAP], qn[tail % QCAP] * sizeof b[0]);
+                n += qn[tail % QCAP];
+                tail++;
+            }
             for (size_t i = 0; i < n; i++) {
                 vp_can_frame_t tx[FWHOST_TX_MAX];
                 size_t m = fwhost_on_frame(&h, &b[i], tx, FWHOST_TX_MAX);
@@ -240,6 +350,8 @@ static void test_restart_behind_the_plant(void **s)
      * rejected, then the counters alias), every answer applied 16 ms late: no lock */
     assert_int_equal(restart_run(20, 1), 1);
     assert_int_equal(h.stale_ticks, 20);
+    assert_int_equal(restart_run(100, 1), 1); /* longer than a batch */
+    assert_int_equal(h.stale_ticks, 100);
     assert_int_equal(restart_run(20, 0), 0);
     assert_int_equal(pn.rx.stale, 4);
     /* a short backlog is caught up either way */
@@ -252,6 +364,8 @@ int main(void)
         cmocka_unit_test(test_normal_ticks_kept),
         cmocka_unit_test(test_backlog_newest_tick_only),
         cmocka_unit_test(test_open_tick_dropped_behind_newer),
+        cmocka_unit_test(test_drop_multiple_of_16),
+        cmocka_unit_test(test_gather_long_backlog),
         cmocka_unit_test(test_restart_behind_the_plant),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -551,6 +551,14 @@ static void orbit_sample(vp_fw_t *fw, float ph3)
     }
     float g = fw->p.acc_lsb_g * 9.80665f;
     float ax = (float)fw->acc.raw[0] * g, ay = (float)fw->acc.raw[1] * g;
+    int64_t gap = pos - o->prev_pos;
+    if (gap < 0)
+        gap = -gap;
+    if (o->n > 0u && gap > (int64_t)(fw->p.counts_per_rev / 8u)) {
+        /* an eighth of a revolution without a sample (ACC frames lost, stale ticks dropped):
+         * a straight line across it is no longer the orbit; start the block again */
+        orbit_clear_block(o);
+    }
     if (o->n == 0u) {
         orbit_first(o, pos, rev);
     } else {
@@ -588,8 +596,9 @@ static void orbit_sample(vp_fw_t *fw, float ph3)
     o->n++;
 }
 
-/* a fresh lock-in block (the old one saw the transient), from the next revolution boundary
- * on: a block must span whole revolutions or the lock-in leaks the fundamental's image */
+/* a fresh lock-in block (the old one saw the transient), from the next revolution boundary on
+ * (with the windowed lock-in not needed for accuracy; it keeps the blocks aligned to the
+ * crank, which makes consecutive estimates comparable) */
 static void orbit_restart_block(vp_fw_t *fw)
 {
     vp_fw_orbit_t *o = &fw->orbit;

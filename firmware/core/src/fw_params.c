@@ -63,7 +63,7 @@ void vp_fw_params_default(vp_fw_params_t *p)
     p->orbit_min_um = 100.0f;
     p->slip_reseed_deg = 30.0f;
     p->spinup_timeout_us = 20000000u; /* spin-up from rest to lock takes 1.8 s */
-    p->orbit_deadband_deg = 0.2f;     /* estimate scatter 0.02-0.03 deg (sd, 4 revs) */
+    p->orbit_deadband_deg = 0.2f;     /* estimate scatter 0.004 deg (sd, 4 revs) */
 }
 
 enum { T_F32 = 0, T_U32 = 1, T_I32 = 2 };

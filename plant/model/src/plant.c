@@ -517,11 +517,13 @@ static void sample_sensors(vp_plant_t *pl)
         pl->rev_io_start[i] = pl->rev[i];
     }
     s->acc_new = 0;
-    /* a sample is due when its time is within half a physics step: t and next_acc_t are sums
-     * of different increments (h, 1/rate), and a tolerance of 1e-9 h let the rounding decide,
-     * which at 500 Hz on a 1 kHz tick now and then moved the sampling by one tick (two samples
-     * 1 ms apart) */
-    if (p->acc_enable && pl->t >= pl->next_acc_t - 0.5 * p->h) {
+    /* a sample is due at the first I/O read at or after its time. t and next_acc_t are sums of
+     * different increments (h, 1/rate): a tolerance of 1e-9 h let the rounding decide, which
+     * at 500 Hz on a 1 kHz tick now and then moved the sampling by one tick (two samples 1 ms
+     * apart); 1e-3 h is far above the rounding and far below any real offset */
+    if (p->acc_enable && pl->t - pl->next_acc_t > 1.0 / p->acc_rate)
+        pl->next_acc_t = pl->t; /* switched on after a pause (event): sample now, then on rate */
+    if (p->acc_enable && pl->t >= pl->next_acc_t - 1e-3 * p->h) {
         s->acc_new = 1;
         s->acc_sat = 0;
         double full = ldexp(1.0, p->acc_bits - 1);
