@@ -92,11 +92,32 @@ static bool is_sync(const vp_can_frame_t *f)
     return is_data(f) && f->id == VP_ID_SYNC && f->dlc >= 1u;
 }
 
-/* a frame that belongs to one tick of the plant's sensor burst */
+/* a frame of one tick of the plant's sensor burst, intact (format and CRC). A damaged one is
+ * never dropped as stale: it goes to the core, which counts it (E2E supervision) */
 static bool is_tick_frame(const vp_can_frame_t *f)
 {
-    return is_data(f) &&
-           (f->id == VP_ID_SYNC || f->id == VP_ID_ENC || f->id == VP_ID_ACC || f->id == VP_ID_DISP);
+    if (!is_data(f))
+        return false;
+    switch (f->id) {
+    case VP_ID_SYNC: {
+        vp_sync_t m;
+        return vp_decode_sync(f, &m) == VP_OK;
+    }
+    case VP_ID_ENC: {
+        vp_enc_t m;
+        return vp_decode_enc(f, &m) == VP_OK;
+    }
+    case VP_ID_ACC: {
+        vp_acc_t m;
+        return vp_decode_acc(f, &m) == VP_OK;
+    }
+    case VP_ID_DISP: {
+        vp_disp_t m;
+        return vp_decode_disp(f, &m) == VP_OK;
+    }
+    default:
+        return false;
+    }
 }
 
 /* the tick clock: time advances by the SYNC count, lost SYNCs included; a repeated counter
@@ -113,9 +134,9 @@ static void count_sync(fwhost_t *h, const vp_can_frame_t *f)
 
 size_t fwhost_drop_stale(fwhost_t *h, vp_can_frame_t *b, size_t n)
 {
-    size_t last = n;
+    size_t last = n; /* the newest intact SYNC */
     for (size_t i = n; i-- > 0;) {
-        if (is_sync(&b[i])) {
+        if (is_sync(&b[i]) && is_tick_frame(&b[i])) {
             last = i;
             break;
         }

@@ -157,6 +157,36 @@ static void test_open_tick_dropped_behind_newer(void **s)
     assert_int_equal(h.stale_ticks, 1);
 }
 
+/* damaged frames in a backlog are not "stale": they reach the core and are counted there (a
+ * corrupted burst must still trip the E2E supervision) */
+static void test_damaged_frames_not_dropped(void **s)
+{
+    (void)s;
+    init_host();
+    vp_can_frame_t b0[2] = {sync_frame(0), enc_frame(0, 9u, 9u)};
+    assert_int_equal(feed(b0, 2, NULL), 0);
+    unsigned crc0 = h.fw.rx.bad_crc;
+    vp_can_frame_t bad = enc_frame(1, 9u, 9u);
+    bad.data[0] ^= 0x5Au; /* CRC no longer matches */
+    vp_can_frame_t b[6] = {sync_frame(1),        bad,           bad,
+                           enc_frame(1, 9u, 9u), sync_frame(2), enc_frame(2, 9u, 9u)};
+    size_t n = fwhost_drop_stale(&h, b, 6);
+    assert_int_equal(n, 4); /* bad, bad, SYNC 2, ENC 2 */
+    assert_int_equal(h.stale_ticks, 1);
+    int tq = -1;
+    for (size_t i = 0; i < n; i++) {
+        vp_can_frame_t tx[FWHOST_TX_MAX];
+        size_t m = fwhost_on_frame(&h, &b[i], tx, FWHOST_TX_MAX);
+        for (size_t j = 0; j < m; j++) {
+            vp_torque_t t;
+            if (vp_decode_torque(&tx[j], &t) == VP_OK)
+                tq = t.counter;
+        }
+    }
+    assert_int_equal(tq, 2);
+    assert_int_equal(h.fw.rx.bad_crc - crc0, 2);
+}
+
 /* 16 ticks dropped: the kept SYNC has the counter of the last one the core saw. Handed over
  * alone it was rejected as a repeat (no answer, then SYNC_TIMEOUT); with the newest dropped
  * SYNC ahead of it the core sees consecutive ticks */
@@ -364,6 +394,7 @@ int main(void)
         cmocka_unit_test(test_normal_ticks_kept),
         cmocka_unit_test(test_backlog_newest_tick_only),
         cmocka_unit_test(test_open_tick_dropped_behind_newer),
+        cmocka_unit_test(test_damaged_frames_not_dropped),
         cmocka_unit_test(test_drop_multiple_of_16),
         cmocka_unit_test(test_gather_long_backlog),
         cmocka_unit_test(test_restart_behind_the_plant),
