@@ -173,11 +173,19 @@ static void print_status(const mon_t *m)
     if (m->have_lp)
         printf(" gamma_ref=%.2f deg gamma_err=%.3f deg faults=0x%04X", m->lp.gamma_ref_cdeg * 0.01,
                m->lp.gamma_err_mdeg * 0.001, (unsigned)m->lp.faults);
-    if (m->have_orb)
-        printf(" X=%.3f mm Y=%.3f mm delta=%.2f deg zeta=%.2f deg%s", m->orb.x_um * 1e-3,
-               m->orb.y_um * 1e-3, m->orb.delta_cdeg * 0.01,
-               atan2((double)m->orb.y_um, (double)m->orb.x_um) * 180.0 / M_PI,
+    if (m->have_orb) {
+        printf(" X=%.3f mm Y=%.3f mm", m->orb.x_um * 1e-3, m->orb.y_um * 1e-3);
+        /* the phase between X and Y means nothing for a line along an axis (one amplitude in
+         * the noise): n/a below 1 % of the other, as vp-sim's summary does */
+        unsigned lo = m->orb.x_um < m->orb.y_um ? m->orb.x_um : m->orb.y_um;
+        unsigned hi = m->orb.x_um < m->orb.y_um ? m->orb.y_um : m->orb.x_um;
+        if (100u * lo < hi)
+            printf(" delta=n/a");
+        else
+            printf(" delta=%.2f deg", m->orb.delta_cdeg * 0.01);
+        printf(" zeta=%.2f deg%s", atan2((double)m->orb.y_um, (double)m->orb.x_um) * 180.0 / M_PI,
                (m->orb.flags & VP_ORBIT_F_VALID) ? "" : " (orbit not valid)");
+    }
     if (m->have_lp && (m->lp.flags & VP_LOOP_F_ORBIT))
         printf(" mode=orbit%s%s", (m->lp.flags & VP_LOOP_F_ORBIT_OK) ? " orbit=reached" : "",
                (m->lp.flags & VP_LOOP_F_ORBIT_SAT) ? " orbit=trim-limit" : "");
