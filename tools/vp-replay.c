@@ -82,6 +82,24 @@ typedef struct {
     double torque_max_diff; /* N m, largest |replayed - recorded| of either channel */
 } stats_t;
 
+/* the replayed controller's answers: written to the -o log and queued for comparison (a full
+ * queue is counted, which makes the replay "different") */
+static void queue_replayed(pending_t *pq, stats_t *st, const vp_can_frame_t *tx, size_t n,
+                           hal_canlog_t *out, uint64_t t_us)
+{
+    for (size_t k = 0; k < n; k++) {
+        st->replayed++;
+        if (out)
+            hal_canlog_write(out, t_us, &tx[k]);
+        if (pq->n == PEND_MAX) {
+            pq->overflow++;
+            continue;
+        }
+        pq->f[(pq->head + pq->n) % PEND_MAX] = tx[k];
+        pq->n++;
+    }
+}
+
 static void note_diff(stats_t *st, const vp_can_frame_t *rec, const vp_can_frame_t *rep,
                       uint64_t t_us)
 {
@@ -218,13 +236,7 @@ int main(int argc, char **argv)
                     n = fwhost_close_tick(&h, tx, FWHOST_TX_MAX);
                 else if (h.seen_sync && t_us > h.now_us)
                     n = fwhost_on_idle(&h, t_us - h.now_us, tx, FWHOST_TX_MAX);
-                for (size_t k = 0; k < n && pq.n < PEND_MAX; k++) {
-                    st.replayed++;
-                    if (have_out)
-                        hal_canlog_write(&out, t_us, &tx[k]);
-                    pq.f[(pq.head + pq.n) % PEND_MAX] = tx[k];
-                    pq.n++;
-                }
+                queue_replayed(&pq, &st, tx, n, have_out ? &out : NULL, t_us);
             }
             if (pq.n == 0) {
                 note_diff(&st, &f, NULL, t_us);
@@ -244,17 +256,7 @@ int main(int argc, char **argv)
             hal_canlog_write(&out, t_us, &f);
         vp_can_frame_t tx[FWHOST_TX_MAX];
         size_t n = fwhost_on_frame(&h, &f, tx, FWHOST_TX_MAX);
-        for (size_t k = 0; k < n; k++) {
-            st.replayed++;
-            if (have_out)
-                hal_canlog_write(&out, t_us, &tx[k]);
-            if (pq.n == PEND_MAX) {
-                pq.overflow++;
-                continue;
-            }
-            pq.f[(pq.head + pq.n) % PEND_MAX] = tx[k];
-            pq.n++;
-        }
+        queue_replayed(&pq, &st, tx, n, have_out ? &out : NULL, t_us);
     }
     if (ferror(in)) {
         fprintf(stderr, "vp-replay: %s: read error\n", logpath);

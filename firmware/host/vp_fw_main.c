@@ -17,7 +17,6 @@
 #include <inttypes.h>
 #include <math.h>
 #include <stdio.h>
-#include <stdlib.h>
 
 static void usage(FILE *o)
 {
@@ -287,33 +286,26 @@ int main(int argc, char **argv)
         size_t n = 0;
         if (timer)
             now = hal_clock_now_ns();
-        if (r > 0 && !timer) {
-            /* take what has queued up behind this frame, without waiting: a backlog of
-             * ticks is history, only the newest is worked (fwhost_gather) */
-            vp_can_frame_t b[FW_BATCH];
+        if (r > 0) {
             rx_ctx_t rc = {&can, have_log ? &lg : NULL, &bb, &h, &rx_frames};
             rx_record(&rc, &f);
-            b[0] = f;
-            size_t nb = fwhost_gather(&h, b, FW_BATCH, 1, rx_next, &rc);
-            for (size_t i = 0; i < nb; i++) {
-                n = fwhost_on_frame(&h, &b[i], tx, FWHOST_TX_MAX);
-                if (n > 0)
-                    transmit(&can, tx, n, &out, have_log ? &lg : NULL, &bb, h.now_us);
-            }
-            continue;
-        }
-        if (r > 0) {
-            rx_frames++;
-            if (have_log)
-                hal_canlog_write(&lg, h.now_us, &f);
-            hal_blackbox_push(&bb, h.now_us, &f);
             if (timer) {
                 if (h.nrx < FWHOST_RX_MAX)
                     h.rx[h.nrx++] = f;
                 else
                     h.rx_overflow++;
             } else {
-                n = fwhost_on_frame(&h, &f, tx, FWHOST_TX_MAX);
+                /* take what has queued up behind this frame, without waiting: a backlog of
+                 * ticks is history, only the newest is worked (fwhost_gather) */
+                vp_can_frame_t b[FW_BATCH];
+                b[0] = f;
+                size_t nb = fwhost_gather(&h, b, FW_BATCH, 1, rx_next, &rc);
+                for (size_t i = 0; i < nb; i++) {
+                    n = fwhost_on_frame(&h, &b[i], tx, FWHOST_TX_MAX);
+                    if (n > 0)
+                        transmit(&can, tx, n, &out, have_log ? &lg : NULL, &bb, h.now_us);
+                }
+                continue;
             }
         } else if (timer) {
             /* own timer: every period, step with what arrived */

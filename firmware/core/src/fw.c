@@ -570,8 +570,7 @@ static void orbit_sample(vp_fw_t *fw, float ph3)
         float w = 1.0f - cosf(VP_FW_TWO_PI * x);
         float c = w * cosf(ph3), s = w * sinf(ph3);
         float xr = ax * c, xi = -ax * s, yr = ay * c, yi = -ay * s;
-        int64_t dp = pos - o->prev_pos;
-        float h = 0.5f * (float)(dp < 0 ? -dp : dp);
+        float h = 0.5f * (float)gap; /* half the counts since the previous sample */
         o->sx_re += h * (o->px_re + xr);
         o->sx_im += h * (o->px_im + xi);
         o->sy_re += h * (o->py_re + yr);
