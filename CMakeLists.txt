@@ -35,6 +35,7 @@ else()
 endif()
 
 # portable, pure libraries
+add_subdirectory(common)
 add_subdirectory(protocol)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/firmware/core/CMakeLists.txt)
   add_subdirectory(firmware/core)

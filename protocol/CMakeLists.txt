@@ -6,6 +6,7 @@ add_library(vp_proto STATIC
   src/canlog.c
   src/busload.c)
 target_include_directories(vp_proto PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(vp_proto PUBLIC vp_common)
 target_compile_options(vp_proto PRIVATE ${VP_WARNINGS})
 if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
   # the hot codec paths must stay float-only for the Cortex-M4F single-precision FPU

@@ -2,4 +2,4 @@
 add_library(vp_model STATIC src/params.c src/plant.c src/freq.c)
 target_include_directories(vp_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_options(vp_model PRIVATE ${VP_WARNINGS})
-target_link_libraries(vp_model PUBLIC m)
+target_link_libraries(vp_model PUBLIC vp_common m)

@@ -9,3 +9,9 @@ if(TARGET vp-replay AND TARGET vp-loop)
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_vp_replay.sh ${CMAKE_BINARY_DIR}/bin)
   set_tests_properties(tools.vp_replay PROPERTIES LABELS "tools" TIMEOUT 120)
 endif()
+if(TARGET vp-replay)
+  add_test(NAME tools.regression_replay
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_regression_replay.sh ${CMAKE_BINARY_DIR}/bin
+                   ${CMAKE_SOURCE_DIR}/tests/data)
+  set_tests_properties(tools.regression_replay PROPERTIES LABELS "tools" TIMEOUT 120)
+endif()

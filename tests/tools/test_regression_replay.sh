@@ -1,0 +1,21 @@
+#!/usr/bin/env bash
+# Regression data (tests/data): recordings made by an earlier build replay through
+# today's controller with every answer identical (vp-replay exit 0).
+# usage: test_regression_replay.sh BIN_DIR DATA_DIR
+set -euo pipefail
+BIN=$1 DATA=$2
+W=$(mktemp -d); trap 'rm -rf "$W"' EXIT
+fail() { echo "FAIL: $*" >&2; exit 1; }
+replay() { # file.log.xz, vp-replay options...
+  local f=$1; shift
+  xz -dc "$DATA/$f" >"$W/run.log"
+  local out
+  out=$("$BIN/vp-replay" "$@" "$W/run.log") || fail "$f: not identical: $out"
+  grep -q ": identical$" <<<"$out" || fail "$f: no 'identical': $out"
+  echo "ok: $f: $out"
+}
+replay loop_15hz_6000.log.xz --autostart 15,0
+for f in "$DATA"/vcan_*.log.xz; do
+  [ -e "$f" ] || continue
+  replay "$(basename "$f")"
+done
