@@ -76,10 +76,11 @@ int main(int argc, char **argv)
                 fprintf(stderr, "vp-loop: too many settings\n");
                 return 2;
             }
-            if (c == 's')
+            if (c == 's') {
                 sets[nsets++] = optarg;
-            else
+            } else {
                 fwsets[nfw++] = optarg;
+            }
             break;
         case O_AUTO:
             if (fwhost_parse_autostart(optarg, &as_hz, &as_deg, err, sizeof err) != 0) {
@@ -157,25 +158,30 @@ int main(int argc, char **argv)
         for (size_t k = 0; k < n; k++) {
             hal_can_send(&pc, &tx[k]);
             sent++;
-            if (have_log)
+            if (have_log) {
                 hal_canlog_write(&lg, pn.t_us, &tx[k]);
+            }
         }
         /* firmware side: everything that arrived */
         while (hal_can_recv(&fc, &f, 0) == 1) {
             size_t m = fwhost_on_frame(&fh, &f, ftx, FWHOST_TX_MAX);
-            for (size_t k = 0; k < m; k++)
+            for (size_t k = 0; k < m; k++) {
                 hal_can_send(&fc, &ftx[k]);
+            }
         }
         int got = 0;
         while (hal_can_recv(&pc, &f, 0) == 1) {
             recvd++;
-            if (have_log)
+            if (have_log) {
                 hal_canlog_write(&lg, pn.t_us, &f);
-            if (vp_pnode_rx(&pn, &f) == 1)
+            }
+            if (vp_pnode_rx(&pn, &f) == 1) {
                 got = 1;
+            }
         }
-        if (!got)
+        if (!got) {
             lockstep_misses++;
+        }
         vp_pnode_end_tick(&pn);
     }
     double wall = (double)(hal_clock_now_ns() - t0) * 1e-9;
@@ -186,10 +192,12 @@ int main(int argc, char **argv)
     vp_truth_t tr;
     vp_plant_truth(&pn.plant, &tr);
     double g = fmod((tr.phi[VP_CH2] - tr.phi[VP_CH3]) * 180.0 / M_PI, 360.0);
-    if (g > 180.0)
+    if (g > 180.0) {
         g -= 360.0;
-    if (g <= -180.0)
+    }
+    if (g <= -180.0) {
         g += 360.0;
+    }
     if (sumpath) {
         FILE *o = hal_cli_open_out(sumpath);
         if (o) {

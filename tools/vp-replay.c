@@ -43,8 +43,9 @@ static void usage(FILE *o)
 
 static bool sent_by_fw(const vp_can_frame_t *f)
 {
-    if (f->flags & (VP_CAN_F_EXT | VP_CAN_F_ERR))
+    if (f->flags & (VP_CAN_F_EXT | VP_CAN_F_ERR)) {
         return false;
+    }
     switch (f->id) {
     case VP_ID_TORQUE:
     case VP_ID_STATUS:
@@ -89,8 +90,9 @@ static void queue_replayed(pending_t *pq, stats_t *st, const vp_can_frame_t *tx,
 {
     for (size_t k = 0; k < n; k++) {
         st->replayed++;
-        if (out)
+        if (out) {
             hal_canlog_write(out, t_us, &tx[k]);
+        }
         if (pq->n == PEND_MAX) {
             pq->overflow++;
             continue;
@@ -106,10 +108,11 @@ static void note_diff(stats_t *st, const vp_can_frame_t *rec, const vp_can_frame
     if (st->first_diff_line == 0) {
         st->first_diff_line = st->lines;
         vp_canlog_format(st->first_rec, sizeof st->first_rec, t_us, "rec", rec);
-        if (rep)
+        if (rep) {
             vp_canlog_format(st->first_rep, sizeof st->first_rep, t_us, "rep", rep);
-        else
+        } else {
             snprintf(st->first_rep, sizeof st->first_rep, "(nothing)\n");
+        }
     }
     vp_torque_t a, b;
     if (rep && rec->id == VP_ID_TORQUE && rep->id == VP_ID_TORQUE &&
@@ -117,8 +120,9 @@ static void note_diff(stats_t *st, const vp_can_frame_t *rec, const vp_can_frame
         st->torque_diff++;
         for (int i = 0; i < 2; i++) {
             double d = fabs((double)(a.cnm[i] - b.cnm[i])) * 0.01;
-            if (d > st->torque_max_diff)
+            if (d > st->torque_max_diff) {
                 st->torque_max_diff = d;
+            }
         }
     }
 }
@@ -195,8 +199,9 @@ int main(int argc, char **argv)
     if (outpath) {
         if (hal_canlog_open(&out, outpath, "vcan0", err, sizeof err) != 0) {
             fprintf(stderr, "vp-replay: %s\n", err);
-            if (in != stdin)
+            if (in != stdin) {
                 fclose(in);
+            }
             return 2;
         }
         have_out = 1;
@@ -209,8 +214,9 @@ int main(int argc, char **argv)
     int rc = 0;
     while (fgets(line, sizeof line, in)) {
         st.lines++;
-        if (line[0] == '\n' || line[0] == '#')
+        if (line[0] == '\n' || line[0] == '#') {
             continue;
+        }
         uint64_t t_us;
         vp_can_frame_t f;
         if (strchr(line, '\n') == NULL && !feof(in)) {
@@ -232,10 +238,11 @@ int main(int argc, char **argv)
                  * its log with its tick clock, so the gap is in the stamps) */
                 vp_can_frame_t tx[FWHOST_TX_MAX];
                 size_t n = 0;
-                if (h.tick_open)
+                if (h.tick_open) {
                     n = fwhost_close_tick(&h, tx, FWHOST_TX_MAX);
-                else if (h.seen_sync && t_us > h.now_us)
+                } else if (h.seen_sync && t_us > h.now_us) {
                     n = fwhost_on_idle(&h, t_us - h.now_us, tx, FWHOST_TX_MAX);
+                }
                 queue_replayed(&pq, &st, tx, n, have_out ? &out : NULL, t_us);
             }
             if (pq.n == 0) {
@@ -243,17 +250,19 @@ int main(int argc, char **argv)
                 continue;
             }
             const vp_can_frame_t *r = &pq.f[pq.head];
-            if (same(&f, r))
+            if (same(&f, r)) {
                 st.matched++;
-            else
+            } else {
                 note_diff(&st, &f, r, t_us);
+            }
             pq.head = (pq.head + 1u) % PEND_MAX;
             pq.n--;
             continue;
         }
         st.fed++;
-        if (have_out)
+        if (have_out) {
             hal_canlog_write(&out, t_us, &f);
+        }
         vp_can_frame_t tx[FWHOST_TX_MAX];
         size_t n = fwhost_on_frame(&h, &f, tx, FWHOST_TX_MAX);
         queue_replayed(&pq, &st, tx, n, have_out ? &out : NULL, t_us);
@@ -262,14 +271,16 @@ int main(int argc, char **argv)
         fprintf(stderr, "vp-replay: %s: read error\n", logpath);
         rc = 2;
     }
-    if (in != stdin)
+    if (in != stdin) {
         fclose(in);
+    }
     if (have_out && hal_canlog_close(&out) != 0) {
         fprintf(stderr, "vp-replay: %s: write failed\n", outpath);
         rc = 2;
     }
-    if (rc)
+    if (rc) {
         return rc;
+    }
     const bool identical = st.recorded > 0 && st.matched == st.recorded &&
                            st.replayed == st.recorded && pq.overflow == 0;
     if (!quiet) {
@@ -281,14 +292,15 @@ int main(int argc, char **argv)
         } else {
             printf(": DIFFERENT (%" PRIu64 " TORQUE frames differ, by up to %.2f N m)\n",
                    st.torque_diff, st.torque_max_diff);
-            if (st.recorded == 0)
+            if (st.recorded == 0) {
                 printf("  the log holds no frame of the controller (node 2)\n");
-            else if (st.first_diff_line)
+            } else if (st.first_diff_line) {
                 printf("  first difference, line %" PRIu64 ":\n    recorded %s    replayed %s",
                        st.first_diff_line, st.first_rec, st.first_rep);
-            else
+            } else {
                 printf("  the replay sent %" PRIu64 " more frames than recorded\n",
                        st.replayed - st.matched);
+            }
         }
     }
     return identical ? 0 : 1;

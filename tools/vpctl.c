@@ -59,8 +59,9 @@ static int g_open;
 /* the bus is opened on first use, after the command line has been checked */
 static int bus(void)
 {
-    if (g_open)
+    if (g_open) {
         return 0;
+    }
     char err[256];
     hal_socketcan_opts_t so = {0};
     if (hal_socketcan_open(&g_can, g_iface, &so, err, sizeof err) != 0) {
@@ -92,8 +93,9 @@ static int send_cmd(uint8_t code, int mode, int have_hz, float hz, int have_gamm
     }
     m.counter = g_counter;
     vp_encode_cmd(&m, &f);
-    if (bus() != 0)
+    if (bus() != 0) {
         return 1;
+    }
     if (hal_can_send(&g_can, &f) < 0) {
         fprintf(stderr, "vpctl: send: %s\n", g_can.err);
         return 1;
@@ -141,26 +143,31 @@ typedef struct {
 static int monitor_once(mon_t *m, double deadline)
 {
     vp_can_frame_t f;
-    if (bus() != 0)
+    if (bus() != 0) {
         return -2;
+    }
     double left = deadline - now_s();
-    if (left <= 0)
+    if (left <= 0) {
         return -1;
+    }
     int r = hal_can_recv(&g_can, &f, (int64_t)(left * 1e6));
     if (r < 0) {
         fprintf(stderr, "vpctl: receive: %s\n", g_can.err);
         return -2;
     }
-    if (r == 0)
+    if (r == 0) {
         return -1;
+    }
     if (f.id == VP_ID_STATUS && vp_decode_status(&f, &m->st) == VP_OK) {
         m->have_st = 1;
         return 1;
     }
-    if (f.id == VP_ID_ORBIT && vp_decode_orbit(&f, &m->orb) == VP_OK)
+    if (f.id == VP_ID_ORBIT && vp_decode_orbit(&f, &m->orb) == VP_OK) {
         m->have_orb = 1;
-    if (f.id == VP_ID_LOOP && vp_decode_loop(&f, &m->lp) == VP_OK)
+    }
+    if (f.id == VP_ID_LOOP && vp_decode_loop(&f, &m->lp) == VP_OK) {
         m->have_lp = 1;
+    }
     return 0;
 }
 
@@ -170,34 +177,39 @@ static void print_status(const mon_t *m)
            vp_state_str(m->st.state), vp_fault_str(m->st.fault),
            (m->st.flags & VP_STATUS_F_ENABLED) ? "on" : "off", m->st.gamma_cdeg * 0.01,
            m->st.omega_crads * 0.01, m->st.omega_crads * 0.01 / (2.0 * M_PI));
-    if (m->have_lp)
+    if (m->have_lp) {
         printf(" gamma_ref=%.2f deg gamma_err=%.3f deg faults=0x%04X", m->lp.gamma_ref_cdeg * 0.01,
                m->lp.gamma_err_mdeg * 0.001, (unsigned)m->lp.faults);
+    }
     if (m->have_orb) {
         printf(" X=%.3f mm Y=%.3f mm", m->orb.x_um * 1e-3, m->orb.y_um * 1e-3);
         /* the phase between X and Y means nothing for a line along an axis (one amplitude in
          * the noise): n/a below 1 % of the other, as vp-sim's summary does */
         unsigned lo = m->orb.x_um < m->orb.y_um ? m->orb.x_um : m->orb.y_um;
         unsigned hi = m->orb.x_um < m->orb.y_um ? m->orb.y_um : m->orb.x_um;
-        if (100u * lo < hi)
+        if (100u * lo < hi) {
             printf(" delta=n/a");
-        else
+        } else {
             printf(" delta=%.2f deg", m->orb.delta_cdeg * 0.01);
+        }
         printf(" zeta=%.2f deg%s", atan2((double)m->orb.y_um, (double)m->orb.x_um) * 180.0 / M_PI,
                (m->orb.flags & VP_ORBIT_F_VALID) ? "" : " (orbit not valid)");
     }
-    if (m->have_lp && (m->lp.flags & VP_LOOP_F_ORBIT))
+    if (m->have_lp && (m->lp.flags & VP_LOOP_F_ORBIT)) {
         printf(" mode=orbit%s%s", (m->lp.flags & VP_LOOP_F_ORBIT_OK) ? " orbit=reached" : "",
                (m->lp.flags & VP_LOOP_F_ORBIT_SAT) ? " orbit=trim-limit" : "");
+    }
     printf("\n");
     fflush(stdout);
 }
 
 static int parse_state(const char *s)
 {
-    for (int i = 0; i <= VP_ST_FAULT; i++)
-        if (strcasecmp(s, vp_state_str((uint8_t)i)) == 0)
+    for (int i = 0; i <= VP_ST_FAULT; i++) {
+        if (strcasecmp(s, vp_state_str((uint8_t)i)) == 0) {
             return i;
+        }
+    }
     return -1;
 }
 
@@ -206,8 +218,9 @@ static int sdo(uint8_t cs, uint16_t index, uint32_t data, uint32_t *out)
     vp_sdo_t q = {VP_NODE_FW, cs, index, 0, data}, a;
     vp_can_frame_t f;
     vp_encode_sdo(&q, true, &f);
-    if (bus() != 0)
+    if (bus() != 0) {
         return -1;
+    }
     if (hal_can_send(&g_can, &f) < 0) {
         fprintf(stderr, "vpctl: send: %s\n", g_can.err);
         return -1;
@@ -225,17 +238,20 @@ static int sdo(uint8_t cs, uint16_t index, uint32_t data, uint32_t *out)
             fprintf(stderr, "vpctl: receive: %s\n", g_can.err);
             return -1;
         }
-        if (r == 0 || f.id != VP_ID_SDO_TX(VP_NODE_FW))
+        if (r == 0 || f.id != VP_ID_SDO_TX(VP_NODE_FW)) {
             continue;
-        if (vp_decode_sdo(&f, false, &a) != VP_OK || a.index != index)
+        }
+        if (vp_decode_sdo(&f, false, &a) != VP_OK || a.index != index) {
             continue;
+        }
         if (a.cs == VP_SDO_ABORT) {
             fprintf(stderr, "vpctl: SDO abort 0x%08X (%s)\n", (unsigned)a.data,
                     fwhost_sdo_abort_str(a.data));
             return -2;
         }
-        if (out)
+        if (out) {
             *out = a.data;
+        }
         return 0;
     }
 }
@@ -293,11 +309,13 @@ int main(int argc, char **argv)
     if (strcmp(cmd, "start") == 0) {
         float hz = 15.0f;
         int hg = 0;
-        if (na >= 1 && parse_float(av[0], 0.0f, 60.0f, &hz, "frequency (Hz)") != 0)
+        if (na >= 1 && parse_float(av[0], 0.0f, 60.0f, &hz, "frequency (Hz)") != 0) {
             return 2;
+        }
         if (na >= 2) {
-            if (parse_float(av[1], -180.0f, 180.0f, &b, "gamma (deg)") != 0)
+            if (parse_float(av[1], -180.0f, 180.0f, &b, "gamma (deg)") != 0) {
                 return 2;
+            }
             hg = 1;
         }
         rc = send_cmd(VP_CMD_START, hg ? VP_MODE_PHASE : -1, 1, hz, hg, b);
@@ -310,8 +328,9 @@ int main(int argc, char **argv)
             fprintf(stderr, "vpctl: orbit needs one value: the aspect angle zeta (deg)\n");
             return 2;
         }
-        if (parse_float(av[0], 0.01f, 89.99f, &a, "zeta (deg)") != 0)
+        if (parse_float(av[0], 0.01f, 89.99f, &a, "zeta (deg)") != 0) {
             return 2;
+        }
         rc = send_cmd(VP_CMD_SET, VP_MODE_ORBIT, 0, 0, 1, a);
     } else if (strcmp(cmd, "gamma") == 0 || strcmp(cmd, "freq") == 0) {
         if (na != 1) {
@@ -319,29 +338,33 @@ int main(int argc, char **argv)
             return 2;
         }
         if (cmd[0] == 'g') {
-            if (parse_float(av[0], -180.0f, 180.0f, &a, "gamma (deg)") != 0)
+            if (parse_float(av[0], -180.0f, 180.0f, &a, "gamma (deg)") != 0) {
                 return 2;
+            }
             rc = send_cmd(VP_CMD_SET, VP_MODE_PHASE, 0, 0, 1, a);
         } else {
-            if (parse_float(av[0], 0.0f, 60.0f, &a, "frequency (Hz)") != 0)
+            if (parse_float(av[0], 0.0f, 60.0f, &a, "frequency (Hz)") != 0) {
                 return 2;
+            }
             rc = send_cmd(VP_CMD_SET, -1, 1, a, 0, 0);
         }
     } else if (strcmp(cmd, "status") == 0) {
         int count = 1, watch = 0;
         for (int i = 0; i < na; i++) {
-            if (strcmp(av[i], "-w") == 0)
+            if (strcmp(av[i], "-w") == 0) {
                 watch = 1;
-            else if (strcmp(av[i], "-n") == 0 && i + 1 < na) {
-                if (parse_count(av[++i], 1, 1000000, &count, "status -n") != 0)
+            } else if (strcmp(av[i], "-n") == 0 && i + 1 < na) {
+                if (parse_count(av[++i], 1, 1000000, &count, "status -n") != 0) {
                     return 2;
+                }
             } else {
                 fprintf(stderr, "vpctl: status: unknown argument '%s'\n", av[i]);
                 return 2;
             }
         }
-        if (g_timeout < 0)
+        if (g_timeout < 0) {
             g_timeout = 2.0;
+        }
         mon_t m;
         memset(&m, 0, sizeof m);
         int got = 0;
@@ -353,9 +376,10 @@ int main(int argc, char **argv)
                 got++;
                 deadline = now_s() + g_timeout;
             } else if (r < 0) {
-                if (r == -1)
+                if (r == -1) {
                     fprintf(stderr, "vpctl: no STATUS from the controller within %.1f s\n",
                             g_timeout);
+                }
                 rc = 1;
                 break;
             }
@@ -380,19 +404,24 @@ int main(int argc, char **argv)
                 fprintf(stderr, "vpctl: wait orbit [HOLD_S]\n");
                 return 2;
             }
-            if (na == 2 && parse_float(av[1], 0.0f, 3600.0f, &hold, "hold time (s)") != 0)
+            if (na == 2 && parse_float(av[1], 0.0f, 3600.0f, &hold, "hold time (s)") != 0) {
                 return 2;
-        } else if (na >= 2 && parse_float(av[1], 0.0f, 180.0f, &tol, "tolerance (deg)") != 0)
+            }
+        } else if (na >= 2 && parse_float(av[1], 0.0f, 180.0f, &tol, "tolerance (deg)") != 0) {
             return 2;
+        }
         if (!orbit && na >= 3) {
-            if (parse_float(av[2], -180.0f, 180.0f, &gtarget, "gamma (deg)") != 0)
+            if (parse_float(av[2], -180.0f, 180.0f, &gtarget, "gamma (deg)") != 0) {
                 return 2;
+            }
             have_g = 1;
         }
-        if (!orbit && na >= 4 && parse_float(av[3], 0.0f, 3600.0f, &hold, "hold time (s)") != 0)
+        if (!orbit && na >= 4 && parse_float(av[3], 0.0f, 3600.0f, &hold, "hold time (s)") != 0) {
             return 2;
-        if (g_timeout < 0)
+        }
+        if (g_timeout < 0) {
             g_timeout = 30.0;
+        }
         mon_t m;
         memset(&m, 0, sizeof m);
         double deadline = now_s() + g_timeout, hold_end = 0.0;
@@ -401,16 +430,19 @@ int main(int argc, char **argv)
         for (;;) {
             int r = monitor_once(&m, reached ? hold_end : deadline);
             if (r < 0) {
-                if (reached && r == -1)
+                if (reached && r == -1) {
                     rc = 0; /* held for the whole hold time */
+                }
                 break;
             }
-            if (r != 1)
+            if (r != 1) {
                 continue;
+            }
             int in = m.st.state == want;
-            if (in && orbit)
+            if (in && orbit) {
                 in = m.have_lp && (m.lp.flags & VP_LOOP_F_ORBIT) &&
                      (m.lp.flags & VP_LOOP_F_ORBIT_OK);
+            }
             if (in && tol >= 0) {
                 double e = have_g ? fmod(m.st.gamma_cdeg * 0.01 - gtarget + 540.0, 360.0) - 180.0
                                   : (m.have_lp ? m.lp.gamma_err_mdeg * 0.001 : 1e9);
@@ -432,23 +464,26 @@ int main(int argc, char **argv)
         }
         if (rc && !reached) {
             fprintf(stderr, "vpctl: '%s' not reached within %.1f s; last: ", av[0], g_timeout);
-            if (m.have_st)
+            if (m.have_st) {
                 print_status(&m);
-            else
+            } else {
                 fprintf(stderr, "no STATUS received\n");
+            }
         }
     } else if (strcmp(cmd, "get") == 0 || strcmp(cmd, "set") == 0 || strcmp(cmd, "params") == 0) {
-        if (g_timeout < 0)
+        if (g_timeout < 0) {
             g_timeout = 2.0;
+        }
         if (strcmp(cmd, "params") == 0) {
             for (uint16_t base = VP_FW_OD_PARAM; base <= VP_FW_OD_DIAG && rc == 0;
-                 base = (uint16_t)(base + 0x100u))
+                 base = (uint16_t)(base + 0x100u)) {
                 for (uint16_t i = 0; i < 0x100u; i++) {
                     uint16_t idx = (uint16_t)(base + i);
                     const char *n = vp_fw_od_name(idx);
                     uint32_t u;
-                    if (!n)
+                    if (!n) {
                         continue;
+                    }
                     if (sdo(VP_SDO_CCS_UPLOAD, idx, 0, &u) != 0) {
                         rc = 1;
                         break;
@@ -456,6 +491,7 @@ int main(int argc, char **argv)
                     printf("%-22s 0x%04X %14g  %s\n", n, (unsigned)idx, (double)u2f(u),
                            base == VP_FW_OD_PARAM ? "rw" : "ro");
                 }
+            }
         } else {
             int setting = cmd[0] == 's';
             uint16_t idx;
@@ -468,14 +504,16 @@ int main(int argc, char **argv)
                 return 2;
             }
             if (setting) {
-                if (parse_float(av[1], -1e9f, 1e9f, &a, av[0]) != 0)
+                if (parse_float(av[1], -1e9f, 1e9f, &a, av[0]) != 0) {
                     return 2;
+                }
                 rc = sdo(VP_SDO_CCS_DOWNLOAD, idx, f2u(a), NULL) == 0 ? 0 : 1;
             } else {
                 uint32_t u;
                 int r = sdo(VP_SDO_CCS_UPLOAD, idx, 0, &u);
-                if (r == 0)
+                if (r == 0) {
                     printf("%g\n", (double)u2f(u));
+                }
                 rc = r == 0 ? 0 : 1;
             }
         }
@@ -484,7 +522,8 @@ int main(int argc, char **argv)
         usage(stderr);
         rc = 2;
     }
-    if (g_open)
+    if (g_open) {
         hal_can_close(&g_can);
+    }
     return rc;
 }

@@ -9,8 +9,9 @@
 int fwhost_init(fwhost_t *h, const vp_fw_params_t *p)
 {
     memset(h, 0, sizeof *h);
-    if (vp_fw_init(&h->fw, p) != 0)
+    if (vp_fw_init(&h->fw, p) != 0) {
         return -1;
+    }
     h->io_us = p->io_period_us;
     return 0;
 }
@@ -60,17 +61,19 @@ int fwhost_start(fwhost_t *h, const vp_fw_params_t *p, bool autostart, float hz,
         snprintf(err, errlen, "controller refused its parameters");
         return -1;
     }
-    if (autostart)
+    if (autostart) {
         fwhost_autostart(h, 2.0f * (float)3.14159265358979323846 * hz, deg); /* 2 pi f */
+    }
     return 0;
 }
 
 static void append(fwhost_t *h, const vp_can_frame_t *f)
 {
-    if (h->nrx < FWHOST_RX_MAX)
+    if (h->nrx < FWHOST_RX_MAX) {
         h->rx[h->nrx++] = *f;
-    else
+    } else {
         h->rx_overflow++;
+    }
 }
 
 static size_t step(fwhost_t *h, vp_can_frame_t *tx, size_t cap)
@@ -96,8 +99,9 @@ static bool is_sync(const vp_can_frame_t *f)
  * never dropped as stale: it goes to the core, which counts it (E2E supervision) */
 static bool is_tick_frame(const vp_can_frame_t *f)
 {
-    if (!is_data(f))
+    if (!is_data(f)) {
         return false;
+    }
     switch (f->id) {
     case VP_ID_SYNC: {
         vp_sync_t m;
@@ -125,8 +129,9 @@ static bool is_tick_frame(const vp_can_frame_t *f)
 static void count_sync(fwhost_t *h, const vp_can_frame_t *f)
 {
     const uint8_t cnt = f->data[0] & 0x0Fu;
-    if (h->seen_sync)
+    if (h->seen_sync) {
         h->now_us += (uint64_t)((cnt - h->last_sync_counter) & 0x0Fu) * h->io_us;
+    }
     h->seen_sync = true;
     h->lockstep = (f->data[0] & VP_SYNC_F_LOCKSTEP) != 0;
     h->last_sync_counter = cnt;
@@ -141,13 +146,16 @@ size_t fwhost_drop_stale(fwhost_t *h, vp_can_frame_t *b, size_t n)
             break;
         }
     }
-    if (last == n)
+    if (last == n) {
         return n;
+    }
     bool stale = false;
-    for (size_t i = 0; i < last && !stale; i++)
+    for (size_t i = 0; i < last && !stale; i++) {
         stale = is_tick_frame(&b[i]);
-    if (!stale)
+    }
+    if (!stale) {
         return n;
+    }
     /* The newest dropped SYNC is handed to the core right before the kept one (without its
      * sensor frames), so that the core's SYNC sequence sees the kept tick as the next one: with
      * 16 k ticks dropped, the kept SYNC alone would carry the counter of the last SYNC the core
@@ -161,8 +169,9 @@ size_t fwhost_drop_stale(fwhost_t *h, vp_can_frame_t *b, size_t n)
         if (!is_tick_frame(&h->rx[i])) {
             h->rx[k++] = h->rx[i];
         } else if (is_sync(&h->rx[i])) {
-            if (have)
+            if (have) {
                 h->stale_frames++;
+            }
             carrier = h->rx[i];
             have = true;
         } else {
@@ -180,8 +189,9 @@ size_t fwhost_drop_stale(fwhost_t *h, vp_can_frame_t *b, size_t n)
             if (is_sync(&b[i])) {
                 count_sync(h, &b[i]);
                 h->stale_ticks++;
-                if (have)
+                if (have) {
                     h->stale_frames++;
+                }
                 carrier = b[i];
                 have = true;
             } else {
@@ -191,8 +201,9 @@ size_t fwhost_drop_stale(fwhost_t *h, vp_can_frame_t *b, size_t n)
         }
         b[k++] = b[i];
     }
-    if (have)
+    if (have) {
         append(h, &carrier);
+    }
     return k;
 }
 
@@ -200,13 +211,16 @@ size_t fwhost_gather(fwhost_t *h, vp_can_frame_t *b, size_t cap, size_t n,
                      int (*recv)(void *ctx, vp_can_frame_t *f), void *ctx)
 {
     for (;;) {
-        while (n < cap && recv(ctx, &b[n]) == 1)
+        while (n < cap && recv(ctx, &b[n]) == 1) {
             n++;
-        if (n < cap)
+        }
+        if (n < cap) {
             break; /* the queue is empty */
+        }
         size_t k = fwhost_drop_stale(h, b, n);
-        if (k == n)
+        if (k == n) {
             break; /* a full batch with nothing stale: work it, the rest follows */
+        }
         n = k;
     }
     return fwhost_drop_stale(h, b, n);
@@ -236,15 +250,17 @@ size_t fwhost_on_frame(fwhost_t *h, const vp_can_frame_t *f, vp_can_frame_t *tx,
         return n;
     }
     append(h, f);
-    if (data && f->id == VP_ID_ENC && h->tick_open)
+    if (data && f->id == VP_ID_ENC && h->tick_open) {
         n = step(h, tx, cap);
+    }
     return n;
 }
 
 size_t fwhost_on_idle(fwhost_t *h, uint64_t elapsed_us, vp_can_frame_t *tx, size_t cap)
 {
-    if (!h->seen_sync)
+    if (!h->seen_sync) {
         return 0;
+    }
     h->now_us += elapsed_us;
     h->idle_steps++;
     return step(h, tx, cap);
@@ -252,8 +268,9 @@ size_t fwhost_on_idle(fwhost_t *h, uint64_t elapsed_us, vp_can_frame_t *tx, size
 
 size_t fwhost_close_tick(fwhost_t *h, vp_can_frame_t *tx, size_t cap)
 {
-    if (!h->tick_open)
+    if (!h->tick_open) {
         return 0;
+    }
     h->ticks_without_enc++;
     return step(h, tx, cap);
 }
@@ -325,8 +342,9 @@ int fwhost_param_set_kv(vp_fw_params_t *p, const char *kv, char *err, size_t err
     char name[FWHOST_NAME_MAX];
     uint16_t index;
     float v;
-    if (fwhost_param_parse_kv(kv, name, &index, &v, err, errlen) != 0)
+    if (fwhost_param_parse_kv(kv, name, &index, &v, err, errlen) != 0) {
         return -1;
+    }
     if (vp_fw_init(&tmp, p) != 0) {
         snprintf(err, errlen, "controller parameters inconsistent before setting %s", name);
         return -1;

@@ -18,8 +18,9 @@ typedef struct {
 static int on_key(void *user, const char *section, const char *name, const char *value)
 {
     load_t *l = user;
-    if (l->e[0])
+    if (l->e[0]) {
         return 0; /* inih goes on after an error: keep the first message, take no more keys */
+    }
     if (strcmp(section, "fw") != 0) {
         snprintf(l->e, sizeof l->e, "key '%s' outside the [fw] section (section '%s')", name,
                  section);
@@ -30,11 +31,12 @@ static int on_key(void *user, const char *section, const char *name, const char 
         return 0;
     }
     size_t len = strlen(name);
-    for (int i = 0; i < l->n; i++)
+    for (int i = 0; i < l->n; i++) {
         if (strncmp(l->kv[i], name, len) == 0 && l->kv[i][len] == '=') {
             snprintf(l->e, sizeof l->e, "'%s' given twice", name);
             return 0;
         }
+    }
     if ((size_t)snprintf(l->kv[l->n], sizeof l->kv[0], "%s=%s", name, value) >= sizeof l->kv[0]) {
         snprintf(l->e, sizeof l->e, "'%s': value too long", name);
         return 0;
@@ -54,11 +56,13 @@ static int line_of(const char *path, const char *kv)
     while (f && !found && fgets(buf, sizeof buf, f)) {
         ln++;
         const char *s = buf + strspn(buf, " \t");
-        if (strncmp(s, kv, len) == 0 && (s[len] == '=' || s[len] == ' ' || s[len] == '\t'))
+        if (strncmp(s, kv, len) == 0 && (s[len] == '=' || s[len] == ' ' || s[len] == '\t')) {
             found = 1;
+        }
     }
-    if (f)
+    if (f) {
         fclose(f);
+    }
     return found ? ln : 0;
 }
 
@@ -125,8 +129,9 @@ void fwhost_params_print_ini(const vp_fw_params_t *p, FILE *f)
     for (uint16_t i = 0; i < 0x100u; i++) {
         const char *n = vp_fw_od_name((uint16_t)(VP_FW_OD_PARAM + i));
         float v;
-        if (!n || vp_fw_od_read(&tmp, (uint16_t)(VP_FW_OD_PARAM + i), 0, &v) != 0)
+        if (!n || vp_fw_od_read(&tmp, (uint16_t)(VP_FW_OD_PARAM + i), 0, &v) != 0) {
             continue;
+        }
         fprintf(f, "%-20s = %.9g\n", n, (double)v);
     }
 }

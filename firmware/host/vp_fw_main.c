@@ -72,16 +72,18 @@ typedef struct {
 static void rx_record(rx_ctx_t *c, const vp_can_frame_t *f)
 {
     (*c->rx_frames)++;
-    if (c->lg)
+    if (c->lg) {
         hal_canlog_write(c->lg, c->h->now_us, f);
+    }
     hal_blackbox_push(c->bb, c->h->now_us, f);
 }
 
 static int rx_next(void *ctx, vp_can_frame_t *f)
 {
     rx_ctx_t *c = ctx;
-    if (hal_can_recv(c->can, f, 0) != 1)
+    if (hal_can_recv(c->can, f, 0) != 1) {
         return 0;
+    }
     rx_record(c, f);
     return 1;
 }
@@ -91,13 +93,15 @@ static void transmit(hal_can_t *can, const vp_can_frame_t *tx, size_t n, tx_coun
                      hal_canlog_t *lg, hal_blackbox_t *bb, uint64_t t_us)
 {
     uint64_t before = can->cnt.tx_frames;
-    if (hal_can_send_batch(can, tx, n) < 0)
+    if (hal_can_send_batch(can, tx, n) < 0) {
         out->fail++;
+    }
     size_t nsent = (size_t)(can->cnt.tx_frames - before);
     out->frames += nsent;
     for (size_t k = 0; k < nsent && k < n; k++) {
-        if (lg)
+        if (lg) {
             hal_canlog_write(lg, t_us, &tx[k]);
+        }
         hal_blackbox_push(bb, t_us, &tx[k]);
     }
 }
@@ -109,17 +113,19 @@ static void list_params(void)
     vp_fw_params_default(&d);
     vp_fw_init(&fw, &d);
     printf("%-22s %-6s %14s  %s\n", "name", "sdo", "default", "access");
-    for (uint16_t base = VP_FW_OD_PARAM; base <= VP_FW_OD_DIAG; base = (uint16_t)(base + 0x100u))
+    for (uint16_t base = VP_FW_OD_PARAM; base <= VP_FW_OD_DIAG; base = (uint16_t)(base + 0x100u)) {
         for (uint16_t i = 0; i < 0x100u; i++) {
             uint16_t idx = (uint16_t)(base + i);
             const char *n = vp_fw_od_name(idx);
             float v = 0.0f;
-            if (!n)
+            if (!n) {
                 continue;
+            }
             vp_fw_od_read(&fw, idx, 0, &v);
             printf("%-22s 0x%04X %14g  %s\n", n, (unsigned)idx, (double)v,
                    base == VP_FW_OD_PARAM ? "rw" : "ro (diagnostic)");
         }
+    }
     printf("\nSee firmware/README.md for units and ranges; out-of-range writes are refused.\n");
 }
 
@@ -266,34 +272,38 @@ int main(int argc, char **argv)
          * call costs tens of microseconds */
         int64_t to_us;
         uint64_t now = timer ? hal_clock_now_ns() : 0;
-        if (timer)
+        if (timer) {
             to_us = now >= next_timer ? 0 : (int64_t)((next_timer - now) / 1000u);
-        else if (h.tick_open)
+        } else if (h.tick_open) {
             /* the tick's ENC follows its SYNC in the same burst; in lockstep the
              * plant waits for us, so only a lost ENC ends the wait (generously:
              * scheduling under User-Mode Linux can stall for tens of ms) */
             to_us = h.lockstep ? 200000 : 2 * (int64_t)prm.io_period_us;
-        else
+        } else {
             to_us = idle_ms * 1000;
+        }
         int r = hal_can_recv(&can, &f, to_us);
         if (r < 0) {
-            if (r == -EINTR)
+            if (r == -EINTR) {
                 continue;
+            }
             fprintf(stderr, "vp-fw: receive: %s\n", can.err);
             rc_exit = 1;
             break;
         }
         size_t n = 0;
-        if (timer)
+        if (timer) {
             now = hal_clock_now_ns();
+        }
         if (r > 0) {
             rx_ctx_t rc = {&can, have_log ? &lg : NULL, &bb, &h, &rx_frames};
             rx_record(&rc, &f);
             if (timer) {
-                if (h.nrx < FWHOST_RX_MAX)
+                if (h.nrx < FWHOST_RX_MAX) {
                     h.rx[h.nrx++] = f;
-                else
+                } else {
                     h.rx_overflow++;
+                }
             } else {
                 /* take what has queued up behind this frame, without waiting: a backlog of
                  * ticks is history, only the newest is worked (fwhost_gather) */
@@ -302,8 +312,9 @@ int main(int argc, char **argv)
                 size_t nb = fwhost_gather(&h, b, FW_BATCH, 1, rx_next, &rc);
                 for (size_t i = 0; i < nb; i++) {
                     n = fwhost_on_frame(&h, &b[i], tx, FWHOST_TX_MAX);
-                    if (n > 0)
+                    if (n > 0) {
                         transmit(&can, tx, n, &out, have_log ? &lg : NULL, &bb, h.now_us);
+                    }
                 }
                 continue;
             }
@@ -319,11 +330,13 @@ int main(int argc, char **argv)
             /* silent for the whole idle timeout (a few us more, not less) */
             n = fwhost_on_idle(&h, (uint64_t)idle_ms * 1000u, tx, FWHOST_TX_MAX);
         }
-        if (n > 0)
+        if (n > 0) {
             transmit(&can, tx, n, &out, have_log ? &lg : NULL, &bb, h.now_us);
+        }
     }
-    if (have_log)
+    if (have_log) {
         hal_canlog_close(&lg);
+    }
     if (bb.on) {
         size_t held = hal_canring_count(&bb.ring);
         uint64_t lost = hal_canring_lost(&bb.ring);
@@ -357,12 +370,13 @@ int main(int argc, char **argv)
             hal_cli_close_out(o);
         }
     }
-    if (!quiet)
+    if (!quiet) {
         fprintf(stderr,
                 "vp-fw: %" PRIu64 " steps, state %s, fault %s, %u frames rejected, %" PRIu64
                 " stale ticks dropped\n",
                 h.steps, vp_state_str(fw->state), vp_fault_str(fw->fault),
                 vp_rx_stats_rejected(&fw->rx), h.stale_ticks);
+    }
     hal_can_close(&can);
     return rc_exit;
 }

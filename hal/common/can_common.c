@@ -62,7 +62,8 @@ void hal_frame_normalize(vp_can_frame_t *out, const vp_can_frame_t *in)
     t.id = in->id;
     t.dlc = in->dlc > 8u ? 8u : in->dlc;
     t.flags = in->flags;
-    if (!(in->flags & VP_CAN_F_RTR))
+    if (!(in->flags & VP_CAN_F_RTR)) {
         memcpy(t.data, in->data, t.dlc);
+    }
     *out = t;
 }

@@ -3,8 +3,9 @@
 
 int hal_canring_init(hal_canring_t *r, hal_canring_rec_t *buf, size_t cap)
 {
-    if (r == NULL || buf == NULL || cap == 0u)
+    if (r == NULL || buf == NULL || cap == 0u) {
         return -1;
+    }
     r->rec = buf;
     r->cap = cap;
     r->next = 0u;
@@ -29,13 +30,15 @@ size_t hal_canring_count(const hal_canring_t *r)
 const hal_canring_rec_t *hal_canring_at(const hal_canring_t *r, size_t i)
 {
     size_t n = hal_canring_count(r);
-    if (i >= n)
+    if (i >= n) {
         return NULL;
+    }
     /* the oldest record is at `next` once the ring has wrapped, at 0 before */
     size_t first = (n == r->cap) ? r->next : 0u;
     size_t k = first + i;
-    if (k >= r->cap)
+    if (k >= r->cap) {
         k -= r->cap;
+    }
     return &r->rec[k];
 }
 

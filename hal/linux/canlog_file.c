@@ -38,8 +38,9 @@ int hal_canlog_open(hal_canlog_t *lg, const char *path, const char *iface, char 
         return -e;
     }
     lg->vbuf = malloc(CANLOG_BUFSZ);
-    if (lg->vbuf)
+    if (lg->vbuf) {
         setvbuf(fp, lg->vbuf, _IOFBF, CANLOG_BUFSZ);
+    }
     lg->fp = fp;
     return 0;
 }
@@ -47,12 +48,14 @@ int hal_canlog_open(hal_canlog_t *lg, const char *path, const char *iface, char 
 void hal_canlog_write(hal_canlog_t *lg, uint64_t t_us, const vp_can_frame_t *f)
 {
     if (!lg->fp) {
-        if (!lg->error)
+        if (!lg->error) {
             lg->error = EBADF;
+        }
         return;
     }
-    if (lg->error)
+    if (lg->error) {
         return; /* the log is already incomplete; the first error is what counts */
+    }
     char line[VP_CANLOG_LINE_MAX];
     int n = vp_canlog_format(line, sizeof line, t_us, lg->iface, f);
     if (n < 0) {
@@ -69,17 +72,21 @@ void hal_canlog_write(hal_canlog_t *lg, uint64_t t_us, const vp_can_frame_t *f)
 
 int hal_canlog_close(hal_canlog_t *lg)
 {
-    if (!lg->fp)
+    if (!lg->fp) {
         return lg->error ? -lg->error : 0;
+    }
     errno = 0;
-    if (fflush(lg->fp) != 0 && !lg->error)
+    if (fflush(lg->fp) != 0 && !lg->error) {
         lg->error = errno ? errno : EIO;
-    if (ferror(lg->fp) && !lg->error)
+    }
+    if (ferror(lg->fp) && !lg->error) {
         lg->error = EIO;
+    }
     if (lg->fp != stdout) {
         errno = 0;
-        if (fclose(lg->fp) != 0 && !lg->error)
+        if (fclose(lg->fp) != 0 && !lg->error) {
             lg->error = errno ? errno : EIO;
+        }
     }
     lg->fp = NULL;
     free(lg->vbuf);
@@ -99,8 +106,9 @@ int hal_blackbox_open(hal_blackbox_t *b, const char *path, const char *iface, si
                       size_t errlen)
 {
     memset(b, 0, sizeof *b);
-    if (path == NULL)
+    if (path == NULL) {
         return 0;
+    }
     b->buf = cap ? malloc(sizeof *b->buf * cap) : NULL;
     if (b->buf == NULL || hal_canring_init(&b->ring, b->buf, cap) != 0) {
         free(b->buf);
@@ -119,14 +127,16 @@ int hal_blackbox_open(hal_blackbox_t *b, const char *path, const char *iface, si
 
 void hal_blackbox_push(hal_blackbox_t *b, uint64_t t_us, const vp_can_frame_t *f)
 {
-    if (b->on)
+    if (b->on) {
         hal_canring_push(&b->ring, t_us, f);
+    }
 }
 
 int hal_blackbox_close(hal_blackbox_t *b)
 {
-    if (!b->on)
+    if (!b->on) {
         return 0;
+    }
     hal_canlog_write_ring(&b->log, &b->ring);
     int rc = hal_canlog_close(&b->log);
     free(b->buf);

@@ -51,8 +51,9 @@ FILE *hal_cli_open_out(const char *path)
 
 int hal_cli_close_out(FILE *fp)
 {
-    if (!fp || fp == stdout)
+    if (!fp || fp == stdout) {
         return 0;
+    }
     return fclose(fp);
 }
 
@@ -64,38 +65,44 @@ static int bad_start(const char *s)
 
 int hal_cli_parse_long(const char *s, long lo, long hi, long *out)
 {
-    if (bad_start(s))
+    if (bad_start(s)) {
         return -1;
+    }
     char *end;
     errno = 0;
     long v = strtol(s, &end, 10);
-    if (errno || *end || v < lo || v > hi)
+    if (errno || *end || v < lo || v > hi) {
         return -1;
+    }
     *out = v;
     return 0;
 }
 
 int hal_cli_parse_u64(const char *s, uint64_t *out)
 {
-    if (bad_start(s) || s[0] == '+')
+    if (bad_start(s) || s[0] == '+') {
         return -1;
+    }
     char *end;
     errno = 0;
     unsigned long long v = strtoull(s, &end, 10);
-    if (errno || *end || s[0] == '-')
+    if (errno || *end || s[0] == '-') {
         return -1;
+    }
     *out = (uint64_t)v;
     return 0;
 }
 
 int hal_cli_parse_positive(const char *s, double max, double *out)
 {
-    if (bad_start(s))
+    if (bad_start(s)) {
         return -1;
+    }
     char *end;
     double v = strtod(s, &end);
-    if (*end || !(v > 0.0) || !isfinite(v) || v > max)
+    if (*end || !(v > 0.0) || !isfinite(v) || v > max) {
         return -1;
+    }
     *out = v;
     return 0;
 }

@@ -16,8 +16,9 @@ uint64_t hal_clock_now_ns(void)
 int64_t hal_clock_sleep_until_ns(uint64_t deadline_ns)
 {
     uint64_t now = hal_clock_now_ns();
-    if (now >= deadline_ns)
+    if (now >= deadline_ns) {
         return (int64_t)(now - deadline_ns);
+    }
     struct timespec ts = {.tv_sec = (time_t)(deadline_ns / 1000000000u),
                           .tv_nsec = (long)(deadline_ns % 1000000000u)};
     int rc;

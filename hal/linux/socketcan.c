@@ -75,18 +75,21 @@ static int sc_sysfs_type(const char *ifname)
     char path[64 + IFNAMSIZ];
     snprintf(path, sizeof path, "/sys/class/net/%s/type", ifname);
     FILE *fp = fopen(path, "r");
-    if (!fp)
+    if (!fp) {
         return -1;
+    }
     char line[32];
     const char *got = fgets(line, sizeof line, fp);
     fclose(fp);
-    if (!got)
+    if (!got) {
         return -1;
+    }
     char *end;
     errno = 0;
     long type = strtol(line, &end, 10);
-    if (end == line || (*end != '\n' && *end != '\0') || errno || type < 0 || type > 0xFFFF)
+    if (end == line || (*end != '\n' && *end != '\0') || errno || type < 0 || type > 0xFFFF) {
         return -1; /* not an ARPHRD_* value (16 bits, like sa_family_t) */
+    }
     return (int)type;
 }
 
@@ -94,11 +97,13 @@ static int sc_sysfs_type(const char *ifname)
 static int sc_link_kind(const char *ifname, char *kind, size_t cap)
 {
     unsigned idx = if_nametoindex(ifname);
-    if (!idx)
+    if (!idx) {
         return -ENODEV;
+    }
     int fd = socket(AF_NETLINK, SOCK_RAW | SOCK_CLOEXEC, NETLINK_ROUTE);
-    if (fd < 0)
+    if (fd < 0) {
         return -errno;
+    }
     struct timeval tv = {.tv_sec = 1};
     setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
     struct {
@@ -124,8 +129,9 @@ static int sc_link_kind(const char *ifname, char *kind, size_t cap)
     ssize_t got = recv(fd, buf.b, sizeof buf.b, 0);
     int e = errno;
     close(fd);
-    if (got < 0)
+    if (got < 0) {
         return -e;
+    }
     int rc = -ENOENT;
     unsigned int len = (unsigned int)got;
     for (struct nlmsghdr *nh = &buf.nh; NLMSG_OK(nh, len); nh = NLMSG_NEXT(nh, len)) {
@@ -133,23 +139,28 @@ static int sc_link_kind(const char *ifname, char *kind, size_t cap)
             const struct nlmsgerr *ne = NLMSG_DATA(nh);
             return ne->error ? ne->error : -EIO;
         }
-        if (nh->nlmsg_type != RTM_NEWLINK)
+        if (nh->nlmsg_type != RTM_NEWLINK) {
             continue;
+        }
         struct ifinfomsg *ifi = NLMSG_DATA(nh);
         int alen = (int)IFLA_PAYLOAD(nh);
         for (struct rtattr *a = IFLA_RTA(ifi); RTA_OK(a, alen); a = RTA_NEXT(a, alen)) {
-            if (a->rta_type != IFLA_LINKINFO)
+            if (a->rta_type != IFLA_LINKINFO) {
                 continue;
+            }
             int ilen = (int)RTA_PAYLOAD(a);
             for (struct rtattr *i = RTA_DATA(a); RTA_OK(i, ilen); i = RTA_NEXT(i, ilen)) {
-                if (i->rta_type != IFLA_INFO_KIND)
+                if (i->rta_type != IFLA_INFO_KIND) {
                     continue;
+                }
                 size_t n = RTA_PAYLOAD(i);
                 const char *s = RTA_DATA(i);
-                while (n > 0 && s[n - 1] == '\0')
+                while (n > 0 && s[n - 1] == '\0') {
                     n--;
-                if (n >= cap)
+                }
+                if (n >= cap) {
                     n = cap - 1;
+                }
                 memcpy(kind, s, n);
                 kind[n] = '\0';
                 rc = 0;
@@ -162,14 +173,17 @@ static int sc_link_kind(const char *ifname, char *kind, size_t cap)
 
 bool hal_socketcan_is_virtual(const char *ifname)
 {
-    if (!sc_name_ok(ifname) || !if_nametoindex(ifname))
+    if (!sc_name_ok(ifname) || !if_nametoindex(ifname)) {
         return false;
+    }
     char kind[32];
-    if (sc_link_kind(ifname, kind, sizeof kind) == 0)
+    if (sc_link_kind(ifname, kind, sizeof kind) == 0) {
         return strcmp(kind, "vcan") == 0 || strcmp(kind, "vxcan") == 0;
+    }
     /* no rtnetlink answer: a CAN link without a device behind it is virtual */
-    if (sc_sysfs_type(ifname) != ARPHRD_CAN)
+    if (sc_sysfs_type(ifname) != ARPHRD_CAN) {
         return false;
+    }
     char path[64 + IFNAMSIZ];
     snprintf(path, sizeof path, "/sys/class/net/%s/device", ifname);
     return access(path, F_OK) != 0;
@@ -205,8 +219,9 @@ static int sc_errno(void)
 static int sc_set_up_ioctl(const char *ifname, bool up)
 {
     int fd = socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-    if (fd < 0)
+    if (fd < 0) {
         return -errno;
+    }
     struct ifreq ifr;
     memset(&ifr, 0, sizeof ifr);
     memcpy(ifr.ifr_name, ifname, strlen(ifname) + 1);
@@ -214,12 +229,14 @@ static int sc_set_up_ioctl(const char *ifname, bool up)
     if (ioctl(fd, SIOCGIFFLAGS, &ifr) < 0) {
         rc = -errno;
     } else {
-        if (up)
+        if (up) {
             ifr.ifr_flags = (short)(ifr.ifr_flags | IFF_UP);
-        else
+        } else {
             ifr.ifr_flags = (short)(ifr.ifr_flags & ~IFF_UP);
-        if (ioctl(fd, SIOCSIFFLAGS, &ifr) < 0)
+        }
+        if (ioctl(fd, SIOCSIFFLAGS, &ifr) < 0) {
             rc = -errno;
+        }
     }
     close(fd);
     return rc;
@@ -236,17 +253,20 @@ static int sc_link_set(const char *ifname, bool up, char *err, size_t errlen)
         return -ENODEV;
     }
     errno = 0;
-    if ((up ? can_do_start(ifname) : can_do_stop(ifname)) == 0)
+    if ((up ? can_do_start(ifname) : can_do_stop(ifname)) == 0) {
         return 0;
+    }
     int rc = sc_set_up_ioctl(ifname, up);
-    if (rc == 0)
+    if (rc == 0) {
         return 0;
-    if (rc == -EPERM || rc == -EACCES)
+    }
+    if (rc == -EPERM || rc == -EACCES) {
         snprintf(err, errlen, "%s: link %s: %s (needs CAP_NET_ADMIN)", ifname, up ? "up" : "down",
                  strerror(-rc));
-    else
+    } else {
         snprintf(err, errlen, "%s: link %s: %s%s", ifname, up ? "up" : "down", strerror(-rc),
                  up && !hal_socketcan_is_virtual(ifname) ? " (set a bitrate first)" : "");
+    }
     return rc;
 }
 
@@ -263,8 +283,9 @@ int hal_socketcan_link_down(const char *ifname, char *err, size_t errlen)
 int hal_socketcan_set_bitrate(const char *ifname, uint32_t bitrate, char *err, size_t errlen)
 {
     int rc = sc_check_real(ifname, err, errlen);
-    if (rc < 0)
+    if (rc < 0) {
         return rc;
+    }
     errno = 0;
     if (can_set_bitrate(ifname, bitrate) != 0) {
         int e = sc_errno();
@@ -278,8 +299,9 @@ int hal_socketcan_set_bitrate(const char *ifname, uint32_t bitrate, char *err, s
 int hal_socketcan_set_restart_ms(const char *ifname, uint32_t ms, char *err, size_t errlen)
 {
     int rc = sc_check_real(ifname, err, errlen);
-    if (rc < 0)
+    if (rc < 0) {
         return rc;
+    }
     errno = 0;
     if (can_set_restart_ms(ifname, ms) != 0) {
         int e = sc_errno();
@@ -294,8 +316,9 @@ int hal_socketcan_set_restart_ms(const char *ifname, uint32_t ms, char *err, siz
 int hal_socketcan_restart(const char *ifname, char *err, size_t errlen)
 {
     int rc = sc_check_real(ifname, err, errlen);
-    if (rc < 0)
+    if (rc < 0) {
         return rc;
+    }
     errno = 0;
     if (can_do_restart(ifname) != 0) {
         int e = sc_errno();
@@ -308,13 +331,16 @@ int hal_socketcan_restart(const char *ifname, char *err, size_t errlen)
 
 hal_can_state_t hal_socketcan_link_state(const char *ifname)
 {
-    if (!sc_name_ok(ifname) || !if_nametoindex(ifname))
+    if (!sc_name_ok(ifname) || !if_nametoindex(ifname)) {
         return HAL_CAN_STATE_UNKNOWN;
-    if (hal_socketcan_is_virtual(ifname))
+    }
+    if (hal_socketcan_is_virtual(ifname)) {
         return HAL_CAN_STATE_VIRTUAL;
+    }
     int st = -1;
-    if (can_get_state(ifname, &st) != 0)
+    if (can_get_state(ifname, &st) != 0) {
         return HAL_CAN_STATE_UNKNOWN;
+    }
     switch (st) {
     case CAN_STATE_ERROR_ACTIVE:
         return HAL_CAN_STATE_ACTIVE;
@@ -342,8 +368,9 @@ static void sc_to_kernel(const vp_can_frame_t *f, struct can_frame *cf)
     memset(cf, 0, sizeof *cf);
     cf->can_id = (nf.flags & VP_CAN_F_EXT) ? ((nf.id & CAN_EFF_MASK) | CAN_EFF_FLAG)
                                            : (nf.id & CAN_SFF_MASK);
-    if (nf.flags & VP_CAN_F_RTR)
+    if (nf.flags & VP_CAN_F_RTR) {
         cf->can_id |= CAN_RTR_FLAG;
+    }
     cf->len = nf.dlc;
     memcpy(cf->data, nf.data, sizeof cf->data);
 }
@@ -370,8 +397,9 @@ static int sc_send(hal_can_t *c, const vp_can_frame_t *f)
             return 0;
         }
         int e = n < 0 ? errno : EIO;
-        if (e == EINTR)
+        if (e == EINTR) {
             continue;
+        }
         if (e != ENOBUFS && e != EAGAIN && e != EWOULDBLOCK) {
             c->cnt.tx_errors++;
             snprintf(c->err, sizeof c->err, "%s: write: %s", c->name, strerror(e));
@@ -379,10 +407,12 @@ static int sc_send(hal_can_t *c, const vp_can_frame_t *f)
         }
         /* transmit queue full: wait for room, bounded, then report */
         uint64_t now = sc_now_ns();
-        if (!deadline)
+        if (!deadline) {
             deadline = now + SC_SEND_RETRY_NS;
-        if (now >= deadline)
+        }
+        if (now >= deadline) {
             break;
+        }
         int pr = sc_wait(c->fd, POLLOUT, (int64_t)(deadline - now));
         if (pr > 0) {
             /* a raw CAN socket reports POLLOUT while its own buffer has room even if
@@ -436,8 +466,9 @@ static void sc_from_kernel(hal_can_t *c, const struct can_frame *cf, vp_can_fram
         in.id = cf->can_id & CAN_SFF_MASK;
         c->cnt.rx_frames++;
     }
-    if (cf->can_id & CAN_RTR_FLAG)
+    if (cf->can_id & CAN_RTR_FLAG) {
         in.flags |= VP_CAN_F_RTR;
+    }
     hal_frame_normalize(f, &in);
 }
 
@@ -467,8 +498,9 @@ static int sc_fill(hal_can_t *c)
     int n = recvmmsg(c->fd, mm, SC_RXB, MSG_DONTWAIT, NULL);
     if (n < 0) {
         int e = errno;
-        if (e == EAGAIN || e == EWOULDBLOCK || e == EINTR)
+        if (e == EAGAIN || e == EWOULDBLOCK || e == EINTR) {
             return 0;
+        }
         snprintf(c->err, sizeof c->err, "%s: recvmmsg: %s", c->name, strerror(e));
         return -e;
     }
@@ -477,8 +509,9 @@ static int sc_fill(hal_can_t *c)
         sc_account_drops(c, &mm[i].msg_hdr);
         /* anything but a classic frame (CAN FD is not enabled) is ignored */
         if (mm[i].msg_len == sizeof(struct can_frame)) {
-            if (k != (unsigned)i)
+            if (k != (unsigned)i) {
                 x->rb[k] = x->rb[i];
+            }
             k++;
         }
     }
@@ -502,8 +535,9 @@ static int sc_recv(hal_can_t *c, vp_can_frame_t *f, int64_t timeout_us)
         return -EBADF;
     }
     sc_ctx_t *x = c->ctx;
-    if (x->rcount)
+    if (x->rcount) {
         return sc_pop(c, f);
+    }
     /* empty: with a timeout wait first, then read the whole burst in one call
      * (syscalls are what costs most under User-Mode Linux) */
     uint64_t deadline = 0;
@@ -511,8 +545,9 @@ static int sc_recv(hal_can_t *c, vp_can_frame_t *f, int64_t timeout_us)
     for (;;) {
         if (timeout_us != 0) {
             int pr = sc_wait(c->fd, POLLIN, left);
-            if (pr == 0)
+            if (pr == 0) {
                 return HAL_TIMEOUT;
+            }
             if (pr < 0) {
                 /* a signal: hand it to the caller (its stop flag), do not sit out the timeout */
                 int e = errno;
@@ -521,19 +556,24 @@ static int sc_recv(hal_can_t *c, vp_can_frame_t *f, int64_t timeout_us)
             }
         }
         int r = sc_fill(c);
-        if (r < 0)
+        if (r < 0) {
             return r;
-        if (x->rcount)
+        }
+        if (x->rcount) {
             return sc_pop(c, f);
-        if (timeout_us == 0)
+        }
+        if (timeout_us == 0) {
             return HAL_TIMEOUT;
+        }
         /* interrupted, or woken without a frame: wait for the rest of the timeout */
         if (timeout_us > 0) {
             uint64_t now = sc_now_ns();
-            if (!deadline)
+            if (!deadline) {
                 deadline = now + (uint64_t)left; /* approximate: first wake-up time */
-            if (now >= deadline)
+            }
+            if (now >= deadline) {
                 return HAL_TIMEOUT;
+            }
             left = (int64_t)(deadline - now);
         }
     }
@@ -570,8 +610,9 @@ static int sc_send_batch(hal_can_t *c, const vp_can_frame_t *f, size_t n)
         int sent = 0;
         if (k > 0) {
             sent = sendmmsg(c->fd, mm, (unsigned)k, MSG_DONTWAIT);
-            if (sent < 0)
+            if (sent < 0) {
                 sent = 0;
+            }
             c->cnt.tx_frames += (uint64_t)sent;
             done += (size_t)sent;
         }
@@ -579,8 +620,9 @@ static int sc_send_batch(hal_can_t *c, const vp_can_frame_t *f, size_t n)
             /* the next frame failed (check, queue full, error): the single-frame
              * path retries, counts and reports it */
             int r = sc_send(c, &f[done]);
-            if (r < 0)
+            if (r < 0) {
                 return r;
+            }
             done++;
         }
     }
@@ -616,8 +658,9 @@ static int sc_set_filters(hal_can_t *c, const hal_can_filter_t *flt, size_t n)
     }
     int rc = setsockopt(c->fd, SOL_CAN_RAW, CAN_RAW_FILTER, kf, (socklen_t)(kn * sizeof *kf));
     int e = errno;
-    if (kf != &all)
+    if (kf != &all) {
         free(kf);
+    }
     if (rc < 0) {
         snprintf(c->err, sizeof c->err, "%s: setsockopt(CAN_RAW_FILTER): %s", c->name, strerror(e));
         return -e;
@@ -632,8 +675,9 @@ static hal_can_state_t sc_state(hal_can_t *c)
 
 static void sc_close(hal_can_t *c)
 {
-    if (c->fd >= 0)
+    if (c->fd >= 0) {
         close(c->fd);
+    }
     c->fd = -1;
     free(c->ctx);
     c->ctx = NULL;
@@ -650,10 +694,12 @@ static const struct hal_can_ops sc_ops = {
 
 static int sc_fail(hal_can_t *c, int fd, int rc, char *err, size_t errlen)
 {
-    if (fd >= 0)
+    if (fd >= 0) {
         close(fd);
-    if (err && errlen)
+    }
+    if (err && errlen) {
         snprintf(err, errlen, "%s", c->err);
+    }
     c->fd = -1;
     return rc;
 }
@@ -672,8 +718,9 @@ int hal_socketcan_open(hal_can_t *c, const char *ifname, const hal_socketcan_opt
                        size_t errlen)
 {
     static const hal_socketcan_opts_t defaults = {0};
-    if (!opt)
+    if (!opt) {
         opt = &defaults;
+    }
     memset(c, 0, sizeof *c);
     c->fd = -1;
     if (!sc_name_ok(ifname)) {
@@ -686,27 +733,29 @@ int hal_socketcan_open(hal_can_t *c, const char *ifname, const hal_socketcan_opt
     int fd = socket(PF_CAN, SOCK_RAW | SOCK_NONBLOCK | SOCK_CLOEXEC, CAN_RAW);
     if (fd < 0) {
         int e = errno;
-        if (e == EAFNOSUPPORT)
+        if (e == EAFNOSUPPORT) {
             snprintf(c->err, sizeof c->err,
                      "socket(AF_CAN): %s — this kernel has no CAN support; run inside "
                      "tools/vcan-run",
                      strerror(e));
-        else if (e == EPROTONOSUPPORT)
+        } else if (e == EPROTONOSUPPORT) {
             snprintf(c->err, sizeof c->err, "socket(AF_CAN, CAN_RAW): %s — load the can-raw module",
                      strerror(e));
-        else
+        } else {
             snprintf(c->err, sizeof c->err, "socket(AF_CAN): %s", strerror(e));
+        }
         return sc_fail(c, -1, -e, err, errlen);
     }
     unsigned idx = if_nametoindex(ifname);
     if (!idx) {
-        if (strncmp(ifname, "vcan", 4) == 0)
+        if (strncmp(ifname, "vcan", 4) == 0) {
             snprintf(c->err, sizeof c->err,
                      "%s: no such interface (create it: ip link add dev %s type vcan; or use "
                      "tools/vcan-run)",
                      ifname, ifname);
-        else
+        } else {
             snprintf(c->err, sizeof c->err, "%s: no such interface", ifname);
+        }
         return sc_fail(c, fd, -ENODEV, err, errlen);
     }
     int type = sc_sysfs_type(ifname);
@@ -727,14 +776,16 @@ int hal_socketcan_open(hal_can_t *c, const char *ifname, const hal_socketcan_opt
                         opt->recv_own ? 1 : 0)) < 0 ||
         (rc = sc_setopt(c, fd, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, "CAN_RAW_ERR_FILTER",
                         opt->error_frames ? (int)CAN_ERR_MASK : 0)) < 0 ||
-        (rc = sc_setopt(c, fd, SOL_SOCKET, SO_RXQ_OVFL, "SO_RXQ_OVFL", 1)) < 0)
+        (rc = sc_setopt(c, fd, SOL_SOCKET, SO_RXQ_OVFL, "SO_RXQ_OVFL", 1)) < 0) {
         return sc_fail(c, fd, rc, err, errlen);
+    }
     if (opt->rcvbuf_bytes > 0) {
         /* SO_RCVBUFFORCE passes rmem_max with CAP_NET_ADMIN; else the capped one */
         if (setsockopt(fd, SOL_SOCKET, SO_RCVBUFFORCE, &opt->rcvbuf_bytes,
                        sizeof opt->rcvbuf_bytes) < 0 &&
-            (rc = sc_setopt(c, fd, SOL_SOCKET, SO_RCVBUF, "SO_RCVBUF", opt->rcvbuf_bytes)) < 0)
+            (rc = sc_setopt(c, fd, SOL_SOCKET, SO_RCVBUF, "SO_RCVBUF", opt->rcvbuf_bytes)) < 0) {
             return sc_fail(c, fd, rc, err, errlen);
+        }
     }
 
     struct sockaddr_can addr;

@@ -19,11 +19,13 @@ static hal_membus_port_t *mb_port(hal_can_t *c)
 
 static bool mb_accepts(const hal_membus_port_t *p, uint32_t id)
 {
-    if (p->nflt == 0)
+    if (p->nflt == 0) {
         return true;
+    }
     for (size_t i = 0; i < p->nflt; i++) {
-        if ((id & p->flt[i].mask) == (p->flt[i].id & p->flt[i].mask))
+        if ((id & p->flt[i].mask) == (p->flt[i].id & p->flt[i].mask)) {
             return true;
+        }
     }
     return false;
 }
@@ -45,11 +47,13 @@ static int mb_send(hal_can_t *c, const vp_can_frame_t *f)
     hal_membus_t *bus = p->bus;
     for (int i = 0; i < HAL_MEMBUS_PORTS; i++) {
         hal_membus_port_t *q = &bus->port[i];
-        if (q == p || !q->open || !mb_accepts(q, nf.id))
+        if (q == p || !q->open || !mb_accepts(q, nf.id)) {
             continue;
+        }
         if (q->count >= HAL_MEMBUS_QUEUE) {
-            if (q->can)
+            if (q->can) {
                 q->can->cnt.rx_dropped++;
+            }
             continue;
         }
         q->q[(q->head + q->count) % HAL_MEMBUS_QUEUE] = nf;
@@ -67,8 +71,9 @@ static int mb_recv(hal_can_t *c, vp_can_frame_t *f, int64_t timeout_us)
         snprintf(c->err, sizeof c->err, "%s: recv on a closed port", c->name);
         return -EBADF;
     }
-    if (p->count == 0)
+    if (p->count == 0) {
         return HAL_TIMEOUT;
+    }
     *f = p->q[p->head];
     p->head = (p->head + 1u) % HAL_MEMBUS_QUEUE;
     p->count--;
@@ -88,8 +93,9 @@ static int mb_set_filters(hal_can_t *c, const hal_can_filter_t *flt, size_t n)
                  HAL_MEMBUS_FILTERS);
         return -EINVAL;
     }
-    if (n > 0)
+    if (n > 0) {
         memcpy(p->flt, flt, n * sizeof *flt);
+    }
     p->nflt = n;
     return 0;
 }
@@ -126,8 +132,9 @@ void hal_membus_init(hal_membus_t *bus, const char *name)
     memset(bus, 0, sizeof *bus);
     if (name) {
         size_t n = strlen(name);
-        if (n >= sizeof bus->name)
+        if (n >= sizeof bus->name) {
             n = sizeof bus->name - 1;
+        }
         memcpy(bus->name, name, n);
     }
     for (int i = 0; i < HAL_MEMBUS_PORTS; i++) {
@@ -143,8 +150,9 @@ int hal_membus_open(hal_membus_t *bus, hal_can_t *c)
     memcpy(c->name, bus->name, sizeof c->name);
     for (int i = 0; i < HAL_MEMBUS_PORTS; i++) {
         hal_membus_port_t *p = &bus->port[i];
-        if (p->open)
+        if (p->open) {
             continue;
+        }
         p->open = true;
         p->head = 0;
         p->count = 0;

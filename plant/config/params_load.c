@@ -16,16 +16,19 @@ static int on_kv(void *user, const char *section, const char *name, const char *
 {
     ini_ctx_t *c = user;
     char key[96];
-    if (section && c->own && strcmp(section, c->own) == 0)
+    if (section && c->own && strcmp(section, c->own) == 0) {
         return c->fn(c->user, name, value, c->e, sizeof c->e) == 0;
+    }
     /* [plant]/[machine] (or none) hold the bare keys, [sim] holds vp-sim's run options (not
      * plant parameters), any other section is a key prefix */
-    if (section && strcmp(section, "sim") == 0)
+    if (section && strcmp(section, "sim") == 0) {
         return 1;
-    if (section && section[0] && strcmp(section, "plant") != 0 && strcmp(section, "machine") != 0)
+    }
+    if (section && section[0] && strcmp(section, "plant") != 0 && strcmp(section, "machine") != 0) {
         snprintf(key, sizeof key, "%s.%s", section, name);
-    else
+    } else {
         snprintf(key, sizeof key, "%s", name);
+    }
     return vp_params_set(c->p, key, value, c->e, sizeof c->e) == 0;
 }
 
@@ -70,10 +73,13 @@ int vp_params_build(vp_params_t *p, const char *preset, const char *config, cons
         snprintf(err, errlen, "unknown preset '%s' (see --help for the list)", preset);
         return -1;
     }
-    if (config && vp_params_load_ini(p, config, err, errlen) != 0)
+    if (config && vp_params_load_ini(p, config, err, errlen) != 0) {
         return -1;
-    for (int i = 0; i < nsets; i++)
-        if (vp_params_set_kv(p, sets[i], err, errlen) != 0)
+    }
+    for (int i = 0; i < nsets; i++) {
+        if (vp_params_set_kv(p, sets[i], err, errlen) != 0) {
             return -1;
+        }
+    }
     return vp_params_validate(p, err, errlen);
 }

@@ -16,10 +16,11 @@ int vp_pnode_init(vp_pnode_t *pn, const vp_params_t *p, const vp_pnode_cfg_t *cf
                   size_t errlen)
 {
     memset(pn, 0, sizeof *pn);
-    if (cfg)
+    if (cfg) {
         pn->cfg = *cfg;
-    else
+    } else {
         vp_pnode_cfg_default(&pn->cfg);
+    }
     if (pn->cfg.wdg_timeout_us == 0u || pn->cfg.hb_period_us == 0u) {
         snprintf(err, errlen, "pnode: watchdog timeout and heartbeat period must be > 0");
         return -1;
@@ -32,8 +33,9 @@ int vp_pnode_init(vp_pnode_t *pn, const vp_params_t *p, const vp_pnode_cfg_t *cf
                  p->io_period);
         return -1;
     }
-    if (vp_plant_init(&pn->plant, p, err, errlen) != 0)
+    if (vp_plant_init(&pn->plant, p, err, errlen) != 0) {
         return -1;
+    }
     pn->io_us = (uint32_t)(io_us + 0.5);
     vp_seq_reset(&pn->torque_seq);
     return 0;
@@ -41,8 +43,9 @@ int vp_pnode_init(vp_pnode_t *pn, const vp_params_t *p, const vp_pnode_cfg_t *cf
 
 static size_t push(vp_can_frame_t *tx, size_t n, size_t cap, const vp_can_frame_t *f)
 {
-    if (n < cap)
+    if (n < cap) {
         tx[n] = *f;
+    }
     return n + 1u;
 }
 
@@ -137,10 +140,12 @@ static bool is_known_foreign(uint32_t id)
     default:
         break;
     }
-    if (id >= VP_ID_HB(1) && id <= VP_ID_HB(127))
+    if (id >= VP_ID_HB(1) && id <= VP_ID_HB(127)) {
         return true;
-    if (id >= VP_ID_EMCY(1) && id <= VP_ID_EMCY(127))
+    }
+    if (id >= VP_ID_EMCY(1) && id <= VP_ID_EMCY(127)) {
         return true;
+    }
     return false;
 }
 
@@ -155,12 +160,14 @@ int vp_pnode_rx(vp_pnode_t *pn, const vp_can_frame_t *f)
              * one, e.g. arriving late in real-time mode); a second answer to the
              * current SYNC in the same tick is a repeat */
             rc = vp_check_fresh(m.counter, pn->sync_counter);
-            if (rc == VP_OK && pn->torque_this_tick)
+            if (rc == VP_OK && pn->torque_this_tick) {
                 rc = VP_E_REPEAT;
+            }
         }
         vp_rx_stats_count(&pn->rx, rc);
-        if (rc != VP_OK)
+        if (rc != VP_OK) {
             return 0;
+        }
         pn->torque_seq.last = m.counter;
         pn->torque_seq.valid = true;
         pn->tau_cmd[0] = (m.flags & VP_TQ_F_EN2) ? (double)m.cnm[0] * 0.01 : 0.0;
@@ -190,8 +197,9 @@ int vp_pnode_rx(vp_pnode_t *pn, const vp_can_frame_t *f)
 
 void vp_pnode_end_tick(vp_pnode_t *pn)
 {
-    if (!pn->torque_this_tick)
+    if (!pn->torque_this_tick) {
         pn->ticks_without_torque++;
+    }
     /* drive watchdog: torque only while the controller keeps commanding it */
     if (pn->have_torque && !pn->wdg_tripped &&
         pn->t_us + pn->io_us - pn->last_torque_us > (uint64_t)pn->cfg.wdg_timeout_us) {

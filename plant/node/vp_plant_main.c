@@ -73,10 +73,12 @@ typedef struct {
 static double wrap180(double d)
 {
     d = fmod(d, 360.0);
-    if (d > 180.0)
+    if (d > 180.0) {
         d -= 360.0;
-    if (d <= -180.0)
+    }
+    if (d <= -180.0) {
         d += 360.0;
+    }
     return d;
 }
 
@@ -173,14 +175,15 @@ int main(int argc, char **argv)
                         optarg, min_v);
                 return 2;
             }
-            if (c == O_LST)
+            if (c == O_LST) {
                 ls_timeout_ms = v;
-            else if (c == O_WDG)
+            } else if (c == O_WDG) {
                 wdg_ms = v;
-            else if (c == O_WAIT)
+            } else if (c == O_WAIT) {
                 wait_peer_ms = v;
-            else
+            } else {
                 csv_every = (int)v;
+            }
             break;
         }
         case 'l':
@@ -232,8 +235,9 @@ int main(int argc, char **argv)
     }
     if (duration > 0.0) {
         uint64_t n = (uint64_t)llround(duration * 1e6 / pn.io_us);
-        if (max_ticks == 0 || n < max_ticks)
+        if (max_ticks == 0 || n < max_ticks) {
             max_ticks = n;
+        }
     }
 
     /* flight recorder: the file opened before the bus is touched, written at exit */
@@ -266,8 +270,9 @@ int main(int argc, char **argv)
         csv = hal_cli_open_out(csvpath);
         if (!csv) {
             fprintf(stderr, "vp-plant: %s: %s\n", csvpath, strerror(errno));
-            if (have_log)
+            if (have_log) {
                 hal_canlog_close(&lg);
+            }
             hal_blackbox_close(&bb);
             hal_can_close(&can);
             return 1;
@@ -288,13 +293,16 @@ int main(int argc, char **argv)
         uint64_t t0 = hal_clock_now_ns();
         while (!hal_cli_stop_requested()) {
             int64_t left = wait_peer_ms * 1000 - (int64_t)((hal_clock_now_ns() - t0) / 1000u);
-            if (left <= 0)
+            if (left <= 0) {
                 break;
+            }
             int r = hal_can_recv(&can, &f, left);
-            if (r > 0)
+            if (r > 0) {
                 break; /* a peer is alive; its frame is not part of the run */
-            if (r < 0)
+            }
+            if (r < 0) {
                 break;
+            }
         }
     }
 
@@ -307,13 +315,15 @@ int main(int argc, char **argv)
             int64_t late = hal_clock_sleep_until_ns(deadline);
             if (late > 200000) { /* woke more than 0.2 ms after the deadline */
                 rs.late_ticks++;
-                if (late > rs.max_late_ns)
+                if (late > rs.max_late_ns) {
                     rs.max_late_ns = late;
+                }
             }
             /* overrun: started a whole period late, i.e. the previous tick's work (or the
              * scheduler) ate this tick's slot; the ticks then follow back to back to catch up */
-            if (late >= (int64_t)pn.io_us * 1000)
+            if (late >= (int64_t)pn.io_us * 1000) {
                 rs.overruns++;
+            }
         }
         uint64_t t_log = realtime ? (hal_clock_now_ns() - t_start) / 1000u : pn.t_us;
         size_t n = vp_pnode_begin_tick(&pn, tx, VP_PNODE_TX_MAX);
@@ -321,16 +331,20 @@ int main(int argc, char **argv)
         uint64_t before = can.cnt.tx_frames;
         if (hal_can_send_batch(&can, tx, n) < 0) {
             rs.tx_fail++;
-            if (!quiet)
+            if (!quiet) {
                 fprintf(stderr, "vp-plant: send: %s\n", can.err);
+            }
         }
         size_t nsent = (size_t)(can.cnt.tx_frames - before);
         rs.tx_frames += nsent;
-        if (have_log)
-            for (size_t k = 0; k < nsent && k < n; k++)
+        if (have_log) {
+            for (size_t k = 0; k < nsent && k < n; k++) {
                 hal_canlog_write(&lg, t_log, &tx[k]);
-        for (size_t k = 0; bb.on && k < nsent && k < n; k++)
+            }
+        }
+        for (size_t k = 0; bb.on && k < nsent && k < n; k++) {
             hal_blackbox_push(&bb, t_log, &tx[k]);
+        }
         /* receive: lockstep until this tick's TORQUE; realtime until the next deadline */
         /* lockstep: the clock is read only once an unrelated frame interrupts the
          * wait (each read is a system call under User-Mode Linux); the wait is
@@ -346,14 +360,16 @@ int main(int argc, char **argv)
                 left_us = now >= deadline ? 0 : (int64_t)((deadline - now) / 1000u);
             } else if (wait_t0) {
                 left_us = lim - (int64_t)((hal_clock_now_ns() - wait_t0) / 1000u);
-                if (left_us < 0)
+                if (left_us < 0) {
                     left_us = 0;
+                }
             } else {
                 left_us = lim;
             }
             int r = hal_can_recv(&can, &f, left_us);
-            if (r == -EINTR)
+            if (r == -EINTR) {
                 continue;
+            }
             if (r < 0) {
                 fprintf(stderr, "vp-plant: receive: %s\n", can.err);
                 rc_exit = 1;
@@ -361,15 +377,17 @@ int main(int argc, char **argv)
                 break;
             }
             if (r == 0) {
-                if (realtime)
+                if (realtime) {
                     break;
+                }
                 if (!degraded) {
                     rs.lockstep_timeouts++;
-                    if (!quiet)
+                    if (!quiet) {
                         fprintf(stderr,
                                 "vp-plant: tick %" PRIu64 ": no TORQUE within %ld ms (lockstep "
                                 "timeout); continuing at one tick per period until it answers\n",
                                 pn.tick, ls_timeout_ms);
+                    }
                     degraded = 1;
                 }
                 break;
@@ -377,29 +395,34 @@ int main(int argc, char **argv)
             rs.rx_frames++;
             if (have_log || bb.on) {
                 uint64_t t_rx = realtime ? (hal_clock_now_ns() - t_start) / 1000u : pn.t_us;
-                if (have_log)
+                if (have_log) {
                     hal_canlog_write(&lg, t_rx, &f);
+                }
                 hal_blackbox_push(&bb, t_rx, &f);
             }
-            if (!realtime && !wait_t0)
+            if (!realtime && !wait_t0) {
                 wait_t0 = hal_clock_now_ns();
+            }
             /* degraded: any TORQUE, even one that came too late for its tick, shows the peer
              * is back; wait for it with the full lockstep timeout again from now on (with the
              * one-period wait, a peer slower than a period would never catch up) */
             if (degraded && f.id == VP_ID_TORQUE) {
                 degraded = 0;
-                if (!quiet)
+                if (!quiet) {
                     fprintf(stderr, "vp-plant: tick %" PRIu64 ": TORQUE seen, lockstep resumed\n",
                             pn.tick);
+                }
             }
             if (vp_pnode_rx(&pn, &f) == 1) {
-                if (!realtime)
+                if (!realtime) {
                     got = 1;
+                }
             }
         }
         vp_pnode_end_tick(&pn);
-        if (csv && pn.tick % (uint64_t)csv_every == 0)
+        if (csv && pn.tick % (uint64_t)csv_every == 0) {
             csv_row(csv, &pn);
+        }
     }
 
     double wall = (double)(hal_clock_now_ns() - t_start) * 1e-9;
@@ -436,12 +459,13 @@ int main(int argc, char **argv)
             hal_cli_close_out(o);
         }
     }
-    if (!quiet)
+    if (!quiet) {
         fprintf(stderr,
                 "vp-plant: %" PRIu64 " ticks (%.3f s simulated) in %.3f s wall; %" PRIu64
                 " lockstep timeouts, %" PRIu64 " late, %" PRIu64 " overruns, %u rejected\n",
                 pn.tick, (double)pn.t_us * 1e-6, wall, rs.lockstep_timeouts, rs.late_ticks,
                 rs.overruns, vp_rx_stats_rejected(&pn.rx));
+    }
     hal_can_close(&can);
     return rc_exit;
 }

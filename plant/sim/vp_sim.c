@@ -54,13 +54,15 @@ static void usage(FILE *f)
         "  --help               this text\n\n"
         "Exit status: 0 ok, 2 bad option or parameter, 1 I/O error.\n\n"
         "Presets:\n");
-    for (const char *const *n = vp_params_preset_names(); *n; n++)
+    for (const char *const *n = vp_params_preset_names(); *n; n++) {
         fprintf(f, "  %-18s %s\n", *n, vp_params_preset_description(*n));
+    }
     fprintf(f, "\nParameters (--set KEY=VALUE or INI):\n");
     size_t np;
     const vp_param_info_t *pi = vp_params_info(&np);
-    for (size_t i = 0; i < np; i++)
+    for (size_t i = 0; i < np; i++) {
         fprintf(f, "  %-16s [%s] %s\n", pi[i].key, pi[i].unit, pi[i].help);
+    }
 }
 
 static int bad(const char *msg)
@@ -74,13 +76,13 @@ static int sim_section(void *user, const char *name, const char *value, char *er
 {
     simopt_t *o = user;
     char *end;
-    if (!strcmp(name, "duration"))
+    if (!strcmp(name, "duration")) {
         o->duration = strtod(value, &end);
-    else if (!strcmp(name, "csv_every"))
+    } else if (!strcmp(name, "csv_every")) {
         o->csv_every = strtol(value, &end, 10);
-    else if (!strcmp(name, "periods"))
+    } else if (!strcmp(name, "periods")) {
         o->periods = (int)strtol(value, &end, 10);
-    else {
+    } else {
         snprintf(err, errlen, "[sim] unknown key \"%s\"", name);
         return -1;
     }
@@ -98,14 +100,16 @@ static void print_ini(FILE *f, const vp_params_t *p, const simopt_t *o)
     fprintf(f, "; vibrophase plant parameters (vp-sim --config). SI units unless the key says\n"
                "; otherwise; [section] key = value is the key section.key.\n");
     char cur[32] = "";
-    for (int pass = 0; pass < 2; pass++)
+    for (int pass = 0; pass < 2; pass++) {
         for (size_t i = 0; i + 1 < np; i++) {
-            if ((strchr(pi[i].key, '.') != NULL) != pass)
+            if ((strchr(pi[i].key, '.') != NULL) != pass) {
                 continue;
+            }
             const char *dot = strchr(pi[i].key, '.');
             char sec[32] = "";
-            if (dot)
+            if (dot) {
                 snprintf(sec, sizeof sec, "%.*s", (int)(dot - pi[i].key), pi[i].key);
+            }
             if (strcmp(sec, cur) != 0) {
                 fprintf(f, "\n[%s]\n", sec);
                 snprintf(cur, sizeof cur, "%s", sec);
@@ -115,13 +119,16 @@ static void print_ini(FILE *f, const vp_params_t *p, const simopt_t *o)
             fprintf(f, "%-12s = %-14s ; [%s] %s\n", dot ? dot + 1 : pi[i].key, v, pi[i].unit,
                     pi[i].help);
         }
+    }
     fprintf(f, "\n[sim]\nduration     = %-14g ; [s] simulated time\n", o->duration);
     fprintf(f, "csv_every    = %-14ld ; [-] CSV row every N I/O periods\n", o->csv_every);
     fprintf(f, "periods      = %-14d ; [-] crank periods analysed for --summary\n", o->periods);
     fprintf(f, "\n[event]\n; N = t_s key value   (up to 16), e.g.\n; 0 = 5.0 m1 60\n");
-    for (int i = 0; i < p->n_events; i++)
-        if (p->events[i].key[0])
+    for (int i = 0; i < p->n_events; i++) {
+        if (p->events[i].key[0]) {
             fprintf(f, "%d = %g %s %s\n", i, p->events[i].t, p->events[i].key, p->events[i].value);
+        }
+    }
 }
 
 /* ---- run ---- */
@@ -136,8 +143,9 @@ typedef struct {
 static void observe(const vp_plant_t *pl, void *ctx)
 {
     analysis_t *a = ctx;
-    if (!a->active || a->n >= a->cap)
+    if (!a->active || a->n >= a->cap) {
         return;
+    }
     vp_truth_t t;
     vp_plant_truth(pl, &t);
     if (a->n == 0) {
@@ -181,8 +189,9 @@ static void json_orbit(FILE *f, const char *name, const vp_orbit_t *o)
 {
     /* Delta is undefined when X or Y vanishes (a line along an axis): null, not noise */
     char delta[32] = "null";
-    if (fmin(o->X, o->Y) > 1e-6 * fmax(o->X, o->Y))
+    if (fmin(o->X, o->Y) > 1e-6 * fmax(o->X, o->Y)) {
         snprintf(delta, sizeof delta, "%.4f", o->Delta * RAD2DEG);
+    }
     fprintf(f,
             "\"%s\":{\"X_mm\":%.6f,\"Y_mm\":%.6f,\"Delta_deg\":%s,\"ptp_x_mm\":%.6f,"
             "\"ptp_y_mm\":%.6f,\"major_deg\":%.4f,\"axis_ratio\":%.6f,\"psi_deg\":%.4f,"
@@ -205,8 +214,9 @@ int main(int argc, char **argv)
             return 0;
         }
         if (!strcmp(argv[i], "--list-presets")) {
-            for (const char *const *n = vp_params_preset_names(); *n; n++)
+            for (const char *const *n = vp_params_preset_names(); *n; n++) {
                 printf("%-18s %s\n", *n, vp_params_preset_description(*n));
+            }
             return 0;
         }
         if (!strcmp(argv[i], "--list-params")) {
@@ -222,16 +232,19 @@ int main(int argc, char **argv)
     }
     for (int i = 1; i < argc; i++) {
         if (!strcmp(argv[i], "--config")) {
-            if (i + 1 >= argc)
+            if (i + 1 >= argc) {
                 return bad("--config needs a file");
-            if (vp_params_load_ini_ex(&p, argv[i + 1], "sim", sim_section, &o, err, sizeof err))
+            }
+            if (vp_params_load_ini_ex(&p, argv[i + 1], "sim", sim_section, &o, err, sizeof err)) {
                 return bad(err);
+            }
         }
     }
     for (int i = 1; i < argc; i++) {
         if (!strcmp(argv[i], "--preset")) {
-            if (i + 1 >= argc)
+            if (i + 1 >= argc) {
                 return bad("--preset needs a name");
+            }
             o.preset = argv[++i];
             if (vp_params_preset(&p, o.preset)) {
                 snprintf(err, sizeof err, "unknown preset \"%s\" (see --list-presets)", o.preset);
@@ -262,8 +275,9 @@ int main(int argc, char **argv)
         } else if (!strcmp(a, "--set")) {
             NEEDV();
             const char *eq = strchr(v, '=');
-            if (!eq)
+            if (!eq) {
                 return bad("--set expects KEY=VALUE");
+            }
             char key[128];
             snprintf(key, sizeof key, "%.*s", (int)(eq - v), v);
             SETP(key, eq + 1);
@@ -271,8 +285,9 @@ int main(int argc, char **argv)
             NEEDV();
             char *end;
             o.duration = strtod(v, &end);
-            if (*end || !isfinite(o.duration) || o.duration <= 0 || o.duration > 1e7)
+            if (*end || !isfinite(o.duration) || o.duration <= 0 || o.duration > 1e7) {
                 return bad("--duration must be > 0 and <= 1e7 s");
+            }
         } else if (!strcmp(a, "--drive")) {
             NEEDV();
             SETP("drive.mode", v);
@@ -291,14 +306,16 @@ int main(int argc, char **argv)
             NEEDV();
             char *end;
             o.csv_every = strtol(v, &end, 10);
-            if (*end || o.csv_every < 1)
+            if (*end || o.csv_every < 1) {
                 return bad("--csv-every must be an integer >= 1");
+            }
         } else if (!strcmp(a, "--periods")) {
             NEEDV();
             char *end;
             o.periods = (int)strtol(v, &end, 10);
-            if (*end || o.periods < 1 || o.periods > 100000)
+            if (*end || o.periods < 1 || o.periods > 100000) {
                 return bad("--periods must be 1..100000");
+            }
         } else if (!strcmp(a, "--summary")) {
             o.summary = 1;
         } else if (!strcmp(a, "--seed")) {
@@ -314,22 +331,27 @@ int main(int argc, char **argv)
             return bad(err);
         }
     }
-    if (o.csv_every < 1)
+    if (o.csv_every < 1) {
         return bad("[sim] csv_every must be >= 1");
-    if (!(o.duration > 0) || o.duration > 1e7)
+    }
+    if (!(o.duration > 0) || o.duration > 1e7) {
         return bad("duration must be > 0 and <= 1e7 s");
-    if (o.periods < 1)
+    }
+    if (o.periods < 1) {
         return bad("[sim] periods must be >= 1");
-    if (vp_params_validate(&p, err, sizeof err))
+    }
+    if (vp_params_validate(&p, err, sizeof err)) {
         return bad(err);
+    }
     if (print) {
         print_ini(stdout, &p, &o);
         return 0;
     }
 
     static vp_plant_t pl;
-    if (vp_plant_init(&pl, &p, err, sizeof err))
+    if (vp_plant_init(&pl, &p, err, sizeof err)) {
         return bad(err);
+    }
     FILE *csv = NULL;
     if (o.csv) {
         csv = strcmp(o.csv, "-") ? fopen(o.csv, "w") : stdout;
@@ -367,8 +389,9 @@ int main(int argc, char **argv)
         an.y = malloc(nwin * sizeof *an.y);
         an.phi0_ref = p.phi0;
         vp_fourier_reset(&an.f);
-        if (!an.x || !an.y)
+        if (!an.x || !an.y) {
             return 1;
+        }
     }
     struct timespec ts0, ts1;
     clock_gettime(CLOCK_MONOTONIC, &ts0);
@@ -393,8 +416,9 @@ int main(int argc, char **argv)
         fprintf(stderr, "vp-sim: %s: write error\n", o.csv);
         return 1;
     }
-    if (csv == stdout)
+    if (csv == stdout) {
         fflush(stdout);
+    }
     if (o.summary) {
         vp_orbit_t td;
         memset(&td, 0, sizeof td);

@@ -36,8 +36,9 @@ static void stats(fx_t *f, double ref, double seconds, double *rms, double *peak
         fx_tick(f);
         double e = fx_gamma_true_err_deg(f, ref);
         s2 += e * e;
-        if (fabs(e) > pk)
+        if (fabs(e) > pk) {
             pk = fabs(e);
+        }
     }
     *rms = sqrt(s2 / (double)n);
     *peak = pk;
@@ -50,12 +51,14 @@ static double settle(fx_t *f, double ref, double band, double win)
     double last_out = 0.0;
     for (long i = 0; i < n; i++) {
         fx_tick(f);
-        if (fabs(fx_gamma_true_err_deg(f, ref)) > band)
+        if (fabs(fx_gamma_true_err_deg(f, ref)) > band) {
             last_out = (double)(i + 1) * 1e-3;
-        if (getenv("BENCH_TRACE_STEP") && i % 10 == 0 && i < 800)
+        }
+        if (getenv("BENCH_TRACE_STEP") && i % 10 == 0 && i < 800) {
             printf("  step t %.3f err %.3f ref %.2f ff %.2f %.2f integ %.2f ufb %.2f %.2f\n",
                    (double)i * 1e-3, fx_gamma_true_err_deg(f, ref), vp_fw_gamma_ref_deg(&f->fw),
                    f->fw.u_ff[0], f->fw.u_ff[1], f->fw.integ, f->fw.u_fb[0], f->fw.u_fb[1]);
+        }
     }
     return last_out >= win - 1e-9 ? -1.0 : last_out;
 }
@@ -64,20 +67,23 @@ static double settle(fx_t *f, double ref, double band, double win)
 static void overrides(vp_fw_t *fw, const char *spec)
 {
     char buf[512];
-    if (spec == NULL)
+    if (spec == NULL) {
         return;
+    }
     snprintf(buf, sizeof buf, "%s", spec);
     for (char *tok = strtok(buf, ","); tok; tok = strtok(NULL, ",")) {
         char *eq = strchr(tok, '=');
-        if (!eq)
+        if (!eq) {
             continue;
+        }
         *eq = '\0';
         for (uint16_t i = VP_FW_OD_PARAM; i < VP_FW_OD_PARAM + 0x100u; i++) {
             const char *nm = vp_fw_od_name(i);
             if (nm && strcmp(nm, tok) == 0) {
                 uint32_t ab = vp_fw_od_write(fw, i, 0, strtof(eq + 1, NULL));
-                if (ab)
+                if (ab) {
                     fprintf(stderr, "override %s: abort 0x%08x\n", tok, (unsigned)ab);
+                }
             }
         }
     }
@@ -111,13 +117,14 @@ static int run(unsigned mode, res_t *r, int callgrind)
     int trace = getenv("BENCH_TRACE") != NULL;
     for (int i = 0; i < 6000; i++) {
         fx_tick(&fx);
-        if (trace && i % 50 == 0)
+        if (trace && i % 50 == 0) {
             printf("t %.3f st %u flt %u w3 %.2f w2 %.2f g %.3f gerr %.3f gtrue %.3f tau %.2f %.2f "
                    "ff %.2f %.2f bi %.2f %.2f ep %.4f %.4f\n",
                    fx_time(&fx), fx.fw.state, fx.fw.fault, fx.fw.omega[1], fx.fw.omega[0],
                    vp_fw_gamma_deg(&fx.fw), vp_fw_gamma_err_deg(&fx.fw), fx.gamma_true_deg,
                    fx.fw.tau[0], fx.fw.tau[1], fx.fw.u_ff[0], fx.fw.u_ff[1], fx.fw.base_integ[0],
                    fx.fw.base_integ[1], fx.fw.e_prev[0], fx.fw.e_prev[1]);
+        }
         if (fx.fw.state == VP_ST_LOCKED) {
             r->lock_s = fx_time(&fx) - t0;
             break;
@@ -128,8 +135,9 @@ static int run(unsigned mode, res_t *r, int callgrind)
             break;
         }
     }
-    if (fx.fw.state == VP_ST_FAULT)
+    if (fx.fw.state == VP_ST_FAULT) {
         return -1;
+    }
     fx_run(&fx, 2.0); /* let the feedforward converge */
     if (callgrind) {
         fx.collect = true;
@@ -160,18 +168,21 @@ static int run(unsigned mode, res_t *r, int callgrind)
 static void row(const char *name, double ours, double base, int prec)
 {
     char o[24], b[24], r[24];
-    if (ours < 0.0)
+    if (ours < 0.0) {
         snprintf(o, sizeof o, "never");
-    else
+    } else {
         snprintf(o, sizeof o, "%.*f", prec, ours);
-    if (base < 0.0)
+    }
+    if (base < 0.0) {
         snprintf(b, sizeof b, "never");
-    else
+    } else {
         snprintf(b, sizeof b, "%.*f", prec, base);
-    if (ours > 0.0 && base > 0.0)
+    }
+    if (ours > 0.0 && base > 0.0) {
         snprintf(r, sizeof r, "%.1f", base / ours);
-    else
+    } else {
         snprintf(r, sizeof r, "-");
+    }
     printf("%-44s %12s %12s %8s\n", name, o, b, r);
 }
 

@@ -41,8 +41,9 @@ static int open_filtered(hal_can_t *c, const char *ifname, uint32_t id)
 static int pong_loop(const char *ifname, unsigned long n)
 {
     hal_can_t c;
-    if (open_filtered(&c, ifname, ID_PING) < 0)
+    if (open_filtered(&c, ifname, ID_PING) < 0) {
         return 1;
+    }
     printf("ready\n");
     fflush(stdout);
     vp_can_frame_t f;
@@ -64,11 +65,13 @@ static int pong_loop(const char *ifname, unsigned long n)
 static int bench_vcan(const char *ifname, unsigned long n)
 {
     hal_can_t c;
-    if (open_filtered(&c, ifname, ID_PONG) < 0)
+    if (open_filtered(&c, ifname, ID_PONG) < 0) {
         return 1;
+    }
     int pipefd[2];
-    if (pipe(pipefd) < 0)
+    if (pipe(pipefd) < 0) {
         return 1;
+    }
     pid_t pid = fork();
     if (pid < 0) {
         perror("fork");
@@ -89,8 +92,9 @@ static int bench_vcan(const char *ifname, unsigned long n)
     int rc = 0;
     uint64_t t0 = 0;
     for (unsigned long i = 0; i <= n && rc == 0; i++) {
-        if (i == 1)
+        if (i == 1) {
             t0 = hal_clock_now_ns(); /* the first round trip warms up */
+        }
         memcpy(f.data, &i, sizeof i < 8 ? sizeof i : 8);
         if (hal_can_send(&c, &f) < 0 || hal_can_recv(&c, &r, 5000000) != 1 ||
             memcmp(r.data, f.data, 8) != 0) {
@@ -101,10 +105,12 @@ static int bench_vcan(const char *ifname, unsigned long n)
     uint64_t t1 = hal_clock_now_ns();
     int st = 0;
     waitpid(pid, &st, 0);
-    if (rc == 0 && (!WIFEXITED(st) || WEXITSTATUS(st) != 0))
+    if (rc == 0 && (!WIFEXITED(st) || WEXITSTATUS(st) != 0)) {
         rc = 1;
-    if (rc == 0)
+    }
+    if (rc == 0) {
         report(ifname, n, t1 - t0);
+    }
     hal_can_close(&c);
     close(pipefd[0]);
     return rc;
@@ -115,19 +121,22 @@ static int bench_membus(unsigned long n)
     static hal_membus_t bus;
     hal_membus_init(&bus, "membus");
     hal_can_t a, b;
-    if (hal_membus_open(&bus, &a) < 0 || hal_membus_open(&bus, &b) < 0)
+    if (hal_membus_open(&bus, &a) < 0 || hal_membus_open(&bus, &b) < 0) {
         return 1;
+    }
     vp_can_frame_t f = {.id = ID_PING, .dlc = 8}, r;
     uint64_t t0 = hal_clock_now_ns();
     for (unsigned long i = 0; i < n; i++) {
         memcpy(f.data, &i, sizeof i < 8 ? sizeof i : 8);
         f.id = ID_PING;
-        if (hal_can_send(&a, &f) < 0 || hal_can_recv(&b, &r, 0) != 1)
+        if (hal_can_send(&a, &f) < 0 || hal_can_recv(&b, &r, 0) != 1) {
             return 1;
+        }
         r.id = ID_PONG;
         if (hal_can_send(&b, &r) < 0 || hal_can_recv(&a, &r, 0) != 1 ||
-            memcmp(r.data, f.data, 8) != 0)
+            memcmp(r.data, f.data, 8) != 0) {
             return 1;
+        }
     }
     report("membus", n, hal_clock_now_ns() - t0);
     return 0;

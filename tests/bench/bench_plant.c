@@ -72,16 +72,18 @@ static double plant_run(const char *h_us, const char *integrator, double *rec, l
     }
     double wall = now() - t0;
     (void)sink;
-    if (n_ab)
+    if (n_ab) {
         *n_ab = pl.n_ab;
+    }
     return wall;
 }
 
 static double max_err(const double *a, const double *b, long n)
 {
     double e = 0;
-    for (long i = 0; i < 3 * n; i++)
+    for (long i = 0; i < 3 * n; i++) {
         e = fmax(e, fabs(a[i] - b[i]));
+    }
     return e;
 }
 
@@ -116,16 +118,21 @@ static double cvode_run(double rtol, double *rec, long n_io, long *nrhs, long *n
     /* absolute tolerances per component scale: 1e-2 m, 1 m/s, 1 rad, 100 rad/s, 10 N m */
     N_Vector atol = N_VNew_Serial(VP_NSTATE, ctx);
     double *a = N_VGetArrayPointer(atol);
-    for (int j = 0; j < 4; j++)
+    for (int j = 0; j < 4; j++) {
         a[j] = rtol * 1e-2;
-    for (int j = 4; j < 8; j++)
+    }
+    for (int j = 4; j < 8; j++) {
         a[j] = rtol * 1.0;
-    for (int j = 8; j < 10; j++)
+    }
+    for (int j = 8; j < 10; j++) {
         a[j] = rtol * 1.0;
-    for (int j = 10; j < 12; j++)
+    }
+    for (int j = 10; j < 12; j++) {
         a[j] = rtol * 100.0;
-    for (int j = 12; j < 14; j++)
+    }
+    for (int j = 12; j < 14; j++) {
         a[j] = rtol * 10.0;
+    }
     void *mem = CVodeCreate(CV_ADAMS, ctx);
     CVodeInit(mem, cv_rhs, 0.0, y);
     CVodeSVtolerances(mem, rtol, atol);
@@ -183,8 +190,9 @@ int main(int argc, char **argv)
     long n_io = lround(T_SIM / 1e-3);
     double *ref = malloc(3 * n_io * sizeof *ref), *pr = malloc(3 * n_io * sizeof *pr),
            *rk = malloc(3 * n_io * sizeof *rk), *cr = malloc(3 * n_io * sizeof *cr);
-    if (!ref || !pr || !rk || !cr)
+    if (!ref || !pr || !rk || !cr) {
         return 1;
+    }
     printf("scenario: tall-ellipse, torque drives 16.25 N m, current loop, encoders, accelerometer "
            "(noise), displacement sensor; %.0f s simulated, io 1 ms\n",
            T_SIM);
@@ -241,17 +249,19 @@ int main(int argc, char **argv)
                e_plant, chosen, e_cv);
     }
     double cbest = 1e9;
-    for (int r = 0; r < 3; r++)
+    for (int r = 0; r < 3; r++) {
         cbest = fmin(cbest, cvode_run(chosen, NULL, n_io, &nrhs, &nst));
+    }
     x_cv = T_SIM / cbest;
     printf("cvode: %.1f sim-s/wall-s  (Adams, rtol %.1e, max error %.3e m, %ld steps, %ld rhs)\n",
            x_cv, chosen, e_cv, nst, nrhs);
     printf("ratio: %s%.1f  (plant sim-s/wall-s over cvode's, plant error %.3e m vs cvode %.3e m)\n",
            matched ? "" : ">= ", x_plant / x_cv, e_plant, e_cv);
-    if (near_rtol > 0) /* a conservative figure: CVODE allowed 10x the plant's error */
+    if (near_rtol > 0) { /* a conservative figure: CVODE allowed 10x the plant's error */
         printf("ratio: %.1f against the fastest cvode run within 10x the plant's error (rtol %.1e, "
                "%.3e m, ~%.0f sim-s/wall-s, one run)\n",
                x_plant / near_x, near_rtol, near_e, near_x);
+    }
     free(ref);
     free(pr);
     free(rk);

@@ -8,4 +8,4 @@ get_filename_component(_vp_root ${CMAKE_CURRENT_LIST_DIR}/../.. ABSOLUTE)
 vp_uml_executable(test_socketcan ${CMAKE_CURRENT_LIST_DIR}/test_socketcan.c LIBS PkgConfig::CMOCKA)
 add_test(NAME hil.socketcan
          COMMAND ${_vp_root}/tools/vcan-run -i vcan0 -- $<TARGET_FILE:test_socketcan>)
-set_tests_properties(hil.socketcan PROPERTIES LABELS "hil" TIMEOUT 300)
+set_tests_properties(hil.socketcan PROPERTIES RESOURCE_LOCK vcan0 LABELS "hil" TIMEOUT 300)

@@ -2,5 +2,5 @@
 if(TARGET vp-plant AND TARGET vp-fw AND TARGET vpctl)
   add_test(NAME hil.realtime
            COMMAND ${CMAKE_SOURCE_DIR}/tools/vcan-run -i vcan0 -t 300 -- ${CMAKE_CURRENT_LIST_DIR}/test_realtime.sh ${CMAKE_BINARY_DIR}/bin)
-  set_tests_properties(hil.realtime PROPERTIES LABELS "hil;closedloop" TIMEOUT 400)
+  set_tests_properties(hil.realtime PROPERTIES RESOURCE_LOCK vcan0 LABELS "hil;closedloop" TIMEOUT 400)
 endif()

@@ -29,8 +29,9 @@ static vp_can_frame_t frame(uint32_t id, uint8_t dlc, uint8_t seed)
     memset(&f, 0, sizeof f);
     f.id = id;
     f.dlc = dlc;
-    for (uint8_t i = 0; i < dlc && i < 8; i++)
+    for (uint8_t i = 0; i < dlc && i < 8; i++) {
         f.data[i] = (uint8_t)(seed + 17u * i);
+    }
     return f;
 }
 
@@ -38,8 +39,9 @@ static void open_ok(hal_can_t *c, const hal_socketcan_opts_t *o)
 {
     char err[160] = "";
     int rc = hal_socketcan_open(c, IF, o, err, sizeof err);
-    if (rc != 0)
+    if (rc != 0) {
         print_error("open %s: %d %s\n", IF, rc, err);
+    }
     assert_int_equal(rc, 0);
     assert_true(c->fd >= 0);
     assert_string_equal(c->name, IF);
@@ -49,8 +51,9 @@ static void open_ok(hal_can_t *c, const hal_socketcan_opts_t *o)
 static void drain(hal_can_t *c)
 {
     vp_can_frame_t r;
-    while (hal_can_recv(c, &r, 0) == 1)
+    while (hal_can_recv(c, &r, 0) == 1) {
         ;
+    }
 }
 
 static void test_both_ways(void **state)
@@ -266,8 +269,9 @@ static void log_traffic(hal_can_t *tx, hal_can_t *rx, const char *path)
     assert_int_equal(hal_canlog_open(&lg, path, rx->name, err, sizeof err), 0);
     for (unsigned i = 0; i < 50; i++) {
         vp_can_frame_t f = frame(0x080u + 0x100u * (i % 7), (uint8_t)(i % 9), (uint8_t)i);
-        if (i % 11 == 5)
+        if (i % 11 == 5) {
             f.flags = VP_CAN_F_RTR;
+        }
         assert_int_equal(hal_can_send(tx, &f), 0);
         vp_can_frame_t r;
         assert_int_equal(hal_can_recv(rx, &r, 1000000), 1);

@@ -57,10 +57,12 @@ static inline void analyse_orbit(vp_plant_t *pl, int periods, vp_orbit_t *o)
 static inline double wrap180(double d)
 {
     d = fmod(d, 360.0);
-    if (d <= -180)
+    if (d <= -180) {
         d += 360;
-    if (d > 180)
+    }
+    if (d > 180) {
         d -= 360;
+    }
     return d;
 }
 #endif

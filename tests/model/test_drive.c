@@ -25,10 +25,11 @@ static double predict_speed(const vp_params_t *p, double tau)
                 double m = 0.5 * (lo + hi);
                 vp_freq_solve(p, m, &fs);
                 need = p->b_visc * m + p->tau_coulomb - fs.tau_load_mean[VP_CH3];
-                if (need > tau)
+                if (need > tau) {
                     hi = m;
-                else
+                } else {
                     lo = m;
+                }
             }
             return 0.5 * (lo + hi);
         }
@@ -48,15 +49,17 @@ static void test_spin_up(void **st)
     must_init(&pl, &p);
     double w_pred = predict_speed(&p, 16.2);
     /* from rest: 20 s spin-up (through the 7.1 Hz support resonance), then average 3 s */
-    for (int k = 0; k < 20000; k++)
+    for (int k = 0; k < 20000; k++) {
         vp_plant_step_io(&pl);
+    }
     double phi0[2], t0 = vp_plant_time(&pl);
     vp_truth_t t;
     vp_plant_truth(&pl, &t);
     phi0[0] = t.phi[0];
     phi0[1] = t.phi[1];
-    for (int k = 0; k < 3000; k++)
+    for (int k = 0; k < 3000; k++) {
         vp_plant_step_io(&pl);
+    }
     vp_plant_truth(&pl, &t);
     for (int i = 0; i < 2; i++) {
         double w = (t.phi[i] - phi0[i]) / (t.t - t0);
@@ -112,8 +115,9 @@ static void test_reaction_torque_ripple(void **st)
     snprintf(b, sizeof b, "%.10g", p.b_visc * p.omega + p.tau_coulomb - fs.tau_load_mean[VP_CH3]);
     must_set(&p, "drive.torque", b);
     must_init(&pl, &p);
-    for (int k = 0; k < 3000; k++)
+    for (int k = 0; k < 3000; k++) {
         vp_plant_step_io(&pl);
+    }
     double wmn = 1e9, wmx = -1e9;
     double pmn = 1e9, pmx = -1e9;
     vp_truth_t t0;
@@ -150,8 +154,9 @@ static void test_power_balance(void **st)
     must_set(&p, "io_us", "100");
     static vp_plant_t pl;
     must_init(&pl, &p);
-    for (int k = 0; k < 80000; k++)
+    for (int k = 0; k < 80000; k++) {
         vp_plant_step_io(&pl); /* settle 8 s */
+    }
     double Pm = 0, Pf = 0, Pl = 0, W = 0;
     vp_truth_t prev, t;
     vp_plant_truth(&pl, &prev);
@@ -200,17 +205,20 @@ static void paper_rhs(const vp_params_t *p, double sbar[2], double t, const doub
         M[2 + i][2 + i] = p->m2[i];
         M[2 + i][4] = -F[i];
     }
-    for (int c = 0; c < 4; c++) /* no pivoting needed: M is lower triangular */
+    for (int c = 0; c < 4; c++) { /* no pivoting needed: M is lower triangular */
         for (int r = c + 1; r < 4; r++) {
             double f = M[r][c] / M[c][c];
-            for (int j = c; j < 5; j++)
+            for (int j = c; j < 5; j++) {
                 M[r][j] -= f * M[c][j];
+            }
         }
+    }
     double acc[4] = {0};
     for (int r = 3; r >= 0; r--) {
         double s = M[r][4];
-        for (int j = r + 1; j < 4; j++)
+        for (int j = r + 1; j < 4; j++) {
             s -= M[r][j] * acc[j];
+        }
         acc[r] = s / M[r][r];
     }
     for (int j = 0; j < 4; j++) {
@@ -235,19 +243,24 @@ static double ideal_vs_paper(const char *integrator, int nsub)
     for (int k = 0; k < 10000 * nsub; k++) {
         double t = k * h, k1[8], k2[8], k3[8], k4[8], z[8];
         paper_rhs(&p, sbar, t, y, k1);
-        for (int j = 0; j < 8; j++)
+        for (int j = 0; j < 8; j++) {
             z[j] = y[j] + 0.5 * h * k1[j];
+        }
         paper_rhs(&p, sbar, t + 0.5 * h, z, k2);
-        for (int j = 0; j < 8; j++)
+        for (int j = 0; j < 8; j++) {
             z[j] = y[j] + 0.5 * h * k2[j];
+        }
         paper_rhs(&p, sbar, t + 0.5 * h, z, k3);
-        for (int j = 0; j < 8; j++)
+        for (int j = 0; j < 8; j++) {
             z[j] = y[j] + h * k3[j];
+        }
         paper_rhs(&p, sbar, t + h, z, k4);
-        for (int j = 0; j < 8; j++)
+        for (int j = 0; j < 8; j++) {
             y[j] += h / 6 * (k1[j] + 2 * k2[j] + 2 * k3[j] + k4[j]);
-        if (k % (10 * nsub) != 10 * nsub - 1)
+        }
+        if (k % (10 * nsub) != 10 * nsub - 1) {
             continue;
+        }
         vp_plant_step_io(&pl); /* 10 physics steps */
         for (int j = 0; j < 4; j++) {
             maxd = fmax(maxd, fabs(pl.q[j] - y[j]));
@@ -263,8 +276,9 @@ static double ideal_vs_paper(const char *integrator, int nsub)
     vp_plant_get_state(&pl, yy);
     vp_plant_rhs(&pl, yy, tc, dy);
     paper_rhs(&p, sbar, pl.t, yy, ref);
-    for (int j = 0; j < 8; j++)
+    for (int j = 0; j < 8; j++) {
         assert_true(fabs(dy[j] - ref[j]) < 1e-9 * (1 + fabs(ref[j])));
+    }
     return maxd;
 }
 
@@ -283,12 +297,14 @@ static void test_speed_mode(void **st)
     must_set(&p, "drive.mode", "speed");
     static vp_plant_t pl;
     must_init(&pl, &p);
-    for (int k = 0; k < 6000; k++)
+    for (int k = 0; k < 6000; k++) {
         vp_plant_step_io(&pl);
+    }
     vp_truth_t a, b;
     vp_plant_truth(&pl, &a);
-    for (int k = 0; k < 2000; k++)
+    for (int k = 0; k < 2000; k++) {
         vp_plant_step_io(&pl);
+    }
     vp_plant_truth(&pl, &b);
     double w = (b.phi[VP_CH3] - a.phi[VP_CH3]) / (b.t - a.t);
     double g = (b.phi[VP_CH2] - b.phi[VP_CH3]) * RAD2DEG;

@@ -32,8 +32,9 @@ static double ideal_error(double h_us, double T, const char *integrator)
         if ((k + 1) % (n / 8) == 0) {
             double q[4], dq[4];
             vp_freq_eval(&fs, pl.t, q, dq);
-            for (int j = 0; j < 4; j++)
+            for (int j = 0; j < 4; j++) {
                 e = fmax(e, fabs(pl.q[j] - q[j]));
+            }
         }
     }
     return e;
@@ -59,8 +60,9 @@ static void test_convergence_ideal(void **st)
         print_message("ideal  order rk4 %.0f->%.0f us: %.3f, auto %.0f->%.0f us: %.3f\n", hs[i - 1],
                       hs[i], order, ha[i - 1], ha[i], oa);
         assert_true(order > 3.8 && order < 4.3);
-        if (i < 2) /* 100 -> 50 us reaches rounding (~1e-15 m) */
+        if (i < 2) { /* 100 -> 50 us reaches rounding (~1e-15 m) */
             assert_true(oa > 5.6 && oa < 6.6);
+        }
     }
     /* accuracy at the default tick: relative to the 8 mm orbit */
     assert_true(e[2] < 1e-9);
@@ -84,8 +86,9 @@ static void drive_run(double h_us, double T, const char *integrator, double out[
     static vp_plant_t pl;
     must_init(&pl, &p);
     long n = lround(T / (h_us * 1e-6));
-    for (long k = 0; k < n; k++)
+    for (long k = 0; k < n; k++) {
         vp_plant_step(&pl);
+    }
     vp_truth_t t;
     vp_plant_truth(&pl, &t);
     double v[6] = {t.x1, t.y1, t.u2, t.u3, t.phi[0], t.phi[1]};
@@ -101,25 +104,29 @@ static void test_convergence_drive(void **st)
         double hs0[] = {400, 200, 100, 50, 25}, hs1[] = {200, 100, 50, 25, 12.5};
         const double *hs = m == 0 ? hs0 : hs1;
         double r[5][6];
-        for (int i = 0; i < 5; i++)
+        for (int i = 0; i < 5; i++) {
             drive_run(hs[i], 0.4, integ[m], r[i]);
+        }
         double e[4];
         for (int i = 0; i < 4; i++) {
             e[i] = 0;
-            for (int j = 0; j < 6; j++)
+            for (int j = 0; j < 6; j++) {
                 e[i] = fmax(e[i], fabs(r[i][j] - r[4][j]) * (j < 4 ? 1 : 0.02));
+            }
         }
         for (int i = 1; i < 3; i++) {
             double order = log2(e[i - 1] / e[i]);
             print_message("torque %-4s h=%5.0f->%.0f us: diff %.3e -> %.3e, order %.3f\n", integ[m],
                           hs[i - 1], hs[i], e[i - 1], e[i], order);
-            if (m == 0)
+            if (m == 0) {
                 assert_true(order > 3.5 && order < 4.6);
-            else if (i == 1) /* 100 -> 50 us is at rounding (2e-15 m) */
+            } else if (i == 1) { /* 100 -> 50 us is at rounding (2e-15 m) */
                 assert_true(order > 5.5 && order < 6.7);
+            }
         }
-        if (m == 1)
+        if (m == 1) {
             assert_true(e[1] < 1e-12 && e[2] < 1e-14);
+        }
     }
 }
 
@@ -145,8 +152,9 @@ static void test_adams_coefficients(void **st)
     }
     /* and not degree 6: the order is exactly 6 */
     double sb = 0;
-    for (int j = 0; j < VP_AB_ORDER; j++)
+    for (int j = 0; j < VP_AB_ORDER; j++) {
         sb += b[j] * pow(-(double)j, VP_AB_ORDER);
+    }
     assert_true(fabs(sb - 1.0 / (VP_AB_ORDER + 1)) > 0.1);
 }
 
@@ -166,8 +174,9 @@ static void switch_run(const char *h_us, const char *integrator, double out[6], 
     must_set(&p, "event", "0.8 drive.torque 17");
     static vp_plant_t pl;
     must_init(&pl, &p);
-    for (int k = 0; k < 1200; k++)
+    for (int k = 0; k < 1200; k++) {
         vp_plant_step_io(&pl);
+    }
     vp_truth_t t;
     vp_plant_truth(&pl, &t);
     double v[6] = {t.x1, t.y1, t.u2, t.u3, t.phi[0] * 0.02, t.phi[1] * 0.02};
@@ -218,8 +227,9 @@ static double ideal_events_run(const char *h_us, const char *integrator, const c
     must_set(&p, "event", ev2);
     static vp_plant_t pl;
     must_init(&pl, &p);
-    for (int k = 0; k < 600; k++)
+    for (int k = 0; k < 600; k++) {
         vp_plant_step_io(&pl);
+    }
     vp_truth_t t;
     vp_plant_truth(&pl, &t);
     return t.x1 + 1e3 * t.y1; /* both coordinates, distinguishable */
@@ -253,8 +263,9 @@ static void test_lag0_uses_rk4(void **st)
     must_set(&p, "init", "steady");
     static vp_plant_t pl;
     must_init(&pl, &p);
-    for (int k = 0; k < 100; k++)
+    for (int k = 0; k < 100; k++) {
         vp_plant_step_io(&pl);
+    }
     assert_int_equal(pl.n_ab, 0);
     assert_int_equal(pl.n_rk4, 1000);
 }
@@ -270,12 +281,14 @@ static void test_sensor_event_keeps_trajectory(void **st)
         must_set(&p, "drive.mode", "torque");
         must_set(&p, "drive.torque", "16.2");
         must_set(&p, "init", "steady");
-        if (r)
+        if (r) {
             must_set(&p, "event", "0.1 acc.noise_ug 300");
+        }
         static vp_plant_t pl;
         must_init(&pl, &p);
-        for (int k = 0; k < 300; k++)
+        for (int k = 0; k < 300; k++) {
             vp_plant_step_io(&pl);
+        }
         memcpy(q[r], pl.q, sizeof pl.q);
         memcpy(q[r] + 4, pl.v, sizeof pl.v);
     }
@@ -327,8 +340,9 @@ static void expect_bad(const char *key, const char *value, const char *must_cont
     vp_params_default(&p);
     char err[256] = "";
     int rc = vp_params_set(&p, key, value, err, sizeof err);
-    if (rc == 0)
+    if (rc == 0) {
         rc = vp_params_validate(&p, err, sizeof err);
+    }
     print_message("  %s=%s -> %s\n", key, value, err);
     assert_int_equal(rc, -1);
     assert_non_null(strstr(err, must_contain));
@@ -392,8 +406,9 @@ static void test_slider_kinematics(void **st)
     (void)st;
     /* mean by trapezoid is converged: compare with 8x refinement */
     double r = 0.02, l = 0.1, m = vp_slider_mean(r, l), m8 = 0;
-    for (int j = 0; j < 16384; j++)
+    for (int j = 0; j < 16384; j++) {
         m8 += vp_slider_s(r, l, 2 * M_PI * j / 16384);
+    }
     m8 /= 16384;
     assert_true(fabs(m - m8) < 1e-16);
     /* ds/da against a central difference */
@@ -461,8 +476,9 @@ static void test_accelerometer(void **st)
         vp_plant_sensors(&pl, &s);
         vp_truth_t t;
         vp_plant_truth(&pl, &t);
-        if (!s.acc_new)
+        if (!s.acc_new) {
             continue;
+        }
         nnew++;
         double gx = t.ax1 / 9.80665, gy = t.ay1 / 9.80665;
         amax = fmax(amax, hypot(gx, gy));
@@ -497,8 +513,9 @@ static void test_accelerometer(void **st)
         vp_plant_step_io(&pl);
         vp_sensors_t s;
         vp_plant_sensors(&pl, &s);
-        if (!s.acc_new)
+        if (!s.acc_new) {
             continue;
+        }
         /* 500 Hz on the 1 kHz tick: every second tick, for 20 s (rounding of the sums of h
          * and of 1/rate once moved a sample by one tick) */
         assert_int_equal(k - last, 2);
@@ -523,8 +540,9 @@ static void test_accelerometer(void **st)
         vp_plant_step_io(&pl);
         vp_sensors_t s;
         vp_plant_sensors(&pl, &s);
-        if (!s.acc_new)
+        if (!s.acc_new) {
             continue;
+        }
         assert_true(k - last == 2 || k - last == 3);
         last = k;
         n++;

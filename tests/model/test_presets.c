@@ -24,8 +24,9 @@ static void run_preset(const char *name, result_t *r)
     static vp_plant_t pl;
     must_init(&pl, &p);
     /* from rest: slowest decay 2.0 1/s, 12 s leaves e^-24 of the transient */
-    for (int k = 0; k < 12000; k++)
+    for (int k = 0; k < 12000; k++) {
         vp_plant_step_io(&pl);
+    }
     analyse_orbit(&pl, 3, &r->td);
     const vp_orbit_t *a = &r->td, *b = &r->fd;
     print_message("%-17s time: X=%.5f Y=%.5f mm D=%8.3f ptp %.4f/%.4f maj=%7.3f ratio=%.4f\n", name,
@@ -41,8 +42,9 @@ static void run_preset(const char *name, result_t *r)
     double tolY = b->Y > 0.05 * big ? 0.002 * b->Y : 0.002 * big;
     assert_true(fabs(a->X - b->X) < tolX);
     assert_true(fabs(a->Y - b->Y) < tolY);
-    if (b->X > 0.05 * big && b->Y > 0.05 * big)
+    if (b->X > 0.05 * big && b->Y > 0.05 * big) {
         assert_true(fabs(wrap180((a->Delta - b->Delta) * RAD2DEG)) < 0.2);
+    }
     assert_true(fabs(a->ptp_x - b->ptp_x) < 0.002 * big + 1e-9);
     assert_true(fabs(a->ptp_y - b->ptp_y) < 0.002 * big + 1e-9);
 }

@@ -21,10 +21,12 @@ static double until_locked(double max_s)
     double t0 = fx_time(&fx);
     while (fx_time(&fx) - t0 < max_s) {
         fx_tick(&fx);
-        if (fx.fw.state == VP_ST_LOCKED)
+        if (fx.fw.state == VP_ST_LOCKED) {
             return fx_time(&fx) - t0;
-        if (fx.fw.state == VP_ST_FAULT)
+        }
+        if (fx.fw.state == VP_ST_FAULT) {
             return -1.0;
+        }
     }
     return -1.0;
 }
@@ -37,8 +39,9 @@ static double hold(double ref, double s)
     for (long i = 0; i < n; i++) {
         fx_tick(&fx);
         double e = fabs(fx_gamma_true_err_deg(&fx, ref));
-        if (e > pk)
+        if (e > pk) {
             pk = e;
+        }
         assert_int_equal(fx.fw.state, VP_ST_LOCKED);
     }
     return pk;
@@ -52,10 +55,12 @@ static double reach(double ref, double band, double max_s, double stay)
         fx_tick(&fx);
         double e = fabs(fx_gamma_true_err_deg(&fx, ref));
         if (e <= band) {
-            if (t_in < 0.0)
+            if (t_in < 0.0) {
                 t_in = fx_time(&fx);
-            if (fx_time(&fx) - t_in >= stay)
+            }
+            if (fx_time(&fx) - t_in >= stay) {
                 return t_in - t0;
+            }
         } else {
             t_in = -1.0;
         }
@@ -247,8 +252,9 @@ static double true_zeta_deg(int revs)
     const vp_plant_t *pl = &fx.pn.plant;
     double sx_re = 0, sx_im = 0, sy_re = 0, sy_im = 0;
     int64_t r0 = pl->rev[1];
-    while (pl->rev[1] == r0) /* start at a revolution boundary */
+    while (pl->rev[1] == r0) { /* start at a revolution boundary */
         fx_tick(&fx);
+    }
     r0 = pl->rev[1];
     while (pl->rev[1] - r0 < revs) {
         fx_tick(&fx);
@@ -272,8 +278,9 @@ static void orbit_estimates(int n_want, double zt, double *mean, double *sd, dou
     int n = 0;
     while (n < n_want) {
         fx_tick(&fx);
-        if (fx.fw.orbit.seq == seq)
+        if (fx.fw.orbit.seq == seq) {
             continue;
+        }
         seq = fx.fw.orbit.seq;
         assert_true(fx.fw.orbit.valid);
         double z = atan2((double)fx.fw.orbit.y_um, (double)fx.fw.orbit.x_um) * 57.29577951308232;
@@ -351,8 +358,9 @@ static double until_orbit(double max_s)
             printf("  t %.3f update %u: zeta %.3f -> gamma target %.3f\n", fx_time(&fx), seen,
                    (double)fx.fw.zeta_deg, (double)fx.fw.p.gamma_ref_deg);
             ok = fx.fw.orbit_reached ? ok + 1 : 0;
-            if (ok >= 2)
+            if (ok >= 2) {
                 return fx_time(&fx) - t0;
+            }
         }
     }
     return -1.0;

@@ -62,16 +62,19 @@ static run_t run_pll(float bw, uint32_t bits, double x0, double v_rad, double se
         int64_t q = (int64_t)floor(x);
         uint32_t raw = (uint32_t)((uint64_t)q & mask);
         vp_fw_est_update(&e, raw, bits, kp, ki, DT, 0u);
-        if (k == 0)
+        if (k == 0) {
             first = q;
+        }
         int64_t want = (int64_t)(q - first) + (int64_t)((uint64_t)first & mask);
-        if (e.pos != want)
+        if (e.pos != want) {
             r.pos_err = e.pos - want;
+        }
         if (k > n_settle) {
             double err = ((double)e.vel - vc) * 2.0 * M_PI / CPR;
             s2 += err * err;
-            if (fabs(err) > r.peak)
+            if (fabs(err) > r.peak) {
                 r.peak = fabs(err);
+            }
         }
     }
     r.rms = sqrt(s2 / (double)(n - n_settle));
@@ -120,8 +123,9 @@ static void test_converges_from_zero_speed(void **s)
     vp_fw_est_reset(&e);
     float kp = 600.0f, ki = kp * kp / 4.0f;
     double vc = 94.2477796 * CPR / (2.0 * M_PI);
-    for (int k = 0; k <= 60; k++)
+    for (int k = 0; k <= 60; k++) {
         vp_fw_est_update(&e, (uint32_t)floor(1000.0 + vc * k * 1e-3), 24u, kp, ki, DT, 0u);
+    }
     assert_true(fabs((double)e.vel - vc) < 0.01 * vc);
 }
 

@@ -87,8 +87,9 @@ static void tick(void)
         vp_encode_enc(&e, &f);
         rx[n++] = f;
     }
-    for (size_t i = 0; i < S.nextra; i++)
+    for (size_t i = 0; i < S.nextra; i++) {
         rx[n++] = S.extra[i];
+    }
     S.nextra = 0;
     S.ntx = vp_fw_step(&S.fw, S.t_us, rx, n, S.tx, VP_FW_TX_MAX);
     S.tq_seen = false;
@@ -110,8 +111,9 @@ static void tick(void)
             S.sdo_seen = true;
         }
     }
-    if (S.send_sync)
+    if (S.send_sync) {
         S.ctr = (uint8_t)((S.ctr + 1u) & 0x0Fu);
+    }
     S.pos[0] += S.vel;
     S.pos[1] += S.vel;
     S.t_us += 1000u;
@@ -119,8 +121,9 @@ static void tick(void)
 
 static void ticks(int n)
 {
-    for (int i = 0; i < n; i++)
+    for (int i = 0; i < n; i++) {
         tick();
+    }
 }
 
 static void cmd(uint8_t c, uint8_t flags, float omega, float gamma)
@@ -346,8 +349,9 @@ static void test_encoder_jump(void **s)
     assert_true(fabsf(S.fw.omega[0]) < 1.0f && fabsf(S.fw.omega[1]) < 1.0f);
     float v = 0.0f;
     uint16_t di = VP_FW_OD_DIAG;
-    while (vp_fw_od_name(di) && strcmp(vp_fw_od_name(di), "enc_jumps") != 0)
+    while (vp_fw_od_name(di) && strcmp(vp_fw_od_name(di), "enc_jumps") != 0) {
         di++;
+    }
     assert_non_null(vp_fw_od_name(di));
     assert_int_equal(vp_fw_od_read(&S.fw, di, 0u, &v), 0u);
     assert_true(v == 1.0f);
@@ -470,9 +474,11 @@ static float bitsf(uint32_t u)
 
 static uint16_t idx_of(const char *name)
 {
-    for (uint16_t i = VP_FW_OD_PARAM; i < VP_FW_OD_PARAM + 0x100u; i++)
-        if (vp_fw_od_name(i) && strcmp(vp_fw_od_name(i), name) == 0)
+    for (uint16_t i = VP_FW_OD_PARAM; i < VP_FW_OD_PARAM + 0x100u; i++) {
+        if (vp_fw_od_name(i) && strcmp(vp_fw_od_name(i), name) == 0) {
             return i;
+        }
+    }
     fail();
     return 0;
 }

@@ -61,12 +61,14 @@ static int feed(vp_can_frame_t *b, size_t n, unsigned *steps)
     for (size_t i = 0; i < n; i++) {
         vp_can_frame_t tx[FWHOST_TX_MAX];
         size_t m = fwhost_on_frame(&h, &b[i], tx, FWHOST_TX_MAX);
-        if (m > 0 && steps)
+        if (m > 0 && steps) {
             (*steps)++;
+        }
         for (size_t k = 0; k < m; k++) {
             vp_torque_t t;
-            if (vp_decode_torque(&tx[k], &t) == VP_OK)
+            if (vp_decode_torque(&tx[k], &t) == VP_OK) {
                 tq = t.counter;
+            }
         }
     }
     return tq;
@@ -116,8 +118,9 @@ static void test_backlog_newest_tick_only(void **s)
     for (uint8_t k = 1; k <= 20; k++) {
         b[n++] = sync_frame(k);
         b[n++] = enc_frame(k, 5000u, 5000u);
-        if (k == 7)
+        if (k == 7) {
             b[n++] = cmd_frame(VP_CMD_START, 1);
+        }
     }
     unsigned steps = 0;
     assert_int_equal(feed(b, n, &steps), 20 & 0x0F);
@@ -179,8 +182,9 @@ static void test_damaged_frames_not_dropped(void **s)
         size_t m = fwhost_on_frame(&h, &b[i], tx, FWHOST_TX_MAX);
         for (size_t j = 0; j < m; j++) {
             vp_torque_t t;
-            if (vp_decode_torque(&tx[j], &t) == VP_OK)
+            if (vp_decode_torque(&tx[j], &t) == VP_OK) {
                 tq = t.counter;
+            }
         }
     }
     assert_int_equal(tq, 2);
@@ -225,8 +229,9 @@ static size_t gq_n, gq_pos;
 static int gq_recv(void *ctx, vp_can_frame_t *f)
 {
     (void)ctx;
-    if (gq_pos >= gq_n)
+    if (gq_pos >= gq_n) {
         return 0;
+    }
     *f = gq[gq_pos++];
     return 1;
 }
@@ -240,10 +245,11 @@ static void test_gather_long_backlog(void **s)
     gq_n = gq_pos = 0;
     for (uint8_t k = 1; k <= 130; k++) { /* 3 frames a tick, 390 frames */
         gq[gq_n++] = sync_frame(k);
-        if (k == 50)
+        if (k == 50) {
             gq[gq_n++] = cmd_frame(VP_CMD_START, 1);
-        else
+        } else {
             gq[gq_n++] = enc_frame(k, 7u, 7u); /* (tick 50 without ENC) */
+        }
         gq[gq_n++] = enc_frame(k, 7u, 7u);
     }
     vp_can_frame_t b[16];
@@ -258,8 +264,9 @@ static void test_gather_long_backlog(void **s)
         steps += m > 0;
         for (size_t j = 0; j < m; j++) {
             vp_torque_t t;
-            if (vp_decode_torque(&tx[j], &t) == VP_OK)
+            if (vp_decode_torque(&tx[j], &t) == VP_OK) {
                 tq = t.counter;
+            }
         }
     }
     assert_int_equal(steps, 1);
@@ -290,8 +297,9 @@ static int qsrc_recv(void *ctx, vp_can_frame_t *f)
         (*s->tail)++;
         s->k = 0;
     }
-    if (*s->tail >= s->head)
+    if (*s->tail >= s->head) {
         return 0;
+    }
     *f = q[*s->tail % QCAP][s->k++];
     if (s->k >= qn[*s->tail % QCAP]) {
         (*s->tail)++;
@@ -335,8 +343,9 @@ static int restart_run(unsigned late, int drop)
             }
             if (drop) { /* as vp-fw: batches of 64 frames, compacted until the queue is empty */
                 qsrc_t src = {&tail, head, 0};
-                if (n == 0)
+                if (n == 0) {
                     qsrc_recv(&src, &b[n++]);
+                }
                 n = fwhost_gather(&h, b, 64, n, qsrc_recv, &src);
             } else {
                 memcpy(&b[n], q[tail % QCAP], qn[tail % QCAP] * sizeof b[0]);
@@ -346,8 +355,9 @@ static int restart_run(unsigned late, int drop)
             for (size_t i = 0; i < n; i++) {
                 vp_can_frame_t tx[FWHOST_TX_MAX];
                 size_t m = fwhost_on_frame(&h, &b[i], tx, FWHOST_TX_MAX);
-                for (size_t j = 0; j < m; j++)
+                for (size_t j = 0; j < m; j++) {
                     (void)vp_pnode_rx(&pn, &tx[j]);
+                }
             }
         }
         /* the controller down: the plant's lockstep timeout lets the tick go; up: the plant

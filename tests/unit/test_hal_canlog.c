@@ -56,14 +56,16 @@ static void test_open_error(void **state)
 static void test_write_error_remembered(void **state)
 {
     (void)state;
-    if (access("/dev/full", W_OK) != 0)
+    if (access("/dev/full", W_OK) != 0) {
         skip();
+    }
     hal_canlog_t lg;
     char err[128] = "";
     assert_int_equal(hal_canlog_open(&lg, "/dev/full", "vcan0", err, sizeof err), 0);
     vp_can_frame_t f = {.id = 0x080, .dlc = 2};
-    for (int i = 0; i < 20000; i++) /* more than the buffer holds */
+    for (int i = 0; i < 20000; i++) { /* more than the buffer holds */
         hal_canlog_write(&lg, (uint64_t)i, &f);
+    }
     assert_int_equal(hal_canlog_close(&lg), -ENOSPC);
     assert_int_equal(lg.error, ENOSPC);
 }

@@ -18,8 +18,9 @@ static vp_can_frame_t frame(uint32_t id, uint8_t dlc, uint8_t seed)
     memset(&f, 0, sizeof f);
     f.id = id;
     f.dlc = dlc;
-    for (uint8_t i = 0; i < dlc && i < 8; i++)
+    for (uint8_t i = 0; i < dlc && i < 8; i++) {
         f.data[i] = (uint8_t)(seed + i);
+    }
     return f;
 }
 
@@ -69,8 +70,9 @@ static void test_broadcast(void **state)
     (void)state;
     hal_membus_init(&bus, "bus");
     hal_can_t p[HAL_MEMBUS_PORTS];
-    for (int i = 0; i < HAL_MEMBUS_PORTS; i++)
+    for (int i = 0; i < HAL_MEMBUS_PORTS; i++) {
         assert_int_equal(hal_membus_open(&bus, &p[i]), 0);
+    }
     hal_can_t extra;
     assert_int_equal(hal_membus_open(&bus, &extra), -ENOSPC);
     vp_can_frame_t f = frame(0x181, 8, 0xA0), r;
@@ -84,8 +86,9 @@ static void test_broadcast(void **state)
         assert_memory_equal(&r, &f, sizeof r);
         assert_int_equal(hal_can_recv(&p[i], &r, 0), 0);
     }
-    for (int i = 0; i < HAL_MEMBUS_PORTS; i++)
+    for (int i = 0; i < HAL_MEMBUS_PORTS; i++) {
         hal_can_close(&p[i]);
+    }
 }
 
 static void test_filters(void **state)

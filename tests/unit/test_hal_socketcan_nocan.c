@@ -21,8 +21,9 @@
 static bool host_has_can(void)
 {
     int fd = socket(PF_CAN, SOCK_RAW, CAN_RAW);
-    if (fd < 0)
+    if (fd < 0) {
         return false;
+    }
     close(fd);
     return true;
 }
@@ -30,8 +31,9 @@ static bool host_has_can(void)
 static void test_open_without_can(void **state)
 {
     (void)state;
-    if (host_has_can())
+    if (host_has_can()) {
         skip();
+    }
     hal_can_t c;
     char err[160] = "";
     int rc = hal_socketcan_open(&c, "vcan0", NULL, err, sizeof err);

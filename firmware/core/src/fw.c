@@ -90,18 +90,22 @@ void vp_fw_apply_params(vp_fw_t *fw, const vp_fw_params_t *np)
     /* the largest plausible encoder step per tick: twice the overspeed limit, plus margin */
     fw->enc_max_step = (uint32_t)(2.0f * np->overspeed * fw->dt / fw->rad_per_count) + 16u;
     fw->gamma_tgt_q16 = gamma_deg_to_q16(fw, np->gamma_ref_deg);
-    if (geom)
+    if (geom) {
         fw->gamma_ref_q16 = wrap_i64(fw->gamma_ref_q16, cpr_q16(fw));
-    if (running(fw) && fw->state != VP_ST_STOPPING)
+    }
+    if (running(fw) && fw->state != VP_ST_STOPPING) {
         fw->omega_target = np->omega_ref;
-    for (int ch = 0; ch < 2; ch++)
+    }
+    for (int ch = 0; ch < 2; ch++) {
         fw->afc[ch].g_omega = -1.0f; /* recompute the compensation */
+    }
 }
 
 int vp_fw_init(vp_fw_t *fw, const vp_fw_params_t *p)
 {
-    if (vp_fw_params_check(p, NULL) != 0)
+    if (vp_fw_params_check(p, NULL) != 0) {
         return -1;
+    }
     memset(fw, 0, sizeof *fw);
     fw->p.counts_per_rev = p->counts_per_rev;
     vp_fw_apply_params(fw, p);
@@ -112,8 +116,9 @@ int vp_fw_init(vp_fw_t *fw, const vp_fw_params_t *p)
     vp_seq_reset(&fw->seq_enc);
     vp_seq_reset(&fw->seq_acc);
     vp_seq_reset(&fw->seq_cmd);
-    for (int ch = 0; ch < 2; ch++)
+    for (int ch = 0; ch < 2; ch++) {
         vp_fw_est_reset(&fw->est[ch]);
+    }
     return 0;
 }
 
@@ -122,8 +127,9 @@ int vp_fw_init(vp_fw_t *fw, const vp_fw_params_t *p)
 static void enter_fault(vp_fw_t *fw, uint8_t code)
 {
     fw->faults = (uint16_t)(fw->faults | (1u << (code - 1u)));
-    if (fw->state == VP_ST_FAULT)
+    if (fw->state == VP_ST_FAULT) {
         return;
+    }
     fw->state = VP_ST_FAULT;
     fw->fault = code;
     fw->emcy_pending = true;
@@ -163,17 +169,21 @@ static void start_loops(vp_fw_t *fw)
 
 static void set_state(vp_fw_t *fw, uint8_t st)
 {
-    if (st == fw->state)
+    if (st == fw->state) {
         return;
-    if (st == VP_ST_SPINUP && (fw->state == VP_ST_IDLE))
+    }
+    if (st == VP_ST_SPINUP && (fw->state == VP_ST_IDLE)) {
         start_loops(fw);
-    if (st == VP_ST_SPINUP)
+    }
+    if (st == VP_ST_SPINUP) {
         fw->t_spinup = fw->t_now;
+    }
     fw->in_tol = fw->out_tol = false;
     fw->state = st;
     fw->enabled = (st == VP_ST_SPINUP || st == VP_ST_LOCKED || st == VP_ST_STOPPING);
-    if (!fw->enabled)
+    if (!fw->enabled) {
         fw->tau[0] = fw->tau[1] = 0.0f;
+    }
 }
 
 static void set_gamma_target(vp_fw_t *fw, float deg)
@@ -185,17 +195,20 @@ static void set_gamma_target(vp_fw_t *fw, float deg)
 static float wrap180(float d)
 { /* to (-180, 180] */
     d = fmodf(d, 360.0f);
-    if (d > 180.0f)
+    if (d > 180.0f) {
         d -= 360.0f;
-    if (d <= -180.0f)
+    }
+    if (d <= -180.0f) {
         d += 360.0f;
+    }
     return d;
 }
 
 int vp_fw_set_orbit_target(vp_fw_t *fw, float zeta_deg)
 {
-    if (!(zeta_deg > 0.0f && zeta_deg < 90.0f))
+    if (!(zeta_deg > 0.0f && zeta_deg < 90.0f)) {
         return -1;
+    }
     /* trim origin: where gamma is when the target is set (the hard bound is the absolute
      * range orbit_gamma_min/max_deg, which no sequence of targets can widen) */
     fw->orbit_gamma0 = fw->p.gamma_ref_deg;
@@ -222,14 +235,16 @@ float vp_fw_orbit_trim_deg(const vp_fw_t *fw)
 
 void vp_fw_command(vp_fw_t *fw, uint8_t cmd, uint8_t flags, float omega, float gamma_deg)
 {
-    if (flags & VP_CMD_F_GAMMA)
+    if (flags & VP_CMD_F_GAMMA) {
         set_gamma_target(fw, gamma_deg);
+    }
     bool new_omega = false;
     if (flags & VP_CMD_F_OMEGA) {
         new_omega = omega != fw->p.omega_ref;
         fw->p.omega_ref = omega;
-        if (new_omega && fw->state == VP_ST_SPINUP)
+        if (new_omega && fw->state == VP_ST_SPINUP) {
             fw->t_spinup = fw->t_now; /* a new spin-up: its own time limit */
+        }
     }
     switch (cmd) {
     case VP_CMD_START:
@@ -238,8 +253,9 @@ void vp_fw_command(vp_fw_t *fw, uint8_t cmd, uint8_t flags, float omega, float g
             fw->omega_target = fw->p.omega_ref;
         } else if (fw->state == VP_ST_SPINUP || fw->state == VP_ST_LOCKED) {
             fw->omega_target = fw->p.omega_ref;
-            if (new_omega)
+            if (new_omega) {
                 set_state(fw, VP_ST_SPINUP);
+            }
         }
         break;
     case VP_CMD_STOP:
@@ -261,8 +277,9 @@ void vp_fw_command(vp_fw_t *fw, uint8_t cmd, uint8_t flags, float omega, float g
     case VP_CMD_SET:
         if (fw->state == VP_ST_SPINUP || fw->state == VP_ST_LOCKED) {
             fw->omega_target = fw->p.omega_ref;
-            if (new_omega)
+            if (new_omega) {
                 set_state(fw, VP_ST_SPINUP);
+            }
         }
         break;
     default:
@@ -274,17 +291,20 @@ static bool cmd_in_range(const vp_fw_t *fw, const vp_cmd_t *c)
 {
     float omega = (float)c->omega_crads * 0.01f;
     float gamma = (float)c->gamma_cdeg * 0.01f;
-    if ((c->flags & VP_CMD_F_OMEGA) && (omega < 0.0f || omega >= fw->p.overspeed))
+    if ((c->flags & VP_CMD_F_OMEGA) && (omega < 0.0f || omega >= fw->p.overspeed)) {
         return false;
+    }
     if ((c->flags & VP_CMD_F_MODE) && c->mode == VP_MODE_ORBIT) {
         /* the GammaRef field is the zeta target; entering the orbit mode needs one */
-        if (c->flags & VP_CMD_F_GAMMA)
+        if (c->flags & VP_CMD_F_GAMMA) {
             return gamma > 0.0f && gamma < 90.0f;
+        }
         return fw->mode == VP_MODE_ORBIT;
     }
     /* GammaRef without a mode in the same frame is ambiguous in the orbit mode */
-    if (fw->mode == VP_MODE_ORBIT && (c->flags & VP_CMD_F_GAMMA) && !(c->flags & VP_CMD_F_MODE))
+    if (fw->mode == VP_MODE_ORBIT && (c->flags & VP_CMD_F_GAMMA) && !(c->flags & VP_CMD_F_MODE)) {
         return false;
+    }
     return !((c->flags & VP_CMD_F_GAMMA) && (gamma <= -180.0f || gamma > 180.0f));
 }
 
@@ -295,9 +315,10 @@ static void handle_cmd(vp_fw_t *fw, const vp_cmd_t *c)
     uint8_t flags = c->flags;
     /* GammaRef is zeta only with Mode ORBIT in the same frame (cmd_in_range rejects the rest) */
     if ((flags & VP_CMD_F_MODE) && c->mode == VP_MODE_ORBIT) {
-        if (flags & VP_CMD_F_GAMMA)
+        if (flags & VP_CMD_F_GAMMA) {
             (void)vp_fw_set_orbit_target(fw, gamma); /* in range: checked on reception */
-        flags &= (uint8_t)~VP_CMD_F_GAMMA;           /* not a gamma target */
+        }
+        flags &= (uint8_t)~VP_CMD_F_GAMMA; /* not a gamma target */
     } else if (flags & VP_CMD_F_MODE) {
         vp_fw_set_phase_mode(fw);
     }
@@ -313,10 +334,11 @@ typedef struct {
 
 static void push(vp_fw_t *fw, txq_t *q, const vp_can_frame_t *f)
 {
-    if (q->n + q->reserve < q->cap)
+    if (q->n + q->reserve < q->cap) {
         q->tx[q->n++] = *f;
-    else
+    } else {
         fw->tx_dropped++;
+    }
 }
 
 static uint32_t f2u(float v)
@@ -374,8 +396,9 @@ static void rx_frame(vp_fw_t *fw, const vp_can_frame_t *f, txq_t *q)
     case VP_ID_SYNC: {
         vp_sync_t m;
         rc = vp_decode_sync(f, &m);
-        if (rc == VP_OK)
+        if (rc == VP_OK) {
             rc = vp_seq_check(&fw->seq_sync, m.counter);
+        }
         if (rc == VP_E_SEQ) {
             /* the time master's tick, valid and fresh, after lost SYNCs: accept it and count
              * the loss (E2E "OK, some data lost"); the tick's time comes from the counter */
@@ -383,8 +406,9 @@ static void rx_frame(vp_fw_t *fw, const vp_can_frame_t *f, txq_t *q)
             rc = VP_OK;
         }
         count(fw, rc);
-        if (rc != VP_OK)
+        if (rc != VP_OK) {
             return;
+        }
         /* a new tick: sensor frames of an older SYNC become stale */
         fw->sync_pending = true;
         fw->sync_counter = m.counter;
@@ -393,8 +417,9 @@ static void rx_frame(vp_fw_t *fw, const vp_can_frame_t *f, txq_t *q)
         fw->have_sync = true;
         fw->t_sync = fw->t_now;
         if (m.flags & VP_SYNC_F_ACC) {
-            if (!fw->acc_expected)
+            if (!fw->acc_expected) {
                 fw->t_acc = fw->t_now;
+            }
             fw->acc_expected = true;
         }
         return;
@@ -404,13 +429,16 @@ static void rx_frame(vp_fw_t *fw, const vp_can_frame_t *f, txq_t *q)
         rc = vp_decode_enc(f, &m);
         /* sensor frames carry the counter of the SYNC they were sampled at: freshness
          * against the (sequence-checked) SYNC replaces a sequence check of their own */
-        if (rc == VP_OK)
+        if (rc == VP_OK) {
             rc = fw->sync_pending ? vp_check_fresh(m.counter, fw->sync_counter) : VP_E_STALE;
-        if (rc == VP_OK && fw->enc_fresh)
+        }
+        if (rc == VP_OK && fw->enc_fresh) {
             rc = VP_E_REPEAT;
+        }
         count(fw, rc);
-        if (rc != VP_OK)
+        if (rc != VP_OK) {
             return;
+        }
         fw->enc = m;
         fw->enc_fresh = true;
         return;
@@ -420,13 +448,16 @@ static void rx_frame(vp_fw_t *fw, const vp_can_frame_t *f, txq_t *q)
         rc = vp_decode_acc(f, &m);
         /* sensor frames carry the counter of the SYNC they were sampled at: freshness
          * against the (sequence-checked) SYNC replaces a sequence check of their own */
-        if (rc == VP_OK)
+        if (rc == VP_OK) {
             rc = fw->sync_pending ? vp_check_fresh(m.counter, fw->sync_counter) : VP_E_STALE;
-        if (rc == VP_OK && fw->acc_fresh)
+        }
+        if (rc == VP_OK && fw->acc_fresh) {
             rc = VP_E_REPEAT;
+        }
         count(fw, rc);
-        if (rc != VP_OK)
+        if (rc != VP_OK) {
             return;
+        }
         fw->acc = m;
         fw->acc_fresh = true;
         return;
@@ -439,11 +470,13 @@ static void rx_frame(vp_fw_t *fw, const vp_can_frame_t *f, txq_t *q)
              * form one sequence, so only a duplicate (same counter and payload
              * within VP_FW_CMD_REPEAT_US) is rejected as a repeat */
             if (fw->cmd_seen && fw->t_now - fw->t_cmd < VP_FW_CMD_REPEAT_US &&
-                memcmp(fw->cmd_last, f->data, sizeof fw->cmd_last) == 0)
+                memcmp(fw->cmd_last, f->data, sizeof fw->cmd_last) == 0) {
                 rc = VP_E_REPEAT;
+            }
         }
-        if (rc == VP_OK && !cmd_in_range(fw, &m))
+        if (rc == VP_OK && !cmd_in_range(fw, &m)) {
             rc = VP_E_RANGE;
+        }
         count(fw, rc);
         if (rc == VP_OK) {
             memcpy(fw->cmd_last, f->data, sizeof fw->cmd_last);
@@ -457,16 +490,18 @@ static void rx_frame(vp_fw_t *fw, const vp_can_frame_t *f, txq_t *q)
         vp_sdo_t m;
         rc = vp_decode_sdo(f, true, &m);
         count(fw, rc);
-        if (rc == VP_OK)
+        if (rc == VP_OK) {
             handle_sdo(fw, &m, q);
+        }
         return;
     }
     case VP_ID_EMCY(VP_NODE_PLANT): {
         vp_emcy_t m;
         rc = vp_decode_emcy(f, &m);
         count(fw, rc);
-        if (rc == VP_OK && m.code != VP_EMCY_NO_ERROR)
+        if (rc == VP_OK && m.code != VP_EMCY_NO_ERROR) {
             enter_fault(fw, VP_FLT_DRIVE_WDG);
+        }
         return;
     }
     default:
@@ -517,10 +552,12 @@ static void orbit_finish(vp_fw_t *fw)
         o->x_um = ax / w2 * 1e6f;
         o->y_um = ay / w2 * 1e6f;
         float d = atan2f(o->sy_im, o->sy_re) - atan2f(o->sx_im, o->sx_re);
-        if (d > VP_FW_PI)
+        if (d > VP_FW_PI) {
             d -= VP_FW_TWO_PI;
-        if (d <= -VP_FW_PI)
+        }
+        if (d <= -VP_FW_PI) {
             d += VP_FW_TWO_PI;
+        }
         o->delta_deg = d / VP_FW_DEG;
         /* too slow, clipped, or no motion (dead or stuck sensor): not an orbit */
         o->valid = fabsf(w) >= fw->p.afc_min_omega && !o->sat &&
@@ -545,15 +582,17 @@ static void orbit_sample(vp_fw_t *fw, float ph3)
     int64_t pos = pos_of(fw, VP_FW_CH3);
     int64_t rev = floordiv_i64(pos, (int64_t)fw->p.counts_per_rev);
     if (o->wait_rev) { /* a restarted block begins at a revolution boundary */
-        if (rev == o->rev_start)
+        if (rev == o->rev_start) {
             return;
+        }
         o->wait_rev = false;
     }
     float g = fw->p.acc_lsb_g * 9.80665f;
     float ax = (float)fw->acc.raw[0] * g, ay = (float)fw->acc.raw[1] * g;
     int64_t gap = pos - o->prev_pos;
-    if (gap < 0)
+    if (gap < 0) {
         gap = -gap;
+    }
     if (o->n > 0u && gap > (int64_t)(fw->p.counts_per_rev / 8u)) {
         /* an eighth of a revolution without a sample (ACC frames lost, stale ticks dropped):
          * a straight line across it is no longer the orbit; start the block again */
@@ -563,8 +602,9 @@ static void orbit_sample(vp_fw_t *fw, float ph3)
         orbit_first(o, pos, rev);
     } else {
         int64_t rel = pos - o->pos0;
-        if (rel < 0)
+        if (rel < 0) {
             rel = -rel;
+        }
         float span = (float)fw->p.counts_per_rev * (float)fw->p.orbit_revs;
         float x = fminf((float)rel / span, 1.0f);
         float w = 1.0f - cosf(VP_FW_TWO_PI * x);
@@ -588,8 +628,9 @@ static void orbit_sample(vp_fw_t *fw, float ph3)
             orbit_first(o, pos, rev);
         }
     }
-    if (fw->acc.flags & VP_ACC_F_SAT)
+    if (fw->acc.flags & VP_ACC_F_SAT) {
         o->sat = true;
+    }
     o->omega_sum += fw->omega[VP_FW_CH3];
     o->omega_n++;
     o->n++;
@@ -630,11 +671,13 @@ static void orbit_loop(vp_fw_t *fw)
         fw->orbit_phase = VP_FW_ORB_MEASURE;
         return;
     }
-    if (fw->orbit.seq == fw->orbit_seq)
+    if (fw->orbit.seq == fw->orbit_seq) {
         return; /* block not complete yet */
+    }
     fw->orbit_seq = fw->orbit.seq;
-    if (!fw->orbit.valid)
+    if (!fw->orbit.valid) {
         return; /* no usable estimate (too slow): gamma held */
+    }
     fw->zeta_deg = atan2f(fw->orbit.y_um, fw->orbit.x_um) / VP_FW_DEG;
     float err = fw->zeta_ref_deg - fw->zeta_deg;
     fw->orbit_reached = fabsf(err) <= p->orbit_tol_deg;
@@ -648,13 +691,15 @@ static void orbit_loop(vp_fw_t *fw)
     float want = cur + dg;
     float lo = fmaxf(fw->orbit_gamma0 - p->orbit_trim_max_deg, p->orbit_gamma_min_deg);
     float hi = fminf(fw->orbit_gamma0 + p->orbit_trim_max_deg, p->orbit_gamma_max_deg);
-    if (lo > hi) /* origin outside the absolute range: the range wins */
+    if (lo > hi) { /* origin outside the absolute range: the range wins */
         lo = hi = clampf(fw->orbit_gamma0, p->orbit_gamma_min_deg, p->orbit_gamma_max_deg);
+    }
     float lim = clampf(want, lo, hi);
     fw->orbit_sat = lim != want;
     float g = cur + clampf(lim - cur, -p->orbit_step_max_deg, p->orbit_step_max_deg);
-    if (!isfinite(g))
+    if (!isfinite(g)) {
         return;
+    }
     g = wrap180(g);
     if (g != cur) {
         set_gamma_target(fw, g);
@@ -685,8 +730,9 @@ static void afc_eval(vp_fw_t *fw, int ch, const float *ck, const float *sk, bool
             }
         }
     }
-    for (uint32_t k = 0; k < nh; k++)
+    for (uint32_t k = 0; k < nh; k++) {
         ff += a->c_re[k] * ck[k] - a->c_im[k] * sk[k]; /* Re(C e^{jk phi}) */
+    }
     fw->u_ff[ch] = ff;
 }
 
@@ -725,8 +771,9 @@ static void control(vp_fw_t *fw)
         fw->gamma_ref_q16 = wrap_i64(fw->gamma_ref_q16 + stepq, cq);
         fw->gamma_acc = (v_new - v) / dt * rpc;
         fw->gamma_rate = v_new;
-        if (stepq != 0)
+        if (stepq != 0) {
             fw->t_gamma_moved = fw->t_now;
+        }
     }
     /* errors in rad */
     int64_t p3q = pos_of(fw, VP_FW_CH3) * 65536;
@@ -782,9 +829,10 @@ static void control(vp_fw_t *fw)
             float u = p->phase_kp * e[ch] + p->phase_kd * de[ch] + fw->base_integ[ch];
             float t = u + acc_ff;
             /* conditional integration (anti-windup) */
-            if (!((t >= tmax && e[ch] > 0.0f) || (t <= -tmax && e[ch] < 0.0f)))
+            if (!((t >= tmax && e[ch] > 0.0f) || (t <= -tmax && e[ch] < 0.0f))) {
                 fw->base_integ[ch] = clampf(fw->base_integ[ch] + p->phase_ki * e[ch] * el,
                                             -p->phase_ilim, p->phase_ilim);
+            }
             fw->u_fb[ch] = u;
             fw->u_ff[ch] = 0.0f;
             fw->tau[ch] = clampf(t, -tmax, tmax);
@@ -810,8 +858,9 @@ static void control(vp_fw_t *fw)
             sk[k] = sk[k - 1] * ck[0] + ck[k - 1] * sk[0];
         }
         vp_fw_afc_t *a = &fw->afc[ch];
-        if (adapt && fabsf(wabs - a->g_omega) > 0.02f * wabs)
+        if (adapt && fabsf(wabs - a->g_omega) > 0.02f * wabs) {
             vp_fw_afc_update_comp(a, p, ch, wabs);
+        }
         afc_eval(fw, ch, ck, sk, adapt);
     }
     float t3 = fw->u_fb[VP_FW_CH3] + fw->u_ff[VP_FW_CH3] + acc_ff;
@@ -820,8 +869,9 @@ static void control(vp_fw_t *fw)
      * and reference acceleration, not its own load compensation) drives the slave too */
     float couple = p->couple_ff * (fw->u_fb[VP_FW_CH3] + acc_ff) + p->model_J * fw->gamma_acc;
     float t2 = fw->u_fb[VP_FW_CH2] + fw->u_ff[VP_FW_CH2] + couple;
-    if (!((t2 >= tmax && eg > 0.0f) || (t2 <= -tmax && eg < 0.0f)))
+    if (!((t2 >= tmax && eg > 0.0f) || (t2 <= -tmax && eg < 0.0f))) {
         fw->integ = clampf(fw->integ + p->phase_ki * eg * el, -p->phase_ilim, p->phase_ilim);
+    }
     fw->tau[VP_FW_CH2] = clampf(t2, -tmax, tmax);
 }
 
@@ -830,16 +880,20 @@ static void supervise_tick(vp_fw_t *fw)
     const vp_fw_params_t *p = &fw->p;
     uint32_t now = fw->t_now;
     if (fw->state != VP_ST_BOOT) {
-        if (!fw->enc_fresh && (uint32_t)(now - fw->t_enc) > p->sensor_timeout_us)
+        if (!fw->enc_fresh && (uint32_t)(now - fw->t_enc) > p->sensor_timeout_us) {
             enter_fault(fw, VP_FLT_SENSOR_TIMEOUT);
+        }
         if (p->acc_timeout_us > 0u && fw->acc_expected &&
-            (uint32_t)(now - fw->t_acc) > p->acc_timeout_us)
+            (uint32_t)(now - fw->t_acc) > p->acc_timeout_us) {
             enter_fault(fw, VP_FLT_SENSOR_TIMEOUT);
+        }
     }
-    if (fw->enc_fresh && (fw->enc.flags & (VP_ENC_F_FAULT2 | VP_ENC_F_FAULT3)))
+    if (fw->enc_fresh && (fw->enc.flags & (VP_ENC_F_FAULT2 | VP_ENC_F_FAULT3))) {
         enter_fault(fw, VP_FLT_ENCODER);
-    if (fabsf(fw->omega[0]) > p->overspeed || fabsf(fw->omega[1]) > p->overspeed)
+    }
+    if (fabsf(fw->omega[0]) > p->overspeed || fabsf(fw->omega[1]) > p->overspeed) {
         enter_fault(fw, VP_FLT_OVERSPEED);
+    }
     float gerr = fabsf(fw->gamma_err) / VP_FW_DEG;
     if (fw->state == VP_ST_LOCKED) {
         if (gerr > p->lock_lost_deg) {
@@ -856,8 +910,9 @@ static void supervise_tick(vp_fw_t *fw)
     /* a spin-up that does not converge (torque limit, a trapped resonance, a slip cycle) must
      * not run the drives at their limit for ever */
     if (fw->state == VP_ST_SPINUP && p->spinup_timeout_us > 0u &&
-        (uint32_t)(now - fw->t_spinup) >= p->spinup_timeout_us)
+        (uint32_t)(now - fw->t_spinup) >= p->spinup_timeout_us) {
         enter_fault(fw, VP_FLT_LOCK_LOST);
+    }
     if (fw->state == VP_ST_SPINUP) {
         bool ok = fw->omega_ramp == fw->omega_target &&
                   fabsf(fw->omega[VP_FW_CH3] - fw->omega_target) <= p->omega_tol &&
@@ -872,8 +927,9 @@ static void supervise_tick(vp_fw_t *fw)
         }
     }
     if (fw->state == VP_ST_STOPPING && fw->omega_ramp == 0.0f &&
-        fabsf(fw->omega[0]) < p->stop_omega && fabsf(fw->omega[1]) < p->stop_omega)
+        fabsf(fw->omega[0]) < p->stop_omega && fabsf(fw->omega[1]) < p->stop_omega) {
         set_state(fw, VP_ST_IDLE);
+    }
 }
 
 static void tick(vp_fw_t *fw)
@@ -885,8 +941,9 @@ static void tick(vp_fw_t *fw)
         uint32_t n = 1u;
         if (fw->est[0].valid && fw->est[1].valid && fw->p.io_period_us > 0u) {
             n = ((uint32_t)(fw->t_now - fw->t_enc) + fw->p.io_period_us / 2u) / fw->p.io_period_us;
-            if (n < 1u)
+            if (n < 1u) {
                 n = 1u;
+            }
             if (n > 64u) { /* far too long: start again (supervision faults long before) */
                 vp_fw_est_reset(&fw->est[0]);
                 vp_fw_est_reset(&fw->est[1]);
@@ -898,8 +955,9 @@ static void tick(vp_fw_t *fw)
         fw->t_enc = fw->t_now;
         bool jump = false;
         for (int ch = 0; ch < 2; ch++) {
-            for (uint32_t k = 1u; k < n; k++)
+            for (uint32_t k = 1u; k < n; k++) {
                 vp_fw_est_predict(&fw->est[ch], fw->dt);
+            }
             if (vp_fw_est_update(&fw->est[ch], fw->enc.count[ch], fw->p.count_bits, fw->pll_kp,
                                  fw->pll_ki, fw->dt, fw->enc_max_step * n)) {
                 fw->enc_jumps++;
@@ -909,20 +967,23 @@ static void tick(vp_fw_t *fw)
         }
         /* a jump is not crank motion: with the drives on it is an encoder fault, otherwise the
          * estimators have simply been re-seeded on the new counts */
-        if (jump && fw->enabled)
+        if (jump && fw->enabled) {
             enter_fault(fw, VP_FLT_ENCODER);
+        }
         fw->gamma_counts = (int32_t)wrap_i64(pos_of(fw, VP_FW_CH2) - pos_of(fw, VP_FW_CH3),
                                              (int64_t)fw->p.counts_per_rev);
-        if (fw->state == VP_ST_BOOT)
+        if (fw->state == VP_ST_BOOT) {
             set_state(fw, VP_ST_IDLE);
+        }
         if (fw->acc_fresh) {
             fw->t_acc = fw->t_now;
             float ph3 = (float)mod_i64(pos_of(fw, VP_FW_CH3), (int64_t)fw->p.counts_per_rev) *
                         fw->rad_per_count;
             orbit_sample(fw, ph3);
         }
-        if (running(fw))
+        if (running(fw)) {
             control(fw);
+        }
         orbit_loop(fw);
     } else if (fw->acc_fresh) {
         fw->t_acc = fw->t_now;
@@ -934,16 +995,20 @@ static void supervise_step(vp_fw_t *fw)
 {
     const vp_fw_params_t *p = &fw->p;
     uint32_t now = fw->t_now;
-    if (fw->state == VP_ST_BOOT || fw->state == VP_ST_FAULT)
+    if (fw->state == VP_ST_BOOT || fw->state == VP_ST_FAULT) {
         return;
-    if (fw->have_sync && (uint32_t)(now - fw->t_sync) > p->sync_timeout_us)
+    }
+    if (fw->have_sync && (uint32_t)(now - fw->t_sync) > p->sync_timeout_us) {
         enter_fault(fw, VP_FLT_SYNC_TIMEOUT);
-    if (fw->have_hb && (uint32_t)(now - fw->t_hb) > p->hb_timeout_us)
+    }
+    if (fw->have_hb && (uint32_t)(now - fw->t_hb) > p->hb_timeout_us) {
         enter_fault(fw, VP_FLT_PLANT_HB);
+    }
     if ((uint32_t)(now - fw->t_e2e_window) >= p->e2e_window_us) {
         uint32_t rej = vp_rx_stats_rejected(&fw->rx) - fw->rx.bad_id;
-        if (rej - fw->rej_at_window > p->e2e_max_rej)
+        if (rej - fw->rej_at_window > p->e2e_max_rej) {
             enter_fault(fw, VP_FLT_E2E_RATE);
+        }
         fw->rej_at_window = rej;
         fw->t_e2e_window = now;
     }
@@ -951,11 +1016,13 @@ static void supervise_step(vp_fw_t *fw)
 
 static bool due(uint32_t now, uint32_t *next, uint32_t period)
 {
-    if ((int32_t)(now - *next) < 0)
+    if ((int32_t)(now - *next) < 0) {
         return false;
+    }
     *next += period;
-    if ((int32_t)(now - *next) >= 0)
+    if ((int32_t)(now - *next) >= 0) {
         *next = now + period;
+    }
     return true;
 }
 
@@ -991,13 +1058,17 @@ size_t vp_fw_step(vp_fw_t *fw, uint32_t now_us, const vp_can_frame_t *rx, size_t
         reset_supervision_clocks(fw);
     }
     /* one slot is kept for TORQUE as soon as a SYNC is among the frames */
-    for (size_t i = 0; i < nrx; i++)
-        if (rx[i].id == VP_ID_SYNC)
+    for (size_t i = 0; i < nrx; i++) {
+        if (rx[i].id == VP_ID_SYNC) {
             q.reserve = 1u;
-    for (size_t i = 0; i < nrx; i++)
+        }
+    }
+    for (size_t i = 0; i < nrx; i++) {
         rx_frame(fw, &rx[i], &q);
-    if (fw->sync_pending)
+    }
+    if (fw->sync_pending) {
         tick(fw);
+    }
     supervise_step(fw);
 
     if (fw->emcy_pending) {
@@ -1039,9 +1110,10 @@ size_t vp_fw_step(vp_fw_t *fw, uint32_t now_us, const vp_can_frame_t *rx, size_t
         lp.faults = fw->faults;
         lp.counter = fw->ctr_loop;
         lp.flags = 0u;
-        if (fw->mode == VP_MODE_ORBIT)
+        if (fw->mode == VP_MODE_ORBIT) {
             lp.flags = (uint8_t)(VP_LOOP_F_ORBIT | (fw->orbit_reached ? VP_LOOP_F_ORBIT_OK : 0u) |
                                  (fw->orbit_sat ? VP_LOOP_F_ORBIT_SAT : 0u));
+        }
         fw->ctr_loop = (uint8_t)((fw->ctr_loop + 1u) & 0x0Fu);
         vp_encode_loop(&lp, &f);
         push(fw, &q, &f);

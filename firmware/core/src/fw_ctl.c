@@ -22,8 +22,9 @@ static void est_seed(vp_fw_est_t *e, uint32_t raw)
 
 void vp_fw_est_predict(vp_fw_est_t *e, float dt)
 {
-    if (!e->valid)
+    if (!e->valid) {
         return;
+    }
     float frac = e->est_frac + dt * e->vel;
     float whole = floorf(frac);
     e->est_int += (int64_t)(int32_t)whole;
@@ -44,8 +45,9 @@ int vp_fw_est_update(vp_fw_est_t *e, uint32_t raw, uint32_t count_bits, float kp
         uint32_t mask = (1u << count_bits) - 1u;
         uint32_t u = (raw - e->last_raw) & mask;
         d = (int64_t)u;
-        if (u & (1u << (count_bits - 1u)))
+        if (u & (1u << (count_bits - 1u))) {
             d -= (int64_t)1 << count_bits;
+        }
     }
     if (max_step > 0u && (d > (int64_t)max_step || d < -(int64_t)max_step)) {
         est_seed(e, raw);
@@ -76,9 +78,11 @@ static poly_t pmul(const poly_t *a, const poly_t *b)
     poly_t r;
     memset(&r, 0, sizeof r);
     r.n = a->n + b->n;
-    for (int i = 0; i <= a->n; i++)
-        for (int j = 0; j <= b->n; j++)
+    for (int i = 0; i <= a->n; i++) {
+        for (int j = 0; j <= b->n; j++) {
             r.c[i + j] += a->c[i] * b->c[j];
+        }
+    }
     return r;
 }
 
@@ -87,8 +91,9 @@ static poly_t padd(const poly_t *a, const poly_t *b, float sb)
     poly_t r;
     memset(&r, 0, sizeof r);
     r.n = a->n > b->n ? a->n : b->n;
-    for (int i = 0; i <= r.n; i++)
+    for (int i = 0; i <= r.n; i++) {
         r.c[i] = (i <= a->n ? a->c[i] : 0.0f) + sb * (i <= b->n ? b->c[i] : 0.0f);
+    }
     return r;
 }
 
@@ -121,8 +126,9 @@ static void plant_poly(const vp_fw_params_t *p, poly_t *np, poly_t *dp)
     s = padd(&s, &t2, -T * dt);
     s = padd(&s, &t3, T * T);
     s = padd(&s, &t4, -T * T);
-    for (int i = 0; i <= s.n; i++)
+    for (int i = 0; i <= s.n; i++) {
         s.c[i] /= p->model_J;
+    }
     *np = s;
 }
 
@@ -155,25 +161,30 @@ static void ctl_poly(const vp_fw_params_t *p, int ch, poly_t *nc, poly_t *dc)
 /* Schur-Cohn: 1 when all roots lie strictly inside the unit circle */
 static int schur_stable(poly_t q)
 {
-    while (q.n > 0 && q.c[q.n] == 0.0f)
+    while (q.n > 0 && q.c[q.n] == 0.0f) {
         q.n--;
+    }
     while (q.n > 0) {
         float an = q.c[q.n], a0 = q.c[0];
-        if (!(fabsf(a0) < fabsf(an)))
+        if (!(fabsf(a0) < fabsf(an))) {
             return 0;
+        }
         poly_t r;
         memset(&r, 0, sizeof r);
         r.n = q.n - 1;
         float mx = 0.0f;
         for (int i = 0; i <= r.n; i++) {
             r.c[i] = an * q.c[i + 1] - a0 * q.c[q.n - 1 - i];
-            if (fabsf(r.c[i]) > mx)
+            if (fabsf(r.c[i]) > mx) {
                 mx = fabsf(r.c[i]);
+            }
         }
-        if (!(mx > 0.0f))
+        if (!(mx > 0.0f)) {
             return 0;
-        for (int i = 0; i <= r.n; i++)
+        }
+        for (int i = 0; i <= r.n; i++) {
             r.c[i] /= mx;
+        }
         q = r;
     }
     return 1;
@@ -181,8 +192,9 @@ static int schur_stable(poly_t q)
 
 int vp_fw_loop_check(const vp_fw_params_t *p)
 {
-    if (!(p->model_J > 0.0f) || p->io_period_us == 0u)
+    if (!(p->model_J > 0.0f) || p->io_period_us == 0u) {
         return -1;
+    }
     poly_t np, dp;
     plant_poly(p, &np, &dp);
     for (int ch = 0; ch < 2; ch++) {
@@ -190,8 +202,9 @@ int vp_fw_loop_check(const vp_fw_params_t *p)
         ctl_poly(p, ch, &nc, &dc);
         poly_t a = pmul(&dp, &dc), b = pmul(&np, &nc);
         poly_t chr = padd(&a, &b, 1.0f);
-        if (!schur_stable(chr))
+        if (!schur_stable(chr)) {
             return -1;
+        }
     }
     return 0;
 }

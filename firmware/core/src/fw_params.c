@@ -200,23 +200,27 @@ static float get_field(const vp_fw_params_t *p, const od_param_t *d)
 static int set_field(vp_fw_params_t *p, const od_param_t *d, float v)
 {
     unsigned char *b = (unsigned char *)p + d->off;
-    if (!isfinite(v))
+    if (!isfinite(v)) {
         return -1;
+    }
     if (d->type == T_F32) {
         memcpy(b, &v, sizeof v);
         return 0;
     }
-    if (floorf(v) != v)
+    if (floorf(v) != v) {
         return -1;
+    }
     if (d->type == T_U32) {
-        if (v < 0.0f || v > 4294967040.0f)
+        if (v < 0.0f || v > 4294967040.0f) {
             return -1;
+        }
         uint32_t u = (uint32_t)v;
         memcpy(b, &u, sizeof u);
         return 0;
     }
-    if (v < -2147483648.0f || v > 2147483520.0f)
+    if (v < -2147483648.0f || v > 2147483520.0f) {
         return -1;
+    }
     int32_t i = (int32_t)v;
     memcpy(b, &i, sizeof i);
     return 0;
@@ -224,8 +228,9 @@ static int set_field(vp_fw_params_t *p, const od_param_t *d, float v)
 
 int vp_fw_pll_check(float bw, float dt)
 {
-    if (!isfinite(bw) || !isfinite(dt) || bw <= 0.0f || dt <= 0.0f)
+    if (!isfinite(bw) || !isfinite(dt) || bw <= 0.0f || dt <= 0.0f) {
         return -1;
+    }
     float kp = 2.0f * bw;
     /* ODrive rule: the proportional correction must not overshoot within one tick */
     return (kp * dt < 1.0f) ? 0 : -1;
@@ -234,8 +239,9 @@ int vp_fw_pll_check(float bw, float dt)
 int vp_fw_params_check(const vp_fw_params_t *p, const char **bad_name)
 {
     const char *dummy;
-    if (bad_name == NULL)
+    if (bad_name == NULL) {
         bad_name = &dummy;
+    }
     *bad_name = NULL;
     for (size_t i = 0; i < N_OD_PARAMS; i++) {
         float v = get_field(p, &od_params[i]);
@@ -297,10 +303,12 @@ static bool running(const vp_fw_t *fw)
 
 const char *vp_fw_od_name(uint16_t index)
 {
-    if (index >= VP_FW_OD_PARAM && index < VP_FW_OD_PARAM + N_OD_PARAMS)
+    if (index >= VP_FW_OD_PARAM && index < VP_FW_OD_PARAM + N_OD_PARAMS) {
         return od_params[index - VP_FW_OD_PARAM].name;
-    if (index >= VP_FW_OD_DIAG && index < VP_FW_OD_DIAG + N_OD_DIAG)
+    }
+    if (index >= VP_FW_OD_DIAG && index < VP_FW_OD_DIAG + N_OD_DIAG) {
         return od_diag_names[index - VP_FW_OD_DIAG];
+    }
     return NULL;
 }
 
@@ -379,8 +387,9 @@ static float diag(const vp_fw_t *fw, unsigned i)
 
 uint32_t vp_fw_od_read(const vp_fw_t *fw, uint16_t index, uint8_t sub, float *value)
 {
-    if (sub != 0u)
+    if (sub != 0u) {
         return VP_SDO_ABORT_NO_OBJECT;
+    }
     if (index >= VP_FW_OD_PARAM && index < VP_FW_OD_PARAM + N_OD_PARAMS) {
         *value = get_field(&fw->p, &od_params[index - VP_FW_OD_PARAM]);
         return 0;
@@ -394,39 +403,49 @@ uint32_t vp_fw_od_read(const vp_fw_t *fw, uint16_t index, uint8_t sub, float *va
 
 uint32_t vp_fw_param_set(vp_fw_params_t *p, uint16_t index, float value)
 {
-    if (!(index >= VP_FW_OD_PARAM && index < VP_FW_OD_PARAM + N_OD_PARAMS))
+    if (!(index >= VP_FW_OD_PARAM && index < VP_FW_OD_PARAM + N_OD_PARAMS)) {
         return index >= VP_FW_OD_DIAG && index < VP_FW_OD_DIAG + N_OD_DIAG ? VP_SDO_ABORT_READONLY
                                                                            : VP_SDO_ABORT_NO_OBJECT;
+    }
     const od_param_t *d = &od_params[index - VP_FW_OD_PARAM];
     vp_fw_params_t np = *p;
-    if (set_field(&np, d, value) != 0)
+    if (set_field(&np, d, value) != 0) {
         return VP_SDO_ABORT_RANGE;
+    }
     float v = get_field(&np, d);
-    if (!isfinite(v) || v < d->min || v > d->max)
+    if (!isfinite(v) || v < d->min || v > d->max) {
         return VP_SDO_ABORT_RANGE;
+    }
     *p = np;
     return 0;
 }
 
 uint32_t vp_fw_od_write(vp_fw_t *fw, uint16_t index, uint8_t sub, float value)
 {
-    if (sub != 0u)
+    if (sub != 0u) {
         return VP_SDO_ABORT_NO_OBJECT;
-    if (index >= VP_FW_OD_DIAG && index < VP_FW_OD_DIAG + N_OD_DIAG)
+    }
+    if (index >= VP_FW_OD_DIAG && index < VP_FW_OD_DIAG + N_OD_DIAG) {
         return VP_SDO_ABORT_READONLY;
-    if (!(index >= VP_FW_OD_PARAM && index < VP_FW_OD_PARAM + N_OD_PARAMS))
+    }
+    if (!(index >= VP_FW_OD_PARAM && index < VP_FW_OD_PARAM + N_OD_PARAMS)) {
         return VP_SDO_ABORT_NO_OBJECT;
+    }
     const od_param_t *d = &od_params[index - VP_FW_OD_PARAM];
-    if ((d->flags & F_RUNLOCK) && running(fw))
+    if ((d->flags & F_RUNLOCK) && running(fw)) {
         return VP_SDO_ABORT_STATE;
+    }
     /* in the orbit mode gamma belongs to the orbit loop */
-    if (d->off == offsetof(vp_fw_params_t, gamma_ref_deg) && fw->mode == VP_MODE_ORBIT)
+    if (d->off == offsetof(vp_fw_params_t, gamma_ref_deg) && fw->mode == VP_MODE_ORBIT) {
         return VP_SDO_ABORT_STATE;
+    }
     vp_fw_params_t np = fw->p;
-    if (set_field(&np, d, value) != 0)
+    if (set_field(&np, d, value) != 0) {
         return VP_SDO_ABORT_RANGE;
-    if (vp_fw_params_check(&np, NULL) != 0)
+    }
+    if (vp_fw_params_check(&np, NULL) != 0) {
         return VP_SDO_ABORT_RANGE;
+    }
     vp_fw_apply_params(fw, &np);
     return 0;
 }

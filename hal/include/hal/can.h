@@ -78,12 +78,14 @@ static inline int hal_can_send(hal_can_t *c, const vp_can_frame_t *f)
 }
 static inline int hal_can_send_batch(hal_can_t *c, const vp_can_frame_t *f, size_t n)
 {
-    if (c->ops->send_batch)
+    if (c->ops->send_batch) {
         return c->ops->send_batch(c, f, n);
+    }
     for (size_t i = 0; i < n; i++) {
         int r = c->ops->send(c, &f[i]);
-        if (r < 0)
+        if (r < 0) {
             return r;
+        }
     }
     return 0;
 }
@@ -101,8 +103,9 @@ static inline hal_can_state_t hal_can_state(hal_can_t *c)
 }
 static inline void hal_can_close(hal_can_t *c)
 {
-    if (c->ops && c->ops->close)
+    if (c->ops && c->ops->close) {
         c->ops->close(c);
+    }
     c->ops = NULL;
 }
 

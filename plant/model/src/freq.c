@@ -14,10 +14,12 @@
 static double wrap_pi(double a)
 { /* to (-pi, pi] */
     a = fmod(a, TWO_PI);
-    if (a <= -M_PI)
+    if (a <= -M_PI) {
         a += TWO_PI;
-    if (a > M_PI)
+    }
+    if (a > M_PI) {
         a -= TWO_PI;
+    }
     return a;
 }
 
@@ -25,12 +27,15 @@ static double wrap_half(double a)
 { /* to (-pi/2, pi/2]; within 1e-6 rad of -pi/2 counts as +pi/2 (a vertical axis is +90 deg,
    * never a printed -90.0000 from rounding a hair past +90) */
     a = fmod(a, M_PI);
-    if (a <= -0.5 * M_PI)
+    if (a <= -0.5 * M_PI) {
         a += M_PI;
-    if (a > 0.5 * M_PI)
+    }
+    if (a > 0.5 * M_PI) {
         a -= M_PI;
-    if (a < -0.5 * M_PI + 1e-6)
+    }
+    if (a < -0.5 * M_PI + 1e-6) {
         a += M_PI;
+    }
     return a;
 }
 
@@ -38,11 +43,14 @@ static int solve4(double complex A[4][4], double complex b[4])
 {
     for (int c = 0; c < 4; c++) {
         int piv = c;
-        for (int r = c + 1; r < 4; r++)
-            if (cabs(A[r][c]) > cabs(A[piv][c]))
+        for (int r = c + 1; r < 4; r++) {
+            if (cabs(A[r][c]) > cabs(A[piv][c])) {
                 piv = r;
-        if (cabs(A[piv][c]) == 0)
+            }
+        }
+        if (cabs(A[piv][c]) == 0) {
             return -1;
+        }
         if (piv != c) {
             for (int j = 0; j < 4; j++) {
                 double complex t = A[c][j];
@@ -55,15 +63,17 @@ static int solve4(double complex A[4][4], double complex b[4])
         }
         for (int r = c + 1; r < 4; r++) {
             double complex f = A[r][c] / A[c][c];
-            for (int j = c; j < 4; j++)
+            for (int j = c; j < 4; j++) {
                 A[r][j] -= f * A[c][j];
+            }
             b[r] -= f * b[c];
         }
     }
     for (int r = 3; r >= 0; r--) {
         double complex s = b[r];
-        for (int j = r + 1; j < 4; j++)
+        for (int j = r + 1; j < 4; j++) {
             s -= A[r][j] * b[j];
+        }
         b[r] = s / A[r][r];
     }
     return 0;
@@ -72,13 +82,16 @@ static int solve4(double complex A[4][4], double complex b[4])
 int vp_freq_solve(const vp_params_t *p, double omega, vp_freq_t *fs)
 {
     memset(fs, 0, sizeof *fs);
-    if (omega <= 0)
+    if (omega <= 0) {
         omega = p->omega;
+    }
     int K = p->harmonics;
-    if (K < 1)
+    if (K < 1) {
         K = 1;
-    if (K > VP_MAX_HARMONICS)
+    }
+    if (K > VP_MAX_HARMONICS) {
         K = VP_MAX_HARMONICS;
+    }
     fs->K = K;
     fs->omega = omega;
     /* cosine coefficients of s(a) (even in a) by the trapezoid rule on N points */
@@ -95,8 +108,9 @@ int vp_freq_solve(const vp_params_t *p, double omega, vp_freq_t *fs)
         double alpha = p->phi0 + (i == VP_CH2 ? p->gamma : 0.0) - p->theta[i];
         for (int k = 1; k <= K; k++) {
             double ak = 0;
-            for (int j = 0; j < N; j++)
+            for (int j = 0; j < N; j++) {
                 ak += sv[j] * cos(TWO_PI * (double)((j * k) % N) / N);
+            }
             ak *= 2.0 / N;
             S[k][i] = ak * cexp(I * k * alpha);
             fs->S_re[k][i] = creal(S[k][i]);
@@ -121,8 +135,9 @@ int vp_freq_solve(const vp_params_t *p, double omega, vp_freq_t *fs)
             b[1] -= st[i] * z * S[k][i];
             b[2 + i] = z * S[k][i];
         }
-        if (solve4(A, b))
+        if (solve4(A, b)) {
             return -1;
+        }
         for (int j = 0; j < 4; j++) {
             fs->complex_re[k][j] = creal(b[j]);
             fs->complex_im[k][j] = cimag(b[j]);
@@ -134,8 +149,9 @@ int vp_freq_solve(const vp_params_t *p, double omega, vp_freq_t *fs)
             fs->p_link[i] += -0.5 * creal(Fk * conj(sdk));
         }
     }
-    for (int i = 0; i < 2; i++)
+    for (int i = 0; i < 2; i++) {
         fs->tau_load_mean[i] = -fs->p_link[i] / omega;
+    }
     double complex Qx = fs->complex_re[1][0] + I * fs->complex_im[1][0];
     double complex Qy = fs->complex_re[1][1] + I * fs->complex_im[1][1];
     vp_orbit_from_fundamental(cabs(Qx), cabs(Qy), carg(Qx), carg(Qy), &fs->orbit);
@@ -156,8 +172,9 @@ void vp_freq_eval(const vp_freq_t *fs, double t, double q[4], double dq[4])
 {
     for (int j = 0; j < 4; j++) {
         q[j] = 0;
-        if (dq)
+        if (dq) {
             dq[j] = 0;
+        }
     }
     for (int k = 1; k <= fs->K; k++) {
         double wk = k * fs->omega;
@@ -165,8 +182,9 @@ void vp_freq_eval(const vp_freq_t *fs, double t, double q[4], double dq[4])
         for (int j = 0; j < 4; j++) {
             double re = fs->complex_re[k][j], im = fs->complex_im[k][j];
             q[j] += re * c - im * s;
-            if (dq)
+            if (dq) {
                 dq[j] += wk * (-re * s - im * c);
+            }
         }
     }
 }
@@ -193,18 +211,21 @@ static double width(const double *x, const double *y, size_t n, double a)
     double mx = -INFINITY, mn = INFINITY;
     for (size_t i = 0; i < n; i++) {
         double v = x[i] * c + y[i] * s;
-        if (v > mx)
+        if (v > mx) {
             mx = v;
-        if (v < mn)
+        }
+        if (v < mn) {
             mn = v;
+        }
     }
     return mx - mn;
 }
 
 void vp_orbit_shape(const double *x, const double *y, size_t n, vp_orbit_t *o)
 {
-    if (n == 0)
+    if (n == 0) {
         return;
+    }
     double xmn = x[0], xmx = x[0], ymn = y[0], ymx = y[0];
     for (size_t i = 1; i < n; i++) {
         xmn = fmin(xmn, x[i]);

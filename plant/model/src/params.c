@@ -82,9 +82,11 @@ const char *const *vp_params_preset_names(void)
 
 const char *vp_params_preset_description(const char *name)
 {
-    for (int i = 0; preset_names[i]; i++)
-        if (strcmp(name, preset_names[i]) == 0)
+    for (int i = 0; preset_names[i]; i++) {
+        if (strcmp(name, preset_names[i]) == 0) {
             return preset_desc[i];
+        }
+    }
     return NULL;
 }
 
@@ -92,28 +94,30 @@ int vp_params_preset(vp_params_t *p, const char *name)
 {
     /* Presets set the paper's gamma, theta2, theta3, r2, r3 on top of the baseline machine. */
     double g, t2 = -135.0, t3 = -45.0, r2 = 0.02, r3 = 0.02;
-    if (!name)
+    if (!name) {
         return -1;
-    if (!strcmp(name, "baseline") || !strcmp(name, "vertical"))
+    }
+    if (!strcmp(name, "baseline") || !strcmp(name, "vertical")) {
         g = -90.0;
-    else if (!strcmp(name, "horizontal"))
+    } else if (!strcmp(name, "horizontal")) {
         g = 90.0;
-    else if (!strcmp(name, "inclined-line")) {
+    } else if (!strcmp(name, "inclined-line")) {
         g = -90.0;
         r2 = 0.01;
         r3 = 0.03;
-    } else if (!strcmp(name, "tall-ellipse"))
+    } else if (!strcmp(name, "tall-ellipse")) {
         g = -60.0;
-    else if (!strcmp(name, "wide-ellipse"))
+    } else if (!strcmp(name, "wide-ellipse")) {
         g = 60.0;
-    else if (!strcmp(name, "inclined-ellipse")) {
+    } else if (!strcmp(name, "inclined-ellipse")) {
         g = -60.0;
         t2 = -110.0;
         t3 = -20.0;
-    } else if (!strcmp(name, "circle"))
+    } else if (!strcmp(name, "circle")) {
         g = 0.0;
-    else
+    } else {
         return -1;
+    }
     p->gamma = g * DEG;
     p->theta[VP_CH2] = t2 * DEG;
     p->theta[VP_CH3] = t3 * DEG;
@@ -208,16 +212,19 @@ const vp_param_info_t *vp_params_info(size_t *n)
 
 static const pdesc_t *find(const char *key)
 {
-    for (size_t i = 0; i < NTABLE; i++)
-        if (strcmp(key, table[i].key) == 0)
+    for (size_t i = 0; i < NTABLE; i++) {
+        if (strcmp(key, table[i].key) == 0) {
             return &table[i];
+        }
+    }
     return NULL;
 }
 
 static int fail(char *err, size_t errlen, const char *fmt, const char *a, const char *b)
 {
-    if (err && errlen)
+    if (err && errlen) {
         snprintf(err, errlen, fmt, a, b);
+    }
     return -1;
 }
 
@@ -226,12 +233,15 @@ static int parse_double(const char *s, double *out)
     char *end;
     errno = 0;
     double v = strtod(s, &end);
-    if (end == s || errno == ERANGE)
+    if (end == s || errno == ERANGE) {
         return -1;
-    while (*end == ' ' || *end == '\t')
+    }
+    while (*end == ' ' || *end == '\t') {
         end++;
-    if (*end)
+    }
+    if (*end) {
         return -1;
+    }
     *out = v;
     return 0;
 }
@@ -239,29 +249,36 @@ static int parse_double(const char *s, double *out)
 static int parse_event(vp_event_t *e, const char *value, char *err, size_t errlen)
 {
     char buf[128];
-    if (strlen(value) >= sizeof buf)
+    if (strlen(value) >= sizeof buf) {
         return fail(err, errlen, "event: value too long: %s%s", value, "");
+    }
     strcpy(buf, value);
     char *tok[3] = {NULL, NULL, NULL};
     int nt = 0;
     for (char *c = buf; *c && nt < 3;) {
-        while (*c == ' ' || *c == '\t' || (nt > 0 && *c == '='))
+        while (*c == ' ' || *c == '\t' || (nt > 0 && *c == '=')) {
             *c++ = 0;
-        if (!*c)
+        }
+        if (!*c) {
             break;
+        }
         tok[nt++] = c;
-        while (*c && *c != ' ' && *c != '\t' && !(nt > 1 && *c == '='))
+        while (*c && *c != ' ' && *c != '\t' && !(nt > 1 && *c == '=')) {
             c++;
+        }
     }
     char *ts = tok[0], *k = tok[1], *v = tok[2];
     double t;
-    if (!v || parse_double(ts, &t) || !isfinite(t) || t < 0)
+    if (!v || parse_double(ts, &t) || !isfinite(t) || t < 0) {
         return fail(err, errlen,
                     "event: \"%s\" must be \"t_s key value\" with t_s >= 0 (seconds)%s", value, "");
-    if (strlen(k) >= VP_EVENT_KEY_LEN || strlen(v) >= VP_EVENT_VAL_LEN)
+    }
+    if (strlen(k) >= VP_EVENT_KEY_LEN || strlen(v) >= VP_EVENT_VAL_LEN) {
         return fail(err, errlen, "event: key or value too long in \"%s\"%s", value, "");
-    if (!find(k))
+    }
+    if (!find(k)) {
         return fail(err, errlen, "event: unknown parameter key \"%s\" in \"%s\"", k, value);
+    }
     e->t = t;
     strcpy(e->key, k);
     strcpy(e->value, v);
@@ -270,8 +287,9 @@ static int parse_event(vp_event_t *e, const char *value, char *err, size_t errle
 
 int vp_params_set(vp_params_t *p, const char *key, const char *value, char *err, size_t errlen)
 {
-    if (!key || !value)
+    if (!key || !value) {
         return fail(err, errlen, "missing key or value%s%s", "", "");
+    }
     if (strncmp(key, "event", 5) == 0 && (key[5] == 0 || key[5] == '.')) {
         int idx;
         if (key[5] == 0) {
@@ -279,32 +297,38 @@ int vp_params_set(vp_params_t *p, const char *key, const char *value, char *err,
         } else {
             char *end;
             long n = strtol(key + 6, &end, 10);
-            if (end == key + 6 || *end || n < 0 || n >= VP_MAX_EVENTS)
+            if (end == key + 6 || *end || n < 0 || n >= VP_MAX_EVENTS) {
                 return fail(err, errlen, "%s: event index must be 0..15%s", key, "");
+            }
             idx = (int)n;
         }
-        if (idx >= VP_MAX_EVENTS)
+        if (idx >= VP_MAX_EVENTS) {
             return fail(err, errlen, "%s: too many events (at most 16)%s", key, "");
+        }
         vp_event_t e;
-        if (parse_event(&e, value, err, errlen))
+        if (parse_event(&e, value, err, errlen)) {
             return -1;
+        }
         p->events[idx] = e;
         if (idx >= p->n_events) {
-            for (int i = p->n_events; i < idx; i++)
+            for (int i = p->n_events; i < idx; i++) {
                 p->events[i].key[0] = 0; /* empty slots */
+            }
             p->n_events = idx + 1;
         }
         return 0;
     }
     const pdesc_t *d = find(key);
-    if (!d)
+    if (!d) {
         return fail(err, errlen, "unknown parameter \"%s\" (see --list-params)%s", key, "");
+    }
     char *base = (char *)p + d->off;
     double v;
     switch (d->type) {
     case T_DBL:
-        if (parse_double(value, &v) || !isfinite(v))
+        if (parse_double(value, &v) || !isfinite(v)) {
             return fail(err, errlen, "%s: \"%s\" is not a finite number", key, value);
+        }
         v *= d->scale; /* fields are written and read through memcpy: no type punning */
         memcpy(base, &v, sizeof v);
         return 0;
@@ -314,14 +338,17 @@ int vp_params_set(vp_params_t *p, const char *key, const char *value, char *err,
         char *end;
         errno = 0;
         if (d->type == T_U64 || d->type == T_U32) {
-            if (value[0] == '-')
+            if (value[0] == '-') {
                 return fail(err, errlen, "%s: \"%s\" must be a non-negative integer", key, value);
+            }
             unsigned long long u = strtoull(value, &end, 0);
-            if (end == value || *end || errno)
+            if (end == value || *end || errno) {
                 return fail(err, errlen, "%s: \"%s\" is not an integer", key, value);
+            }
             if (d->type == T_U32) {
-                if (u > 0xFFFFFFFFull)
+                if (u > 0xFFFFFFFFull) {
                     return fail(err, errlen, "%s: \"%s\" must be 0..4294967295", key, value);
+                }
                 uint32_t x = (uint32_t)u;
                 memcpy(base, &x, sizeof x);
             } else {
@@ -330,38 +357,42 @@ int vp_params_set(vp_params_t *p, const char *key, const char *value, char *err,
             }
         } else {
             long n = strtol(value, &end, 0);
-            if (end == value || *end || errno || n < -1000000000L || n > 1000000000L)
+            if (end == value || *end || errno || n < -1000000000L || n > 1000000000L) {
                 return fail(err, errlen, "%s: \"%s\" is not an integer", key, value);
+            }
             int x = (int)n;
             memcpy(base, &x, sizeof x);
         }
         return 0;
     }
     case T_DRIVE:
-        if (!strcmp(value, "ideal"))
+        if (!strcmp(value, "ideal")) {
             p->drive_mode = VP_DRIVE_IDEAL;
-        else if (!strcmp(value, "torque"))
+        } else if (!strcmp(value, "torque")) {
             p->drive_mode = VP_DRIVE_TORQUE;
-        else if (!strcmp(value, "speed"))
+        } else if (!strcmp(value, "speed")) {
             p->drive_mode = VP_DRIVE_SPEED;
-        else
+        } else {
             return fail(err, errlen, "%s: \"%s\" must be ideal, torque or speed", key, value);
+        }
         return 0;
     case T_INTEG:
-        if (!strcmp(value, "auto"))
+        if (!strcmp(value, "auto")) {
             p->integrator = VP_INTEG_AUTO;
-        else if (!strcmp(value, "rk4"))
+        } else if (!strcmp(value, "rk4")) {
             p->integrator = VP_INTEG_RK4;
-        else
+        } else {
             return fail(err, errlen, "%s: \"%s\" must be auto or rk4", key, value);
+        }
         return 0;
     case T_INIT:
-        if (!strcmp(value, "rest"))
+        if (!strcmp(value, "rest")) {
             p->init = VP_INIT_REST;
-        else if (!strcmp(value, "steady"))
+        } else if (!strcmp(value, "steady")) {
             p->init = VP_INIT_STEADY;
-        else
+        } else {
             return fail(err, errlen, "%s: \"%s\" must be rest or steady", key, value);
+        }
         return 0;
     }
     return -1;
@@ -370,8 +401,9 @@ int vp_params_set(vp_params_t *p, const char *key, const char *value, char *err,
 int vp_params_get(const vp_params_t *p, const char *key, char *buf, size_t buflen)
 {
     const pdesc_t *d = find(key);
-    if (!d)
+    if (!d) {
         return -1;
+    }
     const char *base = (const char *)p + d->off;
     switch (d->type) {
     case T_DBL: {
@@ -429,11 +461,14 @@ static double complex det4(double complex a[4][4])
     double complex d = 1;
     for (int c = 0; c < 4; c++) {
         int piv = c;
-        for (int r = c + 1; r < 4; r++)
-            if (cabs(a[r][c]) > cabs(a[piv][c]))
+        for (int r = c + 1; r < 4; r++) {
+            if (cabs(a[r][c]) > cabs(a[piv][c])) {
                 piv = r;
-        if (a[piv][c] == 0)
+            }
+        }
+        if (a[piv][c] == 0) {
             return 0;
+        }
         if (piv != c) {
             for (int j = 0; j < 4; j++) {
                 double complex t = a[c][j];
@@ -445,8 +480,9 @@ static double complex det4(double complex a[4][4])
         d *= a[c][c];
         for (int r = c + 1; r < 4; r++) {
             double complex f = a[r][c] / a[c][c];
-            for (int j = c; j < 4; j++)
+            for (int j = c; j < 4; j++) {
                 a[r][j] -= f * a[c][j];
+            }
         }
     }
     return d;
@@ -484,33 +520,40 @@ double vp_params_max_eigen(const vp_params_t *p, double *slowest_decay)
     double R = sqrt(fmax(fmax(p->kx, p->ky) / p->m1, fmax(p->k[0] / p->m2[0], p->k[1] / p->m2[1])));
     R += (p->cx + p->cy) / p->m1 + p->c[0] / p->m2[0] + p->c[1] / p->m2[1];
     double complex z[8];
-    for (int i = 0; i < 8; i++)
+    for (int i = 0; i < 8; i++) {
         z[i] = R * cpow(0.4 + 0.9 * I, i);
+    }
     for (int it = 0; it < 500; it++) {
         double change = 0;
         for (int i = 0; i < 8; i++) {
             double complex a[4][4];
-            for (int r = 0; r < 4; r++)
-                for (int c = 0; c < 4; c++)
+            for (int r = 0; r < 4; r++) {
+                for (int c = 0; c < 4; c++) {
                     a[r][c] = K[r][c] + z[i] * (C[r][c] + z[i] * M[r][c]);
+                }
+            }
             double complex num = det4(a), den = lead;
-            for (int j = 0; j < 8; j++)
-                if (j != i)
+            for (int j = 0; j < 8; j++) {
+                if (j != i) {
                     den *= z[i] - z[j];
+                }
+            }
             double complex dz = den != 0 ? num / den : 0;
             z[i] -= dz;
             change = fmax(change, cabs(dz) / (cabs(z[i]) + 1e-300));
         }
-        if (change < 1e-14)
+        if (change < 1e-14) {
             break;
+        }
     }
     double mx = 0, slow = INFINITY;
     for (int i = 0; i < 8; i++) {
         mx = fmax(mx, cabs(z[i]));
         slow = fmin(slow, -creal(z[i]));
     }
-    if (slowest_decay)
+    if (slowest_decay) {
         *slowest_decay = slow;
+    }
     return mx;
 }
 
@@ -649,12 +692,14 @@ static int cmp_event(const void *a, const void *b)
 
 int vp_params_validate(const vp_params_t *p, char *err, size_t errlen)
 {
-    if (validate_one(p, err, errlen))
+    if (validate_one(p, err, errlen)) {
         return -1;
+    }
     CHECK(p->n_events >= 0 && p->n_events <= VP_MAX_EVENTS, "n_events = %d must be 0..16",
           p->n_events);
-    if (p->n_events == 0)
+    if (p->n_events == 0) {
         return 0;
+    }
     /* apply the schedule in time order to a copy; every intermediate state must be valid */
     vp_event_t ev[VP_MAX_EVENTS];
     memcpy(ev, p->events, sizeof ev);
@@ -662,14 +707,16 @@ int vp_params_validate(const vp_params_t *p, char *err, size_t errlen)
     vp_params_t q = *p;
     q.n_events = 0;
     for (int i = 0; i < p->n_events; i++) {
-        if (!ev[i].key[0])
+        if (!ev[i].key[0]) {
             continue;
+        }
         char e2[200];
         if (vp_params_set(&q, ev[i].key, ev[i].value, e2, sizeof e2) ||
             validate_one(&q, e2, sizeof e2)) {
-            if (err && errlen)
+            if (err && errlen) {
                 snprintf(err, errlen, "event at t = %g s (%s = %s): %s", ev[i].t, ev[i].key,
                          ev[i].value, e2);
+            }
             return -1;
         }
     }

@@ -36,8 +36,9 @@ double vp_slider_mean(double r, double l)
      * the mean to rounding for any r/l <= 0.99 in practice (checked in the tests) */
     const int n = 2048;
     double s = 0;
-    for (int j = 0; j < n; j++)
+    for (int j = 0; j < n; j++) {
         s += vp_slider_s(r, l, TWO_PI * j / n);
+    }
     return s / n;
 }
 
@@ -115,10 +116,11 @@ static void derive(vp_plant_t *pl)
     d->e_full_s = p->lag > 0 ? exp(-hs / p->lag) : 0.0;
     if (p->lag > 0) { /* x = h/T: T (1 - e^-x) and T^2 (x - (1 - e^-x)), no cancellation */
         double x = p->h / p->lag, em = -expm1(-x), r;
-        if (x < 1e-3) /* x - (1 - e^-x) = x^2/2 - x^3/6 + x^4/24 - ... */
+        if (x < 1e-3) { /* x - (1 - e^-x) = x^2/2 - x^3/6 + x^4/24 - ... */
             r = x * x * (0.5 - x * (1.0 / 6 - x * (1.0 / 24 - x / 120)));
-        else
+        } else {
             r = x - em;
+        }
         d->lag_i1 = p->lag * em;
         d->lag_i2 = p->lag * p->lag * r;
     } else {
@@ -161,10 +163,12 @@ typedef struct {
 
 static inline double coulomb_sat(double x)
 {
-    if (x >= 1.0)
+    if (x >= 1.0) {
         return 1.0;
-    if (x <= -1.0)
+    }
+    if (x <= -1.0) {
         return -1.0;
+    }
     return x * (1.5 - 0.5 * x * x);
 }
 
@@ -235,8 +239,9 @@ static void set_angle(vp_plant_t *pl, int i, double phi);
 static void resync_angles(vp_plant_t *pl)
 {
     for (int i = 0; i < 2; i++) {
-        if (pl->p.drive_mode == VP_DRIVE_IDEAL) /* imposed law phi = omega t + phi0 (+ gamma) */
+        if (pl->p.drive_mode == VP_DRIVE_IDEAL) { /* imposed law phi = omega t + phi0 (+ gamma) */
             set_angle(pl, i, pl->p.omega * pl->t + pl->p.phi0 + (i == VP_CH2 ? pl->p.gamma : 0.0));
+        }
         double a = pl->phf[i] - pl->p.theta[i];
         pl->cph[i] = cos(a);
         pl->sph[i] = sin(a);
@@ -252,8 +257,9 @@ static void set_angle(vp_plant_t *pl, int i, double phi)
         pl->phf[i] -= TWO_PI;
         pl->rev[i]++;
     }
-    if (pl->phf[i] < 0)
+    if (pl->phf[i] < 0) {
         pl->phf[i] = 0;
+    }
 }
 
 /* advance the (revolutions, fraction) angle of crank i by dphi */
@@ -290,12 +296,14 @@ static void history_reset(vp_plant_t *pl)
  * and slow enough per step for 6th order to beat RK4 */
 static inline int adams_regime(const vp_plant_t *pl)
 {
-    if (pl->p.drive_mode == VP_DRIVE_IDEAL)
+    if (pl->p.drive_mode == VP_DRIVE_IDEAL) {
         return 1;
+    }
     for (int i = 0; i < 2; i++) {
         double a = fabs(pl->w[i]);
-        if (a < pl->d.w_ab_lo || a > pl->d.w_ab_hi)
+        if (a < pl->d.w_ab_lo || a > pl->d.w_ab_hi) {
             return 0;
+        }
     }
     return 1;
 }
@@ -305,18 +313,23 @@ static void history_push(vp_plant_t *pl)
 {
     vp_eval_t e;
     eval(pl, pl->q, pl->v, pl->cph, pl->sph, pl->w, pl->taum, &e);
-    for (int k = VP_AB_ORDER - 1; k > 0; k--)
-        for (int j = 0; j < 6; j++)
+    for (int k = VP_AB_ORDER - 1; k > 0; k--) {
+        for (int j = 0; j < 6; j++) {
             pl->hist[k][j] = pl->hist[k - 1][j];
-    for (int j = 0; j < 4; j++)
+        }
+    }
+    for (int j = 0; j < 4; j++) {
         pl->hist[0][j] = e.acc[j];
-    for (int i = 0; i < 2; i++)
+    }
+    for (int i = 0; i < 2; i++) {
         pl->hist[0][4 + i] = pl->p.drive_mode == VP_DRIVE_IDEAL ? 0.0 : e.alpha_r[i];
+    }
     pl->hist_valid = 1;
-    if (adams_regime(pl))
+    if (adams_regime(pl)) {
         pl->hist_run += pl->hist_run < VP_AB_ORDER;
-    else
+    } else {
         pl->hist_run = 0;
+    }
     pl->acc_last[0] = e.acc[0]; /* true acceleration at the new step point */
     pl->acc_last[1] = e.acc[1];
 }
@@ -329,16 +342,18 @@ static void drive_command(vp_plant_t *pl, double cmd[2])
         cmd[0] = cmd[1] = 0.0;
     } else if (p->drive_mode == VP_DRIVE_SPEED) {
         double ref = pl->d.w_ref;
-        if (p->speed_ramp > 0)
+        if (p->speed_ramp > 0) {
             ref = fmin(ref, pl->w_start + p->speed_ramp * pl->t);
+        }
         for (int i = 0; i < 2; i++) {
             double errw = ref - pl->w[i];
             pl->speed_int[i] = clip(pl->speed_int[i] + p->speed_ki * errw * p->h, p->tau_max);
             cmd[i] = clip(p->speed_kp * errw + pl->speed_int[i], p->tau_max);
         }
     } else {
-        for (int i = 0; i < 2; i++)
+        for (int i = 0; i < 2; i++) {
             cmd[i] = clip(pl->tau_cmd_user[i], p->tau_max);
+        }
     }
     pl->tau_cmd[0] = cmd[0];
     pl->tau_cmd[1] = cmd[1];
@@ -370,24 +385,29 @@ static void step_rk4(vp_plant_t *pl, double h, double e_h, double e_f, const dou
         rot(cb[i], sb[i], h * pl->w[i], &cf[i], &sf[i]);
     }
     if (f0) {
-        for (int j = 0; j < 4; j++)
+        for (int j = 0; j < 4; j++) {
             e1.acc[j] = f0[j];
-        for (int i = 0; i < 2; i++)
+        }
+        for (int i = 0; i < 2; i++) {
             e1.alpha[i] = f0[4 + i] + t1[i] * pl->d.inv_J;
+        }
     } else {
         eval(pl, pl->q, pl->v, cb, sb, pl->w, t1, &e1);
     }
-    if (ideal)
+    if (ideal) {
         e1.alpha[0] = e1.alpha[1] = 0.0;
+    }
     for (int j = 0; j < 4; j++) {
         q[j] = pl->q[j] + 0.5 * h * pl->v[j];
         v[j] = pl->v[j] + 0.5 * h * e1.acc[j];
     }
-    for (int i = 0; i < 2; i++)
+    for (int i = 0; i < 2; i++) {
         w[i] = pl->w[i] + 0.5 * h * e1.alpha[i];
+    }
     eval(pl, q, v, ch, sh, w, t2, &e2); /* stage-2 angle phi_n + h/2 w_n: off the chain */
-    if (ideal)
+    if (ideal) {
         e2.alpha[0] = e2.alpha[1] = 0.0;
+    }
     for (int j = 0; j < 4; j++) {
         qv2[j] = v[j];
         q[j] = pl->q[j] + 0.5 * h * v[j];
@@ -400,8 +420,9 @@ static void step_rk4(vp_plant_t *pl, double h, double e_h, double e_f, const dou
         w[i] = pl->w[i] + 0.5 * h * e2.alpha[i];
     }
     eval(pl, q, v, c, s, w, t2, &e3);
-    if (ideal)
+    if (ideal) {
         e3.alpha[0] = e3.alpha[1] = 0.0;
+    }
     for (int j = 0; j < 4; j++) {
         qv3[j] = v[j];
         q[j] = pl->q[j] + h * v[j];
@@ -413,8 +434,9 @@ static void step_rk4(vp_plant_t *pl, double h, double e_h, double e_f, const dou
         w[i] = pl->w[i] + h * e3.alpha[i];
     }
     eval(pl, q, v, c, s, w, t4, &e4);
-    if (ideal)
+    if (ideal) {
         e4.alpha[0] = e4.alpha[1] = 0.0;
+    }
     for (int j = 0; j < 4; j++) {
         pl->q[j] += h / 6.0 * (pl->v[j] + 2.0 * qv2[j] + 2.0 * qv3[j] + v[j]);
         pl->v[j] += h / 6.0 * (e1.acc[j] + 2.0 * e2.acc[j] + 2.0 * e3.acc[j] + e4.acc[j]);
@@ -475,8 +497,9 @@ void vp_plant_step(vp_plant_t *pl)
 {
     double cmd[2];
     drive_command(pl, cmd);
-    if (!pl->hist_valid)
+    if (!pl->hist_valid) {
         history_push(pl);
+    }
     if (pl->d.ab_ok && pl->hist_run >= VP_AB_ORDER) {
         step_adams(pl, cmd);
         pl->n_ab++;
@@ -486,8 +509,9 @@ void vp_plant_step(vp_plant_t *pl)
     } else { /* building the history, standstill, fast cranks: RK4 sub-steps keep the error of
               * these steps below the Adams steps' (4x the cost, for a few steps) */
         const double hs = pl->p.h / VP_RK4_SUB;
-        for (int k = 0; k < VP_RK4_SUB; k++)
+        for (int k = 0; k < VP_RK4_SUB; k++) {
             step_rk4(pl, hs, pl->d.e_half_s, pl->d.e_full_s, cmd, k == 0 ? pl->hist[0] : NULL);
+        }
         pl->n_rk4++;
     }
     pl->nstep++;
@@ -509,8 +533,9 @@ static void sample_sensors(vp_plant_t *pl)
     uint32_t cpr = vp_params_counts_per_rev(p);
     for (int i = 0; i < 2; i++) {
         uint32_t frac = (uint32_t)floor(pl->phf[i] * (double)cpr / TWO_PI);
-        if (frac >= cpr)
+        if (frac >= cpr) {
             frac = cpr - 1;
+        }
         s->enc_count[i] =
             p->enc_count0[i] + (uint32_t)((uint64_t)pl->rev[i] * (uint64_t)cpr) + frac;
         s->enc_index[i] = (uint8_t)(p->enc_index && pl->rev[i] != pl->rev_io_start[i]);
@@ -521,16 +546,18 @@ static void sample_sensors(vp_plant_t *pl)
      * different increments (h, 1/rate): a tolerance of 1e-9 h let the rounding decide, which
      * at 500 Hz on a 1 kHz tick now and then moved the sampling by one tick (two samples 1 ms
      * apart); 1e-3 h is far above the rounding and far below any real offset */
-    if (p->acc_enable && pl->t - pl->next_acc_t > 1.0 / p->acc_rate)
+    if (p->acc_enable && pl->t - pl->next_acc_t > 1.0 / p->acc_rate) {
         pl->next_acc_t = pl->t; /* switched on after a pause (event): sample now, then on rate */
+    }
     if (p->acc_enable && pl->t >= pl->next_acc_t - 1e-3 * p->h) {
         s->acc_new = 1;
         s->acc_sat = 0;
         double full = ldexp(1.0, p->acc_bits - 1);
         for (int j = 0; j < 2; j++) {
             double g = pl->acc_f[j] + (j == 1 && p->acc_gravity ? 1.0 : 0.0);
-            if (pl->d.acc_sigma_g > 0)
+            if (pl->d.acc_sigma_g > 0) {
                 g += pl->d.acc_sigma_g * rng_gauss(pl);
+            }
             double n = floor(g / pl->d.acc_lsb + 0.5);
             if (n > full - 1) {
                 n = full - 1;
@@ -544,8 +571,9 @@ static void sample_sensors(vp_plant_t *pl)
         pl->next_acc_t += 1.0 / p->acc_rate;
     }
     if (p->disp_enable) {
-        for (int j = 0; j < 2; j++)
+        for (int j = 0; j < 2; j++) {
             s->disp[j] = pl->q[j] + (p->disp_noise > 0 ? p->disp_noise * rng_gauss(pl) : 0.0);
+        }
     } else {
         s->disp[0] = s->disp[1] = 0.0;
     }
@@ -556,15 +584,19 @@ static void apply_events(vp_plant_t *pl)
     for (;;) {
         int best = -1;
         for (int i = 0; i < pl->p.n_events; i++) {
-            if (pl->event_done[i] || !pl->p.events[i].key[0])
+            if (pl->event_done[i] || !pl->p.events[i].key[0]) {
                 continue;
-            if (pl->p.events[i].t > pl->t + 1e-9 * pl->p.h)
+            }
+            if (pl->p.events[i].t > pl->t + 1e-9 * pl->p.h) {
                 continue;
-            if (best < 0 || pl->p.events[i].t < pl->p.events[best].t)
+            }
+            if (best < 0 || pl->p.events[i].t < pl->p.events[best].t) {
                 best = i;
+            }
         }
-        if (best < 0)
+        if (best < 0) {
             return;
+        }
         pl->event_done[best] = 1;
         (void)vp_plant_set_param(pl, pl->p.events[best].key, pl->p.events[best].value, NULL, 0);
     }
@@ -572,13 +604,15 @@ static void apply_events(vp_plant_t *pl)
 
 void vp_plant_step_io_observe(vp_plant_t *pl, vp_observer_fn obs, void *ctx)
 {
-    if (pl->next_event)
+    if (pl->next_event) {
         apply_events(pl);
+    }
     int n = pl->d.steps_per_io;
     for (int k = 0; k < n; k++) {
         vp_plant_step(pl);
-        if (obs)
+        if (obs) {
             obs(pl, ctx);
+        }
     }
     resync_angles(pl);
     sample_sensors(pl);
@@ -592,8 +626,9 @@ void vp_plant_step_io(vp_plant_t *pl)
 /* ---- init / accessors ---- */
 int vp_plant_init(vp_plant_t *pl, const vp_params_t *p, char *err, size_t errlen)
 {
-    if (vp_params_validate(p, err, errlen))
+    if (vp_params_validate(p, err, errlen)) {
         return -1;
+    }
     memset(pl, 0, sizeof *pl);
     pl->p = *p;
     derive(pl);
@@ -631,8 +666,9 @@ int vp_plant_init(vp_plant_t *pl, const vp_params_t *p, char *err, size_t errlen
     pl->acc_f[1] = t.ay1 / 9.80665;
     pl->next_acc_t = pl->p.io_period; /* the first I/O read, then every 1/rate */
     sample_sensors(pl);
-    if (pl->next_event)
+    if (pl->next_event) {
         apply_events(pl);
+    }
     return 0;
 }
 
@@ -640,8 +676,9 @@ int vp_plant_set_param(vp_plant_t *pl, const char *key, const char *value, char 
 {
     vp_params_t q = pl->p;
     q.n_events = 0;
-    if (vp_params_set(&q, key, value, err, errlen) || vp_params_validate(&q, err, errlen))
+    if (vp_params_set(&q, key, value, err, errlen) || vp_params_validate(&q, err, errlen)) {
         return -1;
+    }
     q.n_events = pl->p.n_events;
     pl->p = q;
     derive(pl);
@@ -651,18 +688,21 @@ int vp_plant_set_param(vp_plant_t *pl, const char *key, const char *value, char 
     }
     /* sensor-only keys leave the dynamics (and the trajectory, bit for bit) alone */
     if (!strcmp(key, "seed") || !strncmp(key, "acc.", 4) || !strncmp(key, "disp.", 5) ||
-        !strncmp(key, "enc.", 4))
+        !strncmp(key, "enc.", 4)) {
         return 0;
+    }
     history_reset(pl); /* the right-hand side changed: the Adams history is stale */
     if (q.drive_mode == VP_DRIVE_IDEAL) {
         /* the imposed law phi = omega t + phi0 (+ gamma) holds from now on (freq_hz, phi0_deg,
          * gamma_deg or the switch to ideal): angles and speed follow at once */
-        for (int i = 0; i < 2; i++)
+        for (int i = 0; i < 2; i++) {
             pl->w[i] = q.omega;
+        }
         resync_angles(pl);
     }
-    if (!strncmp(key, "theta", 5))
+    if (!strncmp(key, "theta", 5)) {
         resync_angles(pl);
+    }
     return 0;
 }
 
@@ -670,8 +710,9 @@ void vp_plant_set_torque(vp_plant_t *pl, const double tau_cmd[2])
 {
     for (int i = 0; i < 2; i++) {
         pl->tau_cmd_user[i] = isfinite(tau_cmd[i]) ? tau_cmd[i] : 0.0;
-        if (pl->p.drive_mode == VP_DRIVE_TORQUE)
+        if (pl->p.drive_mode == VP_DRIVE_TORQUE) {
             pl->tau_cmd[i] = clip(pl->tau_cmd_user[i], pl->p.tau_max);
+        }
     }
 }
 

@@ -20,9 +20,11 @@ extern "C" {
 #define VP_CANLOG_LINE_MAX 64u
 
 /* formats one line including the trailing '\n'; returns its length, or -1 if cap is too small */
-int vp_canlog_format(char *buf, size_t cap, uint64_t t_us, const char *iface, const vp_can_frame_t *f);
+int vp_canlog_format(char *buf, size_t cap, uint64_t t_us, const char *iface,
+                     const vp_can_frame_t *f);
 /* parses one line (trailing newline optional); 0 ok, -1 malformed */
-int vp_canlog_parse(const char *line, uint64_t *t_us, char *iface, size_t iface_cap, vp_can_frame_t *f);
+int vp_canlog_parse(const char *line, uint64_t *t_us, char *iface, size_t iface_cap,
+                    vp_can_frame_t *f);
 
 #ifdef __cplusplus
 }
