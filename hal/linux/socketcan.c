@@ -525,7 +525,7 @@ static int sc_pop(hal_can_t *c, vp_can_frame_t *f)
     sc_from_kernel(c, &x->rb[x->rhead], f);
     x->rhead++;
     x->rcount--;
-    return 1;
+    return HAL_RECV_FRAME;
 }
 
 static int sc_recv(hal_can_t *c, vp_can_frame_t *f, int64_t timeout_us)
@@ -546,7 +546,7 @@ static int sc_recv(hal_can_t *c, vp_can_frame_t *f, int64_t timeout_us)
         if (timeout_us != 0) {
             int pr = sc_wait(c->fd, POLLIN, left);
             if (pr == 0) {
-                return HAL_TIMEOUT;
+                return HAL_RECV_NONE;
             }
             if (pr < 0) {
                 /* a signal: hand it to the caller (its stop flag), do not sit out the timeout */
@@ -563,7 +563,7 @@ static int sc_recv(hal_can_t *c, vp_can_frame_t *f, int64_t timeout_us)
             return sc_pop(c, f);
         }
         if (timeout_us == 0) {
-            return HAL_TIMEOUT;
+            return HAL_RECV_NONE;
         }
         /* interrupted, or woken without a frame: wait for the rest of the timeout */
         if (timeout_us > 0) {
@@ -572,7 +572,7 @@ static int sc_recv(hal_can_t *c, vp_can_frame_t *f, int64_t timeout_us)
                 deadline = now + (uint64_t)left; /* approximate: first wake-up time */
             }
             if (now >= deadline) {
-                return HAL_TIMEOUT;
+                return HAL_RECV_NONE;
             }
             left = (int64_t)(deadline - now);
         }

@@ -72,13 +72,13 @@ static int mb_recv(hal_can_t *c, vp_can_frame_t *f, int64_t timeout_us)
         return -EBADF;
     }
     if (p->count == 0) {
-        return HAL_TIMEOUT;
+        return HAL_RECV_NONE;
     }
     *f = p->q[p->head];
     p->head = (p->head + 1u) % HAL_MEMBUS_QUEUE;
     p->count--;
     c->cnt.rx_frames++;
-    return 1;
+    return HAL_RECV_FRAME;
 }
 
 static int mb_set_filters(hal_can_t *c, const hal_can_filter_t *flt, size_t n)

@@ -172,5 +172,30 @@ else
   fail "host mode without CAP_NET_ADMIN (rc $rc)" "$(cat "$W/e")"
 fi
 
+# interactive: -I gives COMMAND the terminal (a shell with vcan0 up), driven through tmux
+if command -v tmux >/dev/null; then
+  sock="$W/tmux.sock"
+  tmux -S "$sock" new-session -d -x 120 -y 20 \
+    "$VR -I -- bash --norc --noprofile -i; echo VCAN_RUN_EXIT=\$?; sleep 60"
+  for _ in $(seq 1 300); do tmux -S "$sock" capture-pane -p | grep -q 'bash-' && break; sleep 0.1; done
+  tmux -S "$sock" send-keys 'ip -br link show vcan0; echo MARK$((40+2))' Enter
+  for _ in $(seq 1 100); do tmux -S "$sock" capture-pane -p | grep -q '^MARK42' && break; sleep 0.1; done
+  tmux -S "$sock" send-keys 'exit 5' Enter
+  for _ in $(seq 1 200); do tmux -S "$sock" capture-pane -p | grep -q 'VCAN_RUN_EXIT=' && break; sleep 0.1; done
+  pane=$(tmux -S "$sock" capture-pane -p)
+  tmux -S "$sock" kill-server 2>/dev/null
+  if grep -q '^vcan0 .*UP' <<<"$pane" && grep -q '^MARK42' <<<"$pane" && grep -q 'VCAN_RUN_EXIT=5' <<<"$pane"; then
+    ok "-I: an interactive shell with vcan0 up, its exit status passed through"
+  else
+    fail "-I: interactive shell" "$pane"
+  fi
+  "$VR" -I -- true </dev/null >"$W/o" 2>"$W/e"
+  rc=$?
+  [ $rc = 125 ] && grep -q 'not a terminal' "$W/e" && ok "-I without a terminal -> 125 with message" ||
+    fail "-I without a terminal (rc $rc)" "$(cat "$W/e")"
+else
+  echo "# tmux not installed: -I not tested"
+fi
+
 echo "# $((n - fails))/$n passed"
 [ $fails = 0 ]

@@ -55,9 +55,9 @@ static void test_order_and_not_sender(void **state)
         vp_can_frame_t want = frame(0x100u + i, (uint8_t)(i % 9), i);
         assert_memory_equal(&r, &want, sizeof r);
     }
-    assert_int_equal(hal_can_recv(&b, &r, 0), HAL_TIMEOUT);
-    assert_int_equal(hal_can_recv(&b, &r, -1), HAL_TIMEOUT);   /* never blocks */
-    assert_int_equal(hal_can_recv(&a, &r, 1000), HAL_TIMEOUT); /* sender gets nothing */
+    assert_int_equal(hal_can_recv(&b, &r, 0), HAL_RECV_NONE);
+    assert_int_equal(hal_can_recv(&b, &r, -1), HAL_RECV_NONE);   /* never blocks */
+    assert_int_equal(hal_can_recv(&a, &r, 1000), HAL_RECV_NONE); /* sender gets nothing */
     assert_int_equal(a.cnt.tx_frames, 10);
     assert_int_equal(b.cnt.rx_frames, 10);
     assert_int_equal(a.cnt.rx_frames, 0);

@@ -17,9 +17,12 @@
 extern "C" {
 #endif
 
-/* return codes of the HAL: >= 0 success, < 0 a negated errno-style value */
+/* return codes of the HAL: >= 0 success, < 0 a negated errno-style value.
+ * send/set_filters: HAL_OK. recv: HAL_RECV_FRAME (a frame was written) or HAL_RECV_NONE
+ * (nothing arrived within the timeout) -- two outcomes of one call, so two distinct values. */
 #define HAL_OK 0
-#define HAL_TIMEOUT 0 /* recv: nothing arrived within the timeout */
+#define HAL_RECV_NONE 0
+#define HAL_RECV_FRAME 1
 
 typedef struct {
     uint32_t id;
@@ -53,8 +56,8 @@ struct hal_can_ops {
     /* optional: n frames in order, in as few system calls as the backend can;
      * 0 all sent, < 0 the first error (frames before it were sent) */
     int (*send_batch)(hal_can_t *c, const vp_can_frame_t *f, size_t n);
-    /* timeout_us < 0: block; 0: poll. returns 1 frame, 0 timeout, -EINTR when a signal
-     * interrupted the wait, other < 0 error */
+    /* timeout_us < 0: block; 0: poll. returns HAL_RECV_FRAME, HAL_RECV_NONE (timeout), -EINTR
+     * when a signal interrupted the wait, other < 0 error */
     int (*recv)(hal_can_t *c, vp_can_frame_t *f, int64_t timeout_us);
     /* frame accepted when any filter matches; n == 0 accepts every frame (the default).
      * Only the identifier bits take part: flags (EXT/RTR) are not compared. */
