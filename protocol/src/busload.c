@@ -26,6 +26,7 @@ size_t vp_frame_set_default(uint32_t io_period_us, vp_frame_desc_t *out, size_t 
         {"HB_TOOL", VP_ID_HB(VP_NODE_TOOL), VP_DLC_HB, VP_PERIOD_HB_US},
         /* sporadic: listed, not part of the cyclic load */
         {"CMD", VP_ID_CMD, VP_DLC_CMD, 0u},
+        {"ACK", VP_ID_ACK, VP_DLC_ACK, 0u},
         {"EMCY_PLANT", VP_ID_EMCY(VP_NODE_PLANT), VP_DLC_EMCY, 0u},
         {"EMCY_FW", VP_ID_EMCY(VP_NODE_FW), VP_DLC_EMCY, 0u},
         {"SDO_REQ_PLANT", VP_ID_SDO_RX(VP_NODE_PLANT), VP_DLC_SDO, 0u},

@@ -310,6 +310,48 @@ vp_rc_t vp_decode_cmd(const vp_can_frame_t *f, vp_cmd_t *m)
     return VP_OK;
 }
 
+/* ---- ACK --------------------------------------------------------------------- */
+
+void vp_encode_ack(const vp_ack_t *m, vp_can_frame_t *f)
+{
+    frame_init(f, VP_ID_ACK, VP_DLC_ACK);
+    f->data[0] = m->cmd;
+    f->data[1] = (uint8_t)(m->cmd_counter & 0x0Fu);
+    f->data[2] = m->result;
+    f->data[3] = m->state;
+    f->data[4] = m->fault;
+    f->data[5] = 0u;
+    vp_e2e_seal(f, m->counter, m->flags);
+}
+
+vp_rc_t vp_decode_ack(const vp_can_frame_t *f, vp_ack_t *m)
+{
+    vp_ack_t t;
+    const vp_rc_t rc = open_e2e(f, VP_ID_ACK, VP_DLC_ACK, &t.counter, &t.flags);
+    if (rc != VP_OK) {
+        return rc;
+    }
+    t.cmd = f->data[0];
+    t.cmd_counter = f->data[1];
+    t.result = f->data[2];
+    t.state = f->data[3];
+    t.fault = f->data[4];
+    if (t.cmd > (uint8_t)VP_CMD_SET || t.cmd_counter > 15u ||
+        t.result > (uint8_t)VP_ACK_RESULT_LAST || t.state > (uint8_t)VP_ST_FAULT ||
+        t.fault > (uint8_t)VP_FLT_LAST || f->data[5] != 0u) {
+        return VP_E_RANGE;
+    }
+    *m = t;
+    return VP_OK;
+}
+
+const char *vp_ack_result_str(uint8_t result)
+{
+    static const char *const names[] = {"applied",   "no change",    "refused in this state",
+                                        "not ready", "out of range", "ambiguous in orbit mode"};
+    return result <= (uint8_t)VP_ACK_RESULT_LAST ? names[result] : "?";
+}
+
 /* ---- CANopen heartbeat -------------------------------------------------------- */
 
 static bool node_id_ok(uint32_t node)

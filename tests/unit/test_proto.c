@@ -684,7 +684,7 @@ static void test_frame_set_default(void **st)
     vp_frame_desc_t set[VP_FRAME_SET_MAX];
     const size_t n = vp_frame_set_default(VP_PERIOD_IO_US, set, VP_FRAME_SET_MAX);
     assert_true(n <= VP_FRAME_SET_MAX);
-    assert_int_equal(n, 17);
+    assert_int_equal(n, 18);
     assert_int_equal(vp_frame_set_default(VP_PERIOD_IO_US, NULL, 0), n);
     const double pct = vp_bus_load_pct(set, n, 1000000u);
     assert_true(pct <= 40.0);
@@ -705,6 +705,7 @@ static void test_frame_set_default(void **st)
                {0x702, 1, 100000},
                {0x703, 1, 100000},
                {VP_ID_CMD, 8, 0},
+               {VP_ID_ACK, 8, 0},
                {0x081, 8, 0},
                {0x082, 8, 0},
                {0x601, 8, 0},

@@ -63,6 +63,7 @@ typedef struct {
 #define VP_ID_ORBIT 0x382u                   /* firmware TPDO3 */
 #define VP_ID_LOOP 0x482u                    /* firmware TPDO4 */
 #define VP_ID_CMD 0x202u                     /* firmware RPDO1 <- tools */
+#define VP_ID_ACK 0x1C2u /* firmware -> tools: CMD acknowledgement (0x180 + 0x40 + node, TPDO5) */
 #define VP_ID_SDO_TX(node) (0x580u + (node)) /* server -> client */
 #define VP_ID_SDO_RX(node) (0x600u + (node)) /* client -> server */
 #define VP_ID_HB(node) (0x700u + (node))
@@ -77,6 +78,7 @@ typedef struct {
 #define VP_DLC_ORBIT 8u
 #define VP_DLC_LOOP 8u
 #define VP_DLC_CMD 8u
+#define VP_DLC_ACK 8u
 #define VP_DLC_HB 1u
 #define VP_DLC_EMCY 8u
 #define VP_DLC_SDO 8u
@@ -265,6 +267,28 @@ typedef struct {
     uint8_t flags;
 } vp_cmd_t;
 
+/* ACK: firmware -> tools, one per CMD received intact (a duplicate gets the first one's answer
+ * again), so that a tool knows whether and how its command was acted on. Result codes: */
+typedef enum {
+    VP_ACK_APPLIED = 0,   /* acted on (state, reference or mode changed as asked) */
+    VP_ACK_NO_CHANGE = 1, /* valid, nothing to do (STOP when idle, RESET without a fault) */
+    VP_ACK_REFUSED_STATE = 2, /* not in this state: START or SET in FAULT (RESET first) */
+    VP_ACK_NOT_READY = 3,     /* not yet: no valid encoder position (BOOT); send again */
+    VP_ACK_REFUSED_RANGE = 4, /* a field out of range (omega >= overspeed, zeta outside 0..90) */
+    VP_ACK_AMBIGUOUS = 5,     /* GammaRef without Mode while in the orbit mode */
+    VP_ACK_RESULT_LAST = 5
+} vp_ack_result_t;
+const char *vp_ack_result_str(uint8_t result);
+typedef struct {
+    uint8_t cmd;         /* command code of the CMD answered */
+    uint8_t cmd_counter; /* its alive counter, 0..15 */
+    uint8_t result;      /* vp_ack_result_t */
+    uint8_t state;       /* controller state after the command */
+    uint8_t fault;       /* first active fault after the command */
+    uint8_t counter;
+    uint8_t flags;
+} vp_ack_t;
+
 /* CANopen heartbeat / NMT states */
 #define VP_NMT_BOOTUP 0x00u
 #define VP_NMT_STOPPED 0x04u
@@ -330,6 +354,8 @@ void vp_encode_loop(const vp_loop_t *m, vp_can_frame_t *f);
 vp_rc_t vp_decode_loop(const vp_can_frame_t *f, vp_loop_t *m);
 void vp_encode_cmd(const vp_cmd_t *m, vp_can_frame_t *f);
 vp_rc_t vp_decode_cmd(const vp_can_frame_t *f, vp_cmd_t *m);
+void vp_encode_ack(const vp_ack_t *m, vp_can_frame_t *f);
+vp_rc_t vp_decode_ack(const vp_can_frame_t *f, vp_ack_t *m);
 void vp_encode_hb(const vp_hb_t *m, vp_can_frame_t *f);
 vp_rc_t vp_decode_hb(const vp_can_frame_t *f, vp_hb_t *m); /* any 0x701..0x77F */
 void vp_encode_emcy(const vp_emcy_t *m, vp_can_frame_t *f);
