@@ -34,6 +34,9 @@ static void usage(FILE *o)
             "      --autostart HZ,DEG the recorded controller was started with --autostart\n"
             "  -o, --out FILE         the replayed run as a candump -l log (received frames and\n"
             "                         the replayed controller's answers, \"-\" = stdout)\n"
+            "      --ignore-id ID     frames with this CAN id (hex, e.g. 0x1C2) are neither fed\n"
+            "                         nor compared (repeatable): a recording made before the\n"
+            "                         controller sent that frame\n"
             "  -q, --quiet            only the exit status\n"
             "  -h, --help\n\n"
             "A recording in which vp-fw dropped stale ticks (summary stale_ticks > 0) does not\n"
@@ -54,6 +57,7 @@ static bool sent_by_fw(const vp_can_frame_t *f)
     case VP_ID_HB(VP_NODE_FW):
     case VP_ID_EMCY(VP_NODE_FW):
     case VP_ID_SDO_TX(VP_NODE_FW):
+    case VP_ID_ACK:
         return true;
     default:
         return false;
@@ -64,6 +68,21 @@ static bool same(const vp_can_frame_t *a, const vp_can_frame_t *b)
 {
     return a->id == b->id && a->flags == b->flags && a->dlc == b->dlc &&
            memcmp(a->data, b->data, a->dlc) == 0;
+}
+
+/* --ignore-id: frames left out of the replay on both sides */
+#define IGNORE_MAX 8
+static uint32_t g_ignore[IGNORE_MAX];
+static size_t g_nignore;
+
+static bool ignored(const vp_can_frame_t *f)
+{
+    for (size_t i = 0; i < g_nignore; i++) {
+        if (!(f->flags & VP_CAN_F_EXT) && f->id == g_ignore[i]) {
+            return true;
+        }
+    }
+    return false;
 }
 
 /* the replayed answers waiting to be matched with the recorded ones */
@@ -89,6 +108,9 @@ static void queue_replayed(pending_t *pq, stats_t *st, const vp_can_frame_t *tx,
                            hal_canlog_t *out, uint64_t t_us)
 {
     for (size_t k = 0; k < n; k++) {
+        if (ignored(&tx[k])) {
+            continue;
+        }
         st->replayed++;
         if (out) {
             hal_canlog_write(out, t_us, &tx[k]);
@@ -135,10 +157,11 @@ int main(int argc, char **argv)
     char err[256];
     vp_fw_params_t prm;
     vp_fw_params_default(&prm);
-    enum { O_AUTO = 256 };
+    enum { O_AUTO = 256, O_IGNORE };
     static const struct option lo[] = {{"config", required_argument, 0, 'c'},
                                        {"set", required_argument, 0, 's'},
                                        {"autostart", required_argument, 0, O_AUTO},
+                                       {"ignore-id", required_argument, 0, O_IGNORE},
                                        {"out", required_argument, 0, 'o'},
                                        {"quiet", no_argument, 0, 'q'},
                                        {"help", no_argument, 0, 'h'},
@@ -165,6 +188,23 @@ int main(int argc, char **argv)
             }
             autostart = 1;
             break;
+        case O_IGNORE: {
+            unsigned long id;
+            char *end;
+            errno = 0;
+            id = strtoul(optarg, &end, 16);
+            if (errno || end == optarg || *end || id > 0x7FFu || optarg[0] == '-') {
+                fprintf(stderr, "vp-replay: --ignore-id '%s': not an 11-bit CAN id in hex\n",
+                        optarg);
+                return 2;
+            }
+            if (g_nignore == IGNORE_MAX) {
+                fprintf(stderr, "vp-replay: --ignore-id: at most %d ids\n", IGNORE_MAX);
+                return 2;
+            }
+            g_ignore[g_nignore++] = (uint32_t)id;
+            break;
+        }
         case 'o':
             outpath = optarg;
             break;
@@ -229,6 +269,9 @@ int main(int argc, char **argv)
                     st.lines, line);
             rc = 2;
             break;
+        }
+        if (ignored(&f)) {
+            continue;
         }
         if (sent_by_fw(&f)) {
             st.recorded++;

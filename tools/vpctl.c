@@ -47,7 +47,12 @@ static void usage(FILE *o)
         "  -i IFACE    CAN interface (default vcan0)\n"
         "  -t SECONDS  timeout for answers / wait (default 2; wait: 30)\n"
         "  -h          this help\n\n"
-        "exit status: 0 ok, 1 no answer / not reached / SDO abort, 2 usage or bad value\n");
+        "start, stop, reset, gamma, orbit and freq wait for the controller's acknowledgement\n"
+        "(ACK 0x1C2): exit 0 only when it acted on the command (or had nothing to do); a\n"
+        "refusal names its reason (in FAULT, out of range, ...), no answer says what is missing\n"
+        "(no plant SYNC, no controller heartbeat).\n\n"
+        "exit status: 0 ok, 1 no answer / refused / not reached / SDO abort, 2 usage or bad "
+        "value\n");
 }
 
 static hal_can_t g_can;
@@ -72,11 +77,120 @@ static int bus(void)
     return 0;
 }
 
+static double now_s(void)
+{
+    return (double)hal_clock_now_ns() * 1e-9;
+}
+
+static const char *cmd_name(uint8_t code)
+{
+    static const char *const names[] = {"nop", "start", "stop", "reset", "set"};
+    return code <= VP_CMD_SET ? names[code] : "?";
+}
+
+/* what was heard while waiting for an answer, to say why none came */
+typedef struct {
+    int sync, fw_alive;
+} heard_t;
+
+static void no_answer(const char *what, const heard_t *h)
+{
+    if (!h->sync && !h->fw_alive) {
+        fprintf(stderr,
+                "vpctl: %s: no answer within %.1f s: no SYNC from the plant and nothing from the "
+                "controller on %s (the controller steps on the plant's SYNC: is the plant "
+                "running?)\n",
+                what, g_timeout, g_iface);
+    } else if (!h->sync) {
+        fprintf(stderr,
+                "vpctl: %s: no answer within %.1f s: the plant is not running (no SYNC on %s); "
+                "the controller steps on the plant's SYNC\n",
+                what, g_timeout, g_iface);
+    } else if (!h->fw_alive) {
+        fprintf(stderr,
+                "vpctl: %s: no answer within %.1f s: no controller on %s (SYNC seen, no "
+                "heartbeat 0x%03X)\n",
+                what, g_timeout, g_iface, VP_ID_HB(VP_NODE_FW));
+    } else {
+        fprintf(stderr,
+                "vpctl: %s: the controller is running but did not acknowledge within %.1f s "
+                "(ACK 0x%03X lost, or a firmware without ACK)\n",
+                what, g_timeout, VP_ID_ACK);
+    }
+}
+
+/* CMD out, then its ACK (same code and counter). 0 applied or no change, 1 refused or no
+ * answer (with the reason on stderr). NOT_READY (the controller has no encoder position
+ * yet) is sent again until the timeout. */
+static int send_cmd_frame(vp_cmd_t *m)
+{
+    if (bus() != 0) {
+        return 1;
+    }
+    const double deadline = now_s() + g_timeout;
+    heard_t h = {0, 0};
+    for (;;) {
+        vp_can_frame_t f;
+        vp_encode_cmd(m, &f);
+        if (hal_can_send(&g_can, &f) < 0) {
+            fprintf(stderr, "vpctl: send: %s\n", g_can.err);
+            return 1;
+        }
+        int again = 0;
+        while (!again) {
+            double left = deadline - now_s();
+            if (left <= 0) {
+                no_answer(cmd_name(m->cmd), &h);
+                return 1;
+            }
+            int r = hal_can_recv(&g_can, &f, (int64_t)(left * 1e6));
+            if (r < 0) {
+                fprintf(stderr, "vpctl: receive: %s\n", g_can.err);
+                return 1;
+            }
+            if (r == HAL_RECV_NONE) {
+                continue;
+            }
+            if (f.id == VP_ID_SYNC) {
+                h.sync = 1;
+            } else if (f.id == VP_ID_HB(VP_NODE_FW) || f.id == VP_ID_STATUS) {
+                h.fw_alive = 1;
+            }
+            vp_ack_t a;
+            if (f.id != VP_ID_ACK || vp_decode_ack(&f, &a) != VP_OK || a.cmd != m->cmd ||
+                a.cmd_counter != (m->counter & 0x0Fu)) {
+                continue;
+            }
+            switch (a.result) {
+            case VP_ACK_APPLIED:
+            case VP_ACK_NO_CHANGE:
+                printf("vpctl: %s: %s (state %s)\n", cmd_name(m->cmd), vp_ack_result_str(a.result),
+                       vp_state_str(a.state));
+                return 0;
+            case VP_ACK_NOT_READY: /* no encoder position yet: again, a little later */
+                (void)hal_clock_sleep_until_ns(hal_clock_now_ns() + 20000000u);
+                m->counter = (uint8_t)((m->counter + 1u) & 0x0Fu);
+                again = 1;
+                break;
+            case VP_ACK_REFUSED_STATE:
+                fprintf(stderr, "vpctl: %s: refused in state %s%s%s%s\n", cmd_name(m->cmd),
+                        vp_state_str(a.state), a.fault ? " (fault " : "",
+                        a.fault ? vp_fault_str(a.fault) : "",
+                        a.state == VP_ST_FAULT ? "): send 'vpctl reset' first" : "");
+                return 1;
+            default:
+                fprintf(stderr, "vpctl: %s: refused: %s (state %s)\n", cmd_name(m->cmd),
+                        vp_ack_result_str(a.result), vp_state_str(a.state));
+                return 1;
+            }
+        }
+    }
+}
+
 /* mode: VP_MODE_* with F_MODE set, or -1 to leave the controller's mode as it is */
 static int send_cmd(uint8_t code, int mode, int have_hz, float hz, int have_gamma, float gamma)
 {
     vp_cmd_t m;
-    vp_can_frame_t f;
     memset(&m, 0, sizeof m);
     m.cmd = code;
     if (mode >= 0) {
@@ -92,15 +206,10 @@ static int send_cmd(uint8_t code, int mode, int have_hz, float hz, int have_gamm
         m.flags |= VP_CMD_F_GAMMA;
     }
     m.counter = g_counter;
-    vp_encode_cmd(&m, &f);
-    if (bus() != 0) {
-        return 1;
+    if (g_timeout < 0) {
+        g_timeout = 2.0;
     }
-    if (hal_can_send(&g_can, &f) < 0) {
-        fprintf(stderr, "vpctl: send: %s\n", g_can.err);
-        return 1;
-    }
-    return 0;
+    return send_cmd_frame(&m);
 }
 
 static int parse_float(const char *s, float lo, float hi, float *out, const char *what)
@@ -125,11 +234,6 @@ static int parse_count(const char *s, long lo, long hi, int *out, const char *wh
     }
     *out = (int)v;
     return 0;
-}
-
-static double now_s(void)
-{
-    return (double)hal_clock_now_ns() * 1e-9;
 }
 
 typedef struct {

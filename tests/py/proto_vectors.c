@@ -181,16 +181,19 @@ static void vectors(void)
         emit("CMD", &f, s, sizeof s / sizeof s[0]);
     }
 
-    const vp_ack_t ack[] = {{VP_CMD_START, 0, VP_ACK_APPLIED, VP_ST_SPINUP, VP_FLT_NONE, 0, 0},
-                            {VP_CMD_SET, 15, VP_ACK_AMBIGUOUS, VP_ST_LOCKED, VP_FLT_NONE, 9, 0},
-                            {VP_CMD_START, 7, VP_ACK_REFUSED_STATE, VP_ST_FAULT,
-                             VP_FLT_DRIVE_WDG, 15, 0}};
+    const vp_ack_t ack[] = {
+        {VP_CMD_START, 0, VP_ACK_APPLIED, VP_ST_SPINUP, VP_FLT_NONE, 0, 0},
+        {VP_CMD_SET, 15, VP_ACK_AMBIGUOUS, VP_ST_LOCKED, VP_FLT_NONE, 9, 0},
+        {VP_CMD_START, 7, VP_ACK_REFUSED_STATE, VP_ST_FAULT, VP_FLT_DRIVE_WDG, 15, 0}};
     for (size_t i = 0; i < sizeof ack / sizeof ack[0]; i++) {
         const vp_ack_t *m = &ack[i];
         vp_encode_ack(m, &f);
-        const sig_t s[] = {{"Cmd", m->cmd},     {"CmdCounter", m->cmd_counter},
-                           {"Result", m->result}, {"State", m->state},
-                           {"Fault", m->fault},   {"Counter", (double)(m->counter & 15u)},
+        const sig_t s[] = {{"Cmd", m->cmd},
+                           {"CmdCounter", m->cmd_counter},
+                           {"Result", m->result},
+                           {"State", m->state},
+                           {"Fault", m->fault},
+                           {"Counter", (double)(m->counter & 15u)},
                            {"CRC", (double)f.data[f.dlc - 1u]}};
         emit("ACK", &f, s, sizeof s / sizeof s[0]);
     }

@@ -14,8 +14,10 @@ replay() { # file.log.xz, vp-replay options...
   grep -q ": identical$" <<<"$out" || fail "$f: no 'identical': $out"
   echo "ok: $f: $out"
 }
-replay loop_15hz_6000.log.xz --autostart 15,0
+# both were recorded before the controller answered CMDs with ACK (0x1C2): that frame is left
+# out of the comparison; everything else it sends must be identical
+replay loop_15hz_6000.log.xz --autostart 15,0 --ignore-id 0x1C2
 for f in "$DATA"/vcan_*.log.xz; do
   [ -e "$f" ] || continue
-  replay "$(basename "$f")"
+  replay "$(basename "$f")" --ignore-id 0x1C2
 done

@@ -37,6 +37,8 @@ typedef struct {
     vp_status_t st;
     vp_sdo_t sdo;
     bool sdo_seen;
+    vp_ack_t ack; /* the last ACK */
+    unsigned n_ack;
 } sim_t;
 
 static sim_t S;
@@ -109,6 +111,9 @@ static void tick(void)
         } else if (o->id == VP_ID_SDO_TX(VP_NODE_FW)) {
             assert_int_equal(vp_decode_sdo(o, false, &S.sdo), VP_OK);
             S.sdo_seen = true;
+        } else if (o->id == VP_ID_ACK) {
+            assert_int_equal(vp_decode_ack(o, &S.ack), VP_OK);
+            S.n_ack++;
         }
     }
     if (S.send_sync) {
@@ -551,6 +556,83 @@ static void test_sdo(void **s)
     assert_false(S.sdo_seen);
 }
 
+/* one ACK per CMD received intact, with what was done and why not */
+static void expect_ack(uint8_t code, uint8_t counter, uint8_t result, uint8_t state)
+{
+    assert_int_equal(S.n_ack, 1u);
+    assert_int_equal(S.ack.cmd, code);
+    assert_int_equal(S.ack.cmd_counter, counter);
+    assert_int_equal(S.ack.result, result);
+    assert_int_equal(S.ack.state, state);
+    S.n_ack = 0;
+}
+
+static void test_cmd_ack(void **s)
+{
+    (void)s;
+    sim_init(NULL);
+    /* no encoder position yet (BOOT): START is not applied, "not ready" */
+    S.send_enc = false;
+    cmd(VP_CMD_START, VP_CMD_F_OMEGA, 94.25f, 0.0f);
+    tick();
+    expect_ack(VP_CMD_START, 0, VP_ACK_NOT_READY, VP_ST_BOOT);
+    assert_int_equal(S.fw.state, VP_ST_BOOT);
+    S.send_enc = true;
+    ticks(5);
+    assert_int_equal(S.n_ack, 0u);
+    /* STOP when idle: nothing to do; START: applied, SPINUP */
+    cmd(VP_CMD_STOP, 0u, 0.0f, 0.0f);
+    tick();
+    expect_ack(VP_CMD_STOP, 1, VP_ACK_NO_CHANGE, VP_ST_IDLE);
+    cmd(VP_CMD_START, VP_CMD_F_OMEGA, 94.25f, 0.0f);
+    tick();
+    expect_ack(VP_CMD_START, 2, VP_ACK_APPLIED, VP_ST_SPINUP);
+    /* the same frame again within 100 ms: a repeat, not applied twice, answered again */
+    vp_cmd_t m = {VP_CMD_SET, 0u, 0, 1000, 9u, VP_CMD_F_GAMMA};
+    vp_can_frame_t f;
+    vp_encode_cmd(&m, &f);
+    add(&f);
+    tick();
+    expect_ack(VP_CMD_SET, 9, VP_ACK_APPLIED, VP_ST_SPINUP);
+    uint32_t rep = S.fw.rx.repeated;
+    add(&f);
+    tick();
+    expect_ack(VP_CMD_SET, 9, VP_ACK_APPLIED, VP_ST_SPINUP);
+    assert_int_equal(S.fw.rx.repeated, rep + 1u);
+    /* out of range: refused, with its reason */
+    cmd(VP_CMD_SET, VP_CMD_F_OMEGA, 300.0f, 0.0f);
+    tick();
+    expect_ack(VP_CMD_SET, 3, VP_ACK_REFUSED_RANGE, VP_ST_SPINUP);
+    assert_true(S.fw.p.omega_ref < 100.0f);
+    /* orbit mode, then a GammaRef without Mode: ambiguous */
+    vp_cmd_t o = {VP_CMD_SET, VP_MODE_ORBIT, 0, 3000, 10u, VP_CMD_F_GAMMA | VP_CMD_F_MODE};
+    vp_encode_cmd(&o, &f);
+    add(&f);
+    tick();
+    expect_ack(VP_CMD_SET, 10, VP_ACK_APPLIED, VP_ST_SPINUP);
+    cmd(VP_CMD_SET, VP_CMD_F_GAMMA, 0.0f, 20.0f);
+    tick();
+    expect_ack(VP_CMD_SET, 4, VP_ACK_AMBIGUOUS, VP_ST_SPINUP);
+    /* a damaged CMD gets no answer (it is not known what it said) */
+    cmd(VP_CMD_STOP, 0u, 0.0f, 0.0f);
+    S.extra[S.nextra - 1].data[7] ^= 0xFFu;
+    tick();
+    assert_int_equal(S.n_ack, 0u);
+    /* in FAULT: START refused with the state and fault; RESET applied */
+    S.enc_flags = VP_ENC_F_FAULT2;
+    tick();
+    S.enc_flags = 0;
+    assert_int_equal(S.fw.state, VP_ST_FAULT);
+    cmd(VP_CMD_START, 0u, 0.0f, 0.0f);
+    tick();
+    expect_ack(VP_CMD_START, 6, VP_ACK_REFUSED_STATE, VP_ST_FAULT);
+    assert_int_equal(S.ack.fault, VP_FLT_ENCODER);
+    assert_int_equal(S.fw.state, VP_ST_FAULT);
+    cmd(VP_CMD_RESET, 0u, 0.0f, 0.0f);
+    tick();
+    expect_ack(VP_CMD_RESET, 7, VP_ACK_APPLIED, VP_ST_IDLE);
+}
+
 static void test_tx_capacity(void **s)
 {
     (void)s;
@@ -576,7 +658,7 @@ int main(void)
         cmocka_unit_test(test_fault_plant_hb),       cmocka_unit_test(test_fault_encoder_and_drive),
         cmocka_unit_test(test_fault_lock_lost),      cmocka_unit_test(test_encoder_jump),
         cmocka_unit_test(test_bad_frames),           cmocka_unit_test(test_sdo),
-        cmocka_unit_test(test_tx_capacity),
+        cmocka_unit_test(test_tx_capacity),          cmocka_unit_test(test_cmd_ack),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -308,21 +308,46 @@ static bool cmd_in_range(const vp_fw_t *fw, const vp_cmd_t *c)
     return !((c->flags & VP_CMD_F_GAMMA) && (gamma <= -180.0f || gamma > 180.0f));
 }
 
-static void handle_cmd(vp_fw_t *fw, const vp_cmd_t *c)
+/* what a valid command does in the state it meets (vp_ack_result_t) */
+static uint8_t cmd_result(uint8_t cmd, uint8_t state)
+{
+    switch (cmd) {
+    case VP_CMD_START:
+        if (state == VP_ST_FAULT) {
+            return VP_ACK_REFUSED_STATE;
+        }
+        return state == VP_ST_BOOT ? VP_ACK_NOT_READY : VP_ACK_APPLIED;
+    case VP_CMD_STOP:
+        return state == VP_ST_SPINUP || state == VP_ST_LOCKED ? VP_ACK_APPLIED : VP_ACK_NO_CHANGE;
+    case VP_CMD_RESET:
+        return state == VP_ST_FAULT ? VP_ACK_APPLIED : VP_ACK_NO_CHANGE;
+    case VP_CMD_SET:
+        return VP_ACK_APPLIED; /* the references are stored in every state */
+    default:
+        return VP_ACK_NO_CHANGE;
+    }
+}
+
+static uint8_t handle_cmd(vp_fw_t *fw, const vp_cmd_t *c)
 {
     float omega = (float)c->omega_crads * 0.01f;
     float gamma = (float)c->gamma_cdeg * 0.01f;
     uint8_t flags = c->flags;
+    const uint8_t result = cmd_result(c->cmd, fw->state);
+    if (result == VP_ACK_REFUSED_STATE || result == VP_ACK_NOT_READY) {
+        return result; /* nothing of it is applied */
+    }
     /* GammaRef is zeta only with Mode ORBIT in the same frame (cmd_in_range rejects the rest) */
     if ((flags & VP_CMD_F_MODE) && c->mode == VP_MODE_ORBIT) {
-        if (flags & VP_CMD_F_GAMMA) {
-            (void)vp_fw_set_orbit_target(fw, gamma); /* in range: checked on reception */
+        if ((flags & VP_CMD_F_GAMMA) && vp_fw_set_orbit_target(fw, gamma) != 0) {
+            return VP_ACK_REFUSED_RANGE;
         }
         flags &= (uint8_t)~VP_CMD_F_GAMMA; /* not a gamma target */
     } else if (flags & VP_CMD_F_MODE) {
         vp_fw_set_phase_mode(fw);
     }
     vp_fw_command(fw, c->cmd, flags, omega, gamma);
+    return result;
 }
 
 /* ---- tx helpers --------------------------------------------------------------- */
@@ -383,6 +408,22 @@ static void handle_sdo(vp_fw_t *fw, const vp_sdo_t *rq, txq_t *q)
 }
 
 /* ---- receive ------------------------------------------------------------------ */
+
+/* the one out-of-range case that has its own answer: GammaRef without Mode in the orbit mode */
+static bool cmd_ambiguous(const vp_fw_t *fw, const vp_cmd_t *c)
+{
+    return fw->mode == VP_MODE_ORBIT && (c->flags & VP_CMD_F_GAMMA) && !(c->flags & VP_CMD_F_MODE);
+}
+
+static void send_ack(vp_fw_t *fw, const vp_cmd_t *c, uint8_t result, txq_t *q)
+{
+    vp_ack_t a = {c->cmd, (uint8_t)(c->counter & 0x0Fu), result, fw->state, fw->fault, fw->ctr_ack,
+                  0u};
+    vp_can_frame_t f;
+    vp_encode_ack(&a, &f);
+    push(fw, q, &f);
+    fw->ctr_ack = (uint8_t)((fw->ctr_ack + 1u) & 0x0Fu);
+}
 
 static void count(vp_fw_t *fw, vp_rc_t rc)
 {
@@ -465,6 +506,7 @@ static void rx_frame(vp_fw_t *fw, const vp_can_frame_t *f, txq_t *q)
     case VP_ID_CMD: {
         vp_cmd_t m;
         rc = vp_decode_cmd(f, &m);
+        bool repeat = false;
         if (rc == VP_OK) {
             /* CMD is an event frame from any number of tools: the counter cannot
              * form one sequence, so only a duplicate (same counter and payload
@@ -472,17 +514,26 @@ static void rx_frame(vp_fw_t *fw, const vp_can_frame_t *f, txq_t *q)
             if (fw->cmd_seen && fw->t_now - fw->t_cmd < VP_FW_CMD_REPEAT_US &&
                 memcmp(fw->cmd_last, f->data, sizeof fw->cmd_last) == 0) {
                 rc = VP_E_REPEAT;
+                repeat = true;
             }
         }
+        uint8_t result = VP_ACK_APPLIED;
         if (rc == VP_OK && !cmd_in_range(fw, &m)) {
             rc = VP_E_RANGE;
+            result = cmd_ambiguous(fw, &m) ? VP_ACK_AMBIGUOUS : VP_ACK_REFUSED_RANGE;
         }
         count(fw, rc);
         if (rc == VP_OK) {
             memcpy(fw->cmd_last, f->data, sizeof fw->cmd_last);
             fw->t_cmd = fw->t_now;
             fw->cmd_seen = true;
-            handle_cmd(fw, &m);
+            result = handle_cmd(fw, &m);
+            fw->ack_last = result;
+        } else if (repeat) {
+            result = fw->ack_last; /* the same answer again: the first ACK may have been lost */
+        }
+        if (rc == VP_OK || rc == VP_E_RANGE || repeat) {
+            send_ack(fw, &m, result, q);
         }
         return;
     }

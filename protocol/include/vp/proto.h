@@ -55,14 +55,14 @@ typedef struct {
 #define VP_ID_NMT 0x000u
 #define VP_ID_SYNC 0x080u
 #define VP_ID_EMCY(node) (0x080u + (node))
-#define VP_ID_ENC 0x181u                     /* plant TPDO1 */
-#define VP_ID_ACC 0x281u                     /* plant TPDO2 */
-#define VP_ID_DISP 0x381u                    /* plant TPDO3 (optional displacement sensor) */
-#define VP_ID_TORQUE 0x182u                  /* firmware TPDO1 -> plant */
-#define VP_ID_STATUS 0x282u                  /* firmware TPDO2 */
-#define VP_ID_ORBIT 0x382u                   /* firmware TPDO3 */
-#define VP_ID_LOOP 0x482u                    /* firmware TPDO4 */
-#define VP_ID_CMD 0x202u                     /* firmware RPDO1 <- tools */
+#define VP_ID_ENC 0x181u    /* plant TPDO1 */
+#define VP_ID_ACC 0x281u    /* plant TPDO2 */
+#define VP_ID_DISP 0x381u   /* plant TPDO3 (optional displacement sensor) */
+#define VP_ID_TORQUE 0x182u /* firmware TPDO1 -> plant */
+#define VP_ID_STATUS 0x282u /* firmware TPDO2 */
+#define VP_ID_ORBIT 0x382u  /* firmware TPDO3 */
+#define VP_ID_LOOP 0x482u   /* firmware TPDO4 */
+#define VP_ID_CMD 0x202u    /* firmware RPDO1 <- tools */
 #define VP_ID_ACK 0x1C2u /* firmware -> tools: CMD acknowledgement (0x180 + 0x40 + node, TPDO5) */
 #define VP_ID_SDO_TX(node) (0x580u + (node)) /* server -> client */
 #define VP_ID_SDO_RX(node) (0x600u + (node)) /* client -> server */
@@ -270,8 +270,8 @@ typedef struct {
 /* ACK: firmware -> tools, one per CMD received intact (a duplicate gets the first one's answer
  * again), so that a tool knows whether and how its command was acted on. Result codes: */
 typedef enum {
-    VP_ACK_APPLIED = 0,   /* acted on (state, reference or mode changed as asked) */
-    VP_ACK_NO_CHANGE = 1, /* valid, nothing to do (STOP when idle, RESET without a fault) */
+    VP_ACK_APPLIED = 0,       /* acted on (state, reference or mode changed as asked) */
+    VP_ACK_NO_CHANGE = 1,     /* valid, nothing to do (STOP when idle, RESET without a fault) */
     VP_ACK_REFUSED_STATE = 2, /* not in this state: START or SET in FAULT (RESET first) */
     VP_ACK_NOT_READY = 3,     /* not yet: no valid encoder position (BOOT); send again */
     VP_ACK_REFUSED_RANGE = 4, /* a field out of range (omega >= overspeed, zeta outside 0..90) */

@@ -232,7 +232,8 @@ struct vp_fw {
     bool in_tol, out_tol;
     /* periodic tx */
     uint32_t t_status, t_orbit, t_hb_tx;
-    uint8_t ctr_status, ctr_orbit, ctr_loop;
+    uint8_t ctr_status, ctr_orbit, ctr_loop, ctr_ack;
+    uint8_t ack_last; /* result of the last accepted CMD, answered again to its duplicates */
     vp_fw_orbit_t orbit;
     /* orbit loop (VP_MODE_ORBIT) */
     float zeta_ref_deg;     /* target aspect angle atan2(Y, X), (0, 90) deg */
