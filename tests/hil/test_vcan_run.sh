@@ -172,6 +172,18 @@ else
   fail "host mode without CAP_NET_ADMIN (rc $rc)" "$(cat "$W/e")"
 fi
 
+# bus impairment: --netem on vcan (echo=1), 30 % loss of 1000 frames; --tc alone lets COMMAND add it
+out=$("$VR" --netem 'loss 30%' -- sh -c 'cangen vcan0 -g 1 -n 1000 & candump -n 1000 -T 3000 vcan0 | wc -l; wait' 2>&1)
+if [[ $out =~ ^[0-9]+$ ]] && [ "$out" -ge 600 ] && [ "$out" -le 780 ]; then
+  ok "--netem 'loss 30%': $out of 1000 frames arrived"
+else
+  fail "--netem 'loss 30%'" "$out"
+fi
+out=$("$VR" --tc -- sh -c 'tc qdisc add dev vcan0 root netem loss 100% && cangen vcan0 -g 1 -n 100 & candump -n 100 -T 1500 vcan0 | wc -l; wait' 2>&1)
+[ "$out" = 0 ] && ok "--tc: COMMAND adds netem itself (100% loss: 0 of 100 arrived)" || fail "--tc: netem added inside" "$out"
+"$VR" --netem 'loss; rm' -- true >"$W/o" 2>"$W/e"; rc=$?
+[ $rc = 125 ] && grep -q 'unexpected characters' "$W/e" && ok "--netem with shell characters refused" || fail "--netem bad args (rc $rc)" "$(cat "$W/e")"
+
 # interactive: -I gives COMMAND the terminal (a shell with vcan0 up), driven through tmux
 if command -v tmux >/dev/null; then
   sock="$W/tmux.sock"
