@@ -90,18 +90,15 @@ int main(int argc, char **argv)
             usage(stdout, prog);
             return 0;
         case ':':
-            fprintf(stderr, "%s: option '%s' needs an argument\n", prog, argv[optind - 1]);
-            usage(stderr, prog);
+            fprintf(stderr, "%s: option '%s' needs a value (see --help)\n", prog, argv[optind - 1]);
             return 2;
         default:
-            fprintf(stderr, "%s: unknown option '%s'\n", prog, argv[optind - 1]);
-            usage(stderr, prog);
+            fprintf(stderr, "%s: unknown option '%s' (see --help)\n", prog, argv[optind - 1]);
             return 2;
         }
     }
     if (optind < argc) {
-        fprintf(stderr, "%s: unexpected argument '%s'\n", prog, argv[optind]);
-        usage(stderr, prog);
+        fprintf(stderr, "%s: unexpected argument '%s' (see --help)\n", prog, argv[optind]);
         return 2;
     }
 

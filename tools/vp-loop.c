@@ -31,7 +31,11 @@ static void usage(FILE *o)
                "  -l, --log FILE         candump log of the bus (simulated time stamps)\n"
                "      --log-iface NAME   interface name in the log (default vcan0)\n"
                "      --summary FILE     JSON summary (\"-\" = stdout)\n"
-               "  -h, --help\n");
+               "  -q, --quiet            no summary line on stderr at the end\n"
+               "  -h, --help             this text\n\n"
+               "At the end one line on stderr: ticks, simulated and wall time, controller\n"
+               "state and fault, frames rejected (unless -q).\n"
+               "Exit status: 0 ok, 1 I/O error, 2 bad option or parameter.\n");
 }
 
 int main(int argc, char **argv)
@@ -40,7 +44,7 @@ int main(int argc, char **argv)
     const char *config = NULL, *preset = NULL, *logpath = NULL, *log_iface = "vcan0",
                *sumpath = NULL;
     const char *sets[128], *fwsets[128];
-    int nsets = 0, nfw = 0, autostart = 0;
+    int nsets = 0, nfw = 0, autostart = 0, quiet = 0;
     float as_hz = 0, as_deg = 0;
     char err[256];
     enum { O_AUTO = 256, O_LOGIF, O_SUM };
@@ -53,10 +57,12 @@ int main(int argc, char **argv)
                                        {"log", required_argument, 0, 'l'},
                                        {"log-iface", required_argument, 0, O_LOGIF},
                                        {"summary", required_argument, 0, O_SUM},
+                                       {"quiet", no_argument, 0, 'q'},
                                        {"help", no_argument, 0, 'h'},
                                        {0, 0, 0, 0}};
     int c;
-    while ((c = getopt_long(argc, argv, "n:c:p:s:f:l:h", lo, NULL)) != -1) {
+    opterr = 0; /* hal_cli_bad_option words the message */
+    while ((c = getopt_long(argc, argv, "n:c:p:s:f:l:qh", lo, NULL)) != -1) {
         switch (c) {
         case 'n':
             if (hal_cli_parse_u64(optarg, &ticks) != 0 || ticks == 0) {
@@ -98,12 +104,14 @@ int main(int argc, char **argv)
         case O_SUM:
             sumpath = optarg;
             break;
+        case 'q':
+            quiet = 1;
+            break;
         case 'h':
             usage(stdout);
             return 0;
         default:
-            usage(stderr);
-            return 2;
+            return hal_cli_bad_option("vp-loop", "n:c:p:s:f:l:qh", argc, argv);
         }
     }
     vp_params_t p;
@@ -214,6 +222,14 @@ int main(int argc, char **argv)
                     tr.dphi[VP_CH3], g);
             hal_cli_close_out(o);
         }
+    }
+    if (!quiet) {
+        fprintf(stderr,
+                "vp-loop: %" PRIu64 " ticks (%.3f s simulated) in %.3f s wall; controller %s, "
+                "fault %s; %u rejected by the plant, %u by the controller\n",
+                pn.tick, (double)pn.t_us * 1e-6, wall, vp_state_str(fh.fw.state),
+                vp_fault_str(fh.fw.fault), vp_rx_stats_rejected(&pn.rx),
+                vp_rx_stats_rejected(&fh.fw.rx));
     }
     hal_can_close(&pc);
     hal_can_close(&fc);

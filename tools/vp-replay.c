@@ -10,6 +10,7 @@
 #define _GNU_SOURCE
 #include "fwhost.h"
 #include "fwhost_ini.h"
+#include "hal/cli.h"
 #include "hal/log.h"
 #include "vp/canlog.h"
 
@@ -167,6 +168,7 @@ int main(int argc, char **argv)
                                        {"help", no_argument, 0, 'h'},
                                        {0, 0, 0, 0}};
     int c;
+    opterr = 0; /* hal_cli_bad_option words the message */
     while ((c = getopt_long(argc, argv, "c:s:o:qh", lo, NULL)) != -1) {
         switch (c) {
         case 'c':
@@ -215,8 +217,7 @@ int main(int argc, char **argv)
             usage(stdout);
             return 0;
         default:
-            usage(stderr);
-            return 2;
+            return hal_cli_bad_option("vp-replay", "c:s:o:qh", argc, argv);
         }
     }
     if (optind + 1 != argc) {

@@ -380,6 +380,7 @@ int main(int argc, char **argv)
                                        {"timeout", required_argument, 0, 't'},
                                        {"help", no_argument, 0, 'h'},
                                        {0, 0, 0, 0}};
+    opterr = 0; /* hal_cli_bad_option words the message */
     while ((c = getopt_long(argc, argv, "+i:t:h", lo, NULL)) != -1) {
         switch (c) {
         case 'i':
@@ -395,12 +396,11 @@ int main(int argc, char **argv)
             usage(stdout);
             return 0;
         default:
-            usage(stderr);
-            return 2;
+            return hal_cli_bad_option("vpctl", "+i:t:h", argc, argv);
         }
     }
     if (optind >= argc) {
-        usage(stderr);
+        fprintf(stderr, "vpctl: no command given (see --help)\n");
         return 2;
     }
     const char *cmd = argv[optind];
@@ -622,8 +622,7 @@ int main(int argc, char **argv)
             }
         }
     } else {
-        fprintf(stderr, "vpctl: unknown command '%s'\n", cmd);
-        usage(stderr);
+        fprintf(stderr, "vpctl: unknown command '%s' (see --help)\n", cmd);
         rc = 2;
     }
     if (g_open) {

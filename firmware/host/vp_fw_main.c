@@ -157,6 +157,7 @@ int main(int argc, char **argv)
                                        {0, 0, 0, 0}};
     int c;
     int print_ini = 0;
+    opterr = 0; /* hal_cli_bad_option words the message */
     while ((c = getopt_long(argc, argv, "i:c:s:l:qh", lo, NULL)) != -1) {
         switch (c) {
         case 'c':
@@ -212,8 +213,7 @@ int main(int argc, char **argv)
             usage(stdout);
             return 0;
         default:
-            usage(stderr);
-            return 2;
+            return hal_cli_bad_option("vp-fw", "i:c:s:l:qh", argc, argv);
         }
     }
     if (optind < argc) {

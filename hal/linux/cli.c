@@ -9,6 +9,7 @@
 #include <signal.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 static volatile sig_atomic_t g_stop;
 
@@ -105,4 +106,26 @@ int hal_cli_parse_positive(const char *s, double max, double *out)
     }
     *out = v;
     return 0;
+}
+
+int hal_cli_bad_option(const char *prog, const char *optstring, int argc, char *const argv[])
+{
+    /* the argument getopt was looking at: the last one it consumed */
+    const char *arg = optind >= 1 && optind <= argc ? argv[optind - 1] : "";
+    while (*optstring == '+' || *optstring == '-' || *optstring == ':') {
+        optstring++;
+    }
+    const char *sp = optopt > 0 && optopt < 256 ? strchr(optstring, optopt) : NULL;
+    if (optopt == 0) { /* unknown long option */
+        fprintf(stderr, "%s: unknown option '%s' (see --help)\n", prog, arg);
+    } else if (optopt >= 256 || (sp && sp[1] == ':')) { /* known, its value missing */
+        if (strncmp(arg, "--", 2) == 0) {
+            fprintf(stderr, "%s: option '%s' needs a value (see --help)\n", prog, arg);
+        } else {
+            fprintf(stderr, "%s: option '-%c' needs a value (see --help)\n", prog, optopt);
+        }
+    } else {
+        fprintf(stderr, "%s: unknown option '-%c' (see --help)\n", prog, optopt);
+    }
+    return 2;
 }

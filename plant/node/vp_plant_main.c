@@ -126,6 +126,7 @@ int main(int argc, char **argv)
                                        {"help", no_argument, 0, 'h'},
                                        {0, 0, 0, 0}};
     int c;
+    opterr = 0; /* hal_cli_bad_option words the message */
     while ((c = getopt_long(argc, argv, "i:c:p:s:n:d:l:qh", lo, NULL)) != -1) {
         switch (c) {
         case 'i':
@@ -208,8 +209,7 @@ int main(int argc, char **argv)
             usage(stdout);
             return 0;
         default:
-            usage(stderr);
-            return 2;
+            return hal_cli_bad_option("vp-plant", "i:c:p:s:n:d:l:qh", argc, argv);
         }
     }
     if (optind < argc) {

@@ -23,6 +23,7 @@ typedef struct {
     const char *csv;
     int summary;
     const char *preset;
+    int quiet;
 } simopt_t;
 
 static void usage(FILE *f)
@@ -51,7 +52,9 @@ static void usage(FILE *f)
         "  --list-presets       list presets and exit\n"
         "  --list-params        list every parameter with unit, default and meaning, and exit\n"
         "  --print-ini          print the effective parameters as an INI file and exit\n"
+        "  -q, --quiet          no summary line on stderr at the end\n"
         "  --help               this text\n\n"
+        "At the end one line on stderr says what was simulated (unless -q).\n"
         "Exit status: 0 ok, 2 bad option or parameter, 1 I/O error.\n\n"
         "Presets:\n");
     for (const char *const *n = vp_params_preset_names(); *n; n++) {
@@ -204,7 +207,7 @@ static void json_orbit(FILE *f, const char *name, const vp_orbit_t *o)
 int main(int argc, char **argv)
 {
     static vp_params_t p;
-    simopt_t o = {10.0, 1, 10, NULL, 0, NULL};
+    simopt_t o = {10.0, 1, 10, NULL, 0, NULL, 0};
     char err[300];
     vp_params_default(&p);
     /* pass 1: --help/--list-*, then --config, then --preset */
@@ -285,7 +288,11 @@ int main(int argc, char **argv)
             NEEDV();
             char *end;
             o.duration = strtod(v, &end);
-            if (*end || !isfinite(o.duration) || o.duration <= 0 || o.duration > 1e7) {
+            if (end == v || *end || isnan(o.duration)) {
+                snprintf(err, sizeof err, "--duration \"%s\" is not a number (seconds)", v);
+                return bad(err);
+            }
+            if (!isfinite(o.duration) || o.duration <= 0 || o.duration > 1e7) {
                 return bad("--duration must be > 0 and <= 1e7 s");
             }
         } else if (!strcmp(a, "--drive")) {
@@ -326,6 +333,8 @@ int main(int argc, char **argv)
             SETP("event", v);
         } else if (!strcmp(a, "--print-ini")) {
             print = 1;
+        } else if (!strcmp(a, "-q") || !strcmp(a, "--quiet")) {
+            o.quiet = 1;
         } else {
             snprintf(err, sizeof err, "unknown option \"%s\" (see --help)", a);
             return bad(err);
@@ -447,6 +456,12 @@ int main(int argc, char **argv)
                 wall > 0 ? vp_plant_time(&pl) / wall : 0.0);
         free(an.x);
         free(an.y);
+    }
+    if (!o.quiet) {
+        fprintf(stderr, "vp-sim: %.3f s simulated (preset %s) in %.2f s, %.0fx real time%s%s\n",
+                vp_plant_time(&pl), o.preset ? o.preset : "default", wall,
+                wall > 0 ? vp_plant_time(&pl) / wall : 0.0, o.csv ? "; CSV: " : "",
+                o.csv ? (strcmp(o.csv, "-") ? o.csv : "stdout") : "");
     }
     return 0;
 }

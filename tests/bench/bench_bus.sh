@@ -5,7 +5,23 @@
 # the in-memory bus). Run inside vcan:
 #   tools/vcan-run -- tests/bench/bench_bus.sh build/release   [TICKS]
 set -euo pipefail
+case "${1:-}" in
+  -h|--help)
+    cat <<'EOF'
+Usage: tests/bench/bench_bus.sh [BUILD_DIR [TICKS]]     (inside tools/vcan-run)
+
+Lockstep ticks per second of vp-plant + vp-fw over vcan0 and of vp-loop over
+the in-memory bus, each beside the ceiling of its transport measured in the
+same run (bench_pingpong). BUILD_DIR defaults to build/release, TICKS to 10000.
+  tools/vcan-run -- tests/bench/bench_bus.sh build/release
+Exit status: 0 ok, 1 a program failed, 2 bad argument.
+EOF
+    exit 0 ;;
+  -*) echo "bench_bus.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
+esac
 B=${1:-build/release}; TICKS=${2:-10000}
+[ -x "$B/bin/vp-fw" ] || { echo "bench_bus.sh: no vp-fw in '$B/bin' (a build directory?)" >&2; exit 2; }
+[[ $TICKS =~ ^[1-9][0-9]*$ ]] || { echo "bench_bus.sh: TICKS '$TICKS' is not a count" >&2; exit 2; }
 W=$(mktemp -d /tmp/vp-bench.XXXXXX); trap 'rm -rf "$W"' EXIT
 pp=$("$B/tests/bench/bench_pingpong" 5000)
 echo "$pp"

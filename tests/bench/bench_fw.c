@@ -186,8 +186,29 @@ static void row(const char *name, double ours, double base, int prec)
     printf("%-44s %12s %12s %8s\n", name, o, b, r);
 }
 
+static void usage(void)
+{
+    printf("usage: bench_fw [--callgrind DESIGN]\n"
+           "Closed-loop figures of the firmware core on the default plant, in process (real\n"
+           "plant node and controller over encoded frames), errors from the plant's true crank\n"
+           "angles: the phase-lock design (0) beside the textbook baseline (1, independent PID\n"
+           "position loops), with ratios. Takes about a minute. Not a test: prints figures.\n\n"
+           "  --callgrind DESIGN  run design 0 or 1 to lock, then collect vp_fw_step over 5000\n"
+           "                      locked ticks (for tests/bench/fw_callgrind.sh)\n"
+           "  -h, --help          this text\n\n"
+           "Exit status: 0 ok, 1 a design did not lock, 2 bad option.\n");
+}
+
 int main(int argc, char **argv)
 {
+    if (argc == 2 && (strcmp(argv[1], "-h") == 0 || strcmp(argv[1], "--help") == 0)) {
+        usage();
+        return 0;
+    }
+    if (argc > 1 && !(argc == 3 && strcmp(argv[1], "--callgrind") == 0)) {
+        fprintf(stderr, "bench_fw: unknown option '%s' (see --help)\n", argv[1]);
+        return 2;
+    }
     if (argc >= 3 && strcmp(argv[1], "--callgrind") == 0) {
         char *end;
         unsigned long mode = strtoul(argv[2], &end, 10);

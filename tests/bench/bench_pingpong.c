@@ -144,10 +144,24 @@ static int bench_membus(unsigned long n)
 
 int main(int argc, char **argv)
 {
-    unsigned long n = argc > 1 ? strtoul(argv[1], NULL, 0) : 20000ul;
+    if (argc > 1 && (strcmp(argv[1], "-h") == 0 || strcmp(argv[1], "--help") == 0)) {
+        printf("usage: bench_pingpong [N [IFACE]]\n"
+               "Round trips of one raw CAN frame: over IFACE (default vcan0) between two\n"
+               "processes, and over the in-memory bus in one process; N round trips each\n"
+               "(default 20000). The ceiling of each transport for tests/bench/bench_bus.sh.\n"
+               "Run where vcan exists: tools/vcan-run -- bench_pingpong 5000\n\n"
+               "Exit status: 0 ok, 1 a transport failed, 2 bad argument.\n");
+        return 0;
+    }
+    if (argc > 1 && argv[1][0] == '-') {
+        fprintf(stderr, "bench_pingpong: unknown option '%s' (see --help)\n", argv[1]);
+        return 2;
+    }
+    char *end = NULL;
+    unsigned long n = argc > 1 ? strtoul(argv[1], &end, 0) : 20000ul;
     const char *ifname = argc > 2 ? argv[2] : "vcan0";
-    if (n == 0) {
-        fprintf(stderr, "usage: bench_pingpong [N [IFACE]]\n");
+    if (n == 0 || (end && *end) || argc > 3) {
+        fprintf(stderr, "bench_pingpong: want [N [IFACE]], N a count > 0 (see --help)\n");
         return 2;
     }
     int rc = bench_vcan(ifname, n);

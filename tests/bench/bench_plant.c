@@ -175,16 +175,41 @@ static double cvode_run(double rtol, double *rec, long n_io, long *nrhs, long *n
     return wall;
 }
 
+static void usage(void)
+{
+    printf("usage: bench_plant [SECONDS]\n"
+           "Speed of the full plant (torque drives, current loop, encoders, accelerometer with\n"
+           "noise, displacement sensor; tall-ellipse scenario) in simulated seconds per wall\n"
+           "second, against SUNDIALS CVODE (Adams, fixed point) at matching accuracy, both\n"
+           "checked against an RK4 reference run. Not a test: prints figures (plant/README.md).\n\n"
+           "  SECONDS     simulated time per run, 0.1..1000 (default 20)\n"
+           "  -h, --help  this text\n\n"
+           "Exit status: 0 ok, 1 out of memory, 2 bad argument.\n");
+}
+
 int main(int argc, char **argv)
 {
     const char *rest = ""; /* what follows the number; "" (nothing, 0.0) is out of range */
+    if (argc > 1 && (strcmp(argv[1], "-h") == 0 || strcmp(argv[1], "--help") == 0)) {
+        usage();
+        return 0;
+    }
+    if (argc > 1 && argv[1][0] == '-') {
+        fprintf(stderr, "bench_plant: unknown option '%s' (see --help)\n", argv[1]);
+        return 2;
+    }
+    if (argc > 2) {
+        fprintf(stderr, "bench_plant: one argument at most, SECONDS (see --help)\n");
+        return 2;
+    }
     if (argc > 1) {
         char *end;
         T_SIM = strtod(argv[1], &end);
-        rest = end;
+        rest = end == argv[1] ? "?" : end;
     }
     if (*rest || !(T_SIM >= 0.1 && T_SIM <= 1000)) {
-        fprintf(stderr, "usage: bench_plant [seconds 0.1..1000]\n");
+        fprintf(stderr, "bench_plant: '%s' is not a simulated time in 0.1..1000 s (see --help)\n",
+                argv[1]);
         return 2;
     }
     long n_io = lround(T_SIM / 1e-3);

@@ -111,9 +111,10 @@ else
   fail "two interfaces (rc $rc)" "dump1: $(cat "$W/dump1.txt" 2>/dev/null)" "$(cat "$W/o" "$W/e")"
 fi
 
-# 8. usage errors are vcan-run's own failures (125)
-"$VR" -i 'bad name!' true >/dev/null 2>&1; rc=$?
-[ $rc = 125 ] && ok "bad interface name -> 125" || fail "bad interface name -> 125 (got $rc)"
+# 8. usage errors exit 2 with one line, before anything is started
+"$VR" -i 'bad name!' true >/dev/null 2>"$W/e"; rc=$?
+[ $rc = 2 ] && [ "$(wc -l <"$W/e")" = 1 ] && ok "bad interface name -> 2, one line" \
+  || fail "bad interface name -> 2, one line (got $rc)" "$(cat "$W/e")"
 
 # 9. our stdout is left blocking (UML sets O_NONBLOCK on descriptors it is given)
 if [ -x /usr/bin/python3 ]; then

@@ -15,3 +15,6 @@ if(TARGET vp-replay)
                    ${CMAKE_SOURCE_DIR}/tests/data)
   set_tests_properties(tools.regression_replay PROPERTIES LABELS "tools" TIMEOUT 120)
 endif()
+# every program and script: --help exit 0 with a usage text, a bad option exit 2 with one line
+add_test(NAME tools.help COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_help.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR})
+set_tests_properties(tools.help PROPERTIES LABELS "tools" TIMEOUT 300)

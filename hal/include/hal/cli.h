@@ -38,6 +38,13 @@ int hal_cli_parse_u64(const char *s, uint64_t *out);
 /* a finite number > 0 and <= max (DBL_MAX: any finite positive number) */
 int hal_cli_parse_positive(const char *s, double max, double *out);
 
+/* getopt_long answered '?' or ':' (set opterr = 0 before parsing so that getopt
+ * itself prints nothing): one line on stderr, "PROG: unknown option '--x' (see
+ * --help)" or "PROG: option '-n' needs a value (see --help)", from optind and
+ * optopt; returns 2, the exit status of a usage error. The one exception to
+ * "nothing here prints": every program words this line the same way. */
+int hal_cli_bad_option(const char *prog, const char *optstring, int argc, char *const argv[]);
+
 #ifdef __cplusplus
 }
 #endif
