@@ -11,6 +11,7 @@
 #include "hal/socketcan.h"
 #include "vp/fw.h"
 #include "vp/proto.h"
+#include "vp/vpmath.h"
 
 #include <getopt.h>
 #include <math.h>
@@ -360,19 +361,6 @@ static int sdo(uint8_t cs, uint16_t index, uint32_t data, uint32_t *out)
     }
 }
 
-static float u2f(uint32_t u)
-{
-    float f;
-    memcpy(&f, &u, sizeof f);
-    return f;
-}
-static uint32_t f2u(float f)
-{
-    uint32_t u;
-    memcpy(&u, &f, sizeof u);
-    return u;
-}
-
 int main(int argc, char **argv)
 {
     int c;
@@ -592,7 +580,7 @@ int main(int argc, char **argv)
                         rc = 1;
                         break;
                     }
-                    printf("%-22s 0x%04X %14g  %s\n", n, (unsigned)idx, (double)u2f(u),
+                    printf("%-22s 0x%04X %14g  %s\n", n, (unsigned)idx, (double)vp_u2f(u),
                            base == VP_FW_OD_PARAM ? "rw" : "ro");
                 }
             }
@@ -611,12 +599,12 @@ int main(int argc, char **argv)
                 if (parse_float(av[1], -1e9f, 1e9f, &a, av[0]) != 0) {
                     return 2;
                 }
-                rc = sdo(VP_SDO_CCS_DOWNLOAD, idx, f2u(a), NULL) == 0 ? 0 : 1;
+                rc = sdo(VP_SDO_CCS_DOWNLOAD, idx, vp_f2u(a), NULL) == 0 ? 0 : 1;
             } else {
                 uint32_t u;
                 int r = sdo(VP_SDO_CCS_UPLOAD, idx, 0, &u);
                 if (r == 0) {
-                    printf("%g\n", (double)u2f(u));
+                    printf("%g\n", (double)vp_u2f(u));
                 }
                 rc = r == 0 ? 0 : 1;
             }

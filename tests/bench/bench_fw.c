@@ -57,7 +57,8 @@ static double settle(fx_t *f, double ref, double band, double win)
         if (getenv("BENCH_TRACE_STEP") && i % 10 == 0 && i < 800) {
             printf("  step t %.3f err %.3f ref %.2f ff %.2f %.2f integ %.2f ufb %.2f %.2f\n",
                    (double)i * 1e-3, fx_gamma_true_err_deg(f, ref), vp_fw_gamma_ref_deg(&f->fw),
-                   f->fw.u_ff[0], f->fw.u_ff[1], f->fw.integ, f->fw.u_fb[0], f->fw.u_fb[1]);
+                   f->fw.u_ff[0], f->fw.u_ff[1], f->fw.pid[VP_FW_CH2].integ, f->fw.u_fb[0],
+                   f->fw.u_fb[1]);
         }
     }
     return last_out >= win - 1e-9 ? -1.0 : last_out;
@@ -122,8 +123,8 @@ static int run(unsigned mode, res_t *r, int callgrind)
                    "ff %.2f %.2f bi %.2f %.2f ep %.4f %.4f\n",
                    fx_time(&fx), fx.fw.state, fx.fw.fault, fx.fw.omega[1], fx.fw.omega[0],
                    vp_fw_gamma_deg(&fx.fw), vp_fw_gamma_err_deg(&fx.fw), fx.gamma_true_deg,
-                   fx.fw.tau[0], fx.fw.tau[1], fx.fw.u_ff[0], fx.fw.u_ff[1], fx.fw.base_integ[0],
-                   fx.fw.base_integ[1], fx.fw.e_prev[0], fx.fw.e_prev[1]);
+                   fx.fw.tau[0], fx.fw.tau[1], fx.fw.u_ff[0], fx.fw.u_ff[1], fx.fw.pid[0].integ,
+                   fx.fw.pid[1].integ, fx.fw.e_prev[0], fx.fw.e_prev[1]);
         }
         if (fx.fw.state == VP_ST_LOCKED) {
             r->lock_s = fx_time(&fx) - t0;

@@ -2,7 +2,7 @@
 include(${CMAKE_CURRENT_LIST_DIR}/../fixture/fx.cmake)
 pkg_check_modules(CMOCKA_FW IMPORTED_TARGET cmocka)
 if(CMOCKA_FW_FOUND AND TARGET vp_fw)
-  foreach(t fw_est fw_sm fw_sdo)
+  foreach(t fw_est fw_sm fw_sdo fw_od)
     if(EXISTS ${CMAKE_CURRENT_LIST_DIR}/test_${t}.c)
       add_executable(test_${t} ${CMAKE_CURRENT_LIST_DIR}/test_${t}.c)
       target_link_libraries(test_${t} PRIVATE vp_fw PkgConfig::CMOCKA_FW m)

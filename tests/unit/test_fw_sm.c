@@ -1,6 +1,7 @@
 /* firmware core: state machine, every fault -> zero torque + fault code + EMCY, bad frames
  * rejected and counted, SDO read/write/abort. Synthetic plant frames, no model. */
 #include "vp/fw.h"
+#include "vp/vpmath.h"
 
 #include <setjmp.h>
 #include <stdarg.h>
@@ -463,20 +464,6 @@ static void sdo(uint8_t cs, uint16_t idx, uint8_t sub, uint32_t data)
     assert_int_equal(S.sdo.sub, sub);
 }
 
-static uint32_t fbits(float v)
-{
-    uint32_t u;
-    memcpy(&u, &v, sizeof u);
-    return u;
-}
-
-static float bitsf(uint32_t u)
-{
-    float v;
-    memcpy(&v, &u, sizeof v);
-    return v;
-}
-
 static uint16_t idx_of(const char *name)
 {
     for (uint16_t i = VP_FW_OD_PARAM; i < VP_FW_OD_PARAM + 0x100u; i++) {
@@ -496,35 +483,35 @@ static void test_sdo(void **s)
     /* read a parameter */
     sdo(VP_SDO_CCS_UPLOAD, idx_of("omega_ref"), 0, 0);
     assert_int_equal(S.sdo.cs, VP_SDO_SCS_UPLOAD_4);
-    assert_true(fabsf(bitsf(S.sdo.data) - 94.2477796f) < 1e-4f);
+    assert_true(fabsf(vp_u2f(S.sdo.data) - 94.2477796f) < 1e-4f);
     /* write, read back */
-    sdo(VP_SDO_CCS_DOWNLOAD, idx_of("gamma_ref_deg"), 0, fbits(45.0f));
+    sdo(VP_SDO_CCS_DOWNLOAD, idx_of("gamma_ref_deg"), 0, vp_f2u(45.0f));
     assert_int_equal(S.sdo.cs, VP_SDO_SCS_DOWNLOAD_OK);
     sdo(VP_SDO_CCS_UPLOAD, idx_of("gamma_ref_deg"), 0, 0);
-    assert_true(bitsf(S.sdo.data) == 45.0f);
+    assert_true(vp_u2f(S.sdo.data) == 45.0f);
     /* integer parameter written as REAL32 */
-    sdo(VP_SDO_CCS_DOWNLOAD, idx_of("orbit_revs"), 0, fbits(8.0f));
+    sdo(VP_SDO_CCS_DOWNLOAD, idx_of("orbit_revs"), 0, vp_f2u(8.0f));
     assert_int_equal(S.sdo.cs, VP_SDO_SCS_DOWNLOAD_OK);
     assert_int_equal(S.fw.p.orbit_revs, 8u);
-    sdo(VP_SDO_CCS_DOWNLOAD, idx_of("orbit_revs"), 0, fbits(2.5f));
+    sdo(VP_SDO_CCS_DOWNLOAD, idx_of("orbit_revs"), 0, vp_f2u(2.5f));
     assert_int_equal(S.sdo.cs, VP_SDO_ABORT);
     assert_int_equal(S.sdo.data, VP_SDO_ABORT_RANGE);
     /* out of range, NaN, and a stability violation */
-    sdo(VP_SDO_CCS_DOWNLOAD, idx_of("count_bits"), 0, fbits(40.0f));
+    sdo(VP_SDO_CCS_DOWNLOAD, idx_of("count_bits"), 0, vp_f2u(40.0f));
     assert_int_equal(S.sdo.data, VP_SDO_ABORT_RANGE);
-    sdo(VP_SDO_CCS_DOWNLOAD, idx_of("tau_max"), 0, fbits(NAN));
+    sdo(VP_SDO_CCS_DOWNLOAD, idx_of("tau_max"), 0, vp_f2u(NAN));
     assert_int_equal(S.sdo.data, VP_SDO_ABORT_RANGE);
-    sdo(VP_SDO_CCS_DOWNLOAD, idx_of("pll_bw"), 0, fbits(600.0f));
+    sdo(VP_SDO_CCS_DOWNLOAD, idx_of("pll_bw"), 0, vp_f2u(600.0f));
     assert_int_equal(S.sdo.cs, VP_SDO_ABORT);
     assert_int_equal(S.sdo.data, VP_SDO_ABORT_RANGE);
     assert_true(S.fw.p.pll_bw == 300.0f);
     /* diagnostics: readable, read-only */
     sdo(VP_SDO_CCS_UPLOAD, VP_FW_OD_DIAG + 0u, 0, 0);
     assert_int_equal(S.sdo.cs, VP_SDO_SCS_UPLOAD_4);
-    assert_true(bitsf(S.sdo.data) == (float)VP_ST_IDLE);
+    assert_true(vp_u2f(S.sdo.data) == (float)VP_ST_IDLE);
     sdo(VP_SDO_CCS_UPLOAD, VP_FW_OD_DIAG + 3u, 0, 0); /* rx_ok */
-    assert_true(bitsf(S.sdo.data) > 5.0f);
-    sdo(VP_SDO_CCS_DOWNLOAD, VP_FW_OD_DIAG + 0u, 0, fbits(3.0f));
+    assert_true(vp_u2f(S.sdo.data) > 5.0f);
+    sdo(VP_SDO_CCS_DOWNLOAD, VP_FW_OD_DIAG + 0u, 0, vp_f2u(3.0f));
     assert_int_equal(S.sdo.data, VP_SDO_ABORT_READONLY);
     /* unknown objects and subindices */
     sdo(VP_SDO_CCS_UPLOAD, 0x3000u, 0, 0);
@@ -534,7 +521,7 @@ static void test_sdo(void **s)
     sdo(VP_SDO_CCS_DOWNLOAD, 0x2FFFu, 0, 0);
     assert_int_equal(S.sdo.data, VP_SDO_ABORT_NO_OBJECT);
     /* wrong size and unknown command specifier */
-    sdo(0x2Bu, idx_of("omega_ref"), 0, 0);
+    sdo(VP_SDO_CCS_DOWNLOAD_2, idx_of("omega_ref"), 0, 0);
     assert_int_equal(S.sdo.data, VP_FW_SDO_ABORT_TYPE);
     sdo(0xE0u, idx_of("omega_ref"), 0, 0);
     assert_int_equal(S.sdo.data, VP_SDO_ABORT_CS);
@@ -542,9 +529,9 @@ static void test_sdo(void **s)
     cmd(VP_CMD_START, 0u, 0.0f, 0.0f);
     tick();
     assert_int_equal(S.fw.state, VP_ST_SPINUP);
-    sdo(VP_SDO_CCS_DOWNLOAD, idx_of("count_bits"), 0, fbits(32.0f));
+    sdo(VP_SDO_CCS_DOWNLOAD, idx_of("count_bits"), 0, vp_f2u(32.0f));
     assert_int_equal(S.sdo.data, VP_SDO_ABORT_STATE);
-    sdo(VP_SDO_CCS_DOWNLOAD, idx_of("phase_kp"), 0, fbits(900.0f));
+    sdo(VP_SDO_CCS_DOWNLOAD, idx_of("phase_kp"), 0, vp_f2u(900.0f));
     assert_int_equal(S.sdo.cs, VP_SDO_SCS_DOWNLOAD_OK);
     assert_true(S.fw.p.phase_kp == 900.0f);
     /* SDO for another node is not answered */

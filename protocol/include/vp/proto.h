@@ -52,6 +52,8 @@ typedef struct {
 #define VP_NODE_FW 2u    /* the controller */
 #define VP_NODE_TOOL 3u  /* vpctl and other tools, when they heartbeat */
 
+#define VP_NODE_MAX 0x7Fu /* CANopen node ids are 1..127 */
+
 #define VP_ID_NMT 0x000u
 #define VP_ID_SYNC 0x080u
 #define VP_ID_EMCY(node) (0x080u + (node))
@@ -305,6 +307,8 @@ typedef struct {
 #define VP_EMCY_HEARTBEAT 0x8130u
 #define VP_EMCY_PROTOCOL 0x8200u
 #define VP_EMCY_DEVICE 0xFF00u
+#define VP_EMCY_REG_GENERIC 0x01u /* error register (object 0x1001) bits */
+#define VP_EMCY_REG_COMM 0x10u
 typedef struct {
     uint8_t node;
     uint16_t code;
@@ -314,8 +318,12 @@ typedef struct {
 } vp_emcy_t;
 
 /* CANopen SDO, expedited transfers of up to 4 bytes */
-#define VP_SDO_CCS_DOWNLOAD 0x23u /* write 4 bytes (0x2B: 2 bytes, 0x2F: 1 byte) */
-#define VP_SDO_CCS_UPLOAD 0x40u   /* read */
+#define VP_SDO_CCS_DOWNLOAD 0x23u        /* expedited write, 4 bytes */
+#define VP_SDO_CCS_DOWNLOAD_NOSIZE 0x22u /* expedited write, size not indicated */
+#define VP_SDO_CCS_DOWNLOAD_3 0x27u      /* expedited write, 3 bytes */
+#define VP_SDO_CCS_DOWNLOAD_2 0x2Bu      /* expedited write, 2 bytes */
+#define VP_SDO_CCS_DOWNLOAD_1 0x2Fu      /* expedited write, 1 byte */
+#define VP_SDO_CCS_UPLOAD 0x40u          /* read */
 #define VP_SDO_SCS_DOWNLOAD_OK 0x60u
 #define VP_SDO_SCS_UPLOAD_4 0x43u
 #define VP_SDO_ABORT 0x80u
@@ -324,6 +332,7 @@ typedef struct {
 #define VP_SDO_ABORT_READONLY 0x06010002u
 #define VP_SDO_ABORT_CS 0x05040001u
 #define VP_SDO_ABORT_STATE 0x08000022u /* not writable in the present device state */
+#define VP_SDO_ABORT_TYPE 0x06070010u  /* data type / length does not match */
 typedef struct {
     uint8_t node;
     uint8_t cs;

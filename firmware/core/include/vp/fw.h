@@ -29,80 +29,75 @@ extern "C" {
 #define VP_FW_CH3 1
 #define VP_FW_NH 4                  /* harmonics of the adaptive feedforward, k = 1..VP_FW_NH */
 #define VP_FW_CMD_REPEAT_US 100000u /* identical CMD frames within this are one command */
-#define VP_FW_TX_MAX                                                                               \
-    12 /* tx capacity that never drops a frame (with <= 4 SDO requests per step)                   \
-        */
+/* tx capacity that never drops a frame (with <= 4 SDO requests per step) */
+#define VP_FW_TX_MAX 12
 
 /* control structure */
-#define VP_FW_CTL_PHASE 0 /* speed loop on the master, phase lock + AFC on the slave (default) */
-#define VP_FW_CTL_BASELINE                                                                         \
-    1 /* textbook: independent PID position loops on a virtual master angle */
+#define VP_FW_CTL_PHASE 0    /* speed loop on the master, phase lock + AFC on the slave */
+#define VP_FW_CTL_BASELINE 1 /* textbook: independent PID position loops, virtual master */
 
+/* The parameters. Meaning, unit, default and range of every field, and its object index:
+ * one table, firmware/core/src/fw_params.def (vp-fw --list-params; vp_fw_obj_info() below). */
 typedef struct {
     /* machine and I/O */
-    uint32_t counts_per_rev; /* encoder counts per crank revolution (4096 lines x 4) */
-    uint32_t count_bits;     /* width of the wrapping counter received (24 over CAN, 32 direct) */
-    uint32_t io_period_us;   /* control tick */
-    float acc_lsb_g;         /* accelerometer g per LSB */
-    int32_t enc_offset[2];   /* counts at crank angle 0, per channel */
+    uint32_t counts_per_rev;
+    uint32_t count_bits;
+    uint32_t io_period_us;
+    float acc_lsb_g;
+    int32_t enc_offset[2];
     /* targets */
-    float omega_ref;      /* rad/s, master crank speed target */
-    float gamma_ref_deg;  /* crank phase offset target, (-180, 180] */
-    float accel_max;      /* rad/s^2, spin-up / spin-down ramp */
-    float gamma_slew_dps; /* deg/s, slew limit of the gamma reference */
-    float gamma_acc_dps2; /* deg/s^2, acceleration limit of the gamma reference */
+    float omega_ref;
+    float gamma_ref_deg;
+    float accel_max;
+    float gamma_slew_dps;
+    float gamma_acc_dps2;
     /* estimator */
-    float pll_bw; /* rad/s; kp = 2 bw, ki = kp^2/4, requires kp*dt < 1 */
+    float pll_bw;
     /* control */
-    uint32_t ctl_mode;    /* VP_FW_CTL_* */
-    float tau_max;        /* N m, command limit (<= drive limit) */
-    float master_kp;      /* N m s/rad, speed-loop proportional gain */
-    float master_ki;      /* N m/rad, speed-loop integral gain (= position stiffness) */
-    float master_emax;    /* rad, anti-windup clamp of the master's integrated speed error */
-    float phase_kp;       /* N m/rad on the gamma error */
-    float phase_ki;       /* N m/(rad s) */
-    float phase_kd;       /* N m s/rad on the gamma-error rate */
-    float phase_ilim;     /* N m, integrator clamp (anti-windup) */
-    float model_J;        /* kg m^2, model inertia (AFC phase compensation) */
-    float model_lag;      /* s, model current-loop lag (AFC phase compensation) */
-    float afc_mu;         /* adaptation gain of the harmonic feedforward per tick (0: off) */
-    uint32_t afc_nh;      /* harmonics used, 0..VP_FW_NH */
-    float afc_max;        /* N m, clamp of each harmonic amplitude */
-    float afc_min_omega;  /* rad/s, adaptation only above this speed */
-    uint32_t afc_hold_us; /* adaptation paused while gamma_ref moves and this long after */
-    float couple_ff;      /* 0..1: master torque and acceleration fed forward into the slave */
+    uint32_t ctl_mode; /* VP_FW_CTL_* */
+    float tau_max;
+    float master_kp;
+    float master_ki;
+    float master_emax;
+    float phase_kp;
+    float phase_ki;
+    float phase_kd;
+    float phase_ilim;
+    float model_J;
+    float model_lag;
+    float afc_mu;
+    uint32_t afc_nh;
+    float afc_max;
+    float afc_min_omega;
+    uint32_t afc_hold_us;
+    float couple_ff;
     /* supervision */
-    float lock_tol_deg;    /* |gamma error| for declaring LOCKED */
-    float omega_tol;       /* rad/s, |omega - omega_ref| for declaring LOCKED */
-    uint32_t lock_time_us; /* within tolerance for this long -> LOCKED */
-    float lock_lost_deg;   /* |gamma error| above this ... */
-    uint32_t lock_lost_us; /* ... for this long -> FAULT LOCK_LOST */
-    float overspeed;       /* rad/s, either crank */
-    float stop_omega;      /* rad/s, STOPPING -> IDLE below this once the ramp reached 0 */
+    float lock_tol_deg;
+    float omega_tol;
+    uint32_t lock_time_us;
+    float lock_lost_deg;
+    uint32_t lock_lost_us;
+    float overspeed;
+    float stop_omega;
     uint32_t sync_timeout_us;
-    uint32_t sensor_timeout_us; /* no valid ENC for the current SYNC */
-    uint32_t acc_timeout_us;    /* announced ACC missing (0: not supervised) */
-    uint32_t hb_timeout_us;     /* plant heartbeat (supervised once one was received) */
-    uint32_t e2e_window_us;     /* E2E rejection-rate window */
-    uint32_t e2e_max_rej;       /* rejections per window that trip VP_FLT_E2E_RATE */
-    uint32_t orbit_revs;        /* whole revolutions per orbit estimate */
-    /* orbit loop (VP_MODE_ORBIT): gamma corrected from the measured orbit so that the aspect
-     * angle zeta = atan2(Y, X) of the fundamental orbit reaches its target */
-    float orbit_gain;           /* deg of gamma per deg of zeta error, per orbit update (0: hold) */
-    float orbit_step_max_deg;   /* largest gamma change per update */
-    uint32_t orbit_settle_us;   /* wait after the gamma reference stopped before measuring */
-    float orbit_tol_deg;        /* |zeta error| for "orbit reached" */
-    float orbit_trim_max_deg;   /* |gamma - gamma when the orbit mode was entered| limit */
-    float orbit_gamma_min_deg;  /* absolute gamma range of the orbit loop: on the baseline */
-    float orbit_gamma_max_deg;  /* zeta(gamma) folds at the lines, gamma = -90 and +90 */
-    float orbit_min_um;         /* X + Y below this: no usable orbit estimate */
-    float slip_reseed_deg;      /* not LOCKED and |gamma error| above this: the slave has slipped,
-                                 * gamma_ref restarts from the measured gamma */
-    uint32_t spinup_timeout_us; /* SPINUP without reaching LOCKED for this long -> FAULT
-                                 * LOCK_LOST, drives off (0: no limit) */
-    float orbit_deadband_deg;   /* |zeta error| at or below this: no gamma step (below
-                                 * orbit_tol_deg, so that the loop stops inside the band, not
-                                 * on its edge where estimate noise flips "reached") */
+    uint32_t sensor_timeout_us;
+    uint32_t acc_timeout_us;
+    uint32_t hb_timeout_us;
+    uint32_t e2e_window_us;
+    uint32_t e2e_max_rej;
+    uint32_t orbit_revs;
+    /* orbit loop (VP_MODE_ORBIT) */
+    float orbit_gain;
+    float orbit_step_max_deg;
+    uint32_t orbit_settle_us;
+    float orbit_tol_deg;
+    float orbit_trim_max_deg;
+    float orbit_gamma_min_deg;
+    float orbit_gamma_max_deg;
+    float orbit_min_um;
+    float slip_reseed_deg;
+    uint32_t spinup_timeout_us;
+    float orbit_deadband_deg;
 } vp_fw_params_t;
 
 void vp_fw_params_default(vp_fw_params_t *p);
@@ -157,11 +152,14 @@ typedef struct {
     bool wait_rev; /* restarted: collect from the next revolution boundary */
 } vp_fw_orbit_t;
 
+/* state of one PID step unit (firmware/core/src/fw_pid.h) */
+typedef struct {
+    float integ; /* integral term, output units */
+} vp_fw_pid_t;
+
 /* orbit loop phases */
 #define VP_FW_ORB_WAIT 0u    /* gamma reference moving or settling */
 #define VP_FW_ORB_MEASURE 1u /* a fresh lock-in block is being collected */
-
-/* LOOP.flags */
 
 struct vp_fw {
     vp_fw_params_t p;
@@ -216,12 +214,13 @@ struct vp_fw {
     uint32_t t_gamma_moved; /* last tick time the reference moved */
     float gamma_err;        /* rad, wrapped gamma_ref - gamma_meas */
     /* loops */
-    float e_prev[2];     /* position errors of the previous tick, rad */
-    float integ;         /* slave integrator, N m */
-    float base_integ[2]; /* baseline PID integrators */
-    float u_fb[2];       /* feedback torques */
-    float u_ff[2];       /* AFC feedforward torques */
-    float tau[2];        /* commanded torque, N m */
+    float e_prev[2];    /* position errors of the previous tick, rad */
+    vp_fw_pid_t pid[2]; /* loop integrators, N m: [CH2] the slave's phase (or baseline
+                         * position) loop, [CH3] the baseline master (the phase design's
+                         * master integrates in theta_v) */
+    float u_fb[2];      /* feedback torques */
+    float u_ff[2];      /* AFC feedforward torques */
+    float tau[2];       /* commanded torque, N m */
     bool enabled;
     bool loop_init;
     vp_fw_afc_t afc[2];
@@ -243,7 +242,7 @@ struct vp_fw {
     uint32_t orbit_updates; /* corrections computed */
     uint8_t orbit_phase;    /* VP_FW_ORB_* */
     bool orbit_reached;     /* last estimate within orbit_tol_deg of the target */
-    bool orbit_sat;         /* gamma held at the trim limit */
+    bool orbit_sat;         /* gamma held at the trim limit or the absolute range */
 };
 typedef struct vp_fw vp_fw_t;
 
@@ -252,9 +251,9 @@ size_t vp_fw_step(vp_fw_t *fw, uint32_t now_us, const vp_can_frame_t *rx, size_t
                   vp_can_frame_t *tx, size_t cap);
 
 /* parameter service (also reachable over SDO 0x602/0x582) */
-#define VP_FW_OD_PARAM 0x2000u           /* 0x2000 + i, sub 0: parameter i, REAL32, read/write */
-#define VP_FW_OD_DIAG 0x2100u            /* 0x2100 + i, sub 0: diagnostic i, REAL32, read-only */
-#define VP_FW_SDO_ABORT_TYPE 0x06070010u /* data type / length does not match */
+#define VP_FW_OD_PARAM 0x2000u /* 0x2000 + i, sub 0: parameter i, REAL32, read/write */
+#define VP_FW_OD_DIAG 0x2100u  /* 0x2100 + i, sub 0: diagnostic i, REAL32, read-only */
+#define VP_FW_SDO_ABORT_TYPE VP_SDO_ABORT_TYPE /* data type / length does not match */
 /* 0 ok, else an SDO abort code (VP_SDO_ABORT_*) */
 uint32_t vp_fw_od_read(const vp_fw_t *fw, uint16_t index, uint8_t sub, float *value);
 uint32_t vp_fw_od_write(vp_fw_t *fw, uint16_t index, uint8_t sub, float value);
@@ -263,6 +262,31 @@ uint32_t vp_fw_od_write(vp_fw_t *fw, uint16_t index, uint8_t sub, float value);
 uint32_t vp_fw_param_set(vp_fw_params_t *p, uint16_t index, float value);
 /* name of object index (NULL if none), for tools and documentation */
 const char *vp_fw_od_name(uint16_t index);
+
+/* The dictionary as a table, for tools and documentation (vp-fw --list-params, --print-ini,
+ * --params-md; an EDS later). One source: src/fw_params.def and src/fw_diag.def. */
+#define VP_FW_TYPE_INTEGER32 0x0004u /* CiA 301 data type codes */
+#define VP_FW_TYPE_UNSIGNED32 0x0007u
+#define VP_FW_TYPE_REAL32 0x0008u
+#define VP_FW_OBJ_RUNLOCK 0x01u   /* not writable while the drives run (SPINUP, LOCKED, STOPPING) */
+#define VP_FW_OBJ_ORBITLOCK 0x02u /* not writable in the orbit mode (the orbit loop owns it) */
+#define VP_FW_OBJ_RO 0x04u        /* read-only: a diagnostic */
+typedef struct {
+    const char *name;
+    uint16_t index;   /* object index, sub-index 0 */
+    uint16_t type;    /* VP_FW_TYPE_*: the value's own type. Over SDO every object is transferred
+                       * as REAL32 (integral values for the integer types). */
+    uint8_t flags;    /* VP_FW_OBJ_* */
+    float def;        /* default (parameters; 0 for diagnostics) */
+    float min, max;   /* closed range (parameters; 0, 0 for diagnostics) */
+    const char *unit; /* "" when dimensionless */
+    const char *help;
+} vp_fw_obj_info_t;
+/* object i of the dictionary, parameters (0x2000...) first, then diagnostics (0x2100...);
+ * NULL past the end */
+const vp_fw_obj_info_t *vp_fw_obj_info(size_t i);
+/* the object at index, NULL if none */
+const vp_fw_obj_info_t *vp_fw_obj_find(uint16_t index);
 
 /* commands without going through a CMD frame (tests, host tools) */
 void vp_fw_command(vp_fw_t *fw, uint8_t cmd, uint8_t flags, float omega, float gamma_deg);

@@ -1,70 +1,9 @@
-/* Estimation and loop models: counter unwrapping, tracking PLL, the sampled-data loop
- * model used for the stability check and the feedforward phase compensation. */
+/* The sampled-data loop model: ZOH of 1/(J s^2 (T s + 1)) with the configured controllers.
+ * Used for the stability check of every parameter set and for the complementary sensitivity
+ * T(e^{j w dt}) that compensates the harmonic feedforward's adaptation (fw_afc.c). */
 #include "fw_int.h"
 
-#include <math.h>
 #include <string.h>
-
-void vp_fw_est_reset(vp_fw_est_t *e)
-{
-    memset(e, 0, sizeof *e);
-}
-
-static void est_seed(vp_fw_est_t *e, uint32_t raw)
-{
-    e->last_raw = raw;
-    e->pos = (int64_t)raw;
-    e->est_int = e->pos;
-    e->est_frac = 0.0f;
-    e->vel = 0.0f;
-    e->valid = true;
-}
-
-void vp_fw_est_predict(vp_fw_est_t *e, float dt)
-{
-    if (!e->valid) {
-        return;
-    }
-    float frac = e->est_frac + dt * e->vel;
-    float whole = floorf(frac);
-    e->est_int += (int64_t)(int32_t)whole;
-    e->est_frac = frac - whole;
-}
-
-int vp_fw_est_update(vp_fw_est_t *e, uint32_t raw, uint32_t count_bits, float kp, float ki,
-                     float dt, uint32_t max_step)
-{
-    if (!e->valid) {
-        est_seed(e, raw);
-        return 0;
-    }
-    int64_t d;
-    if (count_bits >= 32u) {
-        d = (int64_t)(int32_t)(raw - e->last_raw);
-    } else {
-        uint32_t mask = (1u << count_bits) - 1u;
-        uint32_t u = (raw - e->last_raw) & mask;
-        d = (int64_t)u;
-        if (u & (1u << (count_bits - 1u))) {
-            d -= (int64_t)1 << count_bits;
-        }
-    }
-    if (max_step > 0u && (d > (int64_t)max_step || d < -(int64_t)max_step)) {
-        est_seed(e, raw);
-        return 1;
-    }
-    e->last_raw = raw;
-    e->pos += d;
-    /* PLL (ODrive style): predict, then correct with the integer-exact innovation */
-    float frac = e->est_frac + dt * e->vel;
-    float err = (float)(e->pos - e->est_int) - frac;
-    frac += dt * kp * err;
-    e->vel += dt * ki * err;
-    float whole = floorf(frac);
-    e->est_int += (int64_t)(int32_t)whole; /* |whole| is a few hundred counts per tick */
-    e->est_frac = frac - whole;
-    return 0;
-}
 
 /* ---- polynomials (coefficient i multiplies z^i) ---------------------------- */
 #define PMAX 8
@@ -219,19 +158,6 @@ static vp_cpx_t peval(const poly_t *q, vp_cpx_t z)
     return r;
 }
 
-static vp_cpx_t cmul(vp_cpx_t a, vp_cpx_t b)
-{
-    vp_cpx_t r = {a.re * b.re - a.im * b.im, a.re * b.im + a.im * b.re};
-    return r;
-}
-
-static vp_cpx_t cdiv(vp_cpx_t a, vp_cpx_t b)
-{
-    float d = b.re * b.re + b.im * b.im;
-    vp_cpx_t r = {(a.re * b.re + a.im * b.im) / d, (a.im * b.re - a.re * b.im) / d};
-    return r;
-}
-
 vp_cpx_t vp_fw_loop_T(const vp_fw_params_t *p, int ch, float w)
 {
     float dt = (float)p->io_period_us * 1e-6f;
@@ -240,27 +166,9 @@ vp_cpx_t vp_fw_loop_T(const vp_fw_params_t *p, int ch, float w)
     ctl_poly(p, ch, &nc, &dc);
     vp_cpx_t z = {cosf(w * dt), sinf(w * dt)};
     /* T = Np Nc / (Dp Dc + Np Nc) */
-    vp_cpx_t num = cmul(peval(&np, z), peval(&nc, z));
-    vp_cpx_t den = cmul(peval(&dp, z), peval(&dc, z));
+    vp_cpx_t num = vp_cpx_mul(peval(&np, z), peval(&nc, z));
+    vp_cpx_t den = vp_cpx_mul(peval(&dp, z), peval(&dc, z));
     den.re += num.re;
     den.im += num.im;
-    return cdiv(num, den);
-}
-
-void vp_fw_afc_update_comp(vp_fw_afc_t *a, const vp_fw_params_t *p, int ch, float omega)
-{
-    for (int k = 0; k < VP_FW_NH; k++) {
-        vp_cpx_t T = vp_fw_loop_T(p, ch, (float)(k + 1) * omega);
-        vp_cpx_t one = {1.0f, 0.0f};
-        vp_cpx_t g = cdiv(one, T);
-        /* bound the gain where the loop barely passes the harmonic */
-        float m = sqrtf(g.re * g.re + g.im * g.im);
-        if (m > 10.0f) {
-            g.re *= 10.0f / m;
-            g.im *= 10.0f / m;
-        }
-        a->g_re[k] = g.re;
-        a->g_im[k] = g.im;
-    }
-    a->g_omega = omega;
+    return vp_cpx_div(num, den);
 }

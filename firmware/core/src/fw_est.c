@@ -1,0 +1,116 @@
+/* Estimation: counter unwrapping and the tracking PLL per channel, and the tick's sample into
+ * both (lost ticks bridged by prediction). */
+#include "fw_int.h"
+
+#include <string.h>
+
+void vp_fw_est_reset(vp_fw_est_t *e)
+{
+    memset(e, 0, sizeof *e);
+}
+
+static void est_seed(vp_fw_est_t *e, uint32_t raw)
+{
+    e->last_raw = raw;
+    e->pos = (int64_t)raw;
+    e->est_int = e->pos;
+    e->est_frac = 0.0f;
+    e->vel = 0.0f;
+    e->valid = true;
+}
+
+void vp_fw_est_predict(vp_fw_est_t *e, float dt)
+{
+    if (!e->valid) {
+        return;
+    }
+    float frac = e->est_frac + dt * e->vel;
+    float whole = floorf(frac);
+    e->est_int += (int64_t)(int32_t)whole;
+    e->est_frac = frac - whole;
+}
+
+int vp_fw_est_update(vp_fw_est_t *e, uint32_t raw, uint32_t count_bits, float kp, float ki,
+                     float dt, uint32_t max_step)
+{
+    if (!e->valid) {
+        est_seed(e, raw);
+        return 0;
+    }
+    int64_t d;
+    if (count_bits >= 32u) {
+        d = (int64_t)(int32_t)(raw - e->last_raw);
+    } else {
+        uint32_t mask = (1u << count_bits) - 1u;
+        uint32_t u = (raw - e->last_raw) & mask;
+        d = (int64_t)u;
+        if (u & (1u << (count_bits - 1u))) {
+            d -= (int64_t)1 << count_bits;
+        }
+    }
+    if (max_step > 0u && (d > (int64_t)max_step || d < -(int64_t)max_step)) {
+        est_seed(e, raw);
+        return 1;
+    }
+    e->last_raw = raw;
+    e->pos += d;
+    /* PLL (ODrive style): predict, then correct with the integer-exact innovation */
+    float frac = e->est_frac + dt * e->vel;
+    float err = (float)(e->pos - e->est_int) - frac;
+    frac += dt * kp * err;
+    e->vel += dt * ki * err;
+    float whole = floorf(frac);
+    e->est_int += (int64_t)(int32_t)whole; /* |whole| is a few hundred counts per tick */
+    e->est_frac = frac - whole;
+    return 0;
+}
+
+int vp_fw_pll_check(float bw, float dt)
+{
+    if (!isfinite(bw) || !isfinite(dt) || bw <= 0.0f || dt <= 0.0f) {
+        return -1;
+    }
+    float kp = 2.0f * bw;
+    /* ODrive rule: the proportional correction must not overshoot within one tick */
+    return (kp * dt < 1.0f) ? 0 : -1;
+}
+
+/* ticks since the previous sample (time from the SYNC counter): a lost or late sample is bridged
+ * by PLL prediction, so the next one is not read as a speed spike */
+static uint32_t ticks_elapsed(vp_fw_t *fw)
+{
+    uint32_t n = 1u;
+    if (fw->est[0].valid && fw->est[1].valid && fw->p.io_period_us > 0u) {
+        n = ((uint32_t)(fw->t_now - fw->t_enc) + fw->p.io_period_us / 2u) / fw->p.io_period_us;
+        if (n < 1u) {
+            n = 1u;
+        }
+        if (n > 64u) { /* far too long: start again (supervision faults long before) */
+            vp_fw_est_reset(&fw->est[0]);
+            vp_fw_est_reset(&fw->est[1]);
+            n = 1u;
+        }
+    }
+    return n;
+}
+
+int vp_fw_est_tick(vp_fw_t *fw)
+{
+    uint32_t n = ticks_elapsed(fw);
+    fw->enc_lost += n - 1u;
+    fw->n_elapsed = n;
+    fw->t_enc = fw->t_now;
+    int jump = 0;
+    for (int ch = 0; ch < 2; ch++) {
+        for (uint32_t k = 1u; k < n; k++) {
+            vp_fw_est_predict(&fw->est[ch], fw->dt);
+        }
+        if (vp_fw_est_update(&fw->est[ch], fw->enc.count[ch], fw->p.count_bits, fw->pll_kp,
+                             fw->pll_ki, fw->dt, fw->enc_max_step * n)) {
+            fw->enc_jumps++;
+            jump = 1;
+        }
+        fw->omega[ch] = fw->est[ch].vel * fw->rad_per_count;
+    }
+    return jump;
+}

@@ -1,0 +1,153 @@
+/*
+ * Transmit framing (firmware/README.md, "Receive path", transmit): boot-up heartbeat first, then
+ * SDO responses (fw_od.c) and ACKs in the order of their requests, EMCY on fault entry,
+ * heartbeat every 100 ms, STATUS every 20 ms, ORBIT and LOOP every 100 ms, TORQUE last
+ * (counter = SYNC counter). One slot is kept for TORQUE once a SYNC came; frames that do not fit
+ * are counted in tx_dropped.
+ */
+#include "fw_int.h"
+
+void vp_fw_tx_push(vp_fw_t *fw, vp_fw_txq_t *q, const vp_can_frame_t *f)
+{
+    if (q->n + q->reserve < q->cap) {
+        q->tx[q->n++] = *f;
+    } else {
+        fw->tx_dropped++;
+    }
+}
+
+/* the next 4-bit alive counter of a cyclic frame */
+static uint8_t next_counter(uint8_t *ctr)
+{
+    uint8_t c = *ctr;
+    *ctr = (uint8_t)((c + 1u) & 0x0Fu);
+    return c;
+}
+
+/* period elapsed: advance the schedule (restarting it after a gap of more than a period) */
+static bool due(uint32_t now, uint32_t *next, uint32_t period)
+{
+    if ((int32_t)(now - *next) < 0) {
+        return false;
+    }
+    *next += period;
+    if ((int32_t)(now - *next) >= 0) {
+        *next = now + period;
+    }
+    return true;
+}
+
+static void tx_hb(vp_fw_t *fw, vp_fw_txq_t *q, uint8_t nmt)
+{
+    vp_hb_t hb = {VP_NODE_FW, nmt};
+    vp_can_frame_t f;
+    vp_encode_hb(&hb, &f);
+    vp_fw_tx_push(fw, q, &f);
+}
+
+void vp_fw_tx_boot(vp_fw_t *fw, vp_fw_txq_t *q)
+{
+    tx_hb(fw, q, VP_NMT_BOOTUP);
+    fw->booted = true;
+    fw->t_hb_tx = fw->t_now + VP_PERIOD_HB_US;
+    fw->t_status = fw->t_now;
+    fw->t_orbit = fw->t_now;
+}
+
+static void tx_emcy(vp_fw_t *fw, vp_fw_txq_t *q)
+{
+    vp_emcy_t em = {VP_NODE_FW, vp_fw_emcy_code(fw->fault),
+                    (uint8_t)(VP_EMCY_REG_GENERIC | VP_EMCY_REG_COMM), fw->fault,
+                    (uint32_t)fw->faults};
+    vp_can_frame_t f;
+    vp_encode_emcy(&em, &f);
+    vp_fw_tx_push(fw, q, &f);
+}
+
+/* the answer to a CMD: the command and counter answered, the result, state and fault after it */
+void vp_fw_tx_ack(vp_fw_t *fw, vp_fw_txq_t *q, const vp_cmd_t *c, uint8_t result)
+{
+    vp_ack_t a = {c->cmd,    (uint8_t)(c->counter & 0x0Fu), result, fw->state,
+                  fw->fault, next_counter(&fw->ctr_ack),    0u};
+    vp_can_frame_t f;
+    vp_encode_ack(&a, &f);
+    vp_fw_tx_push(fw, q, &f);
+}
+
+static void tx_status(vp_fw_t *fw, vp_fw_txq_t *q)
+{
+    vp_status_t st;
+    st.state = fw->state;
+    st.fault = fw->fault;
+    st.gamma_cdeg = vp_sat_i16(vp_fw_gamma_deg(fw) * 100.0f);
+    st.omega_crads = vp_sat_i16(fw->omega[VP_FW_CH3] * 100.0f);
+    st.counter = next_counter(&fw->ctr_status);
+    st.flags = fw->enabled ? VP_STATUS_F_ENABLED : 0u;
+    vp_can_frame_t f;
+    vp_encode_status(&st, &f);
+    vp_fw_tx_push(fw, q, &f);
+}
+
+static void tx_orbit(vp_fw_t *fw, vp_fw_txq_t *q)
+{
+    vp_orbit_t ob;
+    ob.x_um = vp_sat_u16(fw->orbit.x_um);
+    ob.y_um = vp_sat_u16(fw->orbit.y_um);
+    ob.delta_cdeg = vp_sat_i16(fw->orbit.delta_deg * 100.0f);
+    ob.counter = next_counter(&fw->ctr_orbit);
+    ob.flags = fw->orbit.valid ? VP_ORBIT_F_VALID : 0u;
+    vp_can_frame_t f;
+    vp_encode_orbit(&ob, &f);
+    vp_fw_tx_push(fw, q, &f);
+}
+
+static void tx_loop(vp_fw_t *fw, vp_fw_txq_t *q)
+{
+    vp_loop_t lp;
+    lp.gamma_ref_cdeg = vp_sat_i16(vp_fw_gamma_ref_deg(fw) * 100.0f);
+    lp.gamma_err_mdeg = vp_sat_i16(vp_fw_gamma_err_deg(fw) * 1000.0f);
+    lp.faults = fw->faults;
+    lp.counter = next_counter(&fw->ctr_loop);
+    lp.flags = 0u;
+    if (fw->mode == VP_MODE_ORBIT) {
+        lp.flags = (uint8_t)(VP_LOOP_F_ORBIT | (fw->orbit_reached ? VP_LOOP_F_ORBIT_OK : 0u) |
+                             (fw->orbit_sat ? VP_LOOP_F_ORBIT_SAT : 0u));
+    }
+    vp_can_frame_t f;
+    vp_encode_loop(&lp, &f);
+    vp_fw_tx_push(fw, q, &f);
+}
+
+void vp_fw_tx_periodic(vp_fw_t *fw, vp_fw_txq_t *q)
+{
+    uint32_t now = fw->t_now;
+    if (fw->emcy_pending) {
+        tx_emcy(fw, q);
+        fw->emcy_pending = false;
+    }
+    if (due(now, &fw->t_hb_tx, VP_PERIOD_HB_US)) {
+        tx_hb(fw, q, VP_NMT_OPERATIONAL);
+    }
+    if (due(now, &fw->t_status, VP_PERIOD_STATUS_US)) {
+        tx_status(fw, q);
+    }
+    if (due(now, &fw->t_orbit, VP_PERIOD_ORBIT_US)) {
+        tx_orbit(fw, q);
+        tx_loop(fw, q);
+    }
+}
+
+void vp_fw_tx_torque(vp_fw_t *fw, vp_fw_txq_t *q)
+{
+    vp_torque_t t;
+    bool en = fw->enabled && fw->state != VP_ST_FAULT;
+    t.cnm[0] = en ? vp_sat_i16(fw->tau[0] / VP_TORQUE_LSB_NM) : 0;
+    t.cnm[1] = en ? vp_sat_i16(fw->tau[1] / VP_TORQUE_LSB_NM) : 0;
+    t.counter = fw->sync_counter;
+    t.flags = en ? (uint8_t)(VP_TQ_F_EN2 | VP_TQ_F_EN3) : 0u;
+    vp_can_frame_t f;
+    vp_encode_torque(&t, &f);
+    q->reserve = 0u;
+    vp_fw_tx_push(fw, q, &f);
+    fw->sync_pending = false;
+}
