@@ -41,6 +41,12 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/firmware/core/CMakeLists.txt)
   add_subdirectory(firmware/core)
 endif()
 
+# the STM32F405 image (hal/mcu + firmware/mcu) in the Cortex-M cross build
+if(CMAKE_CROSSCOMPILING AND CMAKE_SYSTEM_PROCESSOR STREQUAL "arm")
+  add_subdirectory(hal/mcu)
+  add_subdirectory(firmware/mcu)
+endif()
+
 if(VP_FIRMWARE_ONLY)
   return()
 endif()

@@ -1,12 +1,12 @@
 # HAL: the seams between the pure libraries and the world (CAN, clock, logs).
-#   vp_hal        common code of every backend, CAN flight recorder (pure)
+#   vp_hal        common code of every backend, CAN flight recorder, slcan codec (pure)
 #   vp_hal_mem    in-memory CAN bus (pure, no OS calls)
 #   vp_hal_linux  SocketCAN raw sockets + libsocketcan link control, POSIX clock, candump log file
 #   vp_hal_cli    command line of the host programs: stop signals, "-" outputs, option numbers
 # GLOBAL: vp_uml_executable() links it from other directories
 pkg_check_modules(SOCKETCAN REQUIRED IMPORTED_TARGET GLOBAL libsocketcan)
 
-add_library(vp_hal STATIC common/can_common.c common/canring.c)
+add_library(vp_hal STATIC common/can_common.c common/canring.c common/slcan.c)
 target_include_directories(vp_hal PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/common)
 target_link_libraries(vp_hal PUBLIC vp_proto)

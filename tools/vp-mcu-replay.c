@@ -1,0 +1,417 @@
+/*
+ * vp-mcu-replay: the controller inputs of a recorded candump log fed to the MCU image (vp-mcu
+ * under QEMU) over its slcan link, and at the same time to the host build of the same
+ * controller (fwhost + core, as vp-replay). Lockstep: after each input frame the host build's
+ * answers are computed and as many answers are awaited from the image, then compared frame by
+ * frame. Also compared with the answers in the recording, like vp-replay.
+ * The link is a UNIX stream socket (QEMU: -chardev socket,path=P,server=on) or a tty path.
+ */
+#define _GNU_SOURCE
+#include "fwhost.h"
+#include "hal/log.h"
+#include "hal/slcan.h"
+#include "vp/canlog.h"
+
+#include <errno.h>
+#include <fcntl.h>
+#include <getopt.h>
+#include <inttypes.h>
+#include <poll.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <time.h>
+#include <unistd.h>
+
+static void usage(FILE *o)
+{
+    fprintf(o, "usage: vp-mcu-replay [options] --link PATH LOG\n"
+               "Feeds the controller inputs of a candump -l LOG to the MCU image over slcan and\n"
+               "to the host build of the controller; compares the image's answers with the\n"
+               "host build's (and both with the recording).\n\n"
+               "  -L, --link PATH        UNIX socket (QEMU -chardev socket,server=on) or tty\n"
+               "      --autostart HZ,DEG the recorded controller was started with --autostart\n"
+               "                         (the START is sent to the image where fwhost injects it)\n"
+               "  -o, --out FILE         the image's run as a candump -l log\n"
+               "  -t, --timeout-ms MS    wait for each answer of the image (default 10000)\n"
+               "  -q, --quiet            only the exit status\n"
+               "  -h, --help\n\n"
+               "Exit status: 0 the image answered exactly as the host build, 1 different (or the\n"
+               "image stopped answering), 2 bad option, log or link.\n");
+}
+
+typedef struct {
+    int fd;
+    int timeout_ms;
+    hal_slcan_dec_t dec;
+    uint8_t buf[4096];
+    size_t n, pos;
+    uint64_t bad_lines;
+} link_t;
+
+static int link_open(link_t *l, const char *path, char *err, size_t errlen)
+{
+    memset(l, 0, sizeof *l);
+    hal_slcan_dec_init(&l->dec);
+    struct sockaddr_un sa = {.sun_family = AF_UNIX};
+    if (strlen(path) < sizeof sa.sun_path) {
+        strcpy(sa.sun_path, path);
+        l->fd = socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+        for (int i = 0; l->fd >= 0 && i < 100; i++) { /* QEMU may still be starting */
+            if (connect(l->fd, (struct sockaddr *)&sa, sizeof sa) == 0) {
+                return 0;
+            }
+            if (errno != ENOENT && errno != ECONNREFUSED) {
+                break;
+            }
+            struct timespec ts = {0, 50000000};
+            nanosleep(&ts, NULL);
+        }
+        if (l->fd >= 0) {
+            close(l->fd);
+        }
+    }
+    l->fd = open(path, O_RDWR | O_NOCTTY | O_CLOEXEC);
+    if (l->fd < 0) {
+        snprintf(err, errlen, "%s: %s", path, strerror(errno));
+        return -1;
+    }
+    return 0;
+}
+
+static int link_write(link_t *l, const char *s, size_t n)
+{
+    while (n > 0) {
+        ssize_t w = write(l->fd, s, n);
+        if (w < 0 && errno == EINTR) {
+            continue;
+        }
+        if (w <= 0) {
+            return -1;
+        }
+        s += w;
+        n -= (size_t)w;
+    }
+    return 0;
+}
+
+static int link_send(link_t *l, const vp_can_frame_t *f)
+{
+    char line[HAL_SLCAN_LINE_MAX];
+    const size_t n = hal_slcan_encode(f, line);
+    return n ? link_write(l, line, n) : -1;
+}
+
+/* the next line from the image: 1 a frame, 0 a command answer (CR, BEL, V...), -1 timeout or
+ * link closed */
+static int link_line(link_t *l, vp_can_frame_t *f)
+{
+    for (;;) {
+        while (l->pos < l->n) {
+            const char *line = NULL;
+            switch (hal_slcan_dec_byte(&l->dec, l->buf[l->pos++], f, &line)) {
+            case HAL_SLCAN_FRAME:
+                return 1;
+            case HAL_SLCAN_CMD:
+                return 0;
+            case HAL_SLCAN_BAD:
+                l->bad_lines++;
+                break;
+            case HAL_SLCAN_NONE:
+                break;
+            }
+        }
+        struct pollfd p = {.fd = l->fd, .events = POLLIN};
+        int r = poll(&p, 1, l->timeout_ms);
+        if (r < 0 && errno == EINTR) {
+            continue;
+        }
+        if (r <= 0) {
+            return -1;
+        }
+        ssize_t n = read(l->fd, l->buf, sizeof l->buf);
+        if (n <= 0) {
+            return -1;
+        }
+        l->n = (size_t)n;
+        l->pos = 0;
+    }
+}
+
+static int link_frame(link_t *l, vp_can_frame_t *f)
+{
+    int r;
+    while ((r = link_line(l, f)) == 0) {
+    }
+    return r;
+}
+
+typedef struct {
+    uint64_t lines, fed, host_answers, image_answers, same, recorded, rec_same;
+    uint64_t first_line;
+    char first_host[VP_CANLOG_LINE_MAX], first_image[VP_CANLOG_LINE_MAX];
+    bool lost; /* the image stopped answering */
+    /* the host build's answers, to be matched with the recorded ones (as vp-replay) */
+    vp_can_frame_t pend[256];
+    size_t ph, pn;
+} stats_t;
+
+static bool sent_by_fw(const vp_can_frame_t *f)
+{
+    if (f->flags & (VP_CAN_F_EXT | VP_CAN_F_ERR)) {
+        return false;
+    }
+    switch (f->id) {
+    case VP_ID_TORQUE:
+    case VP_ID_STATUS:
+    case VP_ID_ORBIT:
+    case VP_ID_LOOP:
+    case VP_ID_HB(VP_NODE_FW):
+    case VP_ID_EMCY(VP_NODE_FW):
+    case VP_ID_SDO_TX(VP_NODE_FW):
+        return true;
+    default:
+        return false;
+    }
+}
+
+static bool same(const vp_can_frame_t *a, const vp_can_frame_t *b)
+{
+    return a->id == b->id && a->flags == b->flags && a->dlc == b->dlc &&
+           memcmp(a->data, b->data, a->dlc) == 0;
+}
+
+/* the host build's answers tx[0..n) against as many of the image's */
+static void compare(stats_t *st, link_t *l, const vp_can_frame_t *tx, size_t n, uint64_t t_us,
+                    hal_canlog_t *out)
+{
+    for (size_t k = 0; k < n; k++) {
+        st->host_answers++;
+        if (st->pn < 256u) {
+            st->pend[(st->ph + st->pn++) % 256u] = tx[k];
+        }
+        vp_can_frame_t g;
+        if (st->lost || link_frame(l, &g) != 1) {
+            st->lost = true;
+            continue;
+        }
+        st->image_answers++;
+        if (out) {
+            hal_canlog_write(out, t_us, &g);
+        }
+        if (same(&g, &tx[k])) {
+            st->same++;
+        } else if (st->first_line == 0) {
+            st->first_line = st->lines;
+            vp_canlog_format(st->first_host, sizeof st->first_host, t_us, "host", &tx[k]);
+            vp_canlog_format(st->first_image, sizeof st->first_image, t_us, "image", &g);
+        }
+    }
+}
+
+/* a recorded answer of the controller against the host build's next one */
+static void recorded(stats_t *st, const vp_can_frame_t *f)
+{
+    st->recorded++;
+    if (st->pn == 0) {
+        return;
+    }
+    if (same(f, &st->pend[st->ph])) {
+        st->rec_same++;
+    }
+    st->ph = (st->ph + 1u) % 256u;
+    st->pn--;
+}
+
+/* every controller input of the log: to the host build and to the image */
+static int run(FILE *in, const char *logpath, fwhost_t *h, link_t *l, hal_canlog_t *out,
+               stats_t *st)
+{
+    char line[256], ifc[32];
+    while (fgets(line, sizeof line, in)) {
+        st->lines++;
+        if (line[0] == '\n' || line[0] == '#') {
+            continue;
+        }
+        uint64_t t_us;
+        vp_can_frame_t f;
+        if (vp_canlog_parse(line, &t_us, ifc, sizeof ifc, &f) != 0) {
+            fprintf(stderr, "vp-mcu-replay: %s:%" PRIu64 ": not a candump -l line: %s", logpath,
+                    st->lines, line);
+            return 2;
+        }
+        if (sent_by_fw(&f)) {
+            recorded(st, &f);
+            continue;
+        }
+        const bool sync = !(f.flags & (VP_CAN_F_EXT | VP_CAN_F_RTR)) && f.id == VP_ID_SYNC;
+        if (sync && h->autostart && h->fw.state == VP_ST_IDLE) {
+            /* fwhost injects its START ahead of this SYNC: the image gets the same frame */
+            vp_can_frame_t c;
+            vp_cmd_t cmd = h->autostart_cmd;
+            cmd.counter = 0;
+            vp_encode_cmd(&cmd, &c);
+            if (link_send(l, &c) != 0) {
+                fprintf(stderr, "vp-mcu-replay: link write failed\n");
+                return 2;
+            }
+            if (out) {
+                hal_canlog_write(out, t_us, &c);
+            }
+        }
+        st->fed++;
+        if (link_send(l, &f) != 0) {
+            fprintf(stderr, "vp-mcu-replay: link write failed\n");
+            return 2;
+        }
+        if (out) {
+            hal_canlog_write(out, t_us, &f);
+        }
+        vp_can_frame_t tx[FWHOST_TX_MAX];
+        const size_t n = fwhost_on_frame(h, &f, tx, FWHOST_TX_MAX);
+        compare(st, l, tx, n, t_us, out);
+    }
+    return ferror(in) ? 2 : 0;
+}
+
+/* slcand's setup (close, 1 Mbit/s, open), each answered with CR */
+static int link_setup(link_t *l)
+{
+    static const char *const cmds[] = {"C\r", "S8\r", "O\r"};
+    for (int i = 0; i < 3; i++) {
+        vp_can_frame_t f;
+        if (link_write(l, cmds[i], strlen(cmds[i])) != 0 || link_line(l, &f) != 0 ||
+            l->dec.line[0] != '\0') {
+            return -1;
+        }
+    }
+    return 0;
+}
+
+static void print_result(const stats_t *st, bool identical)
+{
+    printf("vp-mcu-replay: %" PRIu64 " lines, %" PRIu64 " frames fed, %" PRIu64
+           " host answers, %" PRIu64 " image answers, %" PRIu64 " identical; recording: %" PRIu64
+           " of %" PRIu64 " identical",
+           st->lines, st->fed, st->host_answers, st->image_answers, st->same, st->rec_same,
+           st->recorded);
+    if (identical) {
+        printf(": identical\n");
+        return;
+    }
+    printf(": DIFFERENT\n");
+    if (st->lost) {
+        printf("  the image stopped answering after %" PRIu64 " answers\n", st->image_answers);
+    }
+    if (st->first_line) {
+        printf("  first difference, line %" PRIu64 ":\n    %s    %s", st->first_line,
+               st->first_host, st->first_image);
+    }
+}
+
+int main(int argc, char **argv)
+{
+    const char *linkpath = NULL, *outpath = NULL;
+    int quiet = 0, autostart = 0;
+    long timeout_ms = 10000;
+    float hz = 0, deg = 0;
+    char err[256];
+    enum { O_AUTO = 256 };
+    static const struct option lo[] = {{"link", required_argument, 0, 'L'},
+                                       {"autostart", required_argument, 0, O_AUTO},
+                                       {"out", required_argument, 0, 'o'},
+                                       {"timeout-ms", required_argument, 0, 't'},
+                                       {"quiet", no_argument, 0, 'q'},
+                                       {"help", no_argument, 0, 'h'},
+                                       {0, 0, 0, 0}};
+    int c;
+    while ((c = getopt_long(argc, argv, "L:o:t:qh", lo, NULL)) != -1) {
+        switch (c) {
+        case 'L':
+            linkpath = optarg;
+            break;
+        case O_AUTO:
+            if (fwhost_parse_autostart(optarg, &hz, &deg, err, sizeof err) != 0) {
+                fprintf(stderr, "vp-mcu-replay: %s\n", err);
+                return 2;
+            }
+            autostart = 1;
+            break;
+        case 'o':
+            outpath = optarg;
+            break;
+        case 't': {
+            char *end;
+            timeout_ms = strtol(optarg, &end, 10);
+            if (*end || end == optarg || timeout_ms < 1 || timeout_ms > 600000) {
+                fprintf(stderr, "vp-mcu-replay: --timeout-ms: '%s' not in [1, 600000]\n", optarg);
+                return 2;
+            }
+            break;
+        }
+        case 'q':
+            quiet = 1;
+            break;
+        case 'h':
+            usage(stdout);
+            return 0;
+        default:
+            usage(stderr);
+            return 2;
+        }
+    }
+    if (!linkpath || optind + 1 != argc) {
+        fprintf(stderr, "vp-mcu-replay: --link PATH and one LOG expected (see --help)\n");
+        return 2;
+    }
+    const char *logpath = argv[optind];
+    vp_fw_params_t prm;
+    vp_fw_params_default(&prm);
+    static fwhost_t h;
+    if (fwhost_start(&h, &prm, autostart, hz, deg, err, sizeof err) != 0) {
+        fprintf(stderr, "vp-mcu-replay: %s\n", err);
+        return 2;
+    }
+    FILE *in = strcmp(logpath, "-") == 0 ? stdin : fopen(logpath, "r");
+    if (!in) {
+        fprintf(stderr, "vp-mcu-replay: %s: %s\n", logpath, strerror(errno));
+        return 2;
+    }
+    static link_t l;
+    if (link_open(&l, linkpath, err, sizeof err) != 0) {
+        fprintf(stderr, "vp-mcu-replay: link: %s\n", err);
+        return 2;
+    }
+    l.timeout_ms = (int)timeout_ms;
+    if (link_setup(&l) != 0) {
+        fprintf(stderr, "vp-mcu-replay: the image did not answer the slcan setup (C, S8, O)\n");
+        return 2;
+    }
+    hal_canlog_t out;
+    if (outpath && hal_canlog_open(&out, outpath, "slcan0", err, sizeof err) != 0) {
+        fprintf(stderr, "vp-mcu-replay: %s\n", err);
+        return 2;
+    }
+    static stats_t st;
+    int rc = run(in, logpath, &h, &l, outpath ? &out : NULL, &st);
+    /* close the channel: the image prints its summary on its console */
+    (void)link_write(&l, "C\r", 2);
+    if (outpath && hal_canlog_close(&out) != 0) {
+        rc = 2;
+    }
+    if (in != stdin) {
+        fclose(in);
+    }
+    close(l.fd);
+    if (rc) {
+        return rc;
+    }
+    const bool identical =
+        !st.lost && st.host_answers > 0 && st.same == st.host_answers && l.bad_lines == 0;
+    if (!quiet) {
+        print_result(&st, identical);
+    }
+    return identical ? 0 : 1;
+}
