@@ -36,10 +36,13 @@ static void usage(FILE *o)
                "                         (the START is sent to the image where fwhost injects it)\n"
                "  -o, --out FILE         the image's run as a candump -l log\n"
                "  -t, --timeout-ms MS    wait for each answer of the image (default 10000)\n"
+               "      --torque-lsb N     accept TORQUE answers whose torques differ by at most N\n"
+               "                         LSB (0.01 N m) from the host build's (default 0)\n"
                "  -q, --quiet            only the exit status\n"
                "  -h, --help\n\n"
-               "Exit status: 0 the image answered exactly as the host build, 1 different (or the\n"
-               "image stopped answering), 2 bad option, log or link.\n");
+               "Exit status: 0 the image answered as the host build (identical, or within\n"
+               "--torque-lsb), 1 different (or the image stopped answering), 2 bad option, log\n"
+               "or link.\n");
 }
 
 typedef struct {
@@ -150,6 +153,10 @@ static int link_frame(link_t *l, vp_can_frame_t *f)
 
 typedef struct {
     uint64_t lines, fed, host_answers, image_answers, same, recorded, rec_same;
+    uint64_t torque_near; /* TORQUE answers within the tolerance, not identical */
+    uint64_t other_diff;  /* other answers that differ */
+    int torque_max_lsb;   /* largest torque difference of a differing TORQUE answer */
+    int tol_lsb;
     uint64_t first_line;
     char first_host[VP_CANLOG_LINE_MAX], first_image[VP_CANLOG_LINE_MAX];
     bool lost; /* the image stopped answering */
@@ -183,6 +190,23 @@ static bool same(const vp_can_frame_t *a, const vp_can_frame_t *b)
            memcmp(a->data, b->data, a->dlc) == 0;
 }
 
+/* two TORQUE answers with the same counter and flags: the larger torque difference of the
+ * two channels in LSB (0.01 N m); -1 for anything else */
+static int torque_lsb(const vp_can_frame_t *a, const vp_can_frame_t *b)
+{
+    vp_torque_t x, y;
+    if (a->id != VP_ID_TORQUE || b->id != VP_ID_TORQUE || vp_decode_torque(a, &x) != VP_OK ||
+        vp_decode_torque(b, &y) != VP_OK || x.counter != y.counter || x.flags != y.flags) {
+        return -1;
+    }
+    int m = 0;
+    for (int i = 0; i < 2; i++) {
+        const int d = abs((int)x.cnm[i] - (int)y.cnm[i]);
+        m = d > m ? d : m;
+    }
+    return m;
+}
+
 /* the host build's answers tx[0..n) against as many of the image's */
 static void compare(stats_t *st, link_t *l, const vp_can_frame_t *tx, size_t n, uint64_t t_us,
                     hal_canlog_t *out)
@@ -203,7 +227,16 @@ static void compare(stats_t *st, link_t *l, const vp_can_frame_t *tx, size_t n, 
         }
         if (same(&g, &tx[k])) {
             st->same++;
-        } else if (st->first_line == 0) {
+            continue;
+        }
+        const int d = torque_lsb(&g, &tx[k]);
+        if (d < 0) {
+            st->other_diff++;
+        } else {
+            st->torque_max_lsb = d > st->torque_max_lsb ? d : st->torque_max_lsb;
+            st->torque_near += d <= st->tol_lsb ? 1u : 0u;
+        }
+        if (st->first_line == 0) {
             st->first_line = st->lines;
             vp_canlog_format(st->first_host, sizeof st->first_host, t_us, "host", &tx[k]);
             vp_canlog_format(st->first_image, sizeof st->first_image, t_us, "image", &g);
@@ -290,7 +323,7 @@ static int link_setup(link_t *l)
     return 0;
 }
 
-static void print_result(const stats_t *st, bool identical)
+static void print_result(const stats_t *st, bool identical, bool within)
 {
     printf("vp-mcu-replay: %" PRIu64 " lines, %" PRIu64 " frames fed, %" PRIu64
            " host answers, %" PRIu64 " image answers, %" PRIu64 " identical; recording: %" PRIu64
@@ -301,7 +334,13 @@ static void print_result(const stats_t *st, bool identical)
         printf(": identical\n");
         return;
     }
-    printf(": DIFFERENT\n");
+    const uint64_t tq = st->host_answers - st->same - st->other_diff;
+    printf(": %s\n  %" PRIu64 " TORQUE answers differ by up to %d LSB (0.01 N m), %" PRIu64
+           " other answers differ\n",
+           within ? "within tolerance" : "DIFFERENT", tq, st->torque_max_lsb, st->other_diff);
+    if (within) {
+        return;
+    }
     if (st->lost) {
         printf("  the image stopped answering after %" PRIu64 " answers\n", st->image_answers);
     }
@@ -318,11 +357,13 @@ int main(int argc, char **argv)
     long timeout_ms = 10000;
     float hz = 0, deg = 0;
     char err[256];
-    enum { O_AUTO = 256 };
+    long tol = 0;
+    enum { O_AUTO = 256, O_TOL };
     static const struct option lo[] = {{"link", required_argument, 0, 'L'},
                                        {"autostart", required_argument, 0, O_AUTO},
                                        {"out", required_argument, 0, 'o'},
                                        {"timeout-ms", required_argument, 0, 't'},
+                                       {"torque-lsb", required_argument, 0, O_TOL},
                                        {"quiet", no_argument, 0, 'q'},
                                        {"help", no_argument, 0, 'h'},
                                        {0, 0, 0, 0}};
@@ -347,6 +388,15 @@ int main(int argc, char **argv)
             timeout_ms = strtol(optarg, &end, 10);
             if (*end || end == optarg || timeout_ms < 1 || timeout_ms > 600000) {
                 fprintf(stderr, "vp-mcu-replay: --timeout-ms: '%s' not in [1, 600000]\n", optarg);
+                return 2;
+            }
+            break;
+        }
+        case O_TOL: {
+            char *end;
+            tol = strtol(optarg, &end, 10);
+            if (*end || end == optarg || tol < 0 || tol > 100) {
+                fprintf(stderr, "vp-mcu-replay: --torque-lsb: '%s' not in [0, 100]\n", optarg);
                 return 2;
             }
             break;
@@ -395,9 +445,15 @@ int main(int argc, char **argv)
         return 2;
     }
     static stats_t st;
+    st.tol_lsb = (int)tol;
     int rc = run(in, logpath, &h, &l, outpath ? &out : NULL, &st);
-    /* close the channel: the image prints its summary on its console */
-    (void)link_write(&l, "C\r", 2);
+    /* close the channel (the image prints its summary on its console) and wait for the CR */
+    if (link_write(&l, "C\r", 2) == 0) {
+        vp_can_frame_t g;
+        l.timeout_ms = 2000;
+        while (link_line(&l, &g) == 1) {
+        }
+    }
     if (outpath && hal_canlog_close(&out) != 0) {
         rc = 2;
     }
@@ -408,10 +464,11 @@ int main(int argc, char **argv)
     if (rc) {
         return rc;
     }
-    const bool identical =
-        !st.lost && st.host_answers > 0 && st.same == st.host_answers && l.bad_lines == 0;
+    const bool ok = !st.lost && st.host_answers > 0 && l.bad_lines == 0;
+    const bool identical = ok && st.same == st.host_answers;
+    const bool within = ok && st.other_diff == 0 && st.same + st.torque_near == st.host_answers;
     if (!quiet) {
-        print_result(&st, identical);
+        print_result(&st, identical, within);
     }
-    return identical ? 0 : 1;
+    return within ? 0 : 1;
 }

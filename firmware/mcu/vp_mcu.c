@@ -125,7 +125,7 @@ static void report(const char *what)
 static void transmit(const vp_can_frame_t *tx, size_t n)
 {
     for (size_t i = 0; i < n; i++) {
-        if (hal_can_send(bus, &tx[i]) != 0) {
+        if (hal_can_send(bus, &tx[i]) != HAL_OK) {
             tx_fail++;
         }
     }
@@ -136,7 +136,7 @@ static void transmit(const vp_can_frame_t *tx, size_t n)
 
 static int recv_cb(void *ctx, vp_can_frame_t *f)
 {
-    return hal_can_recv(ctx, f, 0);
+    return hal_can_recv(ctx, f, 0) == HAL_RECV_FRAME ? 1 : 0; /* fwhost_gather's convention */
 }
 
 /* the drives to zero torque from the fault handler: one TORQUE frame with the drives
@@ -278,7 +278,9 @@ static void control_loop(void)
         mcu_uart_flush(&link_uart);
         mcu_uart_flush(&con);
         if (!mcu_uart_rx_pending(&link_uart) && can1.rx_head == can1.rx_tail) {
+#ifndef VP_MCU_NO_WFI
             mcu_wait_for_interrupt(); /* the next byte, frame or the 1 ms tick */
+#endif
         }
     }
 }

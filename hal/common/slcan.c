@@ -172,9 +172,7 @@ static int command(hal_slcan_port_t *p, const char *l)
         if (l[1]) {
             return -1;
         }
-        if (p->open) {
-            p->closes++;
-        }
+        p->closes++; /* every close command, also on a closed channel */
         p->open = false;
         return 0;
     case 'S':
@@ -223,7 +221,7 @@ static int port_send(hal_can_t *c, const vp_can_frame_t *f)
     }
     p->io.write(p->io.ctx, l, n);
     c->cnt.tx_frames++;
-    return 0;
+    return HAL_OK;
 }
 
 /* never waits: the caller sleeps until the byte stream has data (timeout_us is ignored) */
@@ -237,10 +235,15 @@ static int port_recv(hal_can_t *c, vp_can_frame_t *f, int64_t timeout_us)
         switch (hal_slcan_dec_byte(&p->dec, b, f, &line)) {
         case HAL_SLCAN_FRAME:
             if (p->open) {
+                /* LAWICEL's answer to a transmit command: z (standard) or Z (extended). The
+                 * sender's kernel slcan driver ignores it; its arrival also wakes a UML serial
+                 * line whose transmit path otherwise waits for the next received byte */
+                reply(p, (f->flags & VP_CAN_F_EXT) ? "Z\r" : "z\r");
                 c->cnt.rx_frames++;
-                return 1;
+                return HAL_RECV_FRAME;
             }
             p->rx_closed++;
+            reply(p, "\a");
             break;
         case HAL_SLCAN_CMD:
             p->cmds++;
@@ -262,7 +265,7 @@ static int port_recv(hal_can_t *c, vp_can_frame_t *f, int64_t timeout_us)
             break;
         }
     }
-    return 0;
+    return HAL_RECV_NONE;
 }
 
 static hal_can_state_t port_state(hal_can_t *c)

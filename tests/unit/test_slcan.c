@@ -183,6 +183,8 @@ static void test_port(void **state)
     feed(&p, "t0801A5\r");
     assert_int_equal(hal_can_recv(c, &g, 0), 0);
     assert_int_equal(port.rx_closed, 1);
+    assert_memory_equal(p.out, "\a", 1);
+    p.out_n = 0;
     /* slcand's setup: C, S8, O -> three CRs */
     feed(&p, "C\rS8\rO\r");
     assert_int_equal(hal_can_recv(c, &g, 0), 0);
@@ -191,19 +193,24 @@ static void test_port(void **state)
     assert_int_equal(p.out_n, 3);
     assert_memory_equal(p.out, "\r\r\r", 3);
     assert_int_equal(hal_can_state(c), HAL_CAN_STATE_VIRTUAL);
-    /* frames both ways */
-    feed(&p, "t0801A5\rt18180011223344556677\r");
+    /* frames both ways; each received one answered z (Z for an extended frame) */
+    p.out_n = 0;
+    feed(&p, "t0801A5\rt18180011223344556677\rT123456780\r");
     assert_int_equal(hal_can_recv(c, &g, 0), 1);
     assert_int_equal(g.id, 0x080);
     assert_int_equal(hal_can_recv(c, &g, 0), 1);
     assert_int_equal(g.id, 0x181);
     assert_int_equal(g.data[7], 0x77);
+    assert_int_equal(hal_can_recv(c, &g, 0), 1);
+    assert_int_equal(g.flags, VP_CAN_F_EXT);
     assert_int_equal(hal_can_recv(c, &g, 0), 0);
+    assert_int_equal(p.out_n, 6);
+    assert_memory_equal(p.out, "z\rz\rZ\r", 6);
     p.out_n = 0;
     assert_int_equal(hal_can_send(c, &f), 0);
     assert_memory_equal(p.out, "t18220102\r", 10);
     assert_int_equal(c->cnt.tx_frames, 1);
-    assert_int_equal(c->cnt.rx_frames, 2);
+    assert_int_equal(c->cnt.rx_frames, 3);
     /* errors: S while open, unknown command, bad frame line -> BEL */
     p.out_n = 0;
     feed(&p, "S6\rQ\rt0809\r");
@@ -217,7 +224,8 @@ static void test_port(void **state)
     feed(&p, "V\rC\r");
     assert_int_equal(hal_can_recv(c, &g, 0), 0);
     assert_memory_equal(p.out, "V1013\r\r", 7);
-    assert_int_equal(port.closes, 1);
+    assert_int_equal(port.closes, 2); /* slcand's first C on the closed channel counts too */
+    assert_int_equal(port.opens, 1);
     assert_false(port.open);
 }
 

@@ -11,7 +11,8 @@
  *   rIIIL / RIIIIIIIIL  remote frames
  * Device commands (the port answers CR = ok, BEL = error): O open, C close, S0..S8 bit
  * rate, L listen-only open, V version, N serial number, F status flags, Z timestamps (off
- * only), X/W/M/m (accepted, no effect). Frames pass only while the channel is open.
+ * only), X/W/M/m (accepted, no effect). Frames pass only while the channel is open; each
+ * frame line received is answered z (T: Z), as LAWICEL adapters do, BEL while closed.
  */
 #ifndef HAL_SLCAN_H
 #define HAL_SLCAN_H
@@ -63,8 +64,8 @@ typedef struct {
     hal_slcan_io_t io;
     hal_slcan_dec_t dec;
     bool open, listen_only;
-    uint8_t bitrate; /* S0..S8 code, 8 = 1 Mbit/s */
-    uint32_t cmds, bad_cmds, opens, closes;
+    uint8_t bitrate;                        /* S0..S8 code, 8 = 1 Mbit/s */
+    uint32_t cmds, bad_cmds, opens, closes; /* closes: every C command */
     uint32_t rx_closed; /* frame lines received while the channel was closed (dropped) */
 } hal_slcan_port_t;
 

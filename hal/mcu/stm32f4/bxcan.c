@@ -170,7 +170,7 @@ static int drv_send(hal_can_t *c, const vp_can_frame_t *f)
     d->tx_head++;
     fill_mailboxes(d);
     REG_IRQ_RESTORE(s);
-    return 0;
+    return HAL_OK;
 }
 
 void bxcan_isr_tx(bxcan_t *d)
@@ -255,13 +255,13 @@ static int drv_recv(hal_can_t *c, vp_can_frame_t *f, int64_t timeout_us)
     bxcan_t *d = c->ctx;
     const uint32_t t = d->rx_tail;
     if (t == d->rx_head) {
-        return 0;
+        return HAL_RECV_NONE;
     }
     *f = d->rx[t & (BXCAN_RX_RING - 1u)];
     __asm__ volatile("" ::: "memory");
     d->rx_tail = t + 1u;
     c->cnt.rx_frames++;
-    return 1;
+    return HAL_RECV_FRAME;
 }
 
 /* ---- errors and bus-off ----------------------------------------------------------------- */

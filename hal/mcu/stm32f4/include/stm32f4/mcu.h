@@ -72,8 +72,8 @@ static inline void mcu_wait_for_interrupt(void)
 }
 
 /* ---- USART: RX interrupt into a byte ring, TX from a ring drained by polling -- */
-#define MCU_UART_RX_SIZE 1024u /* power of two */
-#define MCU_UART_TX_SIZE 2048u /* power of two */
+#define MCU_UART_RX_SIZE 256u  /* power of two: 1.2 ms at 2 Mbit/s, drained every loop */
+#define MCU_UART_TX_SIZE 1024u /* power of two: a tick's answers and a report line */
 typedef struct {
     stm32_usart_t *r;
     volatile uint8_t rx[MCU_UART_RX_SIZE];

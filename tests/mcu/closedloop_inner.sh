@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# Inside tools/vcan-run -S PTY (the image's USART1 pty as /dev/ttyS1): slcand gives slcan0,
+# the plant runs on slcan0 in lockstep with the image, vpctl commands START 15 Hz, gamma 0,
+# then gamma 30. The plant stops after DURATION simulated seconds.
+# usage: closedloop_inner.sh BIN_DIR WORK_DIR DURATION_S
+set -euo pipefail
+BIN=$1 W=$2 DUR=$3
+fail() { echo "FAIL: $*" >&2; exit 1; }
+ok() { echo "ok: $*"; }
+CTL() { "$BIN/vpctl" -i slcan0 "$@"; }
+slcand -o -c -s8 "$VCAN_RUN_SERIAL" slcan0 || fail "slcand on $VCAN_RUN_SERIAL"
+for _ in $(seq 1 100); do ip link show slcan0 >/dev/null 2>&1 && break; sleep 0.05; done
+ip link set slcan0 up || fail "slcan0 did not come up"
+# lockstep; the serial link makes a tick ~5-10 ms, so the plant waits generously
+"$BIN/vp-plant" -i slcan0 -d "$DUR" --lockstep-timeout 5000 --csv "$W/run.csv" --csv-every 2 \
+  --summary "$W/plant.json" -q 2>"$W/plant.err" &
+PL=$!
+CTL -t 60 wait idle || fail "the image did not report IDLE over slcan0"
+ok "image IDLE over QEMU USART - pty - slcan0"
+CTL start 15 0
+CTL -t 240 wait locked 0.5 0 || fail "no lock at 15 Hz, gamma 0"
+ok "spin-up to 15 Hz, gamma 0 locked"
+CTL gamma 30
+CTL -t 120 wait locked 0.5 30 || fail "gamma 30 not reached"
+ok "gamma step 0 -> 30 locked"
+wait "$PL" || fail "vp-plant failed: $(cat "$W/plant.err")"
+cat "$W/plant.json"
+kill "$(pidof slcand)" 2>/dev/null || true
