@@ -171,6 +171,7 @@ static bool sent_by_fw(const vp_can_frame_t *f)
         return false;
     }
     switch (f->id) {
+    case VP_ID_ACK:
     case VP_ID_TORQUE:
     case VP_ID_STATUS:
     case VP_ID_ORBIT:
@@ -248,6 +249,11 @@ static void compare(stats_t *st, link_t *l, const vp_can_frame_t *tx, size_t n, 
 static void recorded(stats_t *st, const vp_can_frame_t *f)
 {
     st->recorded++;
+    /* a recording older than the ACK frame has none: the host build's are skipped */
+    while (st->pn > 0 && f->id != VP_ID_ACK && st->pend[st->ph].id == VP_ID_ACK) {
+        st->ph = (st->ph + 1u) % 256u;
+        st->pn--;
+    }
     if (st->pn == 0) {
         return;
     }

@@ -26,9 +26,10 @@ qemu_stop() {
 # wait_console FILE PATTERN SECONDS [AFTER]: the newest console line matching PATTERN once
 # more than AFTER (default 0) lines match, printed
 wait_console() {
-  local f=$1 pat=$2 t=$3 after=${4:-0} i
+  local f=$1 pat=$2 t=$3 after=${4:-0} i c
   for ((i = 0; i < t * 10; i++)); do
-    if [ "$(grep -c -- "$pat" "$f" 2>/dev/null)" -gt "$after" ]; then
+    c=$(grep -c -- "$pat" "$f" 2>/dev/null || true)
+    if [ "${c:-0}" -gt "$after" ]; then
       grep -- "$pat" "$f" | tail -1
       return 0
     fi
