@@ -28,6 +28,43 @@ static void test_crc_check_value(void **st)
     assert_int_equal(vp_crc8(0x3231u, rest, 7), 0x4B);
 }
 
+/* the bitwise definition (polynomial 0x1D, init 0xFF, final xor 0xFF), against the table the
+ * codec uses: every id low/high byte value and data of every length 0..8 */
+static uint8_t crc8_bitwise(uint32_t id, const uint8_t *data, size_t n)
+{
+    uint8_t b[10];
+    b[0] = (uint8_t)(id & 0xFFu);
+    b[1] = (uint8_t)((id >> 8) & 0xFFu);
+    memcpy(&b[2], data, n);
+    uint8_t crc = 0xFFu;
+    for (size_t k = 0; k < n + 2u; k++) {
+        crc ^= b[k];
+        for (int i = 0; i < 8; i++) {
+            crc = (uint8_t)((crc & 0x80u) ? ((unsigned)crc << 1u) ^ 0x1Du : (unsigned)crc << 1u);
+        }
+    }
+    return (uint8_t)(crc ^ 0xFFu);
+}
+
+static void test_crc_table_vs_bitwise(void **st)
+{
+    (void)st;
+    uint32_t x = 12345u;
+    for (unsigned v = 0; v < 256u; v++) {
+        for (size_t n = 0; n <= 8u; n++) {
+            uint8_t d[8];
+            for (size_t i = 0; i < 8u; i++) {
+                x = x * 1103515245u + 12345u;
+                d[i] = (uint8_t)(x >> 16);
+            }
+            d[0] = (uint8_t)v;
+            const uint32_t id = (v << 3) & 0x7FFu;
+            assert_int_equal(vp_crc8(id, d, n), crc8_bitwise(id, d, n));
+            assert_int_equal(vp_crc8(v, d, n), crc8_bitwise(v, d, n));
+        }
+    }
+}
+
 static void test_crc_frame_vectors(void **st)
 {
     (void)st;
@@ -751,6 +788,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_crc_check_value),
         cmocka_unit_test(test_crc_frame_vectors),
+        cmocka_unit_test(test_crc_table_vs_bitwise),
         cmocka_unit_test(test_e2e_seal_open),
         cmocka_unit_test(test_roundtrip_sync),
         cmocka_unit_test(test_roundtrip_enc),
