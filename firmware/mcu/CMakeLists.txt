@@ -15,6 +15,16 @@ target_compile_options(vp-mcu PRIVATE ${VP_WARNINGS})
 target_link_libraries(vp-mcu PRIVATE vp_fwhost_mcu vp_fw vp_hal_stm32f4 vp_hal_slcan vp_proto m)
 target_link_options(vp-mcu PRIVATE -nostartfiles -T${VP_STM32F405_LD} -Wl,--wrap=vp_fw_step
                     -Wl,-Map=${_bin}/vp-mcu.map -Wl,--no-warn-rwx-segments)
+# VP_MCU_PROFILE: the core's calls into libm, E2E, estimator and AFC compensation timed too
+option(VP_MCU_PROFILE "profile build of the MCU image (firmware/mcu/profile.c)" OFF)
+if(VP_MCU_PROFILE)
+  target_sources(vp-mcu PRIVATE profile.c)
+  target_compile_definitions(vp-mcu PRIVATE VP_MCU_PROFILE)
+  foreach(f cosf sinf atan2f expf vp_e2e_open vp_e2e_seal vp_fw_est_update vp_fw_afc_update_comp
+            vp_fw_params_check)
+    target_link_options(vp-mcu PRIVATE -Wl,--wrap=${f})
+  endforeach()
+endif()
 add_custom_command(TARGET vp-mcu POST_BUILD
   COMMAND ${CMAKE_OBJCOPY} -O binary $<TARGET_FILE:vp-mcu> ${_bin}/vp-mcu.bin
   COMMAND ${CMAKE_OBJCOPY} -O ihex $<TARGET_FILE:vp-mcu> ${_bin}/vp-mcu.hex

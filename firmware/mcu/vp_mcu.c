@@ -12,6 +12,9 @@
  */
 #include "budget.h"
 #include "fwhost.h"
+#ifdef VP_MCU_PROFILE
+#include "profile.h"
+#endif
 #include "hal/slcan.h"
 #include "rx_filters.h"
 #include "stm32f4/bxcan.h"
@@ -21,6 +24,11 @@
 
 #define IDLE_MS 200u     /* bus silent this long: an idle step (as vp-fw --idle-ms) */
 #define ENC_WAIT_MS 200u /* a lockstep tick without its ENC is closed after this */
+/* Under an emulator the 1 kHz tick is virtual time that runs on with the host's clock while
+ * the guest waits: a loaded host that stalls QEMU for a few hundred ms is not a silent bus or
+ * a lost ENC, and a timeout there would step the core where vp-fw on the same frames does not
+ * (CI replays must be deterministic). The waits are 5 s there. */
+#define EMULATED_WAIT_MS 5000u
 #define WATCHDOG_MS 500u
 #define REPORT_STEPS 5000u /* a console report every this many steps */
 #define BATCH FWHOST_RX_MAX
@@ -120,6 +128,18 @@ static void report(const char *what)
     say_kv("tx_fail", tx_fail);
     say_kv("tx_dropped", fw->tx_dropped);
     say("\n");
+#ifdef VP_MCU_PROFILE
+    for (int k = 0; k < PROF_N; k++) {
+        const prof_entry_t *e = &vp_mcu_prof[k];
+        say("vp-mcu: profile ");
+        say(e->name);
+        say_kv("calls", e->calls);
+        say_kv("mean", e->calls ? (uint32_t)(e->sum / e->calls) : 0u);
+        say_kv("max", e->max);
+        say_kv("per_step", host.steps ? (uint32_t)(e->sum / host.steps) : 0u);
+        say("\n");
+    }
+#endif
 }
 
 static void transmit(const vp_can_frame_t *tx, size_t n)
@@ -233,6 +253,9 @@ static void on_state_change(uint8_t *last)
 static void control_loop(void)
 {
     static vp_can_frame_t b[BATCH];
+    const bool emu = clk.src == MCU_CLOCK_EMULATED;
+    const uint32_t idle_ms = emu ? EMULATED_WAIT_MS : IDLE_MS;
+    const uint32_t enc_wait_ms = emu ? EMULATED_WAIT_MS : ENC_WAIT_MS;
     uint32_t t_rx = mcu_ms(), t_open = 0;
     uint32_t closes = 0, last_report = 0;
     uint8_t last_state = host.fw.state;
@@ -248,12 +271,12 @@ static void control_loop(void)
                 t_open = now;
             }
         } else if (host.tick_open) {
-            if (now - t_open >= (host.lockstep ? ENC_WAIT_MS : 2u)) {
+            if (now - t_open >= (host.lockstep ? enc_wait_ms : 2u)) {
                 vp_can_frame_t tx[FWHOST_TX_MAX];
                 transmit(tx, fwhost_close_tick(&host, tx, FWHOST_TX_MAX));
                 stepped = true;
             }
-        } else if (now - t_rx >= IDLE_MS) {
+        } else if (now - t_rx >= idle_ms) {
             vp_can_frame_t tx[FWHOST_TX_MAX];
             const uint64_t steps = host.steps;
             transmit(tx, fwhost_on_idle(&host, (uint64_t)(now - t_rx) * 1000u, tx, FWHOST_TX_MAX));

@@ -86,7 +86,7 @@ hal_slcan_event_t hal_slcan_parse(const char *line, size_t n, vp_can_frame_t *f)
     f->id = id;
     f->dlc = (uint8_t)dlc;
     f->flags = (uint8_t)((ext ? VP_CAN_F_EXT : 0u) | (rtr ? VP_CAN_F_RTR : 0u));
-    for (uint32_t i = 0; !rtr && i < dlc; i++) {
+    for (size_t i = 0; !rtr && i < dlc; i++) {
         uint32_t b;
         if (!get_hex(&line[2u + idd + 2u * i], 2, &b)) {
             return HAL_SLCAN_BAD;
