@@ -25,9 +25,14 @@ t0=$(date +%s)
   fail "closed loop through the image failed (console: $(tail -5 "$W/console.txt"))"
 echo "closed loop of $DUR simulated s took $(($(date +%s) - t0)) s"
 # the image's summary: close the slcan channel from the host side of the pty
+# (held open while waiting: QEMU reads a pty only while its other side is open, and notices a
+# new opener within its 1 s connect poll)
 n=$(grep -c "vp-mcu: summary" "$W/console.txt" || true)
-printf 'C\r' >"$PTY"
-sum=$(wait_console "$W/console.txt" "vp-mcu: summary" 20 "$n") || fail "no summary on the console"
+exec 7<>"$PTY"
+sleep 1.5
+printf 'C\r' >&7
+sum=$(wait_console "$W/console.txt" "vp-mcu: summary" 30 "$n") || fail "no summary on the console"
+exec 7>&-
 grep -v -e summary -e report "$W/console.txt"
 budget_table "$sum"
 echo "stack high-water: $(grep -oE ' stack=[0-9]+' <<<"$sum" | cut -d= -f2) bytes"
