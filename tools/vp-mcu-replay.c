@@ -8,6 +8,7 @@
  */
 #define _GNU_SOURCE
 #include "fwhost.h"
+#include "hal/cli.h"
 #include "hal/log.h"
 #include "hal/slcan.h"
 #include "vp/canlog.h"
@@ -374,6 +375,7 @@ int main(int argc, char **argv)
                                        {"help", no_argument, 0, 'h'},
                                        {0, 0, 0, 0}};
     int c;
+    opterr = 0; /* hal_cli_bad_option words the message */
     while ((c = getopt_long(argc, argv, "L:o:t:qh", lo, NULL)) != -1) {
         switch (c) {
         case 'L':
@@ -414,8 +416,7 @@ int main(int argc, char **argv)
             usage(stdout);
             return 0;
         default:
-            usage(stderr);
-            return 2;
+            return hal_cli_bad_option("vp-mcu-replay", "L:o:t:qh", argc, argv);
         }
     }
     if (!linkpath || optind + 1 != argc) {
