@@ -63,10 +63,11 @@ void vp_fw_afc_run(vp_fw_t *fw, bool adapt)
 
 void vp_fw_afc_update_comp(vp_fw_afc_t *a, const vp_fw_params_t *p, int ch, float omega)
 {
+    vp_cpx_t T[VP_FW_NH];
+    vp_fw_loop_T_harmonics(p, ch, omega, VP_FW_NH, T);
     for (int k = 0; k < VP_FW_NH; k++) {
-        vp_cpx_t T = vp_fw_loop_T(p, ch, (float)(k + 1) * omega);
         vp_cpx_t one = {1.0f, 0.0f};
-        vp_cpx_t g = vp_cpx_div(one, T);
+        vp_cpx_t g = vp_cpx_div(one, T[k]);
         /* bound the gain where the loop barely passes the harmonic */
         float m = sqrtf(g.re * g.re + g.im * g.im);
         if (m > 10.0f) {

@@ -181,6 +181,9 @@ void vp_fw_afc_update_comp(vp_fw_afc_t *a, const vp_fw_params_t *p, int ch, floa
 int vp_fw_loop_check(const vp_fw_params_t *p);
 /* closed-loop complementary sensitivity T(e^{j w dt}) of channel ch's loop */
 vp_cpx_t vp_fw_loop_T(const vp_fw_params_t *p, int ch, float w);
+/* T[k] = vp_fw_loop_T(p, ch, (k + 1) omega) for k < nh, the loop's polynomials computed once
+ * (the AFC compensation's 4 harmonics: 3 500 instead of 9 700 M4 instructions) */
+void vp_fw_loop_T_harmonics(const vp_fw_params_t *p, int ch, float omega, int nh, vp_cpx_t *T);
 
 /* ---- fw_orbit.c --------------------------------------------------------------------------- */
 void vp_fw_orbit_sample(vp_fw_t *fw); /* the tick's ACC sample into the lock-in */

@@ -158,17 +158,35 @@ static vp_cpx_t peval(const poly_t *q, vp_cpx_t z)
     return r;
 }
 
+/* T = Np Nc / (Dp Dc + Np Nc) at z = e^{j w dt} */
+static vp_cpx_t loop_T_at(const poly_t *np, const poly_t *dp, const poly_t *nc, const poly_t *dc,
+                          float w, float dt)
+{
+    vp_cpx_t z = {cosf(w * dt), sinf(w * dt)};
+    vp_cpx_t num = vp_cpx_mul(peval(np, z), peval(nc, z));
+    vp_cpx_t den = vp_cpx_mul(peval(dp, z), peval(dc, z));
+    den.re += num.re;
+    den.im += num.im;
+    return vp_cpx_div(num, den);
+}
+
 vp_cpx_t vp_fw_loop_T(const vp_fw_params_t *p, int ch, float w)
 {
     float dt = (float)p->io_period_us * 1e-6f;
     poly_t np, dp, nc, dc;
     plant_poly(p, &np, &dp);
     ctl_poly(p, ch, &nc, &dc);
-    vp_cpx_t z = {cosf(w * dt), sinf(w * dt)};
-    /* T = Np Nc / (Dp Dc + Np Nc) */
-    vp_cpx_t num = vp_cpx_mul(peval(&np, z), peval(&nc, z));
-    vp_cpx_t den = vp_cpx_mul(peval(&dp, z), peval(&dc, z));
-    den.re += num.re;
-    den.im += num.im;
-    return vp_cpx_div(num, den);
+    return loop_T_at(&np, &dp, &nc, &dc, w, dt);
+}
+
+void vp_fw_loop_T_harmonics(const vp_fw_params_t *p, int ch, float omega, int nh, vp_cpx_t *T)
+{
+    /* the polynomials once for all harmonics: each T is bit for bit vp_fw_loop_T's */
+    float dt = (float)p->io_period_us * 1e-6f;
+    poly_t np, dp, nc, dc;
+    plant_poly(p, &np, &dp);
+    ctl_poly(p, ch, &nc, &dc);
+    for (int k = 0; k < nh; k++) {
+        T[k] = loop_T_at(&np, &dp, &nc, &dc, (float)(k + 1) * omega, dt);
+    }
 }
