@@ -133,6 +133,7 @@ static bool is_known_foreign(uint32_t id)
     case VP_ID_ORBIT:
     case VP_ID_LOOP:
     case VP_ID_CMD:
+    case VP_ID_ACK:
     case VP_ID_SDO_RX(VP_NODE_FW):
     case VP_ID_SDO_TX(VP_NODE_FW):
     case VP_ID_NMT:
