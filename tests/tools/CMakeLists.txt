@@ -18,3 +18,15 @@ endif()
 # every program and script: --help exit 0 with a usage text, a bad option exit 2 with one line
 add_test(NAME tools.help COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_help.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR})
 set_tests_properties(tools.help PROPERTIES LABELS "tools" TIMEOUT 300)
+# vp-mon on recorded logs: text, JSON, CSV, a growing log, bad input, the terminal view (tmux)
+if(TARGET vp-mon AND TARGET vp-loop)
+  add_test(NAME tools.vp_mon COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_vp_mon.sh ${CMAKE_BINARY_DIR}/bin ${CMAKE_SOURCE_DIR})
+  set_tests_properties(tools.vp_mon PROPERTIES LABELS "tools" TIMEOUT 120)
+  # its frame table and decoded values against protocol/vibrophase.dbc (canmatrix)
+  add_test(NAME tools.vp_mon_dbc
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_vp_mon_dbc.py
+                   --dbc ${CMAKE_SOURCE_DIR}/protocol/vibrophase.dbc --bin ${CMAKE_BINARY_DIR}/bin
+                   --vectors $<TARGET_FILE:proto_vectors>)
+  set_tests_properties(tools.vp_mon_dbc PROPERTIES LABELS "tools;py" TIMEOUT 120
+    ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
+endif()

@@ -23,7 +23,7 @@ for f in "$SRC"/tools/* "$SRC"/tests/bench/*.sh "$SRC"/.ci/run; do
 done
 names=" "
 for f in "${progs[@]}"; do names+="$(basename "$f") "; done
-for want in vp-fw vp-plant vp-sim vp-loop vp-replay vpctl vp-busload bench_fw bench_pingpong \
+for want in vp-fw vp-plant vp-sim vp-loop vp-replay vpctl vp-busload vp-mon bench_fw bench_pingpong \
             demo test-all install-deps lint vcan-run vp-plot bench_bus.sh fw_callgrind.sh run; do
   [[ $names == *" $want "* ]] || fail "$want not found (found:$names)"
 done
