@@ -183,7 +183,7 @@ fi
 out=$("$VR" --tc -- sh -c 'tc qdisc add dev vcan0 root netem loss 100% && cangen vcan0 -g 1 -n 100 & candump -n 100 -T 1500 vcan0 | wc -l; wait' 2>&1)
 [ "$out" = 0 ] && ok "--tc: COMMAND adds netem itself (100% loss: 0 of 100 arrived)" || fail "--tc: netem added inside" "$out"
 "$VR" --netem 'loss; rm' -- true >"$W/o" 2>"$W/e"; rc=$?
-[ $rc = 125 ] && grep -q 'unexpected characters' "$W/e" && ok "--netem with shell characters refused" || fail "--netem bad args (rc $rc)" "$(cat "$W/e")"
+[ $rc = 2 ] && grep -q 'unexpected characters' "$W/e" && ok "--netem with shell characters refused" || fail "--netem bad args (rc $rc)" "$(cat "$W/e")"
 
 # interactive: -I gives COMMAND the terminal (a shell with vcan0 up), driven through tmux
 if command -v tmux >/dev/null; then
