@@ -26,6 +26,7 @@
 #include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
+#include <stdio.h>
 
 #define FWHOST_RX_MAX 64
 #define FWHOST_TX_MAX 32
@@ -90,5 +91,18 @@ int fwhost_param_parse_kv(const char *kv, char name[FWHOST_NAME_MAX], uint16_t *
                           char *err, size_t errlen);
 /* NAME=VALUE against the core's parameter table; 0 ok, -1 with message */
 int fwhost_param_set_kv(vp_fw_params_t *p, const char *kv, char *err, size_t errlen);
+
+/* the core's object dictionary as text (vp_fw_obj_info, one table: fw_params.def, fw_diag.def):
+ * "REAL32", "UNSIGNED32", "INTEGER32"; "rw", "rw, not running", "rw, phase mode", "ro" */
+const char *fwhost_obj_type_str(const vp_fw_obj_info_t *o);
+/* a table value as text: integral values as integers, others with the fewest digits that
+ * read back to the same float */
+#define FWHOST_NUM_MAX 32
+const char *fwhost_num_str(float v, char buf[FWHOST_NUM_MAX]);
+const char *fwhost_obj_access_str(const vp_fw_obj_info_t *o);
+/* vp-fw --list-params: every object with index, type, access, default, range, unit, meaning */
+void fwhost_params_list(FILE *f);
+/* vp-fw --params-md: the same as the Markdown tables of firmware/README.md */
+void fwhost_params_print_md(FILE *f);
 
 #endif

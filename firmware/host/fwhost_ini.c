@@ -118,20 +118,25 @@ int fwhost_params_load_ini(vp_fw_params_t *p, const char *path, char *err, size_
 
 void fwhost_params_print_ini(const vp_fw_params_t *p, FILE *f)
 {
-    static vp_fw_t tmp;
-    fprintf(f, "; vibrophase controller parameters (vp-fw --config); names and ranges:\n"
-               "; vp-fw --list-params. Also writable at run time over SDO (vpctl set).\n"
-               "[fw]\n");
-    if (vp_fw_init(&tmp, p) != 0) {
+    fprintf(f,
+            "; vibrophase controller parameters (vp-fw --config): each key with its meaning,\n"
+            "; [unit, range, default, access] from the controller's table (vp-fw --list-params).\n"
+            "; Also writable at run time over SDO (vpctl set).\n"
+            "[fw]\n");
+    if (vp_fw_params_check(p, NULL) != 0) {
         fprintf(f, "; (parameters inconsistent)\n");
         return;
     }
-    for (uint16_t i = 0; i < 0x100u; i++) {
-        const char *n = vp_fw_od_name((uint16_t)(VP_FW_OD_PARAM + i));
+    for (size_t i = 0; vp_fw_obj_info(i); i++) {
+        const vp_fw_obj_info_t *o = vp_fw_obj_info(i);
         float v;
-        if (!n || vp_fw_od_read(&tmp, (uint16_t)(VP_FW_OD_PARAM + i), 0, &v) != 0) {
+        if ((o->flags & VP_FW_OBJ_RO) || vp_fw_param_get(p, o->index, &v) != 0) {
             continue;
         }
-        fprintf(f, "%-20s = %.9g\n", n, (double)v);
+        char d[FWHOST_NUM_MAX], lo[FWHOST_NUM_MAX], hi[FWHOST_NUM_MAX];
+        fprintf(f, "; %s [%s%s%s .. %s, default %s, %s]\n", o->help, o->unit,
+                o->unit[0] ? ", " : "", fwhost_num_str(o->min, lo), fwhost_num_str(o->max, hi),
+                fwhost_num_str(o->def, d), fwhost_obj_access_str(o));
+        fprintf(f, "%-20s = %.9g\n", o->name, (double)v);
     }
 }

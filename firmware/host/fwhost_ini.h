@@ -4,9 +4,9 @@
  * (vp-fw --list-params), in a [fw] section:
  *     [fw]
  *     phase_kp = 960      ; N m/rad
- * Every value is validated by the core's own dictionary (range, type, consistency with the
- * others); a key whose value is only consistent together with a later key is retried after
- * the rest. Errors name file, line and key.
+ * Every value is checked by the core's own table (type and range) as it is read, then the
+ * whole set once for consistency, so that values valid only together load in any order.
+ * Errors name file, line and key.
  */
 #ifndef VP_FWHOST_INI_H
 #define VP_FWHOST_INI_H

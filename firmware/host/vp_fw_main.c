@@ -32,7 +32,9 @@ static void usage(FILE *o)
            "  -s, --set NAME=VALUE  set a controller parameter before start (repeatable;\n"
            "                        names as listed by --list-params; also writable at run\n"
            "                        time over SDO 0x602, see vpctl)\n"
-           "      --list-params     print the parameter table and exit\n"
+           "      --list-params     print the object dictionary (parameters with type, access,\n"
+           "                        default, range, unit and meaning; diagnostics) and exit\n"
+           "      --params-md       the same as Markdown tables (firmware/README.md) and exit\n"
            "      --timer           step on an own 1 kHz CLOCK_MONOTONIC timer instead of SYNC\n"
            "      --autostart HZ,DEG  START at the first tick with that crank frequency and gamma\n"
            "                        (same path as a vpctl start; for scripted lockstep runs)\n"
@@ -57,95 +59,126 @@ static void usage(FILE *o)
 #define FW_BATCH 64
 
 typedef struct {
-    uint64_t frames, fail;
-} tx_count_t;
+    const char *iface, *logpath, *sumpath, *bbpath;
+    int timer, quiet, autostart;
+    long idle_ms;
+    float as_hz, as_deg;
+    vp_fw_params_t prm;
+} opts_t;
+
+/* what the program holds while it runs, and its counts */
+typedef struct {
+    hal_can_t can;
+    hal_canlog_t lg;
+    int have_log;
+    hal_blackbox_t bb;
+    uint64_t rx_frames;
+    uint64_t tx_frames, tx_fail;
+} io_t;
 
 /* the receive side of a batch: one more queued frame (no waiting), recorded */
 typedef struct {
-    hal_can_t *can;
-    hal_canlog_t *lg;
-    hal_blackbox_t *bb;
+    io_t *io;
     const fwhost_t *h;
-    uint64_t *rx_frames;
 } rx_ctx_t;
 
-static void rx_record(rx_ctx_t *c, const vp_can_frame_t *f)
+static void rx_record(io_t *io, uint64_t t_us, const vp_can_frame_t *f)
 {
-    (*c->rx_frames)++;
-    if (c->lg) {
-        hal_canlog_write(c->lg, c->h->now_us, f);
+    io->rx_frames++;
+    if (io->have_log) {
+        hal_canlog_write(&io->lg, t_us, f);
     }
-    hal_blackbox_push(c->bb, c->h->now_us, f);
+    hal_blackbox_push(&io->bb, t_us, f);
 }
 
 static int rx_next(void *ctx, vp_can_frame_t *f)
 {
     rx_ctx_t *c = ctx;
-    if (hal_can_recv(c->can, f, 0) != 1) {
+    if (hal_can_recv(&c->io->can, f, 0) != 1) {
         return 0;
     }
-    rx_record(c, f);
+    rx_record(c->io, c->h->now_us, f);
     return 1;
 }
 
 /* send the step's frames in one batch; record the ones the bus took */
-static void transmit(hal_can_t *can, const vp_can_frame_t *tx, size_t n, tx_count_t *out,
-                     hal_canlog_t *lg, hal_blackbox_t *bb, uint64_t t_us)
+static void transmit(io_t *io, const vp_can_frame_t *tx, size_t n, uint64_t t_us)
 {
-    uint64_t before = can->cnt.tx_frames;
-    if (hal_can_send_batch(can, tx, n) < 0) {
-        out->fail++;
+    if (n == 0) {
+        return;
     }
-    size_t nsent = (size_t)(can->cnt.tx_frames - before);
-    out->frames += nsent;
+    uint64_t before = io->can.cnt.tx_frames;
+    if (hal_can_send_batch(&io->can, tx, n) < 0) {
+        io->tx_fail++;
+    }
+    size_t nsent = (size_t)(io->can.cnt.tx_frames - before);
+    io->tx_frames += nsent;
     for (size_t k = 0; k < nsent && k < n; k++) {
-        if (lg) {
-            hal_canlog_write(lg, t_us, &tx[k]);
+        if (io->have_log) {
+            hal_canlog_write(&io->lg, t_us, &tx[k]);
         }
-        hal_blackbox_push(bb, t_us, &tx[k]);
+        hal_blackbox_push(&io->bb, t_us, &tx[k]);
     }
 }
 
-static void list_params(void)
-{
-    static vp_fw_t fw;
-    vp_fw_params_t d;
-    vp_fw_params_default(&d);
-    vp_fw_init(&fw, &d);
-    printf("%-22s %-6s %14s  %s\n", "name", "sdo", "default", "access");
-    for (uint16_t base = VP_FW_OD_PARAM; base <= VP_FW_OD_DIAG; base = (uint16_t)(base + 0x100u)) {
-        for (uint16_t i = 0; i < 0x100u; i++) {
-            uint16_t idx = (uint16_t)(base + i);
-            const char *n = vp_fw_od_name(idx);
-            float v = 0.0f;
-            if (!n) {
-                continue;
-            }
-            vp_fw_od_read(&fw, idx, 0, &v);
-            printf("%-22s 0x%04X %14g  %s\n", n, (unsigned)idx, (double)v,
-                   base == VP_FW_OD_PARAM ? "rw" : "ro (diagnostic)");
-        }
-    }
-    printf("\nSee firmware/README.md for units and ranges; out-of-range writes are refused.\n");
-}
+enum { O_LIST = 256, O_TIMER, O_AUTO, O_IDLE, O_SUM, O_PRINT, O_BB, O_MD };
 
-int main(int argc, char **argv)
+/* one option; 0 go on, 1 done (exit 0), 2 bad (message printed) */
+static int apply_option(int c, opts_t *o, int *print_ini, int argc, char **argv)
 {
-    const char *iface = "vcan0", *logpath = NULL, *sumpath = NULL, *bbpath = NULL;
-    int timer = 0, quiet = 0;
-    long idle_ms = 200;
-    int autostart = 0;
-    float as_hz = 0.0f, as_deg = 0.0f;
     char err[256];
-    vp_fw_params_t prm;
-    vp_fw_params_default(&prm);
+    switch (c) {
+    case 'c':
+        if (fwhost_params_load_ini(&o->prm, optarg, err, sizeof err) != 0) {
+            fprintf(stderr, "vp-fw: %s\n", err);
+            return 2;
+        }
+        return 0;
+    case 's':
+        if (fwhost_param_set_kv(&o->prm, optarg, err, sizeof err) != 0) {
+            fprintf(stderr, "vp-fw: %s\n", err);
+            return 2;
+        }
+        return 0;
+    case O_AUTO:
+        if (fwhost_parse_autostart(optarg, &o->as_hz, &o->as_deg, err, sizeof err) != 0) {
+            fprintf(stderr, "vp-fw: %s\n", err);
+            return 2;
+        }
+        o->autostart = 1;
+        return 0;
+    case O_IDLE:
+        if (hal_cli_parse_long(optarg, 1, 60000, &o->idle_ms) != 0) {
+            fprintf(stderr, "vp-fw: --idle-ms: '%s' not in [1, 60000]\n", optarg);
+            return 2;
+        }
+        return 0;
+    case O_PRINT:
+        *print_ini = 1;
+        return 0;
+    case O_LIST:
+        fwhost_params_list(stdout);
+        return 1;
+    case O_MD:
+        fwhost_params_print_md(stdout);
+        return 1;
+    case 'h':
+        usage(stdout);
+        return 1;
+    default:
+        return hal_cli_bad_option("vp-fw", "i:c:s:l:qh", argc, argv);
+    }
+}
 
-    enum { O_LIST = 256, O_TIMER, O_AUTO, O_IDLE, O_SUM, O_PRINT, O_BB };
+/* the command line into o; 0 run, 1 done (exit 0), 2 bad option */
+static int parse_args(int argc, char **argv, opts_t *o)
+{
     static const struct option lo[] = {{"iface", required_argument, 0, 'i'},
                                        {"config", required_argument, 0, 'c'},
                                        {"print-ini", no_argument, 0, O_PRINT},
                                        {"set", required_argument, 0, 's'},
                                        {"list-params", no_argument, 0, O_LIST},
+                                       {"params-md", no_argument, 0, O_MD},
                                        {"timer", no_argument, 0, O_TIMER},
                                        {"autostart", required_argument, 0, O_AUTO},
                                        {"idle-ms", required_argument, 0, O_IDLE},
@@ -155,228 +188,221 @@ int main(int argc, char **argv)
                                        {"quiet", no_argument, 0, 'q'},
                                        {"help", no_argument, 0, 'h'},
                                        {0, 0, 0, 0}};
-    int c;
-    int print_ini = 0;
+    int c, print_ini = 0, rc = 0;
     opterr = 0; /* hal_cli_bad_option words the message */
-    while ((c = getopt_long(argc, argv, "i:c:s:l:qh", lo, NULL)) != -1) {
-        switch (c) {
-        case 'c':
-            if (fwhost_params_load_ini(&prm, optarg, err, sizeof err) != 0) {
-                fprintf(stderr, "vp-fw: %s\n", err);
-                return 2;
-            }
-            break;
-        case O_PRINT:
-            print_ini = 1;
-            break;
-        case 'i':
-            iface = optarg;
-            break;
-        case 's':
-            if (fwhost_param_set_kv(&prm, optarg, err, sizeof err) != 0) {
-                fprintf(stderr, "vp-fw: %s\n", err);
-                return 2;
-            }
-            break;
-        case O_LIST:
-            list_params();
-            return 0;
-        case O_TIMER:
-            timer = 1;
-            break;
-        case O_AUTO:
-            if (fwhost_parse_autostart(optarg, &as_hz, &as_deg, err, sizeof err) != 0) {
-                fprintf(stderr, "vp-fw: %s\n", err);
-                return 2;
-            }
-            autostart = 1;
-            break;
-        case O_IDLE:
-            if (hal_cli_parse_long(optarg, 1, 60000, &idle_ms) != 0) {
-                fprintf(stderr, "vp-fw: --idle-ms: '%s' not in [1, 60000]\n", optarg);
-                return 2;
-            }
-            break;
-        case 'l':
-            logpath = optarg;
-            break;
-        case O_BB:
-            bbpath = optarg;
-            break;
-        case O_SUM:
-            sumpath = optarg;
-            break;
-        case 'q':
-            quiet = 1;
-            break;
-        case 'h':
-            usage(stdout);
-            return 0;
-        default:
-            return hal_cli_bad_option("vp-fw", "i:c:s:l:qh", argc, argv);
+    while (rc == 0 && (c = getopt_long(argc, argv, "i:c:s:l:qh", lo, NULL)) != -1) {
+        if (c == 'i') {
+            o->iface = optarg;
+        } else if (c == 'l') {
+            o->logpath = optarg;
+        } else if (c == O_BB) {
+            o->bbpath = optarg;
+        } else if (c == O_SUM) {
+            o->sumpath = optarg;
+        } else if (c == 'q') {
+            o->quiet = 1;
+        } else if (c == O_TIMER) {
+            o->timer = 1;
+        } else {
+            rc = apply_option(c, o, &print_ini, argc, argv);
         }
+    }
+    if (rc != 0) {
+        return rc;
     }
     if (optind < argc) {
         fprintf(stderr, "vp-fw: unexpected argument '%s'\n", argv[optind]);
         return 2;
     }
     if (print_ini) {
-        fwhost_params_print_ini(&prm, stdout);
-        return 0;
+        fwhost_params_print_ini(&o->prm, stdout);
+        return 1;
     }
-    static fwhost_t h;
-    if (fwhost_start(&h, &prm, autostart, as_hz, as_deg, err, sizeof err) != 0) {
-        fprintf(stderr, "vp-fw: %s\n", err);
-        return 2;
-    }
+    return 0;
+}
 
-    /* the flight recorder: its file is opened now, so that a bad path fails before the bus
-     * is touched, and written at exit */
-    static hal_blackbox_t bb;
-    if (hal_blackbox_open(&bb, bbpath, iface, 1u << 19, err, sizeof err) != 0) {
+/* the flight recorder (its file opened now, so that a bad path fails before the bus is
+ * touched), the bus, the log; 0 ok, 1 with message (everything opened closed again) */
+static int open_io(io_t *io, const opts_t *o)
+{
+    char err[256];
+    if (hal_blackbox_open(&io->bb, o->bbpath, o->iface, 1u << 19, err, sizeof err) != 0) {
         fprintf(stderr, "vp-fw: --blackbox: %s\n", err);
         return 1;
     }
-    hal_can_t can;
     hal_socketcan_opts_t so = {0};
-    if (hal_socketcan_open(&can, iface, &so, err, sizeof err) != 0) {
+    if (hal_socketcan_open(&io->can, o->iface, &so, err, sizeof err) != 0) {
         fprintf(stderr, "vp-fw: %s\n", err);
-        hal_blackbox_close(&bb);
+        hal_blackbox_close(&io->bb);
         return 1;
     }
-    hal_canlog_t lg;
-    int have_log = 0;
-    if (logpath) {
-        if (hal_canlog_open(&lg, logpath, iface, err, sizeof err) != 0) {
+    if (o->logpath) {
+        if (hal_canlog_open(&io->lg, o->logpath, o->iface, err, sizeof err) != 0) {
             fprintf(stderr, "vp-fw: %s\n", err);
-            hal_blackbox_close(&bb);
-            hal_can_close(&can);
+            hal_blackbox_close(&io->bb);
+            hal_can_close(&io->can);
             return 1;
         }
-        have_log = 1;
+        io->have_log = 1;
     }
-    hal_cli_catch_stop_signals();
-    /* readiness line: scripts start the plant once the controller listens */
-    fprintf(stderr, "vp-fw: listening on %s (%s)\n", iface,
-            timer ? "own timer" : "stepping on SYNC");
+    return 0;
+}
 
+/* SYNC mode, a frame received: take what has queued up behind it without waiting (a backlog
+ * of ticks is history, only the newest is worked: fwhost_gather) and step on each */
+static void on_frames(fwhost_t *h, io_t *io, const vp_can_frame_t *f)
+{
+    vp_can_frame_t b[FW_BATCH], tx[FWHOST_TX_MAX];
+    rx_ctx_t rc = {io, h};
+    b[0] = *f;
+    size_t nb = fwhost_gather(h, b, FW_BATCH, 1, rx_next, &rc);
+    for (size_t i = 0; i < nb; i++) {
+        size_t n = fwhost_on_frame(h, &b[i], tx, FWHOST_TX_MAX);
+        transmit(io, tx, n, h->now_us);
+    }
+}
+
+/* until a stop is requested or the bus fails; 0 or 1 (receive failure) */
+static int run(fwhost_t *h, io_t *io, const opts_t *o)
+{
     vp_can_frame_t tx[FWHOST_TX_MAX], f;
-    uint64_t rx_frames = 0;
-    tx_count_t out = {0, 0};
+    const uint64_t period_ns = (uint64_t)o->prm.io_period_us * 1000u;
     const uint64_t t0 = hal_clock_now_ns();
-    uint64_t next_timer = t0 + (uint64_t)prm.io_period_us * 1000u;
-    int rc_exit = 0;
-
+    uint64_t next_timer = t0 + period_ns;
     while (!hal_cli_stop_requested()) {
-        /* no clock reads on the SYNC path: under User-Mode Linux every system
-         * call costs tens of microseconds */
+        /* no clock reads on the SYNC path: under User-Mode Linux every system call costs tens
+         * of microseconds */
         int64_t to_us;
-        uint64_t now = timer ? hal_clock_now_ns() : 0;
-        if (timer) {
+        uint64_t now = o->timer ? hal_clock_now_ns() : 0;
+        if (o->timer) {
             to_us = now >= next_timer ? 0 : (int64_t)((next_timer - now) / 1000u);
-        } else if (h.tick_open) {
-            /* the tick's ENC follows its SYNC in the same burst; in lockstep the
-             * plant waits for us, so only a lost ENC ends the wait (generously:
-             * scheduling under User-Mode Linux can stall for tens of ms) */
-            to_us = h.lockstep ? 200000 : 2 * (int64_t)prm.io_period_us;
+        } else if (h->tick_open) {
+            /* the tick's ENC follows its SYNC in the same burst; in lockstep the plant waits
+             * for us, so only a lost ENC ends the wait (generously: scheduling under
+             * User-Mode Linux can stall for tens of ms) */
+            to_us = h->lockstep ? 200000 : 2 * (int64_t)o->prm.io_period_us;
         } else {
-            to_us = idle_ms * 1000;
+            to_us = o->idle_ms * 1000;
         }
-        int r = hal_can_recv(&can, &f, to_us);
+        int r = hal_can_recv(&io->can, &f, to_us);
+        if (r == -EINTR) {
+            continue;
+        }
         if (r < 0) {
-            if (r == -EINTR) {
-                continue;
-            }
-            fprintf(stderr, "vp-fw: receive: %s\n", can.err);
-            rc_exit = 1;
-            break;
+            fprintf(stderr, "vp-fw: receive: %s\n", io->can.err);
+            return 1;
         }
         size_t n = 0;
-        if (timer) {
-            now = hal_clock_now_ns();
-        }
         if (r > 0) {
-            rx_ctx_t rc = {&can, have_log ? &lg : NULL, &bb, &h, &rx_frames};
-            rx_record(&rc, &f);
-            if (timer) {
-                if (h.nrx < FWHOST_RX_MAX) {
-                    h.rx[h.nrx++] = f;
-                } else {
-                    h.rx_overflow++;
-                }
-            } else {
-                /* take what has queued up behind this frame, without waiting: a backlog of
-                 * ticks is history, only the newest is worked (fwhost_gather) */
-                vp_can_frame_t b[FW_BATCH];
-                b[0] = f;
-                size_t nb = fwhost_gather(&h, b, FW_BATCH, 1, rx_next, &rc);
-                for (size_t i = 0; i < nb; i++) {
-                    n = fwhost_on_frame(&h, &b[i], tx, FWHOST_TX_MAX);
-                    if (n > 0) {
-                        transmit(&can, tx, n, &out, have_log ? &lg : NULL, &bb, h.now_us);
-                    }
-                }
+            rx_record(io, h->now_us, &f);
+            if (!o->timer) {
+                on_frames(h, io, &f);
                 continue;
             }
-        } else if (timer) {
+            if (h->nrx < FWHOST_RX_MAX) {
+                h->rx[h->nrx++] = f;
+            } else {
+                h->rx_overflow++;
+            }
+        } else if (o->timer) {
             /* own timer: every period, step with what arrived */
-            h.now_us = (now - t0) / 1000u;
-            h.seen_sync = true;
-            n = fwhost_on_idle(&h, 0, tx, FWHOST_TX_MAX);
-            next_timer += (uint64_t)prm.io_period_us * 1000u;
-        } else if (h.tick_open) {
-            n = fwhost_close_tick(&h, tx, FWHOST_TX_MAX);
+            h->now_us = (hal_clock_now_ns() - t0) / 1000u;
+            h->seen_sync = true;
+            n = fwhost_on_idle(h, 0, tx, FWHOST_TX_MAX);
+            next_timer += period_ns;
+        } else if (h->tick_open) {
+            n = fwhost_close_tick(h, tx, FWHOST_TX_MAX);
         } else {
             /* silent for the whole idle timeout (a few us more, not less) */
-            n = fwhost_on_idle(&h, (uint64_t)idle_ms * 1000u, tx, FWHOST_TX_MAX);
+            n = fwhost_on_idle(h, (uint64_t)o->idle_ms * 1000u, tx, FWHOST_TX_MAX);
         }
-        if (n > 0) {
-            transmit(&can, tx, n, &out, have_log ? &lg : NULL, &bb, h.now_us);
-        }
+        transmit(io, tx, n, h->now_us);
     }
-    if (have_log) {
-        hal_canlog_close(&lg);
+    return 0;
+}
+
+/* the log closed, the flight recorder written; 0 or 1 (write failed) */
+static int close_io(io_t *io, const opts_t *o)
+{
+    int rc = 0;
+    if (io->have_log) {
+        hal_canlog_close(&io->lg);
     }
-    if (bb.on) {
-        size_t held = hal_canring_count(&bb.ring);
-        uint64_t lost = hal_canring_lost(&bb.ring);
-        if (hal_blackbox_close(&bb) != 0) {
+    if (io->bb.on) {
+        size_t held = hal_canring_count(&io->bb.ring);
+        uint64_t lost = hal_canring_lost(&io->bb.ring);
+        if (hal_blackbox_close(&io->bb) != 0) {
             fprintf(stderr, "vp-fw: --blackbox: write failed\n");
-            rc_exit = 1;
-        } else if (!quiet) {
+            rc = 1;
+        } else if (!o->quiet) {
             fprintf(stderr,
                     "vp-fw: blackbox: %zu frames written (%" PRIu64 " older ones overwritten)\n",
                     held, lost);
         }
     }
-    const vp_fw_t *fw = &h.fw;
-    if (sumpath) {
-        FILE *o = hal_cli_open_out(sumpath);
-        if (o) {
-            fprintf(o,
-                    "{\"node\":\"fw\",\"steps\":%" PRIu64 ",\"idle_steps\":%" PRIu64
-                    ",\"ticks_without_enc\":%" PRIu64 ",\"rx_frames\":%" PRIu64
-                    ",\"rx_overflow\":%" PRIu64 ",\"stale_ticks\":%" PRIu64
-                    ",\"stale_frames\":%" PRIu64 ",\"tx_frames\":%" PRIu64 ",\"tx_fail\":%" PRIu64
-                    ",\"rx_ok\":%u,\"rx_rejected\":%u,\"rx_bad_id\":%u,\"rx_bad_dlc\":%u,"
-                    "\"rx_bad_crc\":%u,\"rx_repeated\":%u,\"rx_skipped\":%u,\"rx_stale\":%u,"
-                    "\"rx_bad_range\":%u,\"state\":\"%s\",\"fault\":\"%s\","
-                    "\"rx_dropped\":%" PRIu64 "}\n",
-                    h.steps, h.idle_steps, h.ticks_without_enc, rx_frames, h.rx_overflow,
-                    h.stale_ticks, h.stale_frames, out.frames, out.fail, fw->rx.ok,
-                    vp_rx_stats_rejected(&fw->rx), fw->rx.bad_id, fw->rx.bad_dlc, fw->rx.bad_crc,
-                    fw->rx.repeated, fw->rx.skipped, fw->rx.stale, fw->rx.bad_range,
-                    vp_state_str(fw->state), vp_fault_str(fw->fault), can.cnt.rx_dropped);
-            hal_cli_close_out(o);
-        }
+    return rc;
+}
+
+static void write_summary(const fwhost_t *h, const io_t *io, const char *path)
+{
+    const vp_fw_t *fw = &h->fw;
+    FILE *o = hal_cli_open_out(path);
+    if (!o) {
+        return;
     }
-    if (!quiet) {
+    fprintf(o,
+            "{\"node\":\"fw\",\"steps\":%" PRIu64 ",\"idle_steps\":%" PRIu64
+            ",\"ticks_without_enc\":%" PRIu64 ",\"rx_frames\":%" PRIu64 ",\"rx_overflow\":%" PRIu64
+            ",\"stale_ticks\":%" PRIu64 ",\"stale_frames\":%" PRIu64 ",\"tx_frames\":%" PRIu64
+            ",\"tx_fail\":%" PRIu64
+            ",\"rx_ok\":%u,\"rx_rejected\":%u,\"rx_bad_id\":%u,\"rx_bad_dlc\":%u,"
+            "\"rx_bad_crc\":%u,\"rx_repeated\":%u,\"rx_skipped\":%u,\"rx_stale\":%u,"
+            "\"rx_bad_range\":%u,\"state\":\"%s\",\"fault\":\"%s\","
+            "\"rx_dropped\":%" PRIu64 "}\n",
+            h->steps, h->idle_steps, h->ticks_without_enc, io->rx_frames, h->rx_overflow,
+            h->stale_ticks, h->stale_frames, io->tx_frames, io->tx_fail, fw->rx.ok,
+            vp_rx_stats_rejected(&fw->rx), fw->rx.bad_id, fw->rx.bad_dlc, fw->rx.bad_crc,
+            fw->rx.repeated, fw->rx.skipped, fw->rx.stale, fw->rx.bad_range,
+            vp_state_str(fw->state), vp_fault_str(fw->fault), io->can.cnt.rx_dropped);
+    hal_cli_close_out(o);
+}
+
+int main(int argc, char **argv)
+{
+    static opts_t o = {.iface = "vcan0", .idle_ms = 200};
+    vp_fw_params_default(&o.prm);
+    int rc = parse_args(argc, argv, &o);
+    if (rc != 0) {
+        return rc == 1 ? 0 : 2;
+    }
+    static fwhost_t h;
+    char err[256];
+    if (fwhost_start(&h, &o.prm, o.autostart, o.as_hz, o.as_deg, err, sizeof err) != 0) {
+        fprintf(stderr, "vp-fw: %s\n", err);
+        return 2;
+    }
+    static io_t io;
+    if (open_io(&io, &o) != 0) {
+        return 1;
+    }
+    hal_cli_catch_stop_signals();
+    /* readiness line: scripts start the plant once the controller listens */
+    fprintf(stderr, "vp-fw: listening on %s (%s)\n", o.iface,
+            o.timer ? "own timer" : "stepping on SYNC");
+    rc = run(&h, &io, &o);
+    if (close_io(&io, &o) != 0) {
+        rc = 1;
+    }
+    if (o.sumpath) {
+        write_summary(&h, &io, o.sumpath);
+    }
+    if (!o.quiet) {
         fprintf(stderr,
                 "vp-fw: %" PRIu64 " steps, state %s, fault %s, %u frames rejected, %" PRIu64
                 " stale ticks dropped\n",
-                h.steps, vp_state_str(fw->state), vp_fault_str(fw->fault),
-                vp_rx_stats_rejected(&fw->rx), h.stale_ticks);
+                h.steps, vp_state_str(h.fw.state), vp_fault_str(h.fw.fault),
+                vp_rx_stats_rejected(&h.fw.rx), h.stale_ticks);
     }
-    hal_can_close(&can);
-    return rc_exit;
+    hal_can_close(&io.can);
+    return rc;
 }

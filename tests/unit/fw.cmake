@@ -29,4 +29,7 @@ endif()
 if(TARGET vp-fw)
   add_test(NAME fw.config COMMAND ${CMAKE_CURRENT_LIST_DIR}/test_fw_config.sh $<TARGET_FILE:vp-fw>)
   set_tests_properties(fw.config PROPERTIES LABELS "unit" TIMEOUT 60)
+  add_test(NAME fw.params_doc COMMAND ${CMAKE_CURRENT_LIST_DIR}/test_fw_params_doc.sh
+           $<TARGET_FILE:vp-fw> ${CMAKE_SOURCE_DIR}/firmware/README.md)
+  set_tests_properties(fw.params_doc PROPERTIES LABELS "unit" TIMEOUT 60)
 endif()

@@ -11,6 +11,12 @@ W=$(mktemp -d); trap 'rm -rf "$W"' EXIT
 grep -Eq '^phase_kp +=' "$W/a.ini" && grep -Eq '^orbit_gain +=' "$W/a.ini" || fail "keys missing in --print-ini"
 "$FW" --config "$W/a.ini" --print-ini >"$W/b.ini"
 cmp "$W/a.ini" "$W/b.ini" || fail "--print-ini does not round-trip"
+# --list-params and --print-ini come from the controller's table: type, access, range, help
+"$FW" --list-params >"$W/l.txt"
+grep -Eq '^phase_kp +0x2010 REAL32 +rw +960 +0 +10000000  N m/rad ' "$W/l.txt" || fail "--list-params: $(grep phase_kp "$W/l.txt")"
+grep -Eq '^counts_per_rev +0x2000 UNSIGNED32 +rw, not running ' "$W/l.txt" || fail "--list-params: no access"
+grep -Eq '^slip_reseeds +0x2120 UNSIGNED32 +ro ' "$W/l.txt" || fail "--list-params: no diagnostics"
+grep -q '^; phase loop proportional gain .*\[N m/rad, 0 .. 10000000, default 960, rw\]$' "$W/a.ini" || fail "--print-ini: no help for phase_kp"
 # lock_tol_deg 6 alone is refused (must stay below lock_lost_deg 5): together with 10 it loads
 printf '[fw]\nlock_tol_deg = 6   ; deg\nlock_lost_deg = 10\nphase_kp = 900\n' >"$W/c.ini"
 "$FW" -c "$W/c.ini" --set phase_kp=800 --print-ini >"$W/d.ini"
@@ -30,7 +36,8 @@ expect2 '[fw]\nlock_tol_deg = 6\n' 'bad\.ini: the parameters are inconsistent: c
 expect2 '[fw]\nlock_lost_deg = 0.4\n' 'bad\.ini:2: lock_lost_deg: inconsistent with the other parameters'
 # valid only together with a later key, in a direction the one-by-one check would refuse
 printf '[fw]\nmodel_J = 0.4\nphase_kd = 96\n' >"$W/e.ini"
-"$FW" -c "$W/e.ini" --print-ini | grep -Eq '^phase_kd += 96$' || fail "model_J + phase_kd together refused"
+"$FW" -c "$W/e.ini" --print-ini >"$W/e.out"
+grep -Eq '^phase_kd += 96$' "$W/e.out" || fail "model_J + phase_kd together refused"
 set +e; msg=$("$FW" --set model_J=0.4 --print-ini 2>&1 >/dev/null); set -e
 grep -q "in range, but inconsistent with the other parameters" <<<"$msg" || fail "--set message: $msg"
 expect2 '[fw]\nphase_kp = 1\nphase_kp = 2\n' "bad\\.ini:3: 'phase_kp' given twice"
@@ -40,7 +47,8 @@ set +e; msg=$("$FW" --config "$W/none.ini" 2>&1); rc=$?; set -e
 # the orbit deadband must stay below the orbit tolerance (the loop stops inside the band)
 expect2 '[fw]\norbit_tol_deg = 0.2\n' 'bad\.ini: the parameters are inconsistent: check fails on orbit_deadband_deg'
 printf '[fw]\norbit_tol_deg = 0.2\norbit_deadband_deg = 0.05\n' >"$W/f.ini"
-"$FW" -c "$W/f.ini" --print-ini | grep -Eq '^orbit_deadband_deg += 0\.05' || fail "tol 0.2 + deadband 0.05 refused"
+"$FW" -c "$W/f.ini" --print-ini >"$W/f.out"
+grep -Eq '^orbit_deadband_deg += 0\.05' "$W/f.out" || fail "tol 0.2 + deadband 0.05 refused"
 # --blackbox: an unwritable file fails at start (exit 1, named), before the bus is opened
 set +e; msg=$("$FW" --blackbox "$W/no/such/dir/bb.log" 2>&1); rc=$?; set -e
 [ $rc -eq 1 ] && grep -q -- "--blackbox: .*bb.log" <<<"$msg" || fail "--blackbox bad path: $rc $msg"

@@ -14,19 +14,29 @@
 
 static vp_fw_t fw;
 
-static size_t count_kind(uint8_t ro)
+/* the parameters (ro = 0) or the diagnostics (ro = 1) of the table, in order */
+static size_t objs(int ro, const vp_fw_obj_info_t **out, size_t cap)
 {
     size_t n = 0;
-    for (size_t i = 0; vp_fw_obj_info(i); i++) {
-        n += ((vp_fw_obj_info(i)->flags & VP_FW_OBJ_RO) != 0) == (ro != 0);
+    for (size_t i = 0; vp_fw_obj_info(i) && n < cap; i++) {
+        if (((vp_fw_obj_info(i)->flags & VP_FW_OBJ_RO) != 0) == (ro != 0)) {
+            out[n++] = vp_fw_obj_info(i);
+        }
     }
     return n;
+}
+
+static void init_defaults(vp_fw_params_t *p)
+{
+    vp_fw_params_default(p);
+    assert_int_equal(vp_fw_init(&fw, p), 0);
 }
 
 static void test_indices_and_names(void **s)
 {
     (void)s;
-    size_t np = count_kind(0), nd = count_kind(1);
+    const vp_fw_obj_info_t *tab[256];
+    size_t np = objs(0, tab, 256), nd = objs(1, tab, 256);
     assert_true(np > 50u && nd > 30u);
     for (size_t i = 0; vp_fw_obj_info(i); i++) {
         const vp_fw_obj_info_t *o = vp_fw_obj_info(i);
@@ -49,29 +59,50 @@ static void test_indices_and_names(void **s)
     assert_null(vp_fw_obj_info(np + nd));
 }
 
+/* a parameter's default: the table's, read back over the dictionary and from the set */
+static void check_default(const vp_fw_obj_info_t *o, vp_fw_params_t *p)
+{
+    float v = NAN, g = NAN;
+    assert_int_equal(vp_fw_od_read(&fw, o->index, 0, &v), 0u);
+    assert_int_equal(vp_fw_param_get(p, o->index, &g), 0u);
+    assert_true(v == o->def && g == o->def);
+    assert_true(o->min <= o->def && o->def <= o->max);
+    if (o->type != VP_FW_TYPE_REAL32) {
+        assert_true(floorf(o->def) == o->def && floorf(o->min) == o->min &&
+                    floorf(o->max) == o->max);
+    }
+    if (o->type == VP_FW_TYPE_UNSIGNED32) {
+        assert_true(o->min >= 0.0f);
+    }
+}
+
+/* a diagnostic: readable, finite, not writable */
+static void check_diag(const vp_fw_obj_info_t *o, vp_fw_params_t *p)
+{
+    float v = NAN;
+    assert_int_equal(vp_fw_od_read(&fw, o->index, 0, &v), 0u);
+    assert_true(isfinite(v));
+    assert_int_equal(vp_fw_od_write(&fw, o->index, 0, 0.0f), VP_SDO_ABORT_READONLY);
+    assert_int_equal(vp_fw_param_set(p, o->index, 0.0f), VP_SDO_ABORT_READONLY);
+}
+
+/* fn on every parameter (ro = 0) or diagnostic (ro = 1) of a controller at its defaults */
+static void each_obj(int ro, void (*fn)(const vp_fw_obj_info_t *o, vp_fw_params_t *p))
+{
+    vp_fw_params_t p;
+    init_defaults(&p);
+    const vp_fw_obj_info_t *tab[256];
+    size_t n = objs(ro, tab, 256);
+    assert_true(n > 0u);
+    for (size_t i = 0; i < n; i++) {
+        fn(tab[i], &p);
+    }
+}
+
 static void test_defaults_from_the_table(void **s)
 {
     (void)s;
-    vp_fw_params_t p;
-    vp_fw_params_default(&p);
-    assert_int_equal(vp_fw_init(&fw, &p), 0);
-    for (size_t i = 0; vp_fw_obj_info(i); i++) {
-        const vp_fw_obj_info_t *o = vp_fw_obj_info(i);
-        if (o->flags & VP_FW_OBJ_RO) {
-            continue;
-        }
-        float v = NAN;
-        assert_int_equal(vp_fw_od_read(&fw, o->index, 0, &v), 0u);
-        assert_true(v == o->def);
-        assert_true(o->min <= o->def && o->def <= o->max);
-        if (o->type != VP_FW_TYPE_REAL32) {
-            assert_true(floorf(o->def) == o->def && floorf(o->min) == o->min &&
-                        floorf(o->max) == o->max);
-        }
-        if (o->type == VP_FW_TYPE_UNSIGNED32) {
-            assert_true(o->min >= 0.0f);
-        }
-    }
+    each_obj(0, check_default);
 }
 
 /* each parameter written alone with a value of its own reads back, and no other changed: no
@@ -81,11 +112,10 @@ static void test_one_field_per_entry(void **s)
     (void)s;
     vp_fw_params_t d, p;
     vp_fw_params_default(&d);
-    for (size_t i = 0; vp_fw_obj_info(i); i++) {
-        const vp_fw_obj_info_t *o = vp_fw_obj_info(i);
-        if (o->flags & VP_FW_OBJ_RO) {
-            continue;
-        }
+    const vp_fw_obj_info_t *tab[256];
+    size_t n = objs(0, tab, 256);
+    for (size_t i = 0; i < n; i++) {
+        const vp_fw_obj_info_t *o = tab[i];
         float v = o->def != o->max ? o->max : o->min;
         p = d;
         assert_int_equal(vp_fw_param_set(&p, o->index, v), 0u);
@@ -107,20 +137,7 @@ static void test_one_field_per_entry(void **s)
 static void test_diagnostics_read_only(void **s)
 {
     (void)s;
-    vp_fw_params_t p;
-    vp_fw_params_default(&p);
-    assert_int_equal(vp_fw_init(&fw, &p), 0);
-    for (size_t i = 0; vp_fw_obj_info(i); i++) {
-        const vp_fw_obj_info_t *o = vp_fw_obj_info(i);
-        if (!(o->flags & VP_FW_OBJ_RO)) {
-            continue;
-        }
-        float v = NAN;
-        assert_int_equal(vp_fw_od_read(&fw, o->index, 0, &v), 0u);
-        assert_true(isfinite(v));
-        assert_int_equal(vp_fw_od_write(&fw, o->index, 0, 0.0f), VP_SDO_ABORT_READONLY);
-        assert_int_equal(vp_fw_param_set(&p, o->index, 0.0f), VP_SDO_ABORT_READONLY);
-    }
+    each_obj(1, check_diag);
     float v = 0.0f;
     const vp_fw_obj_info_t *st = vp_fw_obj_find(VP_FW_OD_DIAG);
     assert_string_equal(st->name, "state");

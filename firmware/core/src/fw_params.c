@@ -122,6 +122,16 @@ uint32_t vp_fw_param_set(vp_fw_params_t *p, uint16_t index, float value)
     return 0;
 }
 
+uint32_t vp_fw_param_get(const vp_fw_params_t *p, uint16_t index, float *value)
+{
+    const vp_fw_pdesc_t *d = vp_fw_pdesc_of(index);
+    if (d == NULL) {
+        return VP_SDO_ABORT_NO_OBJECT;
+    }
+    *value = vp_fw_pdesc_get(p, d);
+    return 0;
+}
+
 /* the rules between parameters; NULL when consistent, else the name to blame */
 static const char *consistency(const vp_fw_params_t *p)
 {

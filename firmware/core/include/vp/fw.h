@@ -10,7 +10,8 @@
  *
  * Channels: index 0 = channel 2 (slave crank, phi2 = phi + gamma),
  *           index 1 = channel 3 (master crank, phi3 = phi).
- * See firmware/README.md for the control design and the parameter table.
+ * See firmware/README.md for the control design; the parameters and diagnostics are one table,
+ * src/fw_params.def and src/fw_diag.def (vp_fw_obj_info() below, vp-fw --list-params).
  */
 #ifndef VP_FW_H
 #define VP_FW_H
@@ -260,6 +261,8 @@ uint32_t vp_fw_od_write(vp_fw_t *fw, uint16_t index, uint8_t sub, float value);
 /* one parameter into a parameter set with its type and range check only (no consistency check
  * with the others: vp_fw_params_check() on the whole set afterwards); 0 or an SDO abort code */
 uint32_t vp_fw_param_set(vp_fw_params_t *p, uint16_t index, float value);
+/* one parameter of a parameter set as its REAL32 value; 0 or an SDO abort code */
+uint32_t vp_fw_param_get(const vp_fw_params_t *p, uint16_t index, float *value);
 /* name of object index (NULL if none), for tools and documentation */
 const char *vp_fw_od_name(uint16_t index);
 
