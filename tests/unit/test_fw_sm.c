@@ -315,7 +315,8 @@ static void test_fault_encoder_and_drive(void **s)
     tick();
     expect_fault(VP_FLT_ENCODER, VP_EMCY_DEVICE);
     running();
-    vp_emcy_t em = {VP_NODE_PLANT, VP_EMCY_COMM, 0x11u, VP_FLT_DRIVE_WDG, 0u};
+    vp_emcy_t em = {VP_NODE_PLANT, VP_EMCY_COMM, VP_EMCY_REG_GENERIC | VP_EMCY_REG_COMM,
+                    VP_FLT_DRIVE_WDG, 0u};
     vp_can_frame_t f;
     vp_encode_emcy(&em, &f);
     add(&f);
