@@ -30,3 +30,7 @@ if(TARGET vp-mon AND TARGET vp-loop)
   set_tests_properties(tools.vp_mon_dbc PROPERTIES LABELS "tools;py" TIMEOUT 120
     ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
 endif()
+if(TARGET vp-tune)
+  add_test(NAME tools.vp_tune COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_vp_tune.sh ${CMAKE_BINARY_DIR}/bin)
+  set_tests_properties(tools.vp_tune PROPERTIES LABELS "tools" TIMEOUT 300)
+endif()
