@@ -52,8 +52,18 @@ static void usage(FILE *o)
 
 static int parse_shard(const char *a, int *i, int *n)
 {
-    char tail;
-    return sscanf(a, "%d/%d%c", i, n, &tail) == 2 && *n >= 1 && *i >= 0 && *i < *n ? 0 : -1;
+    char *e1, *e2;
+    long a1 = strtol(a, &e1, 10);
+    if (e1 == a || *e1 != '/') {
+        return -1;
+    }
+    long a2 = strtol(e1 + 1, &e2, 10);
+    if (e2 == e1 + 1 || *e2 || a2 < 1 || a2 > 4096 || a1 < 0 || a1 >= a2) {
+        return -1;
+    }
+    *i = (int)a1;
+    *n = (int)a2;
+    return 0;
 }
 
 static int parse_opts(int argc, char **argv, opts_t *o)

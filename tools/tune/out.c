@@ -55,16 +55,13 @@ static int row_parse(const tune_scen_t *s, tune_res_t *res, long nruns, char *li
                      size_t errlen, const char *path, int ln)
 {
     char *f[4 + TUNE_MAX_VARY + TUNE_MAX_GAINS + 1 + FOM_N + 1] = {0};
-    int nf = 0, want = 4 + s->nvary + s->ngain + 1 + FOM_N;
+    int nf = 1, want = 4 + s->nvary + s->ngain + 1 + FOM_N;
     line[strcspn(line, "\r\n")] = 0;
-    for (char *p = line; nf < (int)(sizeof f / sizeof f[0]);) {
-        f[nf++] = p;
-        char *q = strchr(p, ',');
-        if (!q) {
-            break;
-        }
+    f[0] = line;
+    for (char *q = strchr(line, ','); q && nf < (int)(sizeof f / sizeof f[0]);
+         q = strchr(q + 1, ',')) {
         *q = 0;
-        p = q + 1;
+        f[nf++] = q + 1;
     }
     char *end;
     long id = strtol(f[0], &end, 10);

@@ -123,7 +123,7 @@ long tune_pool_run(const tune_scen_t *s, const tune_cands_t *c, const long *ids,
     /* test hook (tests/tools/test_vp_tune.sh): a real SIGINT to this process once this many
      * runs are done, so that the interrupted state is reproducible */
     const char *hook = getenv("VP_TUNE_SIGINT_AFTER");
-    long sig_after = hook ? atol(hook) : -1;
+    long sig_after = hook ? strtol(hook, NULL, 10) : -1;
     double t0 = now_s(), t_last = 0;
     while (alive > 0) {
         if (sig_after >= 0 && atomic_load(&sh->done) >= sig_after) {

@@ -62,18 +62,38 @@ static int numbers(const char *value, double *v, int max)
     return n;
 }
 
+/* "x:y[:z]": the colon-separated numbers into v (at most max); count or -1 */
+static int colon_fields(const char *value, double *v, int max)
+{
+    int n = 0;
+    const char *p = value;
+    for (;;) {
+        char *end;
+        double d = strtod(p, &end);
+        if (end == p || !isfinite(d) || n >= max) {
+            return -1;
+        }
+        v[n++] = d;
+        p = end + strspn(end, " \t");
+        if (*p != ':') {
+            return *p ? -1 : n;
+        }
+        p++;
+    }
+}
+
 /* "a,b,c" or "lo:hi:n" (n evenly spaced, ends included) */
 static int values(const char *value, double *v, int max)
 {
-    double lo, hi;
-    int n;
-    char tail;
-    if (sscanf(value, " %lf : %lf : %d %c", &lo, &hi, &n, &tail) == 3) {
-        if (n < 1 || n > max || !isfinite(lo) || !isfinite(hi) || (n == 1 && lo != hi)) {
+    double f[3];
+    if (strchr(value, ':')) {
+        if (colon_fields(value, f, 3) != 3 || f[2] != floor(f[2]) || f[2] < 1 || f[2] > max ||
+            (f[2] == 1 && f[0] != f[1])) {
             return -1;
         }
+        int n = (int)f[2];
         for (int i = 0; i < n; i++) {
-            v[i] = n == 1 ? lo : lo + (hi - lo) * i / (n - 1);
+            v[i] = n == 1 ? f[0] : f[0] + (f[1] - f[0]) * i / (n - 1);
         }
         return n;
     }
@@ -83,9 +103,9 @@ static int values(const char *value, double *v, int max)
 /* seeds: a,b,c or lo:hi:n as values(), or FIRST:LAST (every integer) */
 static int seed_values(const char *value, double *v)
 {
-    double lo, hi;
-    char tail;
-    if (sscanf(value, " %lf : %lf %c", &lo, &hi, &tail) == 2) {
+    double f[3];
+    if (colon_fields(value, f, 3) == 2) {
+        double lo = f[0], hi = f[1];
         if (!(lo >= 0 && hi >= lo && hi - lo < TUNE_MAX_SEEDS)) {
             return -1;
         }
@@ -227,12 +247,16 @@ static int on_gain(ld_t *l, const char *value)
 {
     tune_scen_t *s = l->s;
     char nm[TUNE_KEY_LEN], kv[TUNE_KEY_LEN + 4];
-    double lo, hi;
-    char tail;
-    if (s->ngain >= TUNE_MAX_GAINS ||
-        sscanf(value, " %63[^, ] , %lf , %lf %c", nm, &lo, &hi, &tail) != 3) {
+    double b[2];
+    const char *comma = strchr(value, ',');
+    size_t len = comma ? strcspn(value, " \t,") : 0;
+    if (s->ngain >= TUNE_MAX_GAINS || !comma || len == 0 || len >= sizeof nm ||
+        value + len + strspn(value + len, " \t") != comma || numbers(comma + 1, b, 2) != 2) {
         return fail(l, "gain = %s: want gain = NAME, LO, HI (at most 8 gains)%s", value, "");
     }
+    memcpy(nm, value, len);
+    nm[len] = 0;
+    double lo = b[0], hi = b[1];
     snprintf(kv, sizeof kv, "%s=0", nm);
     char n2[FWHOST_NAME_MAX], m[256];
     uint16_t index;

@@ -53,7 +53,7 @@ static void lhs(tune_cands_t *c, const tune_scen_t *s)
     uint64_t st = s->lhs_seed;
     int *perm = malloc(sizeof(int) * (size_t)n * TUNE_MAX_GAINS);
     for (int d = 0; d < s->ngain; d++) {
-        int *p = &perm[d * n];
+        int *p = &perm[(size_t)d * (size_t)n];
         for (int i = 0; i < n; i++) {
             p[i] = i;
         }
@@ -68,7 +68,8 @@ static void lhs(tune_cands_t *c, const tune_scen_t *s)
         double x[TUNE_MAX_GAINS];
         for (int d = 0; d < s->ngain; d++) {
             const tune_gain_t *g = &s->gain[d];
-            x[d] = g->lo + (g->hi - g->lo) * ((perm[d * n + i] + u01(&st)) / n);
+            x[d] = g->lo +
+                   (g->hi - g->lo) * ((perm[(size_t)d * (size_t)n + (size_t)i] + u01(&st)) / n);
         }
         tune_cands_add(c, s, x);
     }
