@@ -71,13 +71,14 @@ static int row_parse(const tune_scen_t *s, tune_res_t *res, long nruns, char *li
     }
     tune_res_t *r = &res[id];
     const char *st = f[4 + s->nvary + s->ngain];
-    if (strncmp(st, "refused", 7) == 0) {
+    if (st && strncmp(st, "refused", 7) == 0) {
         r->state = 2;
         return 0;
     }
     for (int i = 0; i < FOM_N; i++) {
-        r->fom[i] = strtod(f[want - FOM_N + i], &end);
-        if (*end || end == f[want - FOM_N + i]) {
+        const char *fld = f[want - FOM_N + i];
+        r->fom[i] = fld ? strtod(fld, &end) : 0;
+        if (!fld || *end || end == fld) {
             snprintf(err, errlen, "%s:%d: field %s is not a number", path, ln, tune_fom_names[i]);
             return -1;
         }
