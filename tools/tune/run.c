@@ -124,7 +124,9 @@ static void observe(acc_t *a, const vp_pnode_t *pn, const fwhost_t *fh, double t
     }
     for (int ch = 0; ch < 2; ch++) {
         double tau = fabs(pn->tau_cmd[ch]);
-        a->tau_peak = fmax(a->tau_peak, tau);
+        if (a->t_lock >= 0) {
+            a->tau_peak = fmax(a->tau_peak, tau); /* the spin-up runs at the limit anyway */
+        }
         if (tau >= tau_lim) {
             a->sat_ticks += 1;
             break;

@@ -47,7 +47,7 @@ enum {
     FOM_PEAK,   /* its peak, deg */
     FOM_SETTLE, /* longest step settling time (truth within settle_tol of the target), s */
     FOM_OVER,   /* largest step overshoot, deg */
-    FOM_TORQUE, /* peak |torque command|, N m */
+    FOM_TORQUE, /* peak |torque command| after lock, N m */
     FOM_SAT,    /* time with a torque command at the limit, s */
     FOM_FAULT,  /* latched fault bits of the controller (0 none) */
     FOM_COST,   /* the weighted sum */
