@@ -21,38 +21,44 @@
 static void usage(FILE *o)
 {
     fprintf(
-        o, "usage: vp-fw [options]\n"
-           "The vibrophase controller (encoder phase/speed estimation, speed and gamma phase\n"
-           "lock, orbit mode, supervision) as a CAN node on a Linux host.\n\n"
-           "  -i, --iface IF        CAN interface (default vcan0)\n"
-           "  -c, --config FILE.ini controller parameters from an INI file ([fw] NAME = VALUE;\n"
-           "                        errors name file and line); applied in command-line\n"
-           "                        order with --set (later wins)\n"
-           "      --print-ini       print the effective parameters as an INI file and exit\n"
-           "  -s, --set NAME=VALUE  set a controller parameter before start (repeatable;\n"
-           "                        names as listed by --list-params; also writable at run\n"
-           "                        time over SDO 0x602, see vpctl)\n"
-           "      --list-params     print the object dictionary (parameters with type, access,\n"
-           "                        default, range, unit and meaning; diagnostics) and exit\n"
-           "      --params-md       the same as Markdown tables (firmware/README.md) and exit\n"
-           "      --timer           step on an own 1 kHz CLOCK_MONOTONIC timer instead of SYNC\n"
-           "      --autostart HZ,DEG  START at the first tick with that crank frequency and gamma\n"
-           "                        (same path as a vpctl start; for scripted lockstep runs)\n"
-           "      --idle-ms MS      bus silence after which time is advanced by the wall clock\n"
-           "                        so the supervision sees the loss (default 200)\n"
-           "  -l, --log FILE        record the bus as this node sees it (candump -l format)\n"
-           "      --blackbox FILE   flight recorder: keep the last 524288 frames (about 100 s of\n"
-           "                        the loop) in memory and write them to FILE (candump -l\n"
-           "                        format) at exit (SIGINT/SIGTERM; after SIGKILL or a crash\n"
-           "                        the file stays empty); no system call per frame\n"
-           "      --summary FILE    JSON summary at exit (\"-\" = stdout)\n"
-           "  -q, --quiet\n"
-           "  -h, --help\n\n"
-           "Steps on the plant's SYNC/ENC (lockstep or real time). When ticks have queued up\n"
-           "(the process was late), only the newest is worked: the older ones are dropped and\n"
-           "counted (summary: stale_ticks), never answered late (not with --timer, which steps\n"
-           "with whatever arrived).\n"
-           "Stops on SIGINT/SIGTERM. Exit status: 0 ok, 1 CAN failure, 2 bad option/parameter.\n");
+        o,
+        "usage: vp-fw [options]\n"
+        "The vibrophase controller (encoder phase/speed estimation, speed and gamma phase\n"
+        "lock, orbit mode, supervision) as a CAN node on a Linux host.\n\n"
+        "  -i, --iface IF        CAN interface (default vcan0)\n"
+        "  -c, --config FILE.ini controller parameters from an INI file ([fw] NAME = VALUE;\n"
+        "                        errors name file and line); applied in command-line\n"
+        "                        order with --set (later wins)\n"
+        "      --print-ini       print the effective parameters as an INI file and exit\n"
+        "  -s, --set NAME=VALUE  set a controller parameter before start (repeatable;\n"
+        "                        names as listed by --list-params; also writable at run\n"
+        "                        time over SDO 0x602, see vpctl)\n"
+        "      --list-params     print the object dictionary (parameters with type, access,\n"
+        "                        default, range, unit and meaning; diagnostics) and exit\n"
+        "      --params-md       the same as Markdown tables (firmware/README.md) and exit\n"
+        "      --timer           step on an own 1 kHz CLOCK_MONOTONIC timer instead of SYNC\n"
+        "      --autostart HZ,DEG  START at the first tick with that crank frequency and gamma\n"
+        "                        (same path as a vpctl start; for scripted lockstep runs)\n"
+        "      --idle-ms MS      bus silence after which time is advanced by the wall clock\n"
+        "                        so the supervision sees the loss (default 200; not in\n"
+        "                        lockstep, see --peer-timeout)\n"
+        "      --peer-timeout MS lockstep: the plant owns the time, silence is waited for; only\n"
+        "                        after MS of it (default 5000) the plant is taken as gone:\n"
+        "                        reported, time advanced so that the supervision faults and\n"
+        "                        the drives are commanded off\n"
+        "  -l, --log FILE        record the bus as this node sees it (candump -l format)\n"
+        "      --blackbox FILE   flight recorder: keep the last 524288 frames (about 100 s of\n"
+        "                        the loop) in memory and write them to FILE (candump -l\n"
+        "                        format) at exit (SIGINT/SIGTERM; after SIGKILL or a crash\n"
+        "                        the file stays empty); no system call per frame\n"
+        "      --summary FILE    JSON summary at exit (\"-\" = stdout)\n"
+        "  -q, --quiet\n"
+        "  -h, --help\n\n"
+        "Steps on the plant's SYNC/ENC (lockstep or real time). When ticks have queued up\n"
+        "(the process was late), only the newest is worked: the older ones are dropped and\n"
+        "counted (summary: stale_ticks), never answered late (not with --timer, which steps\n"
+        "with whatever arrived).\n"
+        "Stops on SIGINT/SIGTERM. Exit status: 0 ok, 1 CAN failure, 2 bad option/parameter.\n");
 }
 
 /* frames read in one go behind a wake-up: a few ticks' bursts */
@@ -61,7 +67,7 @@ static void usage(FILE *o)
 typedef struct {
     const char *iface, *logpath, *sumpath, *bbpath;
     int timer, quiet, autostart;
-    long idle_ms;
+    long idle_ms, peer_ms;
     float as_hz, as_deg;
     vp_fw_params_t prm;
 } opts_t;
@@ -73,6 +79,7 @@ typedef struct {
     int have_log;
     hal_blackbox_t bb;
     uint64_t rx_frames;
+    uint64_t peer_losses; /* lockstep plant silent for peer_ms: taken as gone */
     uint64_t tx_frames, tx_fail;
 } io_t;
 
@@ -121,7 +128,7 @@ static void transmit(io_t *io, const vp_can_frame_t *tx, size_t n, uint64_t t_us
     }
 }
 
-enum { O_LIST = 256, O_TIMER, O_AUTO, O_IDLE, O_SUM, O_PRINT, O_BB, O_MD };
+enum { O_LIST = 256, O_TIMER, O_AUTO, O_IDLE, O_SUM, O_PRINT, O_BB, O_MD, O_PEER };
 
 /* one option; 0 go on, 1 done (exit 0), 2 bad (message printed) */
 static int apply_option(int c, opts_t *o, int *print_ini, int argc, char **argv)
@@ -146,6 +153,12 @@ static int apply_option(int c, opts_t *o, int *print_ini, int argc, char **argv)
             return 2;
         }
         o->autostart = 1;
+        return 0;
+    case O_PEER:
+        if (hal_cli_parse_long(optarg, 100, 600000, &o->peer_ms) != 0) {
+            fprintf(stderr, "vp-fw: --peer-timeout: '%s' not in [100, 600000]\n", optarg);
+            return 2;
+        }
         return 0;
     case O_IDLE:
         if (hal_cli_parse_long(optarg, 1, 60000, &o->idle_ms) != 0) {
@@ -182,6 +195,7 @@ static int parse_args(int argc, char **argv, opts_t *o)
                                        {"timer", no_argument, 0, O_TIMER},
                                        {"autostart", required_argument, 0, O_AUTO},
                                        {"idle-ms", required_argument, 0, O_IDLE},
+                                       {"peer-timeout", required_argument, 0, O_PEER},
                                        {"log", required_argument, 0, 'l'},
                                        {"blackbox", required_argument, 0, O_BB},
                                        {"summary", required_argument, 0, O_SUM},
@@ -262,6 +276,26 @@ static void on_frames(fwhost_t *h, io_t *io, const vp_can_frame_t *f)
     }
 }
 
+/* Nothing from a lockstep plant for peer_ms of wall time: gone. Time is advanced by that much
+ * so that the supervision sees it (SYNC timeout: FAULT, drives off); the next SYNC, if one
+ * comes, is the plant's time again. Returns the frames to send (in tx). */
+static size_t plant_gone(fwhost_t *h, io_t *io, const opts_t *o, vp_can_frame_t *tx)
+{
+    io->peer_losses++;
+    if (!o->quiet) {
+        fprintf(stderr,
+                "vp-fw: lockstep plant silent for %.1f s (last SYNC at %.3f s): taken as gone, "
+                "drives commanded off\n",
+                (double)o->peer_ms * 1e-3, (double)h->now_us * 1e-6);
+    }
+    if (h->tick_open) {
+        size_t n = fwhost_close_tick(h, tx, FWHOST_TX_MAX);
+        transmit(io, tx, n, h->now_us);
+    }
+    h->lockstep = false; /* until the next SYNC says so again */
+    return fwhost_on_idle(h, (uint64_t)o->peer_ms * 1000u, tx, FWHOST_TX_MAX);
+}
+
 /* until a stop is requested or the bus fails; 0 or 1 (receive failure) */
 static int run(fwhost_t *h, io_t *io, const opts_t *o)
 {
@@ -276,11 +310,13 @@ static int run(fwhost_t *h, io_t *io, const opts_t *o)
         uint64_t now = o->timer ? hal_clock_now_ns() : 0;
         if (o->timer) {
             to_us = now >= next_timer ? 0 : (int64_t)((next_timer - now) / 1000u);
+        } else if (h->lockstep) {
+            /* lockstep: the plant owns the time and a slow plant is waited for (a loaded
+             * machine, a stalled process); only a long silence means it is gone */
+            to_us = o->peer_ms * 1000;
         } else if (h->tick_open) {
-            /* the tick's ENC follows its SYNC in the same burst; in lockstep the plant waits
-             * for us, so only a lost ENC ends the wait (generously: scheduling under
-             * User-Mode Linux can stall for tens of ms) */
-            to_us = h->lockstep ? 200000 : 2 * (int64_t)o->prm.io_period_us;
+            /* the tick's ENC follows its SYNC in the same burst */
+            to_us = 2 * (int64_t)o->prm.io_period_us;
         } else {
             to_us = o->idle_ms * 1000;
         }
@@ -310,6 +346,8 @@ static int run(fwhost_t *h, io_t *io, const opts_t *o)
             h->seen_sync = true;
             n = fwhost_on_idle(h, 0, tx, FWHOST_TX_MAX);
             next_timer += period_ns;
+        } else if (h->lockstep) {
+            n = plant_gone(h, io, o, tx);
         } else if (h->tick_open) {
             n = fwhost_close_tick(h, tx, FWHOST_TX_MAX);
         } else {
@@ -358,18 +396,19 @@ static void write_summary(const fwhost_t *h, const io_t *io, const char *path)
             ",\"rx_ok\":%u,\"rx_rejected\":%u,\"rx_bad_id\":%u,\"rx_bad_dlc\":%u,"
             "\"rx_bad_crc\":%u,\"rx_repeated\":%u,\"rx_skipped\":%u,\"rx_stale\":%u,"
             "\"rx_bad_range\":%u,\"state\":\"%s\",\"fault\":\"%s\","
-            "\"rx_dropped\":%" PRIu64 "}\n",
+            "\"rx_dropped\":%" PRIu64 ",\"peer_losses\":%" PRIu64 "}\n",
             h->steps, h->idle_steps, h->ticks_without_enc, io->rx_frames, h->rx_overflow,
             h->stale_ticks, h->stale_frames, io->tx_frames, io->tx_fail, fw->rx.ok,
             vp_rx_stats_rejected(&fw->rx), fw->rx.bad_id, fw->rx.bad_dlc, fw->rx.bad_crc,
             fw->rx.repeated, fw->rx.skipped, fw->rx.stale, fw->rx.bad_range,
-            vp_state_str(fw->state), vp_fault_str(fw->fault), io->can.cnt.rx_dropped);
+            vp_state_str(fw->state), vp_fault_str(fw->fault), io->can.cnt.rx_dropped,
+            io->peer_losses);
     hal_cli_close_out(o);
 }
 
 int main(int argc, char **argv)
 {
-    static opts_t o = {.iface = "vcan0", .idle_ms = 200};
+    static opts_t o = {.iface = "vcan0", .idle_ms = 200, .peer_ms = 5000};
     vp_fw_params_default(&o.prm);
     int rc = parse_args(argc, argv, &o);
     if (rc != 0) {

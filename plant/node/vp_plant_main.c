@@ -39,8 +39,10 @@ static void usage(FILE *o)
         "  -n, --ticks N           stop after N ticks (default: run until signalled)\n"
         "  -d, --duration S        stop after S simulated seconds\n"
         "      --realtime          pace ticks on CLOCK_MONOTONIC deadlines (default lockstep)\n"
-        "      --lockstep-timeout MS  wait at most MS for a tick's TORQUE (default 100);\n"
-        "                          a timeout is counted and the tick proceeds\n"
+        "      --lockstep-timeout MS  wait at most MS of wall time for a tick's TORQUE (default\n"
+        "                          3000): a slow controller is waited for, only a silent one\n"
+        "                          is gone; then it is reported and counted, and the ticks\n"
+        "                          proceed one per period (the drive watchdog cuts torque)\n"
         "      --wdg-ms MS         drive watchdog: torque off after MS without TORQUE (default "
         "20)\n"
         "  -l, --log FILE          record the bus as this node sees it, candump -l format,\n"
@@ -100,7 +102,7 @@ int main(int argc, char **argv)
     uint64_t max_ticks = 0;
     double duration = 0.0;
     int realtime = 0, quiet = 0, csv_every = 1;
-    long ls_timeout_ms = 100, wdg_ms = 20, wait_peer_ms = 0;
+    long ls_timeout_ms = 3000, wdg_ms = 20, wait_peer_ms = 0;
     char err[256];
     const char *sets[128];
     int nsets = 0;

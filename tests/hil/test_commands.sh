@@ -29,14 +29,15 @@ CTL -t 60 wait locked 0.5 0 >/dev/null || fail "no lock after a confirmed start"
 # 4. refused: out of range, and in FAULT with the way out named
 expect1 "freq out of range" "refused: out of range" freq 30
 stop_pid "$PL_PID"; PL_PID=
-CTL -t 10 wait fault >/dev/null || fail "no fault with the plant gone"
+CTL -t 15 wait fault >/dev/null || fail "no fault with the plant gone"
 start_plant "$W" --summary "$W/plant2.json" -q
 expect1 "start in FAULT" "refused in state FAULT \(fault [A-Z_]+\): send 'vpctl reset' first" -t 5 start 15 0
 out=$(CTL -t 5 reset) || fail "reset: $out"
 grep -q "reset: applied (state IDLE)" <<<"$out" || fail "reset not confirmed: $out"
 out=$(CTL -t 5 stop) || fail "stop when idle: $out"
 grep -q "stop: no change" <<<"$out" || fail "stop when idle: $out"
-# 5. controller gone, plant running
+# 5. controller gone, plant running: the lockstep plant waits for it 3 s (--lockstep-timeout),
+#    then runs on one tick per period
 stop_pid "$FW_PID"; FW_PID=
-expect1 "no controller" "no controller on vcan0 \(SYNC seen" -t 1 start 15 0
+expect1 "no controller" "no controller on vcan0 \(SYNC seen" -t 5 start 15 0
 ok "commands confirmed"

@@ -33,7 +33,8 @@ start_fw "$W" -i vcan0
 start_plant "$W" --summary "$W/plant1.json" -q
 lock "initial"
 
-# 1. plant killed: the controller loses SYNC -> fault, zero torque
+# 1. plant killed: after its liveness limit (vp-fw --peer-timeout, 5 s) the controller takes
+#    the lockstep plant as gone -> fault, zero torque
 kill -KILL $PL_PID; wait $PL_PID 2>/dev/null || true
 expect_fault "plant killed" "(SYNC_TIMEOUT|SENSOR_TIMEOUT|PLANT_HB)"
 start_plant "$W" --summary "$W/plant2.json" -q
@@ -41,9 +42,10 @@ torque_off 30
 ok "plant restarted: torque stays off until commanded"
 recover "plant restart"
 
-# 2. firmware killed: the plant's drive watchdog cuts torque; restarted firmware stays idle
+# 2. firmware killed: past its liveness limit (vp-plant --lockstep-timeout, 3 s) the plant takes
+#    it as gone and runs on, its drive watchdog cuts torque; restarted firmware stays idle
 kill -KILL $FW_PID; wait $FW_PID 2>/dev/null || true
-sleep 1.5
+sleep 4
 start_fw "$W" -i vcan0 --summary "$W/fw2.json"
 CTL -t 10 wait idle || fail "restarted firmware not idle"
 torque_off 30
@@ -60,7 +62,7 @@ start_plant "$W" --summary "$W/plant3.json" -q
 expect_fault "plant replaced" "(SYNC_TIMEOUT|SENSOR_TIMEOUT|PLANT_HB|E2E_RATE|ENCODER|LOCK_LOST|OVERSPEED)"
 recover "plant replaced"
 
-# 3. bus silence: the plant frozen (no frames at all)
+# 3. bus silence: the plant frozen (no frames at all) past the controller's liveness limit
 kill -STOP $PL_PID
 expect_fault "bus silence" "(SYNC_TIMEOUT|SENSOR_TIMEOUT|PLANT_HB)"
 kill -CONT $PL_PID
@@ -77,20 +79,31 @@ expect_fault "corrupted burst" "(E2E_RATE|ENCODER)"
 torque_off 30
 recover "corrupted burst"
 
-# 5. the controller stalled (SIGSTOP) while locked: the plant's lockstep wait times out, it runs
-#    on (degraded) and the drive watchdog cuts torque; the controller wakes up behind a queue
-#    of stale ticks. It must work only the newest (never answer late: stale answers can alias
-#    as fresh with a 4-bit counter), see the fault and hold zero torque, then recover.
+# 5. the controller stalled (SIGSTOP) while locked, briefly: in lockstep the plant waits for it
+#    (a slow peer is not a dead one): no fault, still locked, no lockstep timeout
 kill -STOP $FW_PID
 sleep 0.5
 kill -CONT $FW_PID
-expect_fault "controller stalled 0.5 s" "(LOCK_LOST|PLANT_HB|SYNC_TIMEOUT|SENSOR_TIMEOUT|DRIVE_WDG|E2E_RATE|ENCODER)"
+sleep 0.5
+line=$(CTL -t 5 status -n 1) || fail "no STATUS after a 0.5 s stall"
+grep -q "state=LOCKED fault=NONE" <<<"$line" || fail "controller stalled 0.5 s: not locked any more: $line"
+ok "controller stalled 0.5 s in lockstep: waited for, still locked ($line)"
+
+# 6. the controller stalled longer than the plant's liveness limit (--lockstep-timeout, 3 s):
+#    the plant takes it as gone, runs on (degraded) and the drive watchdog cuts torque; the
+#    controller wakes up behind a queue of stale ticks. It must work only the newest (never
+#    answer late: stale answers can alias as fresh with a 4-bit counter), see the fault and
+#    hold zero torque, then recover.
+kill -STOP $FW_PID
+sleep 4
+kill -CONT $FW_PID
+expect_fault "controller stalled 4 s" "(LOCK_LOST|PLANT_HB|SYNC_TIMEOUT|SENSOR_TIMEOUT|DRIVE_WDG|E2E_RATE|ENCODER)"
 torque_off 30
 recover "controller stall"
 
 stop_pid $PL_PID; stop_pid $FW_PID
 cat "$W/fw2.json"
 st=$(json "$W/fw2.json" stale_ticks)
-[ "${st:-0}" -ge 1 ] || fail "no stale tick dropped after the restart and the stall (stale_ticks=${st:-?})"
+[ "${st:-0}" -ge 1 ] || fail "no stale tick dropped after the 6 s stall (stale_ticks=${st:-?})"
 ok "the controller dropped $st stale ticks instead of answering them late"
 ok "all fault scenarios end in zero torque + fault, and recover on command"

@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Lockstep over vcan0 for 10 000 ticks: plant node and firmware as two
 # processes, every frame accounted for, then the same run in one process over
-# the in-memory bus: the two candump logs must be byte-identical.
+# the in-memory bus: the two candump logs must be byte-identical. Then again with
+# the plant and then the controller stopped (SIGSTOP) for 2 s each mid-run: in
+# lockstep a slow peer is waited for, so the log must still be the same.
 # usage: test_lockstep.sh BIN_DIR   (inside tools/vcan-run)
 set -euo pipefail
 BIN=$1
@@ -10,7 +12,7 @@ TICKS=${TICKS:-10000}
 W=$(mktemp -d /tmp/vp-lockstep.XXXXXX)
 trap 'rm -rf "$W"' EXIT
 
-start_fw "$W" -i vcan0 --autostart 15,0 --idle-ms 5000 --summary "$W/fw.json"
+start_fw "$W" -i vcan0 --autostart 15,0 --summary "$W/fw.json"
 "$BIN/vp-plant" -i vcan0 -n "$TICKS" -l "$W/vcan.log" --summary "$W/plant.json" -q
 stop_pid $FW_PID
 "$BIN/vp-loop" -n "$TICKS" --autostart 15,0 -l "$W/mem.log" --summary "$W/loop.json"
@@ -35,3 +37,20 @@ n_sync=$(grep -c " 080#" "$W/vcan.log"); n_enc=$(grep -c " 181#" "$W/vcan.log");
 ok "vcan lockstep: $TICKS ticks, $(wc -l < "$W/vcan.log") frames logged, none lost or rejected"
 cmp "$W/vcan.log" "$W/mem.log" || { diff "$W/vcan.log" "$W/mem.log" | head -20; fail "vcan and membus logs differ"; }
 ok "vcan and in-memory bus logs byte-identical ($(sha256sum < "$W/vcan.log" | cut -c1-16))"
+
+# the same run with each process stalled for 2 s (as a loaded machine or a debugger does)
+start_fw "$W" -i vcan0 --autostart 15,0 --summary "$W/fw2.json"
+"$BIN/vp-plant" -i vcan0 -n "$TICKS" -l "$W/vcan2.log" --summary "$W/plant2.json" -q &
+PL=$!
+sleep 1
+kill -STOP $PL; sleep 2; kill -CONT $PL
+sleep 1
+kill -STOP $FW_PID; sleep 2; kill -CONT $FW_PID
+wait $PL || fail "vp-plant failed in the stalled run"
+stop_pid $FW_PID
+cat "$W/plant2.json" "$W/fw2.json"
+[ "$(json "$W/plant2.json" ticks)" = "$TICKS" ] || fail "stalled run: plant ran $(json "$W/plant2.json" ticks) ticks (was it over before the stalls? raise TICKS)"
+[ "$(json "$W/plant2.json" lockstep_timeouts)" = 0 ] || fail "stalled run: lockstep timeouts"
+[ "$(json "$W/fw2.json" peer_losses)" = 0 ] || fail "stalled run: the controller took the plant as gone"
+cmp "$W/vcan2.log" "$W/mem.log" || { diff "$W/vcan2.log" "$W/mem.log" | head -20; fail "stalled run: log differs from the in-memory run"; }
+ok "plant stalled 2 s, controller stalled 2 s: log byte-identical to the in-memory run"
