@@ -34,3 +34,11 @@ if(TARGET vp-tune)
   add_test(NAME tools.vp_tune COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_vp_tune.sh ${CMAKE_BINARY_DIR}/bin)
   set_tests_properties(tools.vp_tune PROPERTIES LABELS "tools" TIMEOUT 300)
 endif()
+# vp-plot fig2 and steps: the seven Fig. 2 settings from one vp-sim run, steps with markers
+# and with a bus log (LOOP, CMD decoded by vp-mon)
+if(TARGET vp-sim AND TARGET vp-loop AND TARGET vp-mon)
+  add_test(NAME tools.vp_plot_figs
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_vp_plot_figs.sh ${CMAKE_BINARY_DIR}/bin ${CMAKE_SOURCE_DIR}
+                   $<TARGET_FILE:proto_vectors>)
+  set_tests_properties(tools.vp_plot_figs PROPERTIES LABELS "tools" TIMEOUT 180)
+endif()

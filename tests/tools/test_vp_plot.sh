@@ -80,7 +80,7 @@ expect() { # rc regex args...
 printf 'just,some,words\n1,2,3\n' >"$W/other.csv"
 : >"$W/empty.csv"
 expect 2 "no command given"
-expect 2 "unknown command .*sim.csv.: orbit or time" "$W/sim.csv"
+expect 2 "unknown command .*sim.csv.: orbit, time, fig2 or steps" "$W/sim.csv"
 expect 2 "unknown command 'scatter'" scatter "$W/sim.csv"
 expect 2 "unknown option '--bogus'" orbit --bogus "$W/sim.csv"
 expect 2 "unknown column 'nope'" time -c nope "$W/sim.csv"
