@@ -433,6 +433,7 @@ int main(int argc, char **argv)
     }
     static run_t r;
     mon_init(&r.m);
+    r.m.live = !o.log;
     r.source = o.log ? o.log : o.iface;
     r.tui = !o.once && !o.json && o.csv < 0 && isatty(STDOUT_FILENO);
     src_t s;

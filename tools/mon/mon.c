@@ -18,8 +18,10 @@ void mon_init(mon_t *m)
 void mon_reset(mon_t *m)
 {
     uint64_t now = m->t_now;
+    bool live = m->live;
     mon_init(m);
     m->t_now = now;
+    m->live = live;
 }
 
 static void count_rc(mon_stat_t *s, vp_rc_t rc)

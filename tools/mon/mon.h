@@ -116,6 +116,7 @@ typedef struct {
     uint64_t ticks; /* SYNCs accepted */
     /* frames the monitor itself lost (its receive queue overflowed; set by the caller) */
     uint64_t dropped;
+    bool live; /* time stamps of a clock (live), not of a log (set by the caller) */
 } mon_t;
 
 void mon_init(mon_t *m);

@@ -109,7 +109,7 @@ static void header_line(FILE *o, const mon_t *m, const char *source)
             source, (double)m->t_now * 1e-6, (double)(m->t_now - m->t_first) * 1e-6, m->frames,
             m->unknown);
     if (mon_lockstep(m)) {
-        fprintf(o, "  lockstep at %.2fx real time", mon_pace(m));
+        fprintf(o, "  lockstep at %.2fx %s", mon_pace(m), m->live ? "real time" : "the log's time");
     }
     if (m->dropped) {
         fprintf(o, "  LOST by vp-mon %" PRIu64, m->dropped);
@@ -147,7 +147,7 @@ void mon_print_text(FILE *o, const mon_t *m, const char *source)
             snprintf(ex, sizeof ex, "%.1f", mon_rate_expected(i));
         }
         char rate[16] = "-";
-        if (d[i].cycle_ms || mon_rate_hz(m, i) > 0) {
+        if (d[i].cycle_ms) { /* an event frame has no rate to compare: its count and values */
             snprintf(rate, sizeof rate, "%.1f", mon_rate_hz(m, i));
         }
         fprintf(o, "%-14s 0x%03" PRIX32 " %8s %8s %9" PRIu64 " %5u %5u %5u %5u  %s%s\n", d[i].name,

@@ -141,7 +141,7 @@ static void draw_frame(int y, const mon_t *m, size_t i)
         snprintf(ex, sizeof ex, "%.1f", mon_rate_expected(i));
     }
     char rate[16] = "-";
-    if (d->cycle_ms || mon_rate_hz(m, i) > 0) {
+    if (d->cycle_ms) {
         snprintf(rate, sizeof rate, "%.1f", mon_rate_hz(m, i));
     }
     snprintf(line, sizeof line, "%-14s 0x%03" PRIX32 " %8s %8s %9" PRIu64 "", d->name, d->id, rate,
@@ -168,7 +168,8 @@ int mon_tui_draw(const mon_t *m, const char *source, const char *status)
     int len = snprintf(h, sizeof h, " vp-mon  %s  t %.3f s  frames %" PRIu64 "  unknown %" PRIu64,
                        source, (double)m->t_now * 1e-6, m->frames, m->unknown);
     if (mon_lockstep(m) && len > 0 && (size_t)len < sizeof h) {
-        snprintf(h + len, sizeof h - (size_t)len, "  lockstep %.2fx real time", mon_pace(m));
+        snprintf(h + len, sizeof h - (size_t)len, "  lockstep %.2fx %s", mon_pace(m),
+                 m->live ? "real time" : "the log's time");
     }
     attron(col(C_HEAD));
     mvhline(0, 0, ' ', getmaxx(stdscr));
