@@ -18,7 +18,9 @@ MON="$BIN/vp-mon"
 start_fw "$W" -i vcan0 -q
 start_plant "$W" -q
 CTL wait idle >/dev/null || fail "controller not idle after boot"
-CTL start 15 0
+# under heavy load the controller can fault with SYNC_TIMEOUT while the plant comes up (a
+# known issue of the lockstep start, not what this test is about): one reset, then start
+CTL start 15 0 || { CTL reset && CTL start 15 0; } || fail "START refused twice"
 CTL -t 60 wait locked 0.5 0 1 >/dev/null || fail "no lock at 15 Hz"
 
 # 1. one snapshot of 2 s of the live bus
