@@ -15,7 +15,8 @@ W=$(mktemp -d /tmp/vp-mon-hil.XXXXXX)
 trap 'kill -CONT ${PL_PID:-} 2>/dev/null || true; kill -TERM ${PL_PID:-} ${FW_PID:-} ${MON_PID:-} 2>/dev/null || true; rm -rf "$W"' EXIT
 MON="$BIN/vp-mon"
 
-start_fw "$W" -i vcan0 -q
+# a 1 s liveness limit for the lockstep peer: the 3.5 s stall below must end in a fault
+start_fw "$W" -i vcan0 -q --peer-timeout 1000
 start_plant "$W" -q
 CTL wait idle >/dev/null || fail "controller not idle after boot"
 # under heavy load the controller can fault with SYNC_TIMEOUT while the plant comes up (a
