@@ -19,6 +19,9 @@ option(VP_SANITIZE "Shorthand for VP_SANITIZERS=address,undefined" OFF)
 if(VP_SANITIZE AND VP_SANITIZERS STREQUAL "")
   set(VP_SANITIZERS "address,undefined")
 endif()
+# Fuzzing (preset "fuzz", clang): every object instrumented for libFuzzer; tests/fuzz links the
+# harnesses with -fsanitize=fuzzer (tests/fuzz/README.md)
+option(VP_FUZZ "Build the fuzz harnesses for libFuzzer (clang only)" OFF)
 option(VP_FIRMWARE_ONLY "Build only the portable firmware core (cross builds)" OFF)
 
 set(VP_WARNINGS -Wall -Wextra -Werror -Wshadow -Wstrict-prototypes -Wmissing-prototypes)
@@ -26,6 +29,12 @@ set(VP_WARNINGS -Wall -Wextra -Werror -Wshadow -Wstrict-prototypes -Wmissing-pro
 if(NOT VP_SANITIZERS STREQUAL "")
   add_compile_options(-fsanitize=${VP_SANITIZERS} -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=${VP_SANITIZERS})
+endif()
+if(VP_FUZZ)
+  if(NOT CMAKE_C_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "VP_FUZZ needs clang (libFuzzer): cmake --preset fuzz")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
 # HIL tests (over vcan, maybe inside UML) only where the binaries can run there
 if(VP_SANITIZERS MATCHES "address")

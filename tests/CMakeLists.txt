@@ -1,4 +1,4 @@
-foreach(d unit model tools hil mcu bench py)
+foreach(d unit model tools hil mcu bench py fuzz)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${d}/CMakeLists.txt)
     add_subdirectory(${d})
   endif()

@@ -12,6 +12,7 @@
 #include "fwhost_ini.h"
 #include "hal/cli.h"
 #include "hal/log.h"
+#include "replay_log.h"
 #include "vp/canlog.h"
 
 #include <errno.h>
@@ -45,111 +46,6 @@ static void usage(FILE *o)
             "Exit status: 0 identical, 1 different, 2 bad option, parameter or log.\n");
 }
 
-static bool sent_by_fw(const vp_can_frame_t *f)
-{
-    if (f->flags & (VP_CAN_F_EXT | VP_CAN_F_ERR)) {
-        return false;
-    }
-    switch (f->id) {
-    case VP_ID_TORQUE:
-    case VP_ID_STATUS:
-    case VP_ID_ORBIT:
-    case VP_ID_LOOP:
-    case VP_ID_HB(VP_NODE_FW):
-    case VP_ID_EMCY(VP_NODE_FW):
-    case VP_ID_SDO_TX(VP_NODE_FW):
-    case VP_ID_ACK:
-        return true;
-    default:
-        return false;
-    }
-}
-
-static bool same(const vp_can_frame_t *a, const vp_can_frame_t *b)
-{
-    return a->id == b->id && a->flags == b->flags && a->dlc == b->dlc &&
-           memcmp(a->data, b->data, a->dlc) == 0;
-}
-
-/* --ignore-id: frames left out of the replay on both sides */
-#define IGNORE_MAX 8
-static uint32_t g_ignore[IGNORE_MAX];
-static size_t g_nignore;
-
-static bool ignored(const vp_can_frame_t *f)
-{
-    for (size_t i = 0; i < g_nignore; i++) {
-        if (!(f->flags & VP_CAN_F_EXT) && f->id == g_ignore[i]) {
-            return true;
-        }
-    }
-    return false;
-}
-
-/* the replayed answers waiting to be matched with the recorded ones */
-#define PEND_MAX 256
-
-typedef struct {
-    vp_can_frame_t f[PEND_MAX];
-    size_t head, n;
-    uint64_t overflow;
-} pending_t;
-
-typedef struct {
-    uint64_t lines, fed, recorded, replayed, matched;
-    uint64_t first_diff_line;
-    char first_rec[VP_CANLOG_LINE_MAX], first_rep[VP_CANLOG_LINE_MAX];
-    uint64_t torque_diff;   /* TORQUE frames that differ */
-    double torque_max_diff; /* N m, largest |replayed - recorded| of either channel */
-} stats_t;
-
-/* the replayed controller's answers: written to the -o log and queued for comparison (a full
- * queue is counted, which makes the replay "different") */
-static void queue_replayed(pending_t *pq, stats_t *st, const vp_can_frame_t *tx, size_t n,
-                           hal_canlog_t *out, uint64_t t_us)
-{
-    for (size_t k = 0; k < n; k++) {
-        if (ignored(&tx[k])) {
-            continue;
-        }
-        st->replayed++;
-        if (out) {
-            hal_canlog_write(out, t_us, &tx[k]);
-        }
-        if (pq->n == PEND_MAX) {
-            pq->overflow++;
-            continue;
-        }
-        pq->f[(pq->head + pq->n) % PEND_MAX] = tx[k];
-        pq->n++;
-    }
-}
-
-static void note_diff(stats_t *st, const vp_can_frame_t *rec, const vp_can_frame_t *rep,
-                      uint64_t t_us)
-{
-    if (st->first_diff_line == 0) {
-        st->first_diff_line = st->lines;
-        vp_canlog_format(st->first_rec, sizeof st->first_rec, t_us, "rec", rec);
-        if (rep) {
-            vp_canlog_format(st->first_rep, sizeof st->first_rep, t_us, "rep", rep);
-        } else {
-            snprintf(st->first_rep, sizeof st->first_rep, "(nothing)\n");
-        }
-    }
-    vp_torque_t a, b;
-    if (rep && rec->id == VP_ID_TORQUE && rep->id == VP_ID_TORQUE &&
-        vp_decode_torque(rec, &a) == VP_OK && vp_decode_torque(rep, &b) == VP_OK) {
-        st->torque_diff++;
-        for (int i = 0; i < 2; i++) {
-            double d = fabs((double)(a.cnm[i] - b.cnm[i])) * 0.01;
-            if (d > st->torque_max_diff) {
-                st->torque_max_diff = d;
-            }
-        }
-    }
-}
-
 int main(int argc, char **argv)
 {
     const char *outpath = NULL;
@@ -158,6 +54,8 @@ int main(int argc, char **argv)
     char err[256];
     vp_fw_params_t prm;
     vp_fw_params_default(&prm);
+    replay_opts_t ro;
+    memset(&ro, 0, sizeof ro);
     enum { O_AUTO = 256, O_IGNORE };
     static const struct option lo[] = {{"config", required_argument, 0, 'c'},
                                        {"set", required_argument, 0, 's'},
@@ -200,11 +98,11 @@ int main(int argc, char **argv)
                         optarg);
                 return 2;
             }
-            if (g_nignore == IGNORE_MAX) {
-                fprintf(stderr, "vp-replay: --ignore-id: at most %d ids\n", IGNORE_MAX);
+            if (ro.nignore == REPLAY_IGNORE_MAX) {
+                fprintf(stderr, "vp-replay: --ignore-id: at most %d ids\n", REPLAY_IGNORE_MAX);
                 return 2;
             }
-            g_ignore[g_nignore++] = (uint32_t)id;
+            ro.ignore[ro.nignore++] = (uint32_t)id;
             break;
         }
         case 'o':
@@ -248,71 +146,11 @@ int main(int argc, char **argv)
         have_out = 1;
     }
 
-    static pending_t pq;
-    stats_t st;
-    memset(&st, 0, sizeof st);
-    char line[256], ifc[32];
+    ro.out = have_out ? &out : NULL;
+    replay_stats_t st;
     int rc = 0;
-    while (fgets(line, sizeof line, in)) {
-        st.lines++;
-        if (line[0] == '\n' || line[0] == '#') {
-            continue;
-        }
-        uint64_t t_us;
-        vp_can_frame_t f;
-        if (strchr(line, '\n') == NULL && !feof(in)) {
-            fprintf(stderr, "vp-replay: %s:%" PRIu64 ": line too long\n", logpath, st.lines);
-            rc = 2;
-            break;
-        }
-        if (vp_canlog_parse(line, &t_us, ifc, sizeof ifc, &f) != 0) {
-            fprintf(stderr, "vp-replay: %s:%" PRIu64 ": not a candump -l line: %s", logpath,
-                    st.lines, line);
-            rc = 2;
-            break;
-        }
-        if (ignored(&f)) {
-            continue;
-        }
-        if (sent_by_fw(&f)) {
-            st.recorded++;
-            if (pq.n == 0) {
-                /* the recorded controller stepped without a frame to step on: a tick whose ENC
-                 * never came (closed by its timeout) or bus silence (an idle step; vp-fw stamps
-                 * its log with its tick clock, so the gap is in the stamps) */
-                vp_can_frame_t tx[FWHOST_TX_MAX];
-                size_t n = 0;
-                if (h.tick_open) {
-                    n = fwhost_close_tick(&h, tx, FWHOST_TX_MAX);
-                } else if (h.seen_sync && t_us > h.now_us) {
-                    n = fwhost_on_idle(&h, t_us - h.now_us, tx, FWHOST_TX_MAX);
-                }
-                queue_replayed(&pq, &st, tx, n, have_out ? &out : NULL, t_us);
-            }
-            if (pq.n == 0) {
-                note_diff(&st, &f, NULL, t_us);
-                continue;
-            }
-            const vp_can_frame_t *r = &pq.f[pq.head];
-            if (same(&f, r)) {
-                st.matched++;
-            } else {
-                note_diff(&st, &f, r, t_us);
-            }
-            pq.head = (pq.head + 1u) % PEND_MAX;
-            pq.n--;
-            continue;
-        }
-        st.fed++;
-        if (have_out) {
-            hal_canlog_write(&out, t_us, &f);
-        }
-        vp_can_frame_t tx[FWHOST_TX_MAX];
-        size_t n = fwhost_on_frame(&h, &f, tx, FWHOST_TX_MAX);
-        queue_replayed(&pq, &st, tx, n, have_out ? &out : NULL, t_us);
-    }
-    if (ferror(in)) {
-        fprintf(stderr, "vp-replay: %s: read error\n", logpath);
+    if (replay_run(in, logpath, &h, &ro, &st, err, sizeof err) != 0) {
+        fprintf(stderr, "vp-replay: %s\n", err);
         rc = 2;
     }
     if (in != stdin) {
@@ -325,8 +163,7 @@ int main(int argc, char **argv)
     if (rc) {
         return rc;
     }
-    const bool identical = st.recorded > 0 && st.matched == st.recorded &&
-                           st.replayed == st.recorded && pq.overflow == 0;
+    const bool identical = replay_identical(&st);
     if (!quiet) {
         printf("vp-replay: %" PRIu64 " lines, %" PRIu64 " frames fed, %" PRIu64
                " recorded answers, %" PRIu64 " replayed, %" PRIu64 " identical",

@@ -266,3 +266,40 @@ int vp_canlog_parse(const char *line, uint64_t *t_us, char *iface, size_t iface_
     *f = fr;
     return 0;
 }
+
+char *vp_canlog_quote(char *out, size_t cap, const char *in, size_t n)
+{
+    if (out == NULL || cap < 4u) {
+        if (out != NULL && cap > 0u) {
+            out[0] = '\0';
+        }
+        return out;
+    }
+    if (n > 0u && in[n - 1u] == '\n') {
+        n--;
+    }
+    size_t k = 0; /* k + 4 <= cap throughout: room for "..." and the NUL */
+    for (size_t i = 0; i < n; i++) {
+        const unsigned char c = (unsigned char)in[i];
+        char esc[4] = {'\\', '\\', 0, 0};
+        size_t len = 2;
+        if (c >= 0x20u && c < 0x7Fu && c != '\\') {
+            esc[0] = (char)c;
+            len = 1;
+        } else if (c != '\\') {
+            esc[1] = 'x';
+            esc[2] = hex_upper[c >> 4];
+            esc[3] = hex_upper[c & 0x0Fu];
+            len = 4;
+        }
+        if (k + len + 4u > cap) {
+            memcpy(&out[k], "...", 3);
+            k += 3u;
+            break;
+        }
+        memcpy(&out[k], esc, len);
+        k += len;
+    }
+    out[k] = '\0';
+    return out;
+}

@@ -27,6 +27,18 @@ set +e; "$BIN/vp-replay" -q "$W/run.log"; rc=$?; set -e
 head -n 100 "$W/run.log" >"$W/bad.log"; echo "(0000000000.100000) vcan0 18Z#00" >>"$W/bad.log"
 set +e; msg=$("$BIN/vp-replay" "$W/bad.log" 2>&1); rc=$?; set -e
 [ $rc -eq 2 ] && grep -q "bad.log:101: not a candump -l line" <<<"$msg" || fail "damaged line: $rc $msg"
+# binary bytes in a line are quoted, never echoed raw (issue 11); a NUL byte is an error too;
+# a directory is not a log
+printf '(0000000000.100000) vcan0 080#\x1b[2J\xff\x01\n' >"$W/bin.log"
+set +e; msg=$("$BIN/vp-replay" "$W/bin.log" 2>&1); rc=$?; set -e
+[ $rc -eq 2 ] && grep -qF 'bin.log:1: not a candump -l line: (0000000000.100000) vcan0 080#\x1B[2J\xFF\x01' <<<"$msg" ||
+  fail "binary line: $rc $msg"
+! LC_ALL=C grep -q '[^[:print:]]' <<<"$msg" || fail "raw bytes in the message: $msg"
+printf '(0000000000.100000) vcan0 080#0\0000\n' >"$W/nul.log"
+set +e; msg=$("$BIN/vp-replay" "$W/nul.log" 2>&1); rc=$?; set -e
+[ $rc -eq 2 ] && grep -q 'nul.log:1: NUL byte in a text line' <<<"$msg" || fail "NUL byte: $rc $msg"
+set +e; msg=$("$BIN/vp-replay" "$W" 2>&1); rc=$?; set -e
+[ $rc -eq 2 ] && grep -q "Is a directory" <<<"$msg" || fail "directory: $rc $msg"
 set +e; msg=$("$BIN/vp-replay" "$W/none.log" 2>&1); rc=$?; set -e
 [ $rc -eq 2 ] && grep -q "none.log: No such file" <<<"$msg" || fail "missing file: $rc $msg"
 set +e; msg=$("$BIN/vp-replay" --set phase_kp=-1 "$W/run.log" 2>&1); rc=$?; set -e

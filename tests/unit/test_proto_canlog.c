@@ -167,6 +167,23 @@ static void test_parse_malformed(void **st)
     }
 }
 
+/* text from a file quoted for a message: printable, cut to the buffer, never raw bytes */
+static void test_quote(void **st)
+{
+    (void)st;
+    char out[32];
+    const char bin[] = "08\x1b[2J\xff\\x\n";
+    assert_string_equal(vp_canlog_quote(out, sizeof out, bin, sizeof bin - 1u),
+                        "08\\x1B[2J\\xFF\\\\x");
+    const char nul[] = {'a', '\0', 'b'};
+    assert_string_equal(vp_canlog_quote(out, sizeof out, nul, 3), "a\\x00b");
+    char small[8];
+    assert_string_equal(vp_canlog_quote(small, sizeof small, "0123456789", 10), "0123...");
+    assert_string_equal(vp_canlog_quote(small, sizeof small, "\x01\x02", 2), "\\x01...");
+    assert_string_equal(vp_canlog_quote(small, 3, "abc", 3), "");
+    assert_string_equal(vp_canlog_quote(out, sizeof out, "", 0), "");
+}
+
 static void test_roundtrip_all_ids(void **st)
 {
     (void)st;
@@ -191,7 +208,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_format_exact),      cmocka_unit_test(test_format_cap),
         cmocka_unit_test(test_parse_variants),    cmocka_unit_test(test_parse_malformed),
-        cmocka_unit_test(test_roundtrip_all_ids),
+        cmocka_unit_test(test_roundtrip_all_ids), cmocka_unit_test(test_quote),
     };
     return cmocka_run_group_tests_name("proto.canlog", tests, NULL, NULL);
 }

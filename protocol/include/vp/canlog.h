@@ -26,6 +26,11 @@ int vp_canlog_format(char *buf, size_t cap, uint64_t t_us, const char *iface,
 int vp_canlog_parse(const char *line, uint64_t *t_us, char *iface, size_t iface_cap,
                     vp_can_frame_t *f);
 
+/* n bytes of text (a log line, anything read from a file) made fit for a message: printable
+ * ASCII as is, a backslash doubled, every other byte as \xNN, a final newline dropped; cut
+ * with "..." when it does not fit cap (cap < 4: empty). Returns out. */
+char *vp_canlog_quote(char *out, size_t cap, const char *in, size_t n);
+
 #ifdef __cplusplus
 }
 #endif

@@ -1,0 +1,45 @@
+/*
+ * Shared helpers of the fuzz harnesses (tests/fuzz): a failure reporter that names the broken
+ * invariant and aborts (libFuzzer then keeps the input as a crash), and a byte reader over the
+ * fuzzer's input. Each harness defines LLVMFuzzerTestOneInput; it is linked either with
+ * libFuzzer (preset fuzz, clang) or with fuzz_main.c, which runs a corpus once (ctest).
+ */
+#ifndef VP_FUZZ_H
+#define VP_FUZZ_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
+
+/* an invariant does not hold: message on stderr, then abort() */
+#if defined(__GNUC__)
+__attribute__((noreturn, format(printf, 1, 2)))
+#endif
+void fz_fail(const char *fmt, ...);
+
+#define FZ_CHECK(cond, ...)                                                                        \
+    do {                                                                                           \
+        if (!(cond)) {                                                                             \
+            fz_fail(__VA_ARGS__);                                                                  \
+        }                                                                                          \
+    } while (0)
+
+/* byte-wise equality of two objects (a poisoned output left untouched, a struct read back) */
+int fz_same_bytes(const void *a, const void *b, size_t n);
+
+/* the input as a stream of bytes; past its end every read gives 0 and `end` is set */
+typedef struct {
+    const uint8_t *p;
+    size_t n, i;
+    int end;
+} fz_in_t;
+
+void fz_in_init(fz_in_t *in, const uint8_t *data, size_t size);
+uint8_t fz_u8(fz_in_t *in);
+uint16_t fz_u16(fz_in_t *in);
+uint32_t fz_u32(fz_in_t *in);
+/* a float that is often interesting: table values (0, +-1, tiny, huge, NaN, inf, ...) or raw */
+float fz_float(fz_in_t *in);
+
+#endif
