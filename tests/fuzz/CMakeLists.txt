@@ -42,3 +42,13 @@ if(TARGET vp_replay)
   vp_fuzz_harness(replay vp_replay)
 endif()
 add_custom_target(fuzz_all DEPENDS ${VP_FUZZ_HARNESSES})
+
+# the core's defects found by fuzzing, as readable unit tests on the same small plant
+pkg_check_modules(CMOCKA_FZ IMPORTED_TARGET cmocka)
+if(CMOCKA_FZ_FOUND AND TARGET vp_fuzz_loop AND NOT VP_FUZZ)
+  add_executable(test_fw_robust ${CMAKE_SOURCE_DIR}/tests/unit/test_fw_robust.c)
+  target_link_libraries(test_fw_robust PRIVATE vp_fuzz_loop PkgConfig::CMOCKA_FZ)
+  target_compile_options(test_fw_robust PRIVATE ${VP_WARNINGS})
+  add_test(NAME fw.robust COMMAND test_fw_robust)
+  set_tests_properties(fw.robust PROPERTIES LABELS "unit" TIMEOUT 120)
+endif()

@@ -235,6 +235,8 @@ void fz_loop_tick(fz_loop_t *L)
     memset(tx, 0, sizeof tx);
     const size_t n = vp_fw_step(&L->fw, L->now_us, rx, nrx, tx, VP_FW_TX_MAX);
     FZ_CHECK(n <= VP_FW_TX_MAX, "%zu frames from a step with room for %d", n, VP_FW_TX_MAX);
+    memcpy(L->tx, tx, n * sizeof tx[0]);
+    L->ntx = n;
     size_t ntq = 0;
     for (size_t i = 0; i < n; i++) {
         check_decodes(&tx[i]);

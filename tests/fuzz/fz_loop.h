@@ -40,6 +40,9 @@ typedef struct {
     vp_can_frame_t extra[FZ_EXTRA_MAX];
     size_t nextra;
     bool extra_first;
+    /* the core's frames of the last tick */
+    vp_can_frame_t tx[VP_FW_TX_MAX];
+    size_t ntx;
     /* observations */
     uint64_t torque_frames, torque_nonzero, running_ticks;
     uint8_t max_state_seen;

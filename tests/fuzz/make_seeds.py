@@ -74,6 +74,14 @@ def fw_core_seeds():
     write('fw_core', 'sdo-writes', start + run + sdo_all + run)
     orbit = bytes([4, 4, 0x60, 1]) + struct.pack('<hh', 0, 3000)
     write('fw_core', 'orbit', start + run + orbit + run + run)
+    # reproducers of the defects found (issue 11), named for what they broke
+    tau = bytes([6, 0x0C, 0x20]) + struct.pack('<H', 1005)  # tau_max = 5 (small integer)
+    drop_enc = bytes([9, 2])
+    write('fw_core', 'defect-tau-max-without-enc', start + run + tau + drop_enc + bytes([0, 3]))
+    bad_cmd = bytes([4, 5, 0x30, 0]) + struct.pack('<hh', 100, 100)  # Cmd 5: no such command
+    write('fw_core', 'defect-ack-of-unknown-cmd', bytes([0, 2]) + bad_cmd + bytes([0, 2]))
+    cpr = bytes([6, 0x00, 0x20]) + struct.pack('<H', 1016)  # counts_per_rev = 16 in IDLE
+    write('fw_core', 'defect-cpr-status-range', bytes([0, 2]) + cpr + bytes([9, 2]) * 30)
     raw = bytes([8]) + struct.pack('<HBB', 0x080, 2, 0x80) + bytes(8)
     write('fw_core', 'raw-sync', start + raw + run)
 

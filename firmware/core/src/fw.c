@@ -32,6 +32,12 @@ void vp_fw_apply_params(vp_fw_t *fw, const vp_fw_params_t *np)
     fw->gamma_tgt_q16 = vp_fw_gamma_deg_to_q16(fw, np->gamma_ref_deg);
     if (geom) {
         fw->gamma_ref_q16 = vp_fw_wrap_i64(fw->gamma_ref_q16, vp_fw_cpr_q16(fw));
+        /* the measured gamma in the new counts, so that STATUS stays within (-180, 180] until
+         * the next ENC */
+        vp_fw_est_gamma(fw);
+    }
+    for (int ch = 0; ch < 2; ch++) { /* the commanded torque within a lowered limit */
+        fw->tau[ch] = vp_fw_clampf(fw->tau[ch], -np->tau_max, np->tau_max);
     }
     if (vp_fw_running(fw) && fw->state != VP_ST_STOPPING) {
         fw->omega_target = np->omega_ref;

@@ -140,12 +140,20 @@ static void rx_cmd(vp_fw_t *fw, const vp_can_frame_t *f, vp_fw_txq_t *q)
 {
     vp_cmd_t m;
     vp_rc_t rc = vp_decode_cmd(f, &m);
+    if (rc == VP_E_RANGE) {
+        /* intact, but a field outside the protocol (Cmd > SET, Mode > ORBIT, GammaRef beyond
+         * +-180): the decoder leaves m alone, the ACK answers the code received (NOP when it is
+         * no command) and its counter */
+        memset(&m, 0, sizeof m);
+        m.cmd = f->data[0] <= (uint8_t)VP_CMD_SET ? f->data[0] : (uint8_t)VP_CMD_NOP;
+        m.counter = (uint8_t)(f->data[VP_DLC_CMD - 2u] & 0x0Fu);
+    }
     bool repeat = rc == VP_OK && fw->cmd_seen && fw->t_now - fw->t_cmd < VP_FW_CMD_REPEAT_US &&
                   memcmp(fw->cmd_last, f->data, sizeof fw->cmd_last) == 0;
     if (repeat) {
         rc = VP_E_REPEAT;
     }
-    uint8_t result = VP_ACK_APPLIED;
+    uint8_t result = rc == VP_E_RANGE ? VP_ACK_REFUSED_RANGE : VP_ACK_APPLIED;
     if (rc == VP_OK && !cmd_in_range(fw, &m)) {
         rc = VP_E_RANGE;
         result = cmd_ambiguous(fw, &m) ? VP_ACK_AMBIGUOUS : VP_ACK_REFUSED_RANGE;

@@ -141,8 +141,11 @@ void vp_fw_tx_torque(vp_fw_t *fw, vp_fw_txq_t *q)
 {
     vp_torque_t t;
     bool en = fw->enabled && fw->state != VP_ST_FAULT;
-    t.cnm[0] = en ? vp_sat_i16(fw->tau[0] / VP_TORQUE_LSB_NM) : 0;
-    t.cnm[1] = en ? vp_sat_i16(fw->tau[1] / VP_TORQUE_LSB_NM) : 0;
+    /* within the limit in force now: a torque computed before tau_max was lowered is not sent
+     * above it (a tick without ENC repeats the last command) */
+    const float lim = fw->p.tau_max;
+    t.cnm[0] = en ? vp_sat_i16(vp_fw_clampf(fw->tau[0], -lim, lim) / VP_TORQUE_LSB_NM) : 0;
+    t.cnm[1] = en ? vp_sat_i16(vp_fw_clampf(fw->tau[1], -lim, lim) / VP_TORQUE_LSB_NM) : 0;
     t.counter = fw->sync_counter;
     t.flags = en ? (uint8_t)(VP_TQ_F_EN2 | VP_TQ_F_EN3) : 0u;
     vp_can_frame_t f;
