@@ -1,19 +1,50 @@
 /* Controller parameters <-> INI (inih); see fwhost_ini.h. */
+#define _POSIX_C_SOURCE 200809L
 #include "fwhost_ini.h"
 
 #include "fwhost.h"
 
+#include "vp/canlog.h"
+
+#include <errno.h>
 #include <ini.h>
 #include <stdio.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #define MAX_KEYS 128
 
+/* inih's line reader, counting lines (Debian's inih passes no line number to the handler) */
+typedef struct {
+    FILE *f;
+    int line;      /* the line being read, 1-based */
+    bool at_start; /* the next read starts a new line */
+} reader_t;
+
+static char *read_line(char *str, int num, void *stream)
+{
+    reader_t *r = stream;
+    if (r->at_start) {
+        r->line++;
+    }
+    char *s = fgets(str, num, r->f);
+    r->at_start = s == NULL || strchr(s, '\n') != NULL;
+    return s;
+}
+
 typedef struct {
     char kv[MAX_KEYS][160];
+    int kv_line[MAX_KEYS];
     int n;
-    char e[200]; /* first error of the handler (inih returns its line) */
+    const reader_t *rd;
+    char e[200]; /* first error of the handler ... */
+    int e_line;  /* ... and its line */
 } load_t;
+
+static void quote(char *out, size_t cap, const char *s)
+{
+    vp_canlog_quote(out, cap, s, strlen(s));
+}
 
 static int on_key(void *user, const char *section, const char *name, const char *value)
 {
@@ -21,9 +52,12 @@ static int on_key(void *user, const char *section, const char *name, const char 
     if (l->e[0]) {
         return 0; /* inih goes on after an error: keep the first message, take no more keys */
     }
+    l->e_line = l->rd->line;
     if (strcmp(section, "fw") != 0) {
-        snprintf(l->e, sizeof l->e, "key '%s' outside the [fw] section (section '%s')", name,
-                 section);
+        char qn[64], qs[64];
+        quote(qn, sizeof qn, name);
+        quote(qs, sizeof qs, section);
+        snprintf(l->e, sizeof l->e, "key '%s' outside the [fw] section (section '%s')", qn, qs);
         return 0;
     }
     if (l->n >= MAX_KEYS) {
@@ -33,50 +67,80 @@ static int on_key(void *user, const char *section, const char *name, const char 
     size_t len = strlen(name);
     for (int i = 0; i < l->n; i++) {
         if (strncmp(l->kv[i], name, len) == 0 && l->kv[i][len] == '=') {
-            snprintf(l->e, sizeof l->e, "'%s' given twice", name);
+            char qn[64];
+            quote(qn, sizeof qn, name);
+            snprintf(l->e, sizeof l->e, "'%s' given twice", qn);
             return 0;
         }
     }
     if ((size_t)snprintf(l->kv[l->n], sizeof l->kv[0], "%s=%s", name, value) >= sizeof l->kv[0]) {
-        snprintf(l->e, sizeof l->e, "'%s': value too long", name);
+        char qn[64];
+        quote(qn, sizeof qn, name);
+        snprintf(l->e, sizeof l->e, "'%s': value too long", qn);
         return 0;
     }
+    l->kv_line[l->n] = l->rd->line;
     l->n++;
     return 1;
 }
 
-/* line of "NAME =" in the file (inih's handler has no line number in Debian's build) */
-static int line_of(const char *path, const char *kv)
+/* the text of line n of path (no newline), "" when there is none */
+static void line_text(const char *path, int n, char *buf, size_t len)
 {
-    const char *eq = strchr(kv, '=');
-    size_t len = (size_t)(eq - kv);
+    buf[0] = '\0';
     FILE *f = fopen(path, "r");
-    char buf[512];
-    int ln = 0, found = 0;
-    while (f && !found && fgets(buf, sizeof buf, f)) {
-        ln++;
-        const char *s = buf + strspn(buf, " \t");
-        if (strncmp(s, kv, len) == 0 && (s[len] == '=' || s[len] == ' ' || s[len] == '\t')) {
-            found = 1;
-        }
+    for (int ln = 1; f && ln <= n && fgets(buf, (int)len, f); ln++) {
     }
     if (f) {
         fclose(f);
     }
-    return found ? ln : 0;
+    buf[strcspn(buf, "\r\n")] = '\0';
+}
+
+/* inih stopped at line `ln`: what is wrong there, in words */
+static void syntax_message(const char *path, int ln, const load_t *l, char *err, size_t errlen)
+{
+    char text[256], quoted[96];
+    line_text(path, ln, text, sizeof text);
+    const char *s = text + strspn(text, " \t");
+    vp_canlog_quote(quoted, sizeof quoted, s, strlen(s));
+    if (l->e[0] && l->e_line == ln) {
+        snprintf(err, errlen, "%s:%d: %s", path, ln, l->e);
+    } else if (s[0] == '[' && strchr(s, ']') == NULL) {
+        snprintf(err, errlen, "%s:%d: section header without ']': %s", path, ln, quoted);
+    } else {
+        snprintf(err, errlen, "%s:%d: not '[section]' nor 'NAME = VALUE': %s", path, ln, quoted);
+    }
 }
 
 int fwhost_params_load_ini(vp_fw_params_t *p, const char *path, char *err, size_t errlen)
 {
     static load_t l; /* large: not on the stack */
     memset(&l, 0, sizeof l);
-    int rc = ini_parse(path, on_key, &l);
-    if (rc == -1) {
-        snprintf(err, errlen, "%s: cannot open", path);
+    FILE *f = fopen(path, "r");
+    if (f == NULL) {
+        snprintf(err, errlen, "%s: cannot open: %s", path, strerror(errno));
+        return -1;
+    }
+    struct stat st;
+    if (fstat(fileno(f), &st) == 0 && S_ISDIR(st.st_mode)) {
+        fclose(f);
+        snprintf(err, errlen, "%s: is a directory, not an INI file", path);
+        return -1;
+    }
+    reader_t rd = {f, 0, true};
+    l.rd = &rd;
+    int rc = ini_parse_stream(read_line, &rd, on_key, &l);
+    const int rd_err = ferror(f);
+    fclose(f);
+    if (rd_err) {
+        snprintf(err, errlen, "%s: read error", path);
         return -1;
     }
     if (rc != 0) {
-        snprintf(err, errlen, "%s:%d: %s", path, rc, l.e[0] ? l.e : "syntax error");
+        /* inih returns the first line with an error: a syntax error there, or the key the
+         * handler refused (its message, kept from the first refusal) */
+        syntax_message(path, rc, &l, err, errlen);
         return -1;
     }
     /* every value with its type and range check, then the whole set once for consistency
@@ -87,14 +151,13 @@ int fwhost_params_load_ini(vp_fw_params_t *p, const char *path, char *err, size_
         uint16_t index;
         float v;
         if (fwhost_param_parse_kv(l.kv[i], name, &index, &v, msg, sizeof msg) != 0) {
-            snprintf(err, errlen, "%s:%d: %s", path, line_of(path, l.kv[i]), msg);
+            snprintf(err, errlen, "%s:%d: %s", path, l.kv_line[i], msg);
             return -1;
         }
         uint32_t ab = vp_fw_param_set(&np, index, v);
         if (ab != 0) {
             snprintf(err, errlen, "%s:%d: %s = %g refused: %s (SDO abort 0x%08X)", path,
-                     line_of(path, l.kv[i]), name, (double)v, fwhost_sdo_abort_str(ab),
-                     (unsigned)ab);
+                     l.kv_line[i], name, (double)v, fwhost_sdo_abort_str(ab), (unsigned)ab);
             return -1;
         }
     }
@@ -106,7 +169,7 @@ int fwhost_params_load_ini(vp_fw_params_t *p, const char *path, char *err, size_
             size_t len = strlen(bad);
             if (strncmp(l.kv[i], bad, len) == 0 && l.kv[i][len] == '=') {
                 snprintf(err, errlen, "%s:%d: %s: inconsistent with the other parameters", path,
-                         line_of(path, l.kv[i]), bad);
+                         l.kv_line[i], bad);
                 break;
             }
         }

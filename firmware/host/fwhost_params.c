@@ -2,6 +2,7 @@
  * tables of vp-fw --list-params and --params-md, all from the core's one table
  * (vp_fw_obj_info: firmware/core/src/fw_params.def, fw_diag.def). */
 #include "fwhost.h"
+#include "vp/canlog.h"
 
 #include <math.h>
 #include <stdbool.h>
@@ -47,20 +48,24 @@ int fwhost_param_parse_kv(const char *kv, char name[FWHOST_NAME_MAX], uint16_t *
 {
     const char *eq = strchr(kv, '=');
     size_t len = eq ? (size_t)(eq - kv) : 0;
+    char q[96];
     if (!eq || len == 0 || len >= FWHOST_NAME_MAX) {
-        snprintf(err, errlen, "'%s': expected NAME=VALUE", kv);
+        snprintf(err, errlen, "'%s': expected NAME=VALUE",
+                 vp_canlog_quote(q, sizeof q, kv, strlen(kv)));
         return -1;
     }
     memcpy(name, kv, len);
     name[len] = '\0';
     if (fwhost_param_find(name, index) != 0 || *index >= VP_FW_OD_DIAG) {
-        snprintf(err, errlen, "unknown controller parameter '%s' (see vp-fw --list-params)", name);
+        snprintf(err, errlen, "unknown controller parameter '%s' (see vp-fw --list-params)",
+                 vp_canlog_quote(q, sizeof q, name, len));
         return -1;
     }
     char *end;
     float v = strtof(eq + 1, &end);
     if (*end || end == eq + 1 || !isfinite(v)) {
-        snprintf(err, errlen, "%s: '%s' is not a number", name, eq + 1);
+        snprintf(err, errlen, "%s: '%s' is not a number", name,
+                 vp_canlog_quote(q, sizeof q, eq + 1, strlen(eq + 1)));
         return -1;
     }
     *value = v;

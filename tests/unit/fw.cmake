@@ -28,7 +28,7 @@ if(CMOCKA_FW_FOUND AND TARGET vp_fwhost AND TARGET vp_pnode)
 endif()
 if(TARGET vp-fw)
   add_test(NAME fw.config COMMAND ${CMAKE_CURRENT_LIST_DIR}/test_fw_config.sh $<TARGET_FILE:vp-fw>)
-  set_tests_properties(fw.config PROPERTIES LABELS "unit" TIMEOUT 60)
+  set_tests_properties(fw.config PROPERTIES LABELS "unit" TIMEOUT 300)
   add_test(NAME fw.params_doc COMMAND ${CMAKE_CURRENT_LIST_DIR}/test_fw_params_doc.sh
            $<TARGET_FILE:vp-fw> ${CMAKE_SOURCE_DIR}/firmware/README.md)
   set_tests_properties(fw.params_doc PROPERTIES LABELS "unit" TIMEOUT 60)

@@ -41,7 +41,16 @@ grep -Eq '^phase_kd += 96$' "$W/e.out" || fail "model_J + phase_kd together refu
 set +e; msg=$("$FW" --set model_J=0.4 --print-ini 2>&1 >/dev/null); set -e
 grep -q "in range, but inconsistent with the other parameters" <<<"$msg" || fail "--set message: $msg"
 expect2 '[fw]\nphase_kp = 1\nphase_kp = 2\n' "bad\\.ini:3: 'phase_kp' given twice"
-expect2 '[fw\n' 'bad\.ini:1: syntax error'
+expect2 '[fw\n' "bad\\.ini:1: section header without '\\]': \\[fw"
+# a header missing its ']' is named on its own line, not as the key after it (issue 11)
+expect2 '; tuned\n[fw\nphase_kp = 900\n' "bad\\.ini:2: section header without '\\]': \\[fw$"
+expect2 '[fw]\nphase_kp = 900\n[fw\n' "bad\\.ini:3: section header without '\\]'"
+expect2 '[fw]\nphase_kp 900\n' "bad\\.ini:2: not '\\[section\\]' nor 'NAME = VALUE': phase_kp 900"
+expect2 '[fw]\nphase_kp = 900\n\nturbo = 1\n' 'bad\.ini:4: unknown controller parameter .turbo.'
+# binary bytes are quoted in messages, never echoed raw
+expect2 '[fw]\nphase_kp = 9\033[2J\n' 'bad\.ini:2: phase_kp: .9\\x1B\[2J. is not a number'
+# a directory is not an INI file (it was accepted silently, as an empty file)
+expect_exit 2 "$W: is a directory, not an INI file" "$FW" --config "$W" --print-ini
 set +e; msg=$("$FW" --config "$W/none.ini" 2>&1); rc=$?; set -e
 [ $rc -eq 2 ] && grep -q "none.ini: cannot open" <<<"$msg" || fail "missing file: $rc $msg"
 # the orbit deadband must stay below the orbit tolerance (the loop stops inside the band)
