@@ -292,7 +292,7 @@ static void print_status(const mon_t *m)
          * the noise): n/a below 1 % of the other, as vp-sim's summary does */
         unsigned lo = m->orb.x_um < m->orb.y_um ? m->orb.x_um : m->orb.y_um;
         unsigned hi = m->orb.x_um < m->orb.y_um ? m->orb.y_um : m->orb.x_um;
-        if (100u * lo < hi) {
+        if ((m->orb.flags & VP_ORBIT_F_NODELTA) || 100u * lo < hi) {
             printf(" delta=n/a");
         } else {
             printf(" delta=%.2f deg", m->orb.delta_cdeg * 0.01);

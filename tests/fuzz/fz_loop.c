@@ -24,6 +24,7 @@ int fz_loop_init(fz_loop_t *L, const vp_fw_params_t *p)
     L->enc0[0] = 1000u;
     L->enc0[1] = 0xFFFF00u; /* wraps the 24-bit counter soon */
     L->phi[0] = 0.3;
+    L->acc_gain[0] = L->acc_gain[1] = 1.0;
     L->trace = getenv("FZ_TRACE") != NULL; /* one line per tick on stderr */
     return 0;
 }
@@ -81,8 +82,9 @@ static size_t plant_frames(fz_loop_t *L, vp_can_frame_t *rx)
     if (acc && !L->drop_acc) {
         const double g = 9.80665, r = 0.01;
         vp_acc_t a;
-        a.raw[0] = vp_sat_i16((float)(-L->w[1] * L->w[1] * r * cos(L->phi[1]) / g / 0.00048828125));
-        a.raw[1] = vp_sat_i16((float)(-L->w[1] * L->w[1] * r * sin(L->phi[0]) / g / 0.00048828125));
+        const double k = -L->w[1] * L->w[1] * r / g / 0.00048828125;
+        a.raw[0] = vp_sat_i16((float)(k * L->acc_gain[0] * cos(L->phi[1])));
+        a.raw[1] = vp_sat_i16((float)(k * L->acc_gain[1] * sin(L->phi[0])));
         a.counter = L->sync_ctr;
         a.flags = 0;
         vp_encode_acc(&a, &rx[n++]);

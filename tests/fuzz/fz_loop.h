@@ -28,6 +28,7 @@ typedef struct {
     /* plant */
     double phi[2], w[2], tau_act[2], tau_cmd[2];
     uint32_t cpr, enc0[2];
+    double acc_gain[2]; /* accelerometer x, y scale (1: the default) */
     uint64_t tick;
     uint32_t now_us;
     uint8_t sync_ctr;

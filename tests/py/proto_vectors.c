@@ -135,16 +135,17 @@ static void vectors(void)
     }
 
     const vp_orbit_t orbit[] = {{0, 0, 0, 0, 0},
-                                {65535, 1, -18000, 15, VP_ORBIT_F_VALID},
-                                {1234, 40000, 18000, 4, VP_ORBIT_F_VALID}};
+                                {65535, 1, 0, 15, VP_ORBIT_F_VALID | VP_ORBIT_F_NODELTA},
+                                {1234, 40000, 18000, 4, VP_ORBIT_F_VALID},
+                                {100, 200, -18000, 7, VP_ORBIT_F_VALID}};
     for (size_t i = 0; i < sizeof orbit / sizeof orbit[0]; i++) {
         const vp_orbit_t *m = &orbit[i];
         vp_encode_orbit(m, &f);
-        const sig_t s[] = {
-            {"AmpX", m->x_um * 0.001},
-            {"AmpY", m->y_um * 0.001},
-            {"Delta", m->delta_cdeg * 0.01},
-            E2E(f, m->counter, m->flags, BIT("F_Valid", m->flags, VP_ORBIT_F_VALID))};
+        const sig_t s[] = {{"AmpX", m->x_um * 0.001},
+                           {"AmpY", m->y_um * 0.001},
+                           {"Delta", m->delta_cdeg * 0.01},
+                           E2E(f, m->counter, m->flags, BIT("F_Valid", m->flags, VP_ORBIT_F_VALID),
+                               BIT("F_NoDelta", m->flags, VP_ORBIT_F_NODELTA))};
         emit("ORBIT", &f, s, sizeof s / sizeof s[0]);
     }
 

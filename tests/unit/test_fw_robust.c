@@ -129,12 +129,48 @@ static void test_cmd_outside_protocol_answered(void **s)
     }
 }
 
+/* an orbit along an axis (Y in the noise): ORBIT said "valid" with a Delta that means nothing;
+ * now F_NODELTA and Delta 0, while X and Y stay valid */
+static void test_orbit_delta_undefined_on_a_line(void **s)
+{
+    (void)s;
+    init_default();
+    L.acc_gain[1] = 0.002;
+    fz_loop_cmd(&L, VP_CMD_START, VP_CMD_F_OMEGA, VP_MODE_PHASE, 6000, 0);
+    unsigned n_valid = 0;
+    for (int k = 0; k < 3000; k++) {
+        ticks(1);
+        const vp_can_frame_t *f = sent(VP_ID_ORBIT);
+        vp_orbit_t o;
+        if (f && vp_decode_orbit(f, &o) == VP_OK && (o.flags & VP_ORBIT_F_VALID)) {
+            assert_true(o.y_um * 100u < o.x_um);
+            assert_true(o.flags & VP_ORBIT_F_NODELTA);
+            assert_int_equal(o.delta_cdeg, 0);
+            n_valid++;
+        }
+    }
+    assert_true(n_valid >= 10u);
+    L.acc_gain[1] = 0.5; /* an ellipse again: Delta defined */
+    ticks(1500);
+    const vp_can_frame_t *f = NULL;
+    for (int k = 0; k < 200 && !f; k++) {
+        ticks(1);
+        f = sent(VP_ID_ORBIT);
+    }
+    vp_orbit_t o;
+    assert_non_null(f);
+    assert_int_equal(vp_decode_orbit(f, &o), VP_OK);
+    assert_true(o.flags & VP_ORBIT_F_VALID);
+    assert_false(o.flags & VP_ORBIT_F_NODELTA);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_tau_max_lowered_without_enc),
         cmocka_unit_test(test_cpr_write_keeps_status_in_range),
         cmocka_unit_test(test_cmd_outside_protocol_answered),
+        cmocka_unit_test(test_orbit_delta_undefined_on_a_line),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

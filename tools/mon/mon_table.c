@@ -77,9 +77,13 @@ static const mon_sig_t s_status[] = {E("State", k_state),
                                      CNT,
                                      V("F_Enabled", "", 1),
                                      CRC};
-static const mon_sig_t s_orbit[] = {V("AmpX", "mm", 0.001),  V("AmpY", "mm", 0.001),
-                                    V("Delta", "deg", 0.01), CNT,
-                                    V("F_Valid", "", 1),     CRC};
+static const mon_sig_t s_orbit[] = {V("AmpX", "mm", 0.001),
+                                    V("AmpY", "mm", 0.001),
+                                    V("Delta", "deg", 0.01),
+                                    CNT,
+                                    V("F_Valid", "", 1),
+                                    V("F_NoDelta", "", 1),
+                                    CRC};
 static const mon_sig_t s_loop[] = {
     V("GammaRef", "deg", 0.01), V("GammaErr", "deg", 0.001), V("Faults", "", 1),     CNT,
     V("F_Orbit", "", 1),        V("F_OrbitOk", "", 1),       V("F_OrbitSat", "", 1), CRC};
@@ -217,7 +221,8 @@ static int dec_orbit(const vp_can_frame_t *f, int64_t r[MON_SIG_MAX])
         r[2] = m.delta_cdeg;
         r[3] = m.counter;
         r[4] = bit(m.flags, VP_ORBIT_F_VALID);
-        r[5] = crc_of(f);
+        r[5] = bit(m.flags, VP_ORBIT_F_NODELTA);
+        r[6] = crc_of(f);
     }
     return rc;
 }

@@ -96,6 +96,14 @@ static void tx_orbit(vp_fw_t *fw, vp_fw_txq_t *q)
     ob.delta_cdeg = vp_sat_i16(fw->orbit.delta_deg * 100.0f);
     ob.counter = next_counter(&fw->ctr_orbit);
     ob.flags = fw->orbit.valid ? VP_ORBIT_F_VALID : 0u;
+    /* the phase between X and Y means nothing for a line along an axis (one amplitude in the
+     * noise, below 1 % of the other): not sent as if it were valid */
+    const float lo = fminf(fw->orbit.x_um, fw->orbit.y_um);
+    const float hi = fmaxf(fw->orbit.x_um, fw->orbit.y_um);
+    if (fw->orbit.valid && 100.0f * lo < hi) {
+        ob.flags |= VP_ORBIT_F_NODELTA;
+        ob.delta_cdeg = 0;
+    }
     vp_can_frame_t f;
     vp_encode_orbit(&ob, &f);
     vp_fw_tx_push(fw, q, &f);

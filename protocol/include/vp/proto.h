@@ -233,9 +233,11 @@ typedef struct {
     uint16_t y_um;      /* fundamental amplitude Y of y1 */
     int16_t delta_cdeg; /* phase psi_y - psi_x, 0.01 deg */
     uint8_t counter;
-    uint8_t flags; /* bit 4: estimate valid */
+    uint8_t flags; /* VP_ORBIT_F_* */
 } vp_orbit_t;
-#define VP_ORBIT_F_VALID 0x10u
+#define VP_ORBIT_F_VALID 0x10u /* X, Y (and Delta unless F_NODELTA) are a valid estimate */
+/* Delta undefined (sent as 0): one amplitude below 1 % of the other, a line along an axis */
+#define VP_ORBIT_F_NODELTA 0x20u
 
 typedef struct {
     int16_t gamma_ref_cdeg; /* slewed gamma reference, 0.01 deg */
