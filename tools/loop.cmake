@@ -1,6 +1,6 @@
 if(TARGET vp_fwhost AND TARGET vp_hal_mem)
   add_executable(vp-loop ${CMAKE_CURRENT_LIST_DIR}/vp-loop.c)
-  target_link_libraries(vp-loop PRIVATE vp_fwhost vp_pnode vp_params_load vp_hal_mem vp_hal_linux vp_hal_cli m)
+  target_link_libraries(vp-loop PRIVATE vp_fwhost vp_prun vp_params_load vp_hal_mem vp_hal_linux vp_hal_cli m)
   target_compile_options(vp-loop PRIVATE ${VP_WARNINGS})
   set_target_properties(vp-loop PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 endif()

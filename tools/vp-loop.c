@@ -1,8 +1,10 @@
 /*
  * vp-loop: plant node and firmware in one process over the in-memory bus,
- * lockstep. The same node code (vp_pnode, fwhost + vp_fw) and the same frames
- * as a vp-plant + vp-fw run over vcan, so the two give byte-identical bus logs;
- * no kernel CAN needed, as fast as the machine allows.
+ * lockstep. The same node code (vp_pnode and its runner vp_prun, fwhost + vp_fw)
+ * and the same frames as a vp-plant + vp-fw run over vcan, so the two give
+ * byte-identical bus logs; no kernel CAN needed, as fast as the machine allows.
+ * The controller is the runner's in-process peer: before the plant waits for
+ * frames, the controller works everything it was sent.
  */
 #define _GNU_SOURCE
 #include "fwhost.h"
@@ -11,12 +13,16 @@
 #include "hal/log.h"
 #include "hal/membus.h"
 #include "params_load.h"
-#include "vp/pnode.h"
+#include "vp/prun.h"
+#include "vp/vpmath.h"
 
 #include <getopt.h>
 #include <inttypes.h>
 #include <math.h>
 #include <stdio.h>
+#include <string.h>
+
+#define PROG "vp-loop"
 
 static void usage(FILE *o)
 {
@@ -38,16 +44,79 @@ static void usage(FILE *o)
                "Exit status: 0 ok, 1 I/O error, 2 bad option or parameter.\n");
 }
 
-int main(int argc, char **argv)
+typedef struct {
+    uint64_t ticks;
+    const char *config, *preset, *logpath, *log_iface, *sumpath;
+    hal_cli_list_t sets, fwsets;
+    int autostart, quiet;
+    float as_hz, as_deg;
+} loop_opts_t;
+
+typedef struct {
+    vp_pnode_t pn;
+    vp_prun_t run;
+    fwhost_t fh;
+    hal_membus_t bus;
+    hal_can_t pc, fc; /* the plant's and the controller's port */
+    int ports;
+    hal_canrec_t rec;
+    double wall_s;
+} loop_t;
+
+enum { O_AUTO = 256, O_LOGIF, O_SUM };
+#define OPTSTRING "n:c:p:s:f:l:qh"
+static int argc_g; /* for hal_cli_bad_option */
+static char **argv_g;
+
+/* one option; 0 taken, 1 --help printed, 2 bad */
+static int option(loop_opts_t *o, int c, const char *arg)
 {
-    uint64_t ticks = 10000;
-    const char *config = NULL, *preset = NULL, *logpath = NULL, *log_iface = "vcan0",
-               *sumpath = NULL;
-    const char *sets[128], *fwsets[128];
-    int nsets = 0, nfw = 0, autostart = 0, quiet = 0;
-    float as_hz = 0, as_deg = 0;
-    char err[256];
-    enum { O_AUTO = 256, O_LOGIF, O_SUM };
+    char err[160];
+    switch (c) {
+    case 'n':
+        return hal_cli_parse_u64(arg, &o->ticks) == 0 && o->ticks > 0
+                   ? 0
+                   : hal_cli_opt_bad(PROG, "--ticks", arg, "is not a positive count");
+    case 'c':
+        o->config = arg;
+        return 0;
+    case 'p':
+        o->preset = arg;
+        return 0;
+    case 's':
+    case 'f':
+        return hal_cli_list_add(c == 's' ? &o->sets : &o->fwsets, arg) == 0
+                   ? 0
+                   : hal_cli_opt_too_many(PROG, c == 's' ? "--set" : "--fw-set");
+    case O_AUTO:
+        if (fwhost_parse_autostart(arg, &o->as_hz, &o->as_deg, err, sizeof err) != 0) {
+            fprintf(stderr, PROG ": %s\n", err);
+            return 2;
+        }
+        o->autostart = 1;
+        return 0;
+    case 'l':
+        o->logpath = arg;
+        return 0;
+    case O_LOGIF:
+        o->log_iface = arg;
+        return 0;
+    case O_SUM:
+        o->sumpath = arg;
+        return 0;
+    case 'q':
+        o->quiet = 1;
+        return 0;
+    case 'h':
+        usage(stdout);
+        return 1;
+    default:
+        return hal_cli_bad_option(PROG, OPTSTRING, argc_g, argv_g);
+    }
+}
+
+static int parse_options(loop_opts_t *o, int argc, char **argv)
+{
     static const struct option lo[] = {{"ticks", required_argument, 0, 'n'},
                                        {"config", required_argument, 0, 'c'},
                                        {"preset", required_argument, 0, 'p'},
@@ -60,178 +129,162 @@ int main(int argc, char **argv)
                                        {"quiet", no_argument, 0, 'q'},
                                        {"help", no_argument, 0, 'h'},
                                        {0, 0, 0, 0}};
+    memset(o, 0, sizeof *o);
+    o->ticks = 10000;
+    o->log_iface = "vcan0";
     int c;
+    argc_g = argc;
+    argv_g = argv;
     opterr = 0; /* hal_cli_bad_option words the message */
-    while ((c = getopt_long(argc, argv, "n:c:p:s:f:l:qh", lo, NULL)) != -1) {
-        switch (c) {
-        case 'n':
-            if (hal_cli_parse_u64(optarg, &ticks) != 0 || ticks == 0) {
-                fprintf(stderr, "vp-loop: --ticks: '%s' is not a positive count\n", optarg);
-                return 2;
-            }
-            break;
-        case 'c':
-            config = optarg;
-            break;
-        case 'p':
-            preset = optarg;
-            break;
-        case 's':
-        case 'f':
-            if ((c == 's' ? nsets : nfw) >= 128) {
-                fprintf(stderr, "vp-loop: too many settings\n");
-                return 2;
-            }
-            if (c == 's') {
-                sets[nsets++] = optarg;
-            } else {
-                fwsets[nfw++] = optarg;
-            }
-            break;
-        case O_AUTO:
-            if (fwhost_parse_autostart(optarg, &as_hz, &as_deg, err, sizeof err) != 0) {
-                fprintf(stderr, "vp-loop: %s\n", err);
-                return 2;
-            }
-            autostart = 1;
-            break;
-        case 'l':
-            logpath = optarg;
-            break;
-        case O_LOGIF:
-            log_iface = optarg;
-            break;
-        case O_SUM:
-            sumpath = optarg;
-            break;
-        case 'q':
-            quiet = 1;
-            break;
-        case 'h':
-            usage(stdout);
-            return 0;
-        default:
-            return hal_cli_bad_option("vp-loop", "n:c:p:s:f:l:qh", argc, argv);
+    while ((c = getopt_long(argc, argv, OPTSTRING, lo, NULL)) != -1) {
+        int r = option(o, c, optarg);
+        if (r != 0) {
+            return r;
         }
     }
+    return hal_cli_opt_no_operands(PROG, argc, argv, optind);
+}
+
+/* the plant node and the controller from the options; 0 ok, 2 bad parameter */
+static int setup(loop_t *lp, const loop_opts_t *o)
+{
+    char err[256];
     vp_params_t p;
     vp_params_default(&p);
     p.drive_mode = VP_DRIVE_TORQUE;
-    if (vp_params_build(&p, preset, config, sets, nsets, err, sizeof err) != 0) {
-        fprintf(stderr, "vp-loop: %s\n", err);
+    if (vp_params_build(&p, o->preset, o->config, o->sets.v, o->sets.n, err, sizeof err) != 0) {
+        fprintf(stderr, PROG ": %s\n", err);
         return 2;
     }
-    static vp_pnode_t pn;
     vp_pnode_cfg_t cfg;
     vp_pnode_cfg_default(&cfg);
-    if (vp_pnode_init(&pn, &p, &cfg, err, sizeof err) != 0) {
-        fprintf(stderr, "vp-loop: %s\n", err);
+    if (vp_pnode_init(&lp->pn, &p, &cfg, err, sizeof err) != 0) {
+        fprintf(stderr, PROG ": %s\n", err);
         return 2;
     }
     vp_fw_params_t fp;
     vp_fw_params_default(&fp);
-    for (int i = 0; i < nfw; i++) {
-        if (fwhost_param_set_kv(&fp, fwsets[i], err, sizeof err) != 0) {
-            fprintf(stderr, "vp-loop: %s\n", err);
+    for (int i = 0; i < o->fwsets.n; i++) {
+        if (fwhost_param_set_kv(&fp, o->fwsets.v[i], err, sizeof err) != 0) {
+            fprintf(stderr, PROG ": %s\n", err);
             return 2;
         }
     }
-    static fwhost_t fh;
-    if (fwhost_start(&fh, &fp, autostart, as_hz, as_deg, err, sizeof err) != 0) {
-        fprintf(stderr, "vp-loop: %s\n", err);
+    if (fwhost_start(&lp->fh, &fp, o->autostart, o->as_hz, o->as_deg, err, sizeof err) != 0) {
+        fprintf(stderr, PROG ": %s\n", err);
         return 2;
     }
-
-    static hal_membus_t bus;
-    hal_membus_init(&bus, log_iface);
-    hal_can_t pc, fc;
-    if (hal_membus_open(&bus, &pc) != 0 || hal_membus_open(&bus, &fc) != 0) {
-        fprintf(stderr, "vp-loop: membus: no free port\n");
-        return 1;
-    }
-    hal_canlog_t lg;
-    int have_log = 0;
-    if (logpath) {
-        if (hal_canlog_open(&lg, logpath, log_iface, err, sizeof err) != 0) {
-            fprintf(stderr, "vp-loop: %s\n", err);
-            return 1;
-        }
-        have_log = 1;
-    }
-    vp_can_frame_t tx[VP_PNODE_TX_MAX], ftx[FWHOST_TX_MAX], f;
-    uint64_t lockstep_misses = 0, sent = 0, recvd = 0;
-    const uint64_t t0 = hal_clock_now_ns();
-    while (pn.tick < ticks) {
-        size_t n = vp_pnode_begin_tick(&pn, tx, VP_PNODE_TX_MAX);
-        for (size_t k = 0; k < n; k++) {
-            hal_can_send(&pc, &tx[k]);
-            sent++;
-            if (have_log) {
-                hal_canlog_write(&lg, pn.t_us, &tx[k]);
-            }
-        }
-        /* firmware side: everything that arrived */
-        while (hal_can_recv(&fc, &f, 0) == 1) {
-            size_t m = fwhost_on_frame(&fh, &f, ftx, FWHOST_TX_MAX);
-            for (size_t k = 0; k < m; k++) {
-                hal_can_send(&fc, &ftx[k]);
-            }
-        }
-        int got = 0;
-        while (hal_can_recv(&pc, &f, 0) == 1) {
-            recvd++;
-            if (have_log) {
-                hal_canlog_write(&lg, pn.t_us, &f);
-            }
-            if (vp_pnode_rx(&pn, &f) == 1) {
-                got = 1;
-            }
-        }
-        if (!got) {
-            lockstep_misses++;
-        }
-        vp_pnode_end_tick(&pn);
-    }
-    double wall = (double)(hal_clock_now_ns() - t0) * 1e-9;
-    if (have_log && hal_canlog_close(&lg) != 0) {
-        fprintf(stderr, "vp-loop: log write failed\n");
-        return 1;
-    }
-    vp_truth_t tr;
-    vp_plant_truth(&pn.plant, &tr);
-    double g = fmod((tr.phi[VP_CH2] - tr.phi[VP_CH3]) * 180.0 / M_PI, 360.0);
-    if (g > 180.0) {
-        g -= 360.0;
-    }
-    if (g <= -180.0) {
-        g += 360.0;
-    }
-    if (sumpath) {
-        FILE *o = hal_cli_open_out(sumpath);
-        if (o) {
-            fprintf(o,
-                    "{\"node\":\"loop\",\"ticks\":%" PRIu64 ",\"wall_s\":%.6f,\"ticks_per_s\":%.1f,"
-                    "\"plant_tx\":%" PRIu64 ",\"plant_rx\":%" PRIu64 ",\"torque_ok\":%u,"
-                    "\"plant_rejected\":%u,\"lockstep_misses\":%" PRIu64 ",\"fw_rx_ok\":%u,"
-                    "\"fw_rejected\":%u,\"fw_state\":\"%s\",\"fw_fault\":\"%s\","
-                    "\"membus_dropped\":%" PRIu64 ",\"w3_rad_s\":%.4f,\"gamma_true_deg\":%.4f}\n",
-                    pn.tick, wall, (double)pn.tick / wall, sent, recvd, pn.rx.ok,
-                    vp_rx_stats_rejected(&pn.rx), lockstep_misses, fh.fw.rx.ok,
-                    vp_rx_stats_rejected(&fh.fw.rx), vp_state_str(fh.fw.state),
-                    vp_fault_str(fh.fw.fault), pc.cnt.rx_dropped + fc.cnt.rx_dropped,
-                    tr.dphi[VP_CH3], g);
-            hal_cli_close_out(o);
-        }
-    }
-    if (!quiet) {
-        fprintf(stderr,
-                "vp-loop: %" PRIu64 " ticks (%.3f s simulated) in %.3f s wall; controller %s, "
-                "fault %s; %u rejected by the plant, %u by the controller\n",
-                pn.tick, (double)pn.t_us * 1e-6, wall, vp_state_str(fh.fw.state),
-                vp_fault_str(fh.fw.fault), vp_rx_stats_rejected(&pn.rx),
-                vp_rx_stats_rejected(&fh.fw.rx));
-    }
-    hal_can_close(&pc);
-    hal_can_close(&fc);
     return 0;
+}
+
+static uint64_t clock_now(void *ctx)
+{
+    (void)ctx;
+    return hal_clock_now_ns();
+}
+
+static int64_t clock_sleep(void *ctx, uint64_t deadline)
+{
+    (void)ctx;
+    return hal_clock_sleep_until_ns(deadline);
+}
+
+static void record(void *ctx, uint64_t t_us, const vp_can_frame_t *f)
+{
+    hal_canrec_push(&((loop_t *)ctx)->rec, t_us, f);
+}
+
+/* the controller, in process: everything that arrived, answered at once */
+static void controller(void *ctx)
+{
+    loop_t *lp = ctx;
+    vp_can_frame_t f, tx[FWHOST_TX_MAX];
+    while (hal_can_recv(&lp->fc, &f, 0) == 1) {
+        size_t m = fwhost_on_frame(&lp->fh, &f, tx, FWHOST_TX_MAX);
+        for (size_t k = 0; k < m; k++) {
+            hal_can_send(&lp->fc, &tx[k]);
+        }
+    }
+}
+
+static void summary(FILE *fp, void *ctx)
+{
+    const loop_t *lp = ctx;
+    const vp_pnode_t *pn = &lp->pn;
+    const vp_fw_t *fw = &lp->fh.fw;
+    vp_truth_t tr;
+    vp_plant_truth(&pn->plant, &tr);
+    fprintf(fp,
+            "{\"node\":\"loop\",\"ticks\":%" PRIu64 ",\"wall_s\":%.6f,\"ticks_per_s\":%.1f,"
+            "\"plant_tx\":%" PRIu64 ",\"plant_rx\":%" PRIu64 ",\"torque_ok\":%u,"
+            "\"plant_rejected\":%u,\"lockstep_misses\":%" PRIu64 ",\"fw_rx_ok\":%u,"
+            "\"fw_rejected\":%u,\"fw_state\":\"%s\",\"fw_fault\":\"%s\","
+            "\"membus_dropped\":%" PRIu64 ",\"w3_rad_s\":%.4f,\"gamma_true_deg\":%.4f}\n",
+            pn->tick, lp->wall_s, (double)pn->tick / lp->wall_s, lp->run.st.tx_frames,
+            lp->run.st.rx_frames, pn->rx.ok, vp_rx_stats_rejected(&pn->rx),
+            pn->ticks_without_torque, fw->rx.ok, vp_rx_stats_rejected(&fw->rx),
+            vp_state_str(fw->state), vp_fault_str(fw->fault),
+            lp->pc.cnt.rx_dropped + lp->fc.cnt.rx_dropped, tr.dphi[VP_CH3],
+            vp_wrap180((tr.phi[VP_CH2] - tr.phi[VP_CH3]) * 180.0 / VP_PI));
+}
+
+/* the one cleanup path; returns rc, or 1 when closing failed */
+static int cleanup(loop_t *lp, int rc)
+{
+    char err[160];
+    if (hal_canrec_close(&lp->rec, err, sizeof err) != 0) {
+        fprintf(stderr, PROG ": %s\n", err);
+        rc = 1;
+    }
+    if (lp->ports) {
+        hal_can_close(&lp->pc);
+        hal_can_close(&lp->fc);
+        lp->ports = 0;
+    }
+    return rc;
+}
+
+int main(int argc, char **argv)
+{
+    static loop_opts_t o;
+    static loop_t lp;
+    char err[256];
+    int r = parse_options(&o, argc, argv);
+    if (r == 0) {
+        r = setup(&lp, &o);
+    }
+    if (r != 0) {
+        return r == 1 ? 0 : r;
+    }
+    hal_membus_init(&lp.bus, o.log_iface);
+    if (hal_membus_open(&lp.bus, &lp.pc) != 0 || hal_membus_open(&lp.bus, &lp.fc) != 0) {
+        fprintf(stderr, PROG ": membus: no free port\n");
+        return 1;
+    }
+    lp.ports = 1;
+    if (hal_canrec_open(&lp.rec, o.logpath, NULL, o.log_iface, 0, err, sizeof err) != 0) {
+        fprintf(stderr, PROG ": %s\n", err);
+        return cleanup(&lp, 1);
+    }
+    const vp_prun_env_t env = {clock_now, clock_sleep, NULL,
+                               hal_canrec_on(&lp.rec) ? record : NULL, controller, &lp};
+    vp_prun_init(&lp.run, &lp.pn, &lp.pc, NULL, &env);
+    if (vp_prun_run(&lp.run, o.ticks, NULL, NULL) != 0) {
+        fprintf(stderr, PROG ": membus: %s\n", lp.pc.err);
+        return cleanup(&lp, 1);
+    }
+    lp.wall_s = vp_prun_wall_s(&lp.run);
+    r = cleanup(&lp, 0);
+    if (r == 0 && o.sumpath && hal_cli_write_file(o.sumpath, summary, &lp) != 0) {
+        r = 1;
+    }
+    if (!o.quiet) {
+        fprintf(stderr,
+                PROG ": %" PRIu64 " ticks (%.3f s simulated) in %.3f s wall; controller %s, "
+                     "fault %s; %u rejected by the plant, %u by the controller\n",
+                lp.pn.tick, (double)lp.pn.t_us * 1e-6, lp.wall_s, vp_state_str(lp.fh.fw.state),
+                vp_fault_str(lp.fh.fw.fault), vp_rx_stats_rejected(&lp.pn.rx),
+                vp_rx_stats_rejected(&lp.fh.fw.rx));
+    }
+    return r;
 }

@@ -144,3 +144,51 @@ int hal_blackbox_close(hal_blackbox_t *b)
     b->on = 0;
     return rc;
 }
+
+int hal_canrec_open(hal_canrec_t *r, const char *log_path, const char *bb_path, const char *iface,
+                    size_t bb_cap, char *err, size_t errlen)
+{
+    char e[160];
+    memset(r, 0, sizeof *r);
+    if (hal_blackbox_open(&r->bb, bb_path, iface, bb_cap, e, sizeof e) != 0) {
+        snprintf(err, errlen, "--blackbox: %s", e);
+        return -1;
+    }
+    if (log_path) {
+        if (hal_canlog_open(&r->log, log_path, iface, e, sizeof e) != 0) {
+            snprintf(err, errlen, "--log: %s", e);
+            hal_blackbox_close(&r->bb);
+            return -1;
+        }
+        r->have_log = 1;
+    }
+    return 0;
+}
+
+int hal_canrec_on(const hal_canrec_t *r)
+{
+    return r->have_log || r->bb.on;
+}
+
+void hal_canrec_push(hal_canrec_t *r, uint64_t t_us, const vp_can_frame_t *f)
+{
+    if (r->have_log) {
+        hal_canlog_write(&r->log, t_us, f);
+    }
+    hal_blackbox_push(&r->bb, t_us, f);
+}
+
+int hal_canrec_close(hal_canrec_t *r, char *err, size_t errlen)
+{
+    int rc = 0;
+    if (r->have_log && hal_canlog_close(&r->log) != 0) {
+        snprintf(err, errlen, "--log: write failed");
+        rc = -1;
+    }
+    r->have_log = 0;
+    if (hal_blackbox_close(&r->bb) != 0) {
+        snprintf(err, errlen, "--blackbox: write failed");
+        rc = -1;
+    }
+    return rc;
+}

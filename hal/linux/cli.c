@@ -7,6 +7,7 @@
 #include <errno.h>
 #include <math.h>
 #include <signal.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
@@ -128,4 +129,54 @@ int hal_cli_bad_option(const char *prog, const char *optstring, int argc, char *
         fprintf(stderr, "%s: unknown option '-%c' (see --help)\n", prog, optopt);
     }
     return 2;
+}
+
+int hal_cli_list_add(hal_cli_list_t *l, const char *v)
+{
+    if (l->n >= HAL_CLI_LIST_MAX) {
+        return -1;
+    }
+    l->v[l->n++] = v;
+    return 0;
+}
+
+int hal_cli_opt_no_operands(const char *prog, int argc, char *const argv[], int optind)
+{
+    if (optind < argc) {
+        fprintf(stderr, "%s: unexpected argument '%s'\n", prog, argv[optind]);
+        return 2;
+    }
+    return 0;
+}
+
+int hal_cli_opt_bad(const char *prog, const char *opt, const char *value, const char *what)
+{
+    fprintf(stderr, "%s: %s: '%s' %s\n", prog, opt, value, what);
+    return 2;
+}
+
+int hal_cli_opt_too_many(const char *prog, const char *opt)
+{
+    fprintf(stderr, "%s: too many %s (at most %d)\n", prog, opt, HAL_CLI_LIST_MAX);
+    return 2;
+}
+
+int hal_cli_write_file(const char *path, void (*fn)(FILE *fp, void *ctx), void *ctx)
+{
+    FILE *fp = hal_cli_open_out(path);
+    if (!fp) {
+        return -1;
+    }
+    fn(fp, ctx);
+    int bad = fflush(fp) != 0 || ferror(fp);
+    int e = errno;
+    if (hal_cli_close_out(fp) != 0) {
+        bad = 1;
+        e = errno;
+    }
+    if (bad) {
+        errno = e ? e : EIO;
+        return -1;
+    }
+    return 0;
 }

@@ -1,4 +1,5 @@
 #include "params_load.h"
+#include "params_text.h"
 
 #include <ini.h>
 #include <stdio.h>

@@ -1,6 +1,8 @@
 /* The plant's CAN node role: model + codec, no I/O. See vp/pnode.h. */
 #include "vp/pnode.h"
 
+#include "params_text.h"
+
 #include <stdio.h>
 #include <string.h>
 
@@ -33,7 +35,7 @@ int vp_pnode_init(vp_pnode_t *pn, const vp_params_t *p, const vp_pnode_cfg_t *cf
                  p->io_period);
         return -1;
     }
-    if (vp_plant_init(&pn->plant, p, err, errlen) != 0) {
+    if (vp_plant_start(&pn->plant, p, err, errlen) != 0) {
         return -1;
     }
     pn->io_us = (uint32_t)(io_us + 0.5);

@@ -1,7 +1,7 @@
 /*
- * vp-plant: the plant as a CAN node. The model and the node role are pure
- * libraries (vp_model, vp_pnode); this program binds them to a SocketCAN
- * interface and a clock, and is the time master of the bus.
+ * vp-plant: the plant as a CAN node. The model, the node role and its runner are pure
+ * libraries (vp_model, vp_pnode, vp_prun); this program binds them to a SocketCAN interface
+ * and the monotonic clock, and is the time master of the bus.
  *
  *   lockstep  (default): every tick waits for the firmware's TORQUE answer
  *             (timeout = a counted fault, the drive watchdog cuts torque)
@@ -9,21 +9,19 @@
  *             overruns are counted and reported
  */
 #define _GNU_SOURCE
-#include "hal/can.h"
-#include "hal/cli.h"
 #include "hal/clock.h"
-#include "hal/log.h"
 #include "hal/socketcan.h"
 #include "params_load.h"
-#include "vp/pnode.h"
+#include "vp_plant.h"
 
 #include <errno.h>
 #include <float.h>
 #include <getopt.h>
 #include <inttypes.h>
 #include <math.h>
-#include <stdio.h>
 #include <string.h>
+
+#define PROG "vp-plant"
 
 static void usage(FILE *o)
 {
@@ -35,7 +33,9 @@ static void usage(FILE *o)
         "  -i, --iface IF          CAN interface (default vcan0)\n"
         "  -c, --config FILE       plant parameters (INI; see plant/sim/baseline.ini)\n"
         "  -p, --preset NAME       paper preset (vp-sim --list-presets)\n"
-        "  -s, --set KEY=VALUE     override one parameter (repeatable)\n"
+        "  -s, --set KEY=VALUE     override one parameter (repeatable; see --list-params)\n"
+        "      --list-params       print the parameter table (with the values in effect) and "
+        "exit\n"
         "  -n, --ticks N           stop after N ticks (default: run until signalled)\n"
         "  -d, --duration S        stop after S simulated seconds\n"
         "      --realtime          pace ticks on CLOCK_MONOTONIC deadlines (default lockstep)\n"
@@ -63,55 +63,115 @@ static void usage(FILE *o)
         "Exit status: 0 ok, 1 runtime failure (CAN error), 2 bad option or parameter.\n");
 }
 
-typedef struct {
-    uint64_t lockstep_timeouts;
-    uint64_t late_ticks;
-    uint64_t overruns;
-    int64_t max_late_ns;
-    uint64_t tx_frames, rx_frames;
-    uint64_t tx_fail;
-} run_stats_t;
+#define OPTSTRING "i:c:p:s:n:d:l:qh"
+static int argc_g;     /* for hal_cli_bad_option */
+static char **argv_g;
 
-static double wrap180(double d)
+enum { O_RT = 256, O_LST, O_WDG, O_LOGIF, O_CSV, O_CSVE, O_SUM, O_WAIT, O_BB, O_LIST };
+
+/* the integer options: name, smallest value, where it goes */
+static int int_option(plant_opts_t *o, int c, const char *arg)
 {
-    d = fmod(d, 360.0);
-    if (d > 180.0) {
-        d -= 360.0;
+    static const struct {
+        int c;
+        const char *name;
+        long min;
+    } tab[] = {{O_LST, "--lockstep-timeout", 1},
+               {O_WDG, "--wdg-ms", 1},
+               {O_WAIT, "--wait-peer", 0},
+               {O_CSVE, "--csv-every", 1}};
+    for (size_t i = 0; i < sizeof tab / sizeof tab[0]; i++) {
+        long v;
+        if (tab[i].c != c) {
+            continue;
+        }
+        if (hal_cli_parse_long(arg, tab[i].min, 3600000, &v) != 0) {
+            return hal_cli_opt_bad(PROG, tab[i].name, arg,
+                                   tab[i].min ? "must be an integer 1..3600000"
+                                              : "must be an integer 0..3600000");
+        }
+        if (c == O_LST) {
+            o->ls_timeout_ms = v;
+        } else if (c == O_WDG) {
+            o->wdg_ms = v;
+        } else if (c == O_WAIT) {
+            o->wait_peer_ms = v;
+        } else {
+            o->csv_every = (int)v;
+        }
+        return 0;
     }
-    if (d <= -180.0) {
-        d += 360.0;
-    }
-    return d;
+    return 2;
 }
 
-static void csv_row(FILE *fp, const vp_pnode_t *pn)
+/* one option; 0 taken, 1 --help printed (exit 0), 2 bad */
+static int option(plant_opts_t *o, int c, const char *arg)
 {
-    vp_truth_t t;
-    vp_plant_truth(&pn->plant, &t);
-    double g = wrap180((t.phi[VP_CH2] - t.phi[VP_CH3]) * 180.0 / M_PI);
-    fprintf(fp, "%.6f,%.9f,%.9f,%.6f,%.6f,%.6f,%.4f,%.4f,%.4f,%.4f,%.4f,%.9f,%.9f,%u\n", t.t,
-            t.phi[VP_CH2], t.phi[VP_CH3], g, t.dphi[VP_CH2], t.dphi[VP_CH3], t.tau_cmd[VP_CH2],
-            t.tau_cmd[VP_CH3], t.tau_motor[VP_CH2], t.tau_motor[VP_CH3], t.tau_load[VP_CH3], t.x1,
-            t.y1, (unsigned)pn->enable_flags);
+    switch (c) {
+    case 'i':
+        o->iface = arg;
+        return 0;
+    case 'c':
+        o->config = arg;
+        return 0;
+    case 'p':
+        o->preset = arg;
+        return 0;
+    case 's':
+        return hal_cli_list_add(&o->sets, arg) == 0 ? 0 : hal_cli_opt_too_many(PROG, "--set");
+    case 'n':
+        return hal_cli_parse_u64(arg, &o->max_ticks) == 0
+                   ? 0
+                   : hal_cli_opt_bad(PROG, "--ticks", arg, "is not a tick count");
+    case 'd':
+        return hal_cli_parse_positive(arg, DBL_MAX, &o->duration) == 0
+                   ? 0
+                   : hal_cli_opt_bad(PROG, "--duration", arg, "is not a positive time in s");
+    case O_RT:
+        o->realtime = 1;
+        return 0;
+    case O_LIST:
+        o->list_params = 1;
+        return 0;
+    case 'l':
+        o->logpath = arg;
+        return 0;
+    case O_LOGIF:
+        o->log_iface = arg;
+        return 0;
+    case O_BB:
+        o->bbpath = arg;
+        return 0;
+    case O_CSV:
+        o->csvpath = arg;
+        return 0;
+    case O_SUM:
+        o->sumpath = arg;
+        return 0;
+    case 'q':
+        o->quiet = 1;
+        return 0;
+    case 'h':
+        usage(stdout);
+        return 1;
+    case O_LST:
+    case O_WDG:
+    case O_WAIT:
+    case O_CSVE:
+        return int_option(o, c, arg);
+    default:
+        return hal_cli_bad_option(PROG, OPTSTRING, argc_g, argv_g);
+    }
 }
 
-int main(int argc, char **argv)
+/* 0 run, 1 done (help), 2 bad command line */
+static int parse_options(plant_opts_t *o, int argc, char **argv)
 {
-    const char *iface = "vcan0", *config = NULL, *preset = NULL, *logpath = NULL, *bbpath = NULL;
-    const char *log_iface = NULL, *csvpath = NULL, *sumpath = NULL;
-    uint64_t max_ticks = 0;
-    double duration = 0.0;
-    int realtime = 0, quiet = 0, csv_every = 1;
-    long ls_timeout_ms = 3000, wdg_ms = 20, wait_peer_ms = 0;
-    char err[256];
-    const char *sets[128];
-    int nsets = 0;
-
-    enum { O_RT = 256, O_LST, O_WDG, O_LOGIF, O_CSV, O_CSVE, O_SUM, O_WAIT, O_BB };
     static const struct option lo[] = {{"iface", required_argument, 0, 'i'},
                                        {"config", required_argument, 0, 'c'},
                                        {"preset", required_argument, 0, 'p'},
                                        {"set", required_argument, 0, 's'},
+                                       {"list-params", no_argument, 0, O_LIST},
                                        {"ticks", required_argument, 0, 'n'},
                                        {"duration", required_argument, 0, 'd'},
                                        {"realtime", no_argument, 0, O_RT},
@@ -127,347 +187,187 @@ int main(int argc, char **argv)
                                        {"quiet", no_argument, 0, 'q'},
                                        {"help", no_argument, 0, 'h'},
                                        {0, 0, 0, 0}};
+    memset(o, 0, sizeof *o);
+    o->iface = "vcan0";
+    o->csv_every = 1;
+    o->ls_timeout_ms = 3000;
+    o->wdg_ms = 20;
     int c;
+    argc_g = argc;
+    argv_g = argv;
     opterr = 0; /* hal_cli_bad_option words the message */
-    while ((c = getopt_long(argc, argv, "i:c:p:s:n:d:l:qh", lo, NULL)) != -1) {
-        switch (c) {
-        case 'i':
-            iface = optarg;
-            break;
-        case 'c':
-            config = optarg;
-            break;
-        case 'p':
-            preset = optarg;
-            break;
-        case 's':
-            if (nsets >= 128) {
-                fprintf(stderr, "vp-plant: too many --set\n");
-                return 2;
-            }
-            sets[nsets++] = optarg;
-            break;
-        case 'n':
-            if (hal_cli_parse_u64(optarg, &max_ticks) != 0) {
-                fprintf(stderr, "vp-plant: --ticks: '%s' is not a tick count\n", optarg);
-                return 2;
-            }
-            break;
-        case 'd':
-            if (hal_cli_parse_positive(optarg, DBL_MAX, &duration) != 0) {
-                fprintf(stderr, "vp-plant: --duration: '%s' is not a positive time in s\n", optarg);
-                return 2;
-            }
-            break;
-        case O_RT:
-            realtime = 1;
-            break;
-        case O_LST:
-        case O_WDG:
-        case O_WAIT:
-        case O_CSVE: {
-            long v;
-            const long min_v = c == O_WAIT ? 0 : 1;
-            if (hal_cli_parse_long(optarg, min_v, 3600000, &v) != 0) {
-                /* optind cannot name the option: "--opt=value" is one argv element */
-                const char *name = c == O_LST    ? "--lockstep-timeout"
-                                   : c == O_WDG  ? "--wdg-ms"
-                                   : c == O_WAIT ? "--wait-peer"
-                                                 : "--csv-every";
-                fprintf(stderr, "vp-plant: %s: '%s' must be an integer %ld..3600000\n", name,
-                        optarg, min_v);
-                return 2;
-            }
-            if (c == O_LST) {
-                ls_timeout_ms = v;
-            } else if (c == O_WDG) {
-                wdg_ms = v;
-            } else if (c == O_WAIT) {
-                wait_peer_ms = v;
-            } else {
-                csv_every = (int)v;
-            }
-            break;
-        }
-        case 'l':
-            logpath = optarg;
-            break;
-        case O_LOGIF:
-            log_iface = optarg;
-            break;
-        case O_BB:
-            bbpath = optarg;
-            break;
-        case O_CSV:
-            csvpath = optarg;
-            break;
-        case O_SUM:
-            sumpath = optarg;
-            break;
-        case 'q':
-            quiet = 1;
-            break;
-        case 'h':
-            usage(stdout);
-            return 0;
-        default:
-            return hal_cli_bad_option("vp-plant", "i:c:p:s:n:d:l:qh", argc, argv);
+    while ((c = getopt_long(argc, argv, OPTSTRING, lo, NULL)) != -1) {
+        int r = option(o, c, optarg);
+        if (r != 0) {
+            return r;
         }
     }
-    if (optind < argc) {
-        fprintf(stderr, "vp-plant: unexpected argument '%s'\n", argv[optind]);
-        return 2;
-    }
+    return hal_cli_opt_no_operands(PROG, argc, argv, optind);
+}
 
+/* parameters, node and runner from the options; 0 ok, 2 bad parameter */
+static int setup(plant_prog_t *vp, const plant_opts_t *o)
+{
+    char err[256];
     vp_params_t p;
     vp_params_default(&p);
     p.drive_mode = VP_DRIVE_TORQUE;
-    if (vp_params_build(&p, preset, config, sets, nsets, err, sizeof err) != 0) {
-        fprintf(stderr, "vp-plant: %s\n", err);
+    if (vp_params_build(&p, o->preset, o->config, o->sets.v, o->sets.n, err, sizeof err) != 0) {
+        fprintf(stderr, PROG ": %s\n", err);
         return 2;
+    }
+    if (o->list_params) {
+        vp_params_print_list(stdout, &p);
+        return 1;
     }
     vp_pnode_cfg_t cfg;
     vp_pnode_cfg_default(&cfg);
-    cfg.lockstep = !realtime;
-    cfg.wdg_timeout_us = (uint32_t)wdg_ms * 1000u;
-    static vp_pnode_t pn;
-    if (vp_pnode_init(&pn, &p, &cfg, err, sizeof err) != 0) {
-        fprintf(stderr, "vp-plant: %s\n", err);
+    cfg.lockstep = !o->realtime;
+    cfg.wdg_timeout_us = (uint32_t)o->wdg_ms * 1000u;
+    if (vp_pnode_init(&vp->pn, &p, &cfg, err, sizeof err) != 0) {
+        fprintf(stderr, PROG ": %s\n", err);
         return 2;
     }
-    if (duration > 0.0) {
-        uint64_t n = (uint64_t)llround(duration * 1e6 / pn.io_us);
+    vp->o = o;
+    return 0;
+}
+
+static uint64_t clock_now(void *ctx)
+{
+    (void)ctx;
+    return hal_clock_now_ns();
+}
+
+static int64_t clock_sleep(void *ctx, uint64_t deadline)
+{
+    (void)ctx;
+    return hal_clock_sleep_until_ns(deadline);
+}
+
+static int stop_requested(void *ctx)
+{
+    (void)ctx;
+    return hal_cli_stop_requested();
+}
+
+static void record(void *ctx, uint64_t t_us, const vp_can_frame_t *f)
+{
+    hal_canrec_push(&((plant_prog_t *)ctx)->rec, t_us, f);
+}
+
+/* the recorders, the bus and the CSV; 0 ok, 1 failed (with message; cleanup closes) */
+static int open_io(plant_prog_t *vp)
+{
+    const plant_opts_t *o = vp->o;
+    char err[256];
+    const char *lif = o->log_iface ? o->log_iface : o->iface;
+    if (hal_canrec_open(&vp->rec, o->logpath, o->bbpath, lif, 1u << 19, err, sizeof err) != 0) {
+        fprintf(stderr, PROG ": %s\n", err);
+        return 1;
+    }
+    hal_socketcan_opts_t so = {0};
+    if (hal_socketcan_open(&vp->can, o->iface, &so, err, sizeof err) != 0) {
+        fprintf(stderr, PROG ": %s\n", err);
+        return 1;
+    }
+    vp->have_can = 1;
+    if (o->csvpath) {
+        vp->csv = hal_cli_open_out(o->csvpath);
+        if (!vp->csv) {
+            fprintf(stderr, PROG ": %s: %s\n", o->csvpath, strerror(errno));
+            return 1;
+        }
+        vp_plant_csv_header(vp->csv);
+    }
+    vp_prun_cfg_t rc;
+    vp_prun_cfg_default(&rc);
+    rc.pace = o->realtime ? VP_PACE_REALTIME : VP_PACE_LOCKSTEP;
+    rc.lockstep_timeout_us = (uint32_t)o->ls_timeout_ms * 1000u;
+    const vp_prun_env_t env = {clock_now, clock_sleep, stop_requested,
+                               hal_canrec_on(&vp->rec) ? record : NULL, NULL, vp};
+    vp_prun_init(&vp->run, &vp->pn, &vp->can, &rc, &env);
+    return 0;
+}
+
+/* the one cleanup path: whatever is open is closed; returns the exit status */
+static int cleanup(plant_prog_t *vp)
+{
+    char err[160];
+    hal_cli_close_out(vp->csv);
+    vp->csv = NULL;
+    if (hal_canrec_close(&vp->rec, err, sizeof err) != 0) {
+        fprintf(stderr, PROG ": %s\n", err);
+        vp->rc = 1;
+    }
+    if (vp->have_can) {
+        hal_can_close(&vp->can);
+        vp->have_can = 0;
+    }
+    return vp->rc;
+}
+
+static void after_tick(void *ctx, unsigned ev)
+{
+    plant_prog_t *vp = ctx;
+    const plant_opts_t *o = vp->o;
+    if ((ev & VP_PRUN_EV_TX_FAIL) && !o->quiet) {
+        fprintf(stderr, PROG ": send: %s\n", vp->can.err);
+    }
+    if ((ev & VP_PRUN_EV_TIMEOUT) && !o->quiet) {
+        fprintf(stderr,
+                PROG ": tick %" PRIu64 ": no TORQUE within %ld ms (lockstep timeout); continuing "
+                     "at one tick per period until it answers\n",
+                vp->run.ev_tick, o->ls_timeout_ms);
+    }
+    if ((ev & VP_PRUN_EV_RESUMED) && !o->quiet) {
+        fprintf(stderr, PROG ": tick %" PRIu64 ": TORQUE seen, lockstep resumed\n",
+                vp->run.ev_tick);
+    }
+    if (ev & VP_PRUN_EV_RX_ERROR) {
+        fprintf(stderr, PROG ": receive: %s\n", vp->can.err);
+        vp->rc = 1;
+    }
+    if (vp->csv && vp->pn.tick % (uint64_t)o->csv_every == 0) {
+        vp_plant_csv_row(vp->csv, &vp->pn);
+    }
+}
+
+int main(int argc, char **argv)
+{
+    static plant_opts_t o;
+    static plant_prog_t vp;
+    int r = parse_options(&o, argc, argv);
+    if (r == 0) {
+        r = setup(&vp, &o);
+    }
+    if (r != 0) {
+        return r == 1 ? 0 : r;
+    }
+    uint64_t max_ticks = o.max_ticks;
+    if (o.duration > 0.0) {
+        uint64_t n = (uint64_t)llround(o.duration * 1e6 / vp.pn.io_us);
         if (max_ticks == 0 || n < max_ticks) {
             max_ticks = n;
         }
     }
-
-    /* flight recorder: the file opened before the bus is touched, written at exit */
-    static hal_blackbox_t bb;
-    if (hal_blackbox_open(&bb, bbpath, log_iface ? log_iface : iface, 1u << 19, err, sizeof err) !=
-        0) {
-        fprintf(stderr, "vp-plant: --blackbox: %s\n", err);
-        return 1;
+    if (open_io(&vp) != 0) {
+        vp.rc = 1;
+        return cleanup(&vp);
     }
-    hal_can_t can;
-    hal_socketcan_opts_t so = {0};
-    if (hal_socketcan_open(&can, iface, &so, err, sizeof err) != 0) {
-        fprintf(stderr, "vp-plant: %s\n", err);
-        hal_blackbox_close(&bb);
-        return 1;
-    }
-    hal_canlog_t lg;
-    int have_log = 0;
-    if (logpath) {
-        if (hal_canlog_open(&lg, logpath, log_iface ? log_iface : iface, err, sizeof err) != 0) {
-            fprintf(stderr, "vp-plant: %s\n", err);
-            hal_blackbox_close(&bb);
-            hal_can_close(&can);
-            return 1;
-        }
-        have_log = 1;
-    }
-    FILE *csv = NULL;
-    if (csvpath) {
-        csv = hal_cli_open_out(csvpath);
-        if (!csv) {
-            fprintf(stderr, "vp-plant: %s: %s\n", csvpath, strerror(errno));
-            if (have_log) {
-                hal_canlog_close(&lg);
-            }
-            hal_blackbox_close(&bb);
-            hal_can_close(&can);
-            return 1;
-        }
-        fprintf(csv, "t_s,phi2_rad,phi3_rad,gamma_true_deg,w2_rad_s,w3_rad_s,tau_cmd2_Nm,"
-                     "tau_cmd3_Nm,tau_m2_Nm,tau_m3_Nm,tau_load3_Nm,x1_m,y1_m,enable\n");
-    }
-
     hal_cli_catch_stop_signals();
-
-    run_stats_t rs;
-    memset(&rs, 0, sizeof rs);
-    vp_can_frame_t tx[VP_PNODE_TX_MAX], f;
-    const int64_t ls_timeout_us = ls_timeout_ms * 1000;
-    int rc_exit = 0;
-
-    if (wait_peer_ms > 0) {
-        uint64_t t0 = hal_clock_now_ns();
-        while (!hal_cli_stop_requested()) {
-            int64_t left = wait_peer_ms * 1000 - (int64_t)((hal_clock_now_ns() - t0) / 1000u);
-            if (left <= 0) {
-                break;
-            }
-            int r = hal_can_recv(&can, &f, left);
-            if (r > 0) {
-                break; /* a peer is alive; its frame is not part of the run */
-            }
-            if (r < 0) {
-                break;
-            }
-        }
+    if (o.wait_peer_ms > 0) {
+        (void)vp_prun_wait_peer(&vp.run, (uint64_t)o.wait_peer_ms * 1000u);
     }
-
-    const uint64_t t_start = hal_clock_now_ns();
-    uint64_t deadline = t_start;
-    int degraded = 0; /* lockstep peer missing: wait one period per tick until it answers */
-
-    while (!hal_cli_stop_requested() && (max_ticks == 0 || pn.tick < max_ticks)) {
-        if (realtime) {
-            int64_t late = hal_clock_sleep_until_ns(deadline);
-            if (late > 200000) { /* woke more than 0.2 ms after the deadline */
-                rs.late_ticks++;
-                if (late > rs.max_late_ns) {
-                    rs.max_late_ns = late;
-                }
-            }
-            /* overrun: started a whole period late, i.e. the previous tick's work (or the
-             * scheduler) ate this tick's slot; the ticks then follow back to back to catch up */
-            if (late >= (int64_t)pn.io_us * 1000) {
-                rs.overruns++;
-            }
-        }
-        uint64_t t_log = realtime ? (hal_clock_now_ns() - t_start) / 1000u : pn.t_us;
-        size_t n = vp_pnode_begin_tick(&pn, tx, VP_PNODE_TX_MAX);
-        /* the tick's burst in one system call */
-        uint64_t before = can.cnt.tx_frames;
-        if (hal_can_send_batch(&can, tx, n) < 0) {
-            rs.tx_fail++;
-            if (!quiet) {
-                fprintf(stderr, "vp-plant: send: %s\n", can.err);
-            }
-        }
-        size_t nsent = (size_t)(can.cnt.tx_frames - before);
-        rs.tx_frames += nsent;
-        if (have_log) {
-            for (size_t k = 0; k < nsent && k < n; k++) {
-                hal_canlog_write(&lg, t_log, &tx[k]);
-            }
-        }
-        for (size_t k = 0; bb.on && k < nsent && k < n; k++) {
-            hal_blackbox_push(&bb, t_log, &tx[k]);
-        }
-        /* receive: lockstep until this tick's TORQUE; realtime until the next deadline */
-        /* lockstep: the clock is read only once an unrelated frame interrupts the
-         * wait (each read is a system call under User-Mode Linux); the wait is
-         * then bounded from that frame on */
-        deadline += (uint64_t)pn.io_us * 1000u;
-        int got = 0;
-        uint64_t wait_t0 = 0;
-        while (!hal_cli_stop_requested() && !got) {
-            int64_t left_us;
-            const int64_t lim = degraded ? (int64_t)pn.io_us : ls_timeout_us;
-            if (realtime) {
-                uint64_t now = hal_clock_now_ns();
-                left_us = now >= deadline ? 0 : (int64_t)((deadline - now) / 1000u);
-            } else if (wait_t0) {
-                left_us = lim - (int64_t)((hal_clock_now_ns() - wait_t0) / 1000u);
-                if (left_us < 0) {
-                    left_us = 0;
-                }
-            } else {
-                left_us = lim;
-            }
-            int r = hal_can_recv(&can, &f, left_us);
-            if (r == -EINTR) {
-                continue;
-            }
-            if (r < 0) {
-                fprintf(stderr, "vp-plant: receive: %s\n", can.err);
-                rc_exit = 1;
-                hal_cli_request_stop();
-                break;
-            }
-            if (r == 0) {
-                if (realtime) {
-                    break;
-                }
-                if (!degraded) {
-                    rs.lockstep_timeouts++;
-                    if (!quiet) {
-                        fprintf(stderr,
-                                "vp-plant: tick %" PRIu64 ": no TORQUE within %ld ms (lockstep "
-                                "timeout); continuing at one tick per period until it answers\n",
-                                pn.tick, ls_timeout_ms);
-                    }
-                    degraded = 1;
-                }
-                break;
-            }
-            rs.rx_frames++;
-            if (have_log || bb.on) {
-                uint64_t t_rx = realtime ? (hal_clock_now_ns() - t_start) / 1000u : pn.t_us;
-                if (have_log) {
-                    hal_canlog_write(&lg, t_rx, &f);
-                }
-                hal_blackbox_push(&bb, t_rx, &f);
-            }
-            if (!realtime && !wait_t0) {
-                wait_t0 = hal_clock_now_ns();
-            }
-            /* degraded: any TORQUE, even one that came too late for its tick, shows the peer
-             * is back; wait for it with the full lockstep timeout again from now on (with the
-             * one-period wait, a peer slower than a period would never catch up) */
-            if (degraded && f.id == VP_ID_TORQUE) {
-                degraded = 0;
-                if (!quiet) {
-                    fprintf(stderr, "vp-plant: tick %" PRIu64 ": TORQUE seen, lockstep resumed\n",
-                            pn.tick);
-                }
-            }
-            if (vp_pnode_rx(&pn, &f) == 1) {
-                if (!realtime) {
-                    got = 1;
-                }
-            }
-        }
-        vp_pnode_end_tick(&pn);
-        if (csv && pn.tick % (uint64_t)csv_every == 0) {
-            csv_row(csv, &pn);
-        }
+    (void)vp_prun_run(&vp.run, max_ticks, after_tick, &vp);
+    vp.wall_s = vp_prun_wall_s(&vp.run);
+    hal_cli_close_out(vp.csv);
+    vp.csv = NULL;
+    if (o.sumpath && hal_cli_write_file(o.sumpath, vp_plant_summary, &vp) != 0) {
+        fprintf(stderr, PROG ": --summary %s: %s\n", o.sumpath, strerror(errno));
+        vp.rc = 1;
     }
-
-    double wall = (double)(hal_clock_now_ns() - t_start) * 1e-9;
-    hal_cli_close_out(csv);
-    if (have_log && hal_canlog_close(&lg) != 0) {
-        fprintf(stderr, "vp-plant: log write failed\n");
-        rc_exit = 1;
+    if (!o.quiet) {
+        vp_plant_report(&vp);
     }
-    if (hal_blackbox_close(&bb) != 0) {
-        fprintf(stderr, "vp-plant: --blackbox: write failed\n");
-        rc_exit = 1;
-    }
-    vp_truth_t tr;
-    vp_plant_truth(&pn.plant, &tr);
-    if (sumpath) {
-        FILE *o = hal_cli_open_out(sumpath);
-        if (o) {
-            fprintf(o,
-                    "{\"node\":\"plant\",\"mode\":\"%s\",\"ticks\":%" PRIu64 ",\"sim_s\":%.6f,"
-                    "\"wall_s\":%.6f,\"tx_frames\":%" PRIu64 ",\"tx_fail\":%" PRIu64
-                    ",\"rx_frames\":%" PRIu64 ",\"torque_ok\":%u,\"rx_rejected\":%u,"
-                    "\"rx_bad_id\":%u,\"rx_stale\":%u,\"rx_repeated\":%u,\"rx_bad_crc\":%u,"
-                    "\"rx_bad_dlc\":%u,\"ignored\":%" PRIu64 ",\"ticks_without_torque\":%" PRIu64
-                    ",\"wdg_trips\":%" PRIu64 ",\"lockstep_timeouts\":%" PRIu64
-                    ",\"late_ticks\":%" PRIu64 ",\"overruns\":%" PRIu64
-                    ",\"max_late_us\":%.1f,\"rx_dropped\":%" PRIu64 ",\"w3_rad_s\":%.4f,"
-                    "\"gamma_true_deg\":%.4f}\n",
-                    realtime ? "realtime" : "lockstep", pn.tick, (double)pn.t_us * 1e-6, wall,
-                    rs.tx_frames, rs.tx_fail, rs.rx_frames, pn.rx.ok, vp_rx_stats_rejected(&pn.rx),
-                    pn.rx.bad_id, pn.rx.stale, pn.rx.repeated, pn.rx.bad_crc, pn.rx.bad_dlc,
-                    pn.ignored, pn.ticks_without_torque, pn.wdg_trips, rs.lockstep_timeouts,
-                    rs.late_ticks, rs.overruns, (double)rs.max_late_ns * 1e-3, can.cnt.rx_dropped,
-                    tr.dphi[VP_CH3], wrap180((tr.phi[VP_CH2] - tr.phi[VP_CH3]) * 180.0 / M_PI));
-            hal_cli_close_out(o);
-        }
-    }
-    if (!quiet) {
-        fprintf(stderr,
-                "vp-plant: %" PRIu64 " ticks (%.3f s simulated) in %.3f s wall; %" PRIu64
-                " lockstep timeouts, %" PRIu64 " late, %" PRIu64 " overruns, %u rejected\n",
-                pn.tick, (double)pn.t_us * 1e-6, wall, rs.lockstep_timeouts, rs.late_ticks,
-                rs.overruns, vp_rx_stats_rejected(&pn.rx));
-    }
-    hal_can_close(&can);
-    return rc_exit;
+    return cleanup(&vp);
 }

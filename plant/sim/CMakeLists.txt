@@ -1,5 +1,5 @@
 # vp-sim: open-loop scenarios of the plant model (CSV + JSON summary)
 add_executable(vp-sim vp_sim.c)
 target_compile_options(vp-sim PRIVATE ${VP_WARNINGS})
-target_link_libraries(vp-sim PRIVATE vp_model vp_params_load m)
+target_link_libraries(vp-sim PRIVATE vp_model vp_params_load vp_hal_linux vp_hal_cli m)
 set_target_properties(vp-sim PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

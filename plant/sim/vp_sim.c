@@ -1,20 +1,21 @@
 /* vp-sim: open-loop scenarios of the vibrophase plant, CSV log and JSON orbit summary. */
-#define _POSIX_C_SOURCE 200809L
+#define _GNU_SOURCE
 #include <errno.h>
+#include <getopt.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
+#include "hal/cli.h"
+#include "hal/clock.h"
 #include "params_load.h"
 #include "vp/freq.h"
 #include "vp/model.h"
+#include "vp/vpmath.h"
 
-#ifndef M_PI
-#define M_PI 3.14159265358979323846
-#endif
-#define RAD2DEG (180.0 / M_PI)
+#define PROG "vp-sim"
+#define RAD2DEG (180.0 / VP_PI)
 
 typedef struct {
     double duration;
@@ -23,6 +24,7 @@ typedef struct {
     const char *csv;
     int summary;
     const char *preset;
+    int print_ini;
     int quiet;
 } simopt_t;
 
@@ -50,27 +52,23 @@ static void usage(FILE *f)
         "  --seed N             sensor noise seed\n"
         "  --event \"T KEY VAL\"  at time T s set KEY = VAL (repeatable, up to 16)\n"
         "  --list-presets       list presets and exit\n"
-        "  --list-params        list every parameter with unit, default and meaning, and exit\n"
+        "  --list-params        list every parameter with unit, default, range and meaning, and "
+        "exit\n"
+        "  --params-md          the same as the Markdown table of plant/README.md, and exit\n"
         "  --print-ini          print the effective parameters as an INI file and exit\n"
         "  -q, --quiet          no summary line on stderr at the end\n"
         "  --help               this text\n\n"
         "At the end one line on stderr says what was simulated (unless -q).\n"
         "Exit status: 0 ok, 2 bad option or parameter, 1 I/O error.\n\n"
         "Presets:\n");
-    for (const char *const *n = vp_params_preset_names(); *n; n++) {
-        fprintf(f, "  %-18s %s\n", *n, vp_params_preset_description(*n));
-    }
+    vp_params_print_presets(f);
     fprintf(f, "\nParameters (--set KEY=VALUE or INI):\n");
-    size_t np;
-    const vp_param_info_t *pi = vp_params_info(&np);
-    for (size_t i = 0; i < np; i++) {
-        fprintf(f, "  %-16s [%s] %s\n", pi[i].key, pi[i].unit, pi[i].help);
-    }
+    vp_params_print_help(f);
 }
 
 static int bad(const char *msg)
 {
-    fprintf(stderr, "vp-sim: %s\n", msg);
+    fprintf(stderr, PROG ": %s\n", msg);
     return 2;
 }
 
@@ -98,40 +96,11 @@ static int sim_section(void *user, const char *name, const char *value, char *er
 
 static void print_ini(FILE *f, const vp_params_t *p, const simopt_t *o)
 {
-    size_t np;
-    const vp_param_info_t *pi = vp_params_info(&np);
-    fprintf(f, "; vibrophase plant parameters (vp-sim --config). SI units unless the key says\n"
-               "; otherwise; [section] key = value is the key section.key.\n");
-    char cur[32] = "";
-    for (int pass = 0; pass < 2; pass++) {
-        for (size_t i = 0; i + 1 < np; i++) {
-            if ((strchr(pi[i].key, '.') != NULL) != pass) {
-                continue;
-            }
-            const char *dot = strchr(pi[i].key, '.');
-            char sec[32] = "";
-            if (dot) {
-                snprintf(sec, sizeof sec, "%.*s", (int)(dot - pi[i].key), pi[i].key);
-            }
-            if (strcmp(sec, cur) != 0) {
-                fprintf(f, "\n[%s]\n", sec);
-                snprintf(cur, sizeof cur, "%s", sec);
-            }
-            char v[64];
-            vp_params_get(p, pi[i].key, v, sizeof v);
-            fprintf(f, "%-12s = %-14s ; [%s] %s\n", dot ? dot + 1 : pi[i].key, v, pi[i].unit,
-                    pi[i].help);
-        }
-    }
+    vp_params_print_ini(f, p);
     fprintf(f, "\n[sim]\nduration     = %-14g ; [s] simulated time\n", o->duration);
     fprintf(f, "csv_every    = %-14ld ; [-] CSV row every N I/O periods\n", o->csv_every);
     fprintf(f, "periods      = %-14d ; [-] crank periods analysed for --summary\n", o->periods);
-    fprintf(f, "\n[event]\n; N = t_s key value   (up to 16), e.g.\n; 0 = 5.0 m1 60\n");
-    for (int i = 0; i < p->n_events; i++) {
-        if (p->events[i].key[0]) {
-            fprintf(f, "%d = %g %s %s\n", i, p->events[i].t, p->events[i].key, p->events[i].value);
-        }
-    }
+    vp_params_print_ini_events(f, p);
 }
 
 /* ---- run ---- */
@@ -188,7 +157,7 @@ static void csv_row(FILE *f, const vp_truth_t *t, const vp_sensors_t *s, double 
             s->acc_raw[0] * lsb, s->acc_raw[1] * lsb, s->disp[0], s->disp[1]);
 }
 
-static void json_orbit(FILE *f, const char *name, const vp_orbit_t *o)
+static void json_orbit(FILE *f, const char *name, const vp_freq_orbit_t *o)
 {
     /* Delta is undefined when X or Y vanishes (a line along an axis): null, not noise */
     char delta[32] = "null";
@@ -204,264 +173,366 @@ static void json_orbit(FILE *f, const char *name, const vp_orbit_t *o)
             (isfinite(o->rho) && o->rho < 1e6) ? o->rho : -1.0);
 }
 
-int main(int argc, char **argv)
+/* ---- command line: four passes over the options (getopt_long, re-initialised) ---- */
+enum {
+    O_CONFIG = 256,
+    O_PRESET,
+    O_SET,
+    O_DURATION,
+    O_DRIVE,
+    O_TORQUE,
+    O_SPEED,
+    O_CSV,
+    O_CSVE,
+    O_PERIODS,
+    O_SUMMARY,
+    O_SEED,
+    O_EVENT,
+    O_LPRE,
+    O_LPAR,
+    O_MD,
+    O_PRINT,
+    O_HELP,
+    O_QUIET
+};
+static const struct option sim_lo[] = {{"config", required_argument, 0, O_CONFIG},
+                                       {"preset", required_argument, 0, O_PRESET},
+                                       {"set", required_argument, 0, O_SET},
+                                       {"duration", required_argument, 0, O_DURATION},
+                                       {"drive", required_argument, 0, O_DRIVE},
+                                       {"torque", required_argument, 0, O_TORQUE},
+                                       {"speed", required_argument, 0, O_SPEED},
+                                       {"csv", required_argument, 0, O_CSV},
+                                       {"csv-every", required_argument, 0, O_CSVE},
+                                       {"periods", required_argument, 0, O_PERIODS},
+                                       {"summary", no_argument, 0, O_SUMMARY},
+                                       {"seed", required_argument, 0, O_SEED},
+                                       {"event", required_argument, 0, O_EVENT},
+                                       {"list-presets", no_argument, 0, O_LPRE},
+                                       {"list-params", no_argument, 0, O_LPAR},
+                                       {"params-md", no_argument, 0, O_MD},
+                                       {"print-ini", no_argument, 0, O_PRINT},
+                                       {"help", no_argument, 0, O_HELP},
+                                       {"quiet", no_argument, 0, O_QUIET},
+                                       {0, 0, 0, 0}};
+
+/* pass 1: the options that print and exit; 1 printed, 0 none */
+static int pass_print(int c, const vp_params_t *p)
 {
-    static vp_params_t p;
-    simopt_t o = {10.0, 1, 10, NULL, 0, NULL, 0};
-    char err[300];
-    vp_params_default(&p);
-    /* pass 1: --help/--list-*, then --config, then --preset */
-    for (int i = 1; i < argc; i++) {
-        if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
-            usage(stdout);
-            return 0;
+    switch (c) {
+    case O_HELP:
+    case 'h':
+        usage(stdout);
+        return 1;
+    case O_LPRE: {
+        size_t n;
+        const vp_preset_t *ps = vp_params_presets(&n);
+        for (size_t i = 0; i < n; i++) {
+            printf("%-18s %s\n", ps[i].name, ps[i].description);
         }
-        if (!strcmp(argv[i], "--list-presets")) {
-            for (const char *const *n = vp_params_preset_names(); *n; n++) {
-                printf("%-18s %s\n", *n, vp_params_preset_description(*n));
-            }
-            return 0;
-        }
-        if (!strcmp(argv[i], "--list-params")) {
-            size_t np;
-            const vp_param_info_t *pi = vp_params_info(&np);
-            for (size_t k = 0; k < np; k++) {
-                char v[64] = "";
-                vp_params_get(&p, pi[k].key, v, sizeof v);
-                printf("%-16s %-14s %-12s %s\n", pi[k].key, v, pi[k].unit, pi[k].help);
-            }
-            return 0;
-        }
+        return 1;
     }
-    for (int i = 1; i < argc; i++) {
-        if (!strcmp(argv[i], "--config")) {
-            if (i + 1 >= argc) {
-                return bad("--config needs a file");
-            }
-            if (vp_params_load_ini_ex(&p, argv[i + 1], "sim", sim_section, &o, err, sizeof err)) {
-                return bad(err);
-            }
-        }
-    }
-    for (int i = 1; i < argc; i++) {
-        if (!strcmp(argv[i], "--preset")) {
-            if (i + 1 >= argc) {
-                return bad("--preset needs a name");
-            }
-            o.preset = argv[++i];
-            if (vp_params_preset(&p, o.preset)) {
-                snprintf(err, sizeof err, "unknown preset \"%s\" (see --list-presets)", o.preset);
-                return bad(err);
-            }
-        }
-    }
-    /* pass 2: everything else in order */
-    int print = 0;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        const char *v = i + 1 < argc ? argv[i + 1] : NULL;
-#define NEEDV()                                                                                    \
-    do {                                                                                           \
-        if (!v) {                                                                                  \
-            snprintf(err, sizeof err, "%s needs a value", a);                                      \
-            return bad(err);                                                                       \
-        }                                                                                          \
-        i++;                                                                                       \
-    } while (0)
-#define SETP(k, val)                                                                               \
-    do {                                                                                           \
-        if (vp_params_set(&p, k, val, err, sizeof err))                                            \
-            return bad(err);                                                                       \
-    } while (0)
-        if (!strcmp(a, "--preset") || !strcmp(a, "--config")) {
-            i++;
-        } else if (!strcmp(a, "--set")) {
-            NEEDV();
-            const char *eq = strchr(v, '=');
-            if (!eq) {
-                return bad("--set expects KEY=VALUE");
-            }
-            char key[128];
-            snprintf(key, sizeof key, "%.*s", (int)(eq - v), v);
-            SETP(key, eq + 1);
-        } else if (!strcmp(a, "--duration")) {
-            NEEDV();
-            char *end;
-            o.duration = strtod(v, &end);
-            if (end == v || *end || isnan(o.duration)) {
-                snprintf(err, sizeof err, "--duration \"%s\" is not a number (seconds)", v);
-                return bad(err);
-            }
-            if (!isfinite(o.duration) || o.duration <= 0 || o.duration > 1e7) {
-                return bad("--duration must be > 0 and <= 1e7 s");
-            }
-        } else if (!strcmp(a, "--drive")) {
-            NEEDV();
-            SETP("drive.mode", v);
-        } else if (!strcmp(a, "--torque")) {
-            NEEDV();
-            SETP("drive.torque", v);
-            SETP("drive.mode", "torque");
-        } else if (!strcmp(a, "--speed")) {
-            NEEDV();
-            SETP("drive.speed_hz", v);
-            SETP("drive.mode", "speed");
-        } else if (!strcmp(a, "--csv")) {
-            NEEDV();
-            o.csv = v;
-        } else if (!strcmp(a, "--csv-every")) {
-            NEEDV();
-            char *end;
-            o.csv_every = strtol(v, &end, 10);
-            if (*end || o.csv_every < 1) {
-                return bad("--csv-every must be an integer >= 1");
-            }
-        } else if (!strcmp(a, "--periods")) {
-            NEEDV();
-            char *end;
-            o.periods = (int)strtol(v, &end, 10);
-            if (*end || o.periods < 1 || o.periods > 100000) {
-                return bad("--periods must be 1..100000");
-            }
-        } else if (!strcmp(a, "--summary")) {
-            o.summary = 1;
-        } else if (!strcmp(a, "--seed")) {
-            NEEDV();
-            SETP("seed", v);
-        } else if (!strcmp(a, "--event")) {
-            NEEDV();
-            SETP("event", v);
-        } else if (!strcmp(a, "--print-ini")) {
-            print = 1;
-        } else if (!strcmp(a, "-q") || !strcmp(a, "--quiet")) {
-            o.quiet = 1;
-        } else {
-            snprintf(err, sizeof err, "unknown option \"%s\" (see --help)", a);
-            return bad(err);
-        }
-    }
-    if (o.csv_every < 1) {
-        return bad("[sim] csv_every must be >= 1");
-    }
-    if (!(o.duration > 0) || o.duration > 1e7) {
-        return bad("duration must be > 0 and <= 1e7 s");
-    }
-    if (o.periods < 1) {
-        return bad("[sim] periods must be >= 1");
-    }
-    if (vp_params_validate(&p, err, sizeof err)) {
-        return bad(err);
-    }
-    if (print) {
-        print_ini(stdout, &p, &o);
+    case O_LPAR:
+        vp_params_print_list(stdout, p);
+        return 1;
+    case O_MD:
+        vp_params_print_markdown(stdout);
+        return 1;
+    default:
         return 0;
     }
+}
 
-    static vp_plant_t pl;
-    if (vp_plant_init(&pl, &p, err, sizeof err)) {
+static int set_param(vp_params_t *p, const char *k, const char *v)
+{
+    char err[300];
+    return vp_params_set(p, k, v, err, sizeof err) ? bad(err) : 0;
+}
+
+static int set_kv(vp_params_t *p, const char *kv)
+{
+    const char *eq = strchr(kv, '=');
+    char key[128];
+    if (!eq) {
+        return bad("--set expects KEY=VALUE");
+    }
+    snprintf(key, sizeof key, "%.*s", (int)(eq - kv), kv);
+    return set_param(p, key, eq + 1);
+}
+
+/* a number option of pass 4; 0 ok, 2 bad */
+static int number_option(simopt_t *o, int c, const char *v)
+{
+    char *end;
+    if (c == O_DURATION) {
+        o->duration = strtod(v, &end);
+        if (end == v || *end || isnan(o->duration)) {
+            char err[160];
+            snprintf(err, sizeof err, "--duration \"%s\" is not a number (seconds)", v);
+            return bad(err);
+        }
+        if (!isfinite(o->duration) || o->duration <= 0 || o->duration > 1e7) {
+            return bad("--duration must be > 0 and <= 1e7 s");
+        }
+    } else if (c == O_CSVE) {
+        o->csv_every = strtol(v, &end, 10);
+        if (*end || o->csv_every < 1) {
+            return bad("--csv-every must be an integer >= 1");
+        }
+    } else {
+        o->periods = (int)strtol(v, &end, 10);
+        if (*end || o->periods < 1 || o->periods > 100000) {
+            return bad("--periods must be 1..100000");
+        }
+    }
+    return 0;
+}
+
+/* pass 4: everything but --config and --preset, in command-line order; 0 ok, 2 bad */
+static int pass_rest(int c, const char *v, vp_params_t *p, simopt_t *o)
+{
+    int r;
+    switch (c) {
+    case O_SET:
+        return set_kv(p, v);
+    case O_DURATION:
+    case O_CSVE:
+    case O_PERIODS:
+        return number_option(o, c, v);
+    case O_DRIVE:
+        return set_param(p, "drive.mode", v);
+    case O_TORQUE:
+        r = set_param(p, "drive.torque", v);
+        return r ? r : set_param(p, "drive.mode", "torque");
+    case O_SPEED:
+        r = set_param(p, "drive.speed_hz", v);
+        return r ? r : set_param(p, "drive.mode", "speed");
+    case O_CSV:
+        o->csv = v;
+        return 0;
+    case O_SUMMARY:
+        o->summary = 1;
+        return 0;
+    case O_SEED:
+        return set_param(p, "seed", v);
+    case O_EVENT:
+        return set_param(p, "event", v);
+    case O_PRINT:
+        o->print_ini = 1;
+        return 0;
+    case O_QUIET:
+    case 'q':
+        o->quiet = 1;
+        return 0;
+    default:
+        return 0;
+    }
+}
+
+/* one pass over argv; 0 go on, 1 done (printed), 2 bad */
+static int pass(int n, int argc, char **argv, vp_params_t *p, simopt_t *o)
+{
+    char err[300];
+    int c;
+    optind = 0; /* GNU: re-initialise the scan */
+    opterr = 0;
+    while ((c = getopt_long(argc, argv, ":hq", sim_lo, NULL)) != -1) {
+        const char *opt = argv[optind - 1];
+        if (c == '?' || c == ':') {
+            if (n < 4) {
+                continue;
+            }
+            snprintf(err, sizeof err,
+                     c == ':' ? "%s needs a value" : "unknown option \"%s\" (see --help)", opt);
+            return bad(err);
+        }
+        int r = 0;
+        if (n == 1) {
+            r = pass_print(c, p);
+        } else if (n == 2 && c == O_CONFIG) {
+            if (vp_params_load_ini_ex(p, optarg, "sim", sim_section, o, err, sizeof err)) {
+                return bad(err);
+            }
+        } else if (n == 3 && c == O_PRESET) {
+            o->preset = optarg;
+            if (vp_params_preset(p, o->preset)) {
+                snprintf(err, sizeof err, "unknown preset \"%s\" (see --list-presets)", optarg);
+                return bad(err);
+            }
+        } else if (n == 4) {
+            r = pass_rest(c, optarg, p, o);
+        }
+        if (r != 0) {
+            return r;
+        }
+    }
+    return optind < argc ? hal_cli_opt_no_operands(PROG, argc, argv, optind) : 0;
+}
+
+/* the options in their order of application, then the whole checked; 0 run, 1 done, 2 bad */
+static int sim_options(int argc, char **argv, vp_params_t *p, simopt_t *o)
+{
+    char err[300];
+    for (int n = 1; n <= 4; n++) {
+        int r = pass(n, argc, argv, p, o);
+        if (r != 0) {
+            return r;
+        }
+    }
+    if (o->csv_every < 1) {
+        return bad("[sim] csv_every must be >= 1");
+    }
+    if (!(o->duration > 0) || o->duration > 1e7) {
+        return bad("duration must be > 0 and <= 1e7 s");
+    }
+    if (o->periods < 1) {
+        return bad("[sim] periods must be >= 1");
+    }
+    if (vp_params_validate(p, err, sizeof err)) {
         return bad(err);
     }
-    FILE *csv = NULL;
-    if (o.csv) {
-        csv = strcmp(o.csv, "-") ? fopen(o.csv, "w") : stdout;
-        if (!csv) {
-            fprintf(stderr, "vp-sim: %s: %s\n", o.csv, strerror(errno));
-            return 1;
-        }
-        csv_header(csv);
+    if (o->print_ini) {
+        print_ini(stdout, p, o);
+        return 1;
     }
-    double lsb = vp_params_acc_lsb_g(&p);
-    long n_io = lround(o.duration / p.io_period);
-    /* analysis window: the last `periods` nominal crank periods, at the physics rate */
-    double w_nom = p.drive_mode == VP_DRIVE_SPEED && p.speed_ref > 0 ? p.speed_ref : p.omega;
-    /* integer number of periods closest to an integer number of physics steps (>= periods) */
-    double spp = 2 * M_PI / w_nom / p.h, best_res = 1e9;
-    int best_p = o.periods;
-    for (int q = o.periods; q <= 3 * o.periods; q++) {
+    return 0;
+}
+
+/* the analysis window: the last `periods` nominal crank periods at the physics rate, chosen as
+ * the integer number of periods (>= periods) closest to an integer number of physics steps */
+static void analysis_window(const vp_params_t *p, const simopt_t *o, long n_io, size_t *nwin,
+                            long *io_win)
+{
+    double w_nom = p->drive_mode == VP_DRIVE_SPEED && p->speed_ref > 0 ? p->speed_ref : p->omega;
+    double spp = 2 * VP_PI / w_nom / p->h, best_res = 1e9;
+    int best_p = o->periods;
+    for (int q = o->periods; q <= 3 * o->periods; q++) {
         double res = fabs(q * spp - floor(q * spp + 0.5));
         if (res < best_res - 1e-9) {
             best_res = res;
             best_p = q;
         }
     }
-    size_t nwin = (size_t)llround(best_p * spp);
-    long spio = lround(p.io_period / p.h);
-    long io_win = (long)((nwin + (size_t)spio - 1) / (size_t)spio);
-    if (io_win > n_io) {
-        io_win = n_io;
-        nwin = (size_t)(n_io * spio);
+    *nwin = (size_t)llround(best_p * spp);
+    long spio = lround(p->io_period / p->h);
+    *io_win = (long)((*nwin + (size_t)spio - 1) / (size_t)spio);
+    if (*io_win > n_io) {
+        *io_win = n_io;
+        *nwin = (size_t)(n_io * spio);
     }
-    analysis_t an = {0};
-    if (o.summary) {
+}
+
+static void summary(const vp_plant_t *pl, const analysis_t *an, const simopt_t *o, double wall)
+{
+    const vp_params_t *p = &pl->p;
+    vp_freq_orbit_t td;
+    memset(&td, 0, sizeof td);
+    vp_fourier_result(&an->f, &td);
+    vp_orbit_shape(an->x, an->y, an->n, &td);
+    double w_mean = p->drive_mode == VP_DRIVE_IDEAL ? p->omega : an->w_sum;
+    vp_freq_t fs;
+    vp_params_t pf = pl->p; /* parameters in effect at the end (after events) */
+    int frc = vp_freq_solve(&pf, w_mean, &fs);
+    FILE *f = stdout;
+    static const char *const dn[] = {"ideal", "torque", "speed"};
+    fprintf(f, "{\"preset\":\"%s\",\"drive\":\"%s\",\"t_end_s\":%.6f,\"speed_hz\":%.6f,",
+            o->preset ? o->preset : "default", dn[p->drive_mode], vp_plant_time(pl),
+            w_mean / (2 * VP_PI));
+    fprintf(f, "\"periods\":%.3f,", (double)an->n * p->h * w_mean / (2 * VP_PI));
+    json_orbit(f, "time", &td);
+    if (frc == 0) {
+        fputc(',', f);
+        json_orbit(f, "freq", &fs.orbit);
+        fprintf(f, ",\"freq_tau_load_Nm\":[%.4f,%.4f],\"freq_p_link_W\":[%.3f,%.3f]",
+                fs.tau_load_mean[0], fs.tau_load_mean[1], fs.p_link[0], fs.p_link[1]);
+    }
+    fprintf(f, ",\"steps_adams\":%llu,\"steps_rk4\":%llu", (unsigned long long)pl->n_ab,
+            (unsigned long long)pl->n_rk4);
+    fprintf(f, ",\"wall_s\":%.4f,\"realtime_x\":%.1f}\n", wall,
+            wall > 0 ? vp_plant_time(pl) / wall : 0.0);
+}
+
+/* the run: I/O periods, CSV rows, the analysis window; 0 ok, 1 I/O error */
+static int sim_run(vp_plant_t *pl, const simopt_t *o, FILE *csv)
+{
+    const vp_params_t *p = &pl->p;
+    double lsb = vp_params_acc_lsb_g(p);
+    long n_io = lround(o->duration / p->io_period), io_win;
+    size_t nwin;
+    analysis_window(p, o, n_io, &nwin, &io_win);
+    static analysis_t an;
+    if (o->summary) {
         an.cap = nwin;
         an.x = malloc(nwin * sizeof *an.x);
         an.y = malloc(nwin * sizeof *an.y);
-        an.phi0_ref = p.phi0;
+        an.phi0_ref = p->phi0;
         vp_fourier_reset(&an.f);
         if (!an.x || !an.y) {
             return 1;
         }
     }
-    struct timespec ts0, ts1;
-    clock_gettime(CLOCK_MONOTONIC, &ts0);
+    uint64_t t0 = hal_clock_now_ns();
     for (long k = 0; k < n_io; k++) {
-        if (o.summary && k == n_io - io_win) {
+        if (o->summary && k == n_io - io_win) {
             an.active = 1;
-            /* skip the excess samples so that the window ends with the run */
-            an.cap = nwin;
+            an.cap = nwin; /* skip the excess samples so that the window ends with the run */
         }
-        vp_plant_step_io_observe(&pl, o.summary ? observe : NULL, &an);
-        if (csv && (k + 1) % o.csv_every == 0) {
+        vp_plant_step_io_observe(pl, o->summary ? observe : NULL, &an);
+        if (csv && (k + 1) % o->csv_every == 0) {
             vp_truth_t t;
             vp_sensors_t s;
-            vp_plant_truth(&pl, &t);
-            vp_plant_sensors(&pl, &s);
+            vp_plant_truth(pl, &t);
+            vp_plant_sensors(pl, &s);
             csv_row(csv, &t, &s, lsb);
         }
     }
-    clock_gettime(CLOCK_MONOTONIC, &ts1);
-    double wall = (double)(ts1.tv_sec - ts0.tv_sec) + 1e-9 * (double)(ts1.tv_nsec - ts0.tv_nsec);
-    if (csv && csv != stdout && fclose(csv)) {
-        fprintf(stderr, "vp-sim: %s: write error\n", o.csv);
-        return 1;
+    double wall = (double)(hal_clock_now_ns() - t0) * 1e-9;
+    int rc = 0;
+    if (csv && (fflush(csv) != 0 || ferror(csv))) {
+        fprintf(stderr, PROG ": %s: write error\n", o->csv);
+        rc = 1;
     }
-    if (csv == stdout) {
-        fflush(stdout);
+    if (o->summary && rc == 0) {
+        summary(pl, &an, o, wall);
     }
-    if (o.summary) {
-        vp_orbit_t td;
-        memset(&td, 0, sizeof td);
-        vp_fourier_result(&an.f, &td);
-        vp_orbit_shape(an.x, an.y, an.n, &td);
-        double w_mean = p.drive_mode == VP_DRIVE_IDEAL ? p.omega : an.w_sum;
-        vp_freq_t fs;
-        vp_params_t pf = pl.p; /* parameters in effect at the end (after events) */
-        int frc = vp_freq_solve(&pf, w_mean, &fs);
-        FILE *f = stdout;
-        static const char *const dn[] = {"ideal", "torque", "speed"};
-        fprintf(f, "{\"preset\":\"%s\",\"drive\":\"%s\",\"t_end_s\":%.6f,\"speed_hz\":%.6f,",
-                o.preset ? o.preset : "default", dn[p.drive_mode], vp_plant_time(&pl),
-                w_mean / (2 * M_PI));
-        fprintf(f, "\"periods\":%.3f,", (double)an.n * p.h * w_mean / (2 * M_PI));
-        json_orbit(f, "time", &td);
-        if (frc == 0) {
-            fputc(',', f);
-            json_orbit(f, "freq", &fs.orbit);
-            fprintf(f, ",\"freq_tau_load_Nm\":[%.4f,%.4f],\"freq_p_link_W\":[%.3f,%.3f]",
-                    fs.tau_load_mean[0], fs.tau_load_mean[1], fs.p_link[0], fs.p_link[1]);
+    if (!o->quiet && rc == 0) {
+        fprintf(stderr, PROG ": %.3f s simulated (preset %s) in %.2f s, %.0fx real time%s%s\n",
+                vp_plant_time(pl), o->preset ? o->preset : "default", wall,
+                wall > 0 ? vp_plant_time(pl) / wall : 0.0, o->csv ? "; CSV: " : "",
+                o->csv ? (strcmp(o->csv, "-") ? o->csv : "stdout") : "");
+    }
+    free(an.x);
+    free(an.y);
+    return rc;
+}
+
+int main(int argc, char **argv)
+{
+    static vp_params_t p;
+    static vp_plant_t pl;
+    simopt_t o = {10.0, 1, 10, NULL, 0, NULL, 0, 0};
+    char err[300];
+    vp_params_default(&p);
+    int r = sim_options(argc, argv, &p, &o);
+    if (r != 0) {
+        return r == 1 ? 0 : r;
+    }
+    if (vp_plant_start(&pl, &p, err, sizeof err)) {
+        return bad(err);
+    }
+    FILE *csv = NULL;
+    if (o.csv) {
+        csv = hal_cli_open_out(o.csv);
+        if (!csv) {
+            fprintf(stderr, PROG ": %s: %s\n", o.csv, strerror(errno));
+            return 1;
         }
-        fprintf(f, ",\"steps_adams\":%llu,\"steps_rk4\":%llu", (unsigned long long)pl.n_ab,
-                (unsigned long long)pl.n_rk4);
-        fprintf(f, ",\"wall_s\":%.4f,\"realtime_x\":%.1f}\n", wall,
-                wall > 0 ? vp_plant_time(&pl) / wall : 0.0);
-        free(an.x);
-        free(an.y);
+        csv_header(csv);
     }
-    if (!o.quiet) {
-        fprintf(stderr, "vp-sim: %.3f s simulated (preset %s) in %.2f s, %.0fx real time%s%s\n",
-                vp_plant_time(&pl), o.preset ? o.preset : "default", wall,
-                wall > 0 ? vp_plant_time(&pl) / wall : 0.0, o.csv ? "; CSV: " : "",
-                o.csv ? (strcmp(o.csv, "-") ? o.csv : "stdout") : "");
+    r = sim_run(&pl, &o, csv);
+    if (hal_cli_close_out(csv) != 0 && r == 0) {
+        fprintf(stderr, PROG ": %s: write error\n", o.csv);
+        r = 1;
     }
-    return 0;
+    return r;
 }

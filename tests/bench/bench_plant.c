@@ -17,11 +17,10 @@
 #include <sundials/sundials_context.h>
 #include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
 
+#include "params_text.h"
 #include "vp/model.h"
+#include "vp/vpmath.h"
 
-#ifndef M_PI
-#define M_PI 3.14159265358979323846
-#endif
 
 static double now(void)
 {
@@ -53,7 +52,7 @@ static double plant_run(const char *h_us, const char *integrator, double *rec, l
     scenario(&p, h_us, integrator);
     static vp_plant_t pl;
     char err[200];
-    if (vp_plant_init(&pl, &p, err, sizeof err)) {
+    if (vp_plant_start(&pl, &p, err, sizeof err)) {
         fprintf(stderr, "%s\n", err);
         exit(1);
     }
@@ -67,7 +66,7 @@ static double plant_run(const char *h_us, const char *integrator, double *rec, l
         if (rec) {
             rec[3 * k] = pl.q[0];
             rec[3 * k + 1] = pl.q[1];
-            rec[3 * k + 2] = ((double)pl.rev[1] * 2 * M_PI + pl.phf[1]) * 0.02;
+            rec[3 * k + 2] = ((double)pl.rev[1] * 2 * VP_PI + pl.phf[1]) * 0.02;
         }
     }
     double wall = now() - t0;
@@ -109,7 +108,7 @@ static double cvode_run(double rtol, double *rec, long n_io, long *nrhs, long *n
     scenario(&p, "100", "auto");
     static vp_plant_t pl;
     char err[200];
-    vp_plant_init(&pl, &p, err, sizeof err);
+    vp_plant_start(&pl, &p, err, sizeof err);
     cv_user_t u = {&pl, {pl.tau_cmd[0], pl.tau_cmd[1]}, 0};
     SUNContext ctx;
     SUNContext_Create(NULL, &ctx);
@@ -154,7 +153,7 @@ static double cvode_run(double rtol, double *rec, long n_io, long *nrhs, long *n
         /* same sensor outputs: encoder counts and accelerometer from the state */
         double dy[VP_NSTATE];
         vp_plant_rhs(&pl, s, u.cmd, dy);
-        sink += (uint32_t)floor(s[9] / (2 * M_PI) * cpr) + (uint32_t)lround(dy[5] * 2000.0);
+        sink += (uint32_t)floor(s[9] / (2 * VP_PI) * cpr) + (uint32_t)lround(dy[5] * 2000.0);
         if (rec) {
             rec[3 * k] = s[0];
             rec[3 * k + 1] = s[1];

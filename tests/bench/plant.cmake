@@ -8,7 +8,7 @@ if(VP_SUNDIALS_CVODE AND VP_SUNDIALS_NVECSERIAL AND VP_SUNDIALS_INCLUDE AND TARG
   add_executable(bench_plant ${CMAKE_CURRENT_LIST_DIR}/bench_plant.c)
   target_compile_options(bench_plant PRIVATE ${VP_WARNINGS})
   target_include_directories(bench_plant PRIVATE ${VP_SUNDIALS_INCLUDE})
-  target_link_libraries(bench_plant PRIVATE vp_model ${VP_SUNDIALS_CVODE} ${VP_SUNDIALS_NVECSERIAL} m)
+  target_link_libraries(bench_plant PRIVATE vp_model vp_params_text ${VP_SUNDIALS_CVODE} ${VP_SUNDIALS_NVECSERIAL} m)
   if(VP_SUNDIALS_FIXEDPOINT)
     target_link_libraries(bench_plant PRIVATE ${VP_SUNDIALS_FIXEDPOINT})
   endif()

@@ -6,12 +6,11 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "params_text.h"
 #include "vp/freq.h"
+#include "vp/vpmath.h"
 
-#ifndef M_PI
-#define M_PI 3.14159265358979323846
-#endif
-#define RAD2DEG (180.0 / M_PI)
+#define RAD2DEG (180.0 / VP_PI)
 
 static inline void must_set(vp_params_t *p, const char *k, const char *v)
 {
@@ -25,7 +24,7 @@ static inline void must_set(vp_params_t *p, const char *k, const char *v)
 static inline void must_init(vp_plant_t *pl, const vp_params_t *p)
 {
     char err[256];
-    if (vp_plant_init(pl, p, err, sizeof err)) {
+    if (vp_plant_start(pl, p, err, sizeof err)) {
         fprintf(stderr, "init: %s\n", err);
         abort();
     }
@@ -33,9 +32,9 @@ static inline void must_init(vp_plant_t *pl, const vp_params_t *p)
 
 /* Analyse `periods` crank periods sampled at every physics step (samples = round(T/h)). Fills
  * fundamental (reference phi3 - phi0) and orbit shape. */
-static inline void analyse_orbit(vp_plant_t *pl, int periods, vp_orbit_t *o)
+static inline void analyse_orbit(vp_plant_t *pl, int periods, vp_freq_orbit_t *o)
 {
-    double T = 2 * M_PI / pl->p.omega;
+    double T = 2 * VP_PI / pl->p.omega;
     size_t n = (size_t)floor(periods * T / pl->p.h + 0.5);
     double *xs = malloc(n * sizeof *xs), *ys = malloc(n * sizeof *ys);
     vp_fourier_t f;
@@ -54,15 +53,4 @@ static inline void analyse_orbit(vp_plant_t *pl, int periods, vp_orbit_t *o)
     free(ys);
 }
 
-static inline double wrap180(double d)
-{
-    d = fmod(d, 360.0);
-    if (d <= -180) {
-        d += 360;
-    }
-    if (d > 180) {
-        d -= 360;
-    }
-    return d;
-}
 #endif

@@ -65,7 +65,7 @@ static void test_spin_up(void **st)
         double w = (t.phi[i] - phi0[i]) / (t.t - t0);
         print_message("spin-up ch%d: mean speed %.4f rad/s (%.4f Hz), predicted %.4f rad/s, "
                       "err %.3f %%\n",
-                      i + 2, w, w / (2 * M_PI), w_pred, 100 * (w / w_pred - 1));
+                      i + 2, w, w / (2 * VP_PI), w_pred, 100 * (w / w_pred - 1));
         assert_true(fabs(w / w_pred - 1) < 0.005);
     }
     /* speed ripple at 2 w from the reaction torque, and the resulting phase ripple */
@@ -311,7 +311,7 @@ static void test_speed_mode(void **st)
     print_message("speed mode: mean %.4f rad/s (ref %.4f), phi2 - phi3 = %.3f deg\n", w, p.omega,
                   g);
     assert_true(fabs(w / p.omega - 1) < 1e-3);
-    assert_true(fabs(wrap180(g + 90)) < 1.0);
+    assert_true(fabs(vp_wrap180(g + 90)) < 1.0);
     /* torque limit respected */
     assert_true(fabs(b.tau_motor[0]) <= p.tau_max + 1e-9);
 }

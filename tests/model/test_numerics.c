@@ -348,7 +348,7 @@ static void expect_bad(const char *key, const char *value, const char *must_cont
     assert_non_null(strstr(err, must_contain));
     if (vp_params_set(&p, key, value, NULL, 0) == 0) {
         static vp_plant_t pl;
-        assert_int_equal(vp_plant_init(&pl, &p, err, sizeof err), -1);
+        assert_int_equal(vp_plant_start(&pl, &p, err, sizeof err), -1);
     }
 }
 
@@ -407,7 +407,7 @@ static void test_slider_kinematics(void **st)
     /* mean by trapezoid is converged: compare with 8x refinement */
     double r = 0.02, l = 0.1, m = vp_slider_mean(r, l), m8 = 0;
     for (int j = 0; j < 16384; j++) {
-        m8 += vp_slider_s(r, l, 2 * M_PI * j / 16384);
+        m8 += vp_slider_s(r, l, 2 * VP_PI * j / 16384);
     }
     m8 /= 16384;
     assert_true(fabs(m - m8) < 1e-16);
@@ -447,7 +447,7 @@ static void test_encoder_wrap_index(void **st)
         }
         vp_truth_t t;
         vp_plant_truth(&pl, &t);
-        double expect = floor(t.phi[VP_CH3] / (2 * M_PI) * cpr);
+        double expect = floor(t.phi[VP_CH3] / (2 * VP_PI) * cpr);
         uint32_t want = 4294967295u + (uint32_t)expect, got = s.enc_count[VP_CH3];
         assert_true(got - want + 1u <= 2u); /* +-1 count at an edge (rounding) */
     }
@@ -480,7 +480,7 @@ static void test_accelerometer(void **st)
             continue;
         }
         nnew++;
-        double gx = t.ax1 / 9.80665, gy = t.ay1 / 9.80665;
+        double gx = t.ax1 / VP_G0, gy = t.ay1 / VP_G0;
         amax = fmax(amax, hypot(gx, gy));
         /* wide filter: within phase lag of 1/(2 pi 5 kHz) at 15-45 Hz, plus 1 LSB */
         assert_true(fabs(s.acc_raw[0] * lsb - gx) < 0.06 + lsb);
@@ -525,7 +525,7 @@ static void test_accelerometer(void **st)
         my += s.acc_raw[1] * lsb;
         n++;
     }
-    double rms = sqrt(s2 / n - (s1 / n) * (s1 / n)), expect = 150e-6 * sqrt(M_PI / 2 * 500);
+    double rms = sqrt(s2 / n - (s1 / n) * (s1 / n)), expect = 150e-6 * sqrt(VP_PI / 2 * 500);
     print_message("accelerometer noise rms %.3f mg (expected %.3f mg), mean y %.4f g\n", rms * 1e3,
                   expect * 1e3, my / n);
     assert_true(fabs(rms / expect - 1) < 0.05);

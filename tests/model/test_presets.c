@@ -10,7 +10,7 @@
 #include "helpers.h"
 
 typedef struct {
-    vp_orbit_t td, fd; /* time domain, frequency domain */
+    vp_freq_orbit_t td, fd; /* time domain, frequency domain */
 } result_t;
 
 static void run_preset(const char *name, result_t *r)
@@ -28,7 +28,7 @@ static void run_preset(const char *name, result_t *r)
         vp_plant_step_io(&pl);
     }
     analyse_orbit(&pl, 3, &r->td);
-    const vp_orbit_t *a = &r->td, *b = &r->fd;
+    const vp_freq_orbit_t *a = &r->td, *b = &r->fd;
     print_message("%-17s time: X=%.5f Y=%.5f mm D=%8.3f ptp %.4f/%.4f maj=%7.3f ratio=%.4f\n", name,
                   a->X * 1e3, a->Y * 1e3, a->Delta * RAD2DEG, a->ptp_x * 1e3, a->ptp_y * 1e3,
                   a->major_angle * RAD2DEG, a->axis_ratio);
@@ -43,7 +43,7 @@ static void run_preset(const char *name, result_t *r)
     assert_true(fabs(a->X - b->X) < tolX);
     assert_true(fabs(a->Y - b->Y) < tolY);
     if (b->X > 0.05 * big && b->Y > 0.05 * big) {
-        assert_true(fabs(wrap180((a->Delta - b->Delta) * RAD2DEG)) < 0.2);
+        assert_true(fabs(vp_wrap180((a->Delta - b->Delta) * RAD2DEG)) < 0.2);
     }
     assert_true(fabs(a->ptp_x - b->ptp_x) < 0.002 * big + 1e-9);
     assert_true(fabs(a->ptp_y - b->ptp_y) < 0.002 * big + 1e-9);
@@ -109,7 +109,7 @@ static void test_inclined_ellipse(void **st)
     run_preset("tall-ellipse", &tall);
     double a = r.td.major_angle * RAD2DEG, at = tall.td.major_angle * RAD2DEG;
     /* rotated by the guide layout: guides turned by +25 deg, orbit follows */
-    double rot = wrap180(2 * (a - at)) / 2;
+    double rot = vp_wrap180(2 * (a - at)) / 2;
     print_message("inclined-ellipse rotation vs tall ellipse: %.3f deg\n", rot);
     assert_true(fabs(rot) > 10 && fabs(rot) < 40);
     assert_true(fabs(a - r.fd.major_angle * RAD2DEG) < 0.2);
@@ -129,13 +129,13 @@ static void test_circle(void **st)
 static void test_preset_names(void **st)
 {
     (void)st;
-    const char *const *n = vp_params_preset_names();
-    int count = 0;
+    size_t count;
+    const vp_preset_t *ps = vp_params_presets(&count);
     vp_params_t p;
-    for (; n[count]; count++) {
+    for (size_t i = 0; i < count; i++) {
         vp_params_default(&p);
-        assert_int_equal(vp_params_preset(&p, n[count]), 0);
-        assert_non_null(vp_params_preset_description(n[count]));
+        assert_int_equal(vp_params_preset(&p, ps[i].name), 0);
+        assert_non_null(vp_params_preset_description(ps[i].name));
         assert_int_equal(vp_params_validate(&p, NULL, 0), 0);
     }
     assert_true(count >= 7);

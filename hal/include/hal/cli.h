@@ -1,8 +1,9 @@
 /*
  * HAL seam: the command line of the host programs (vp-plant, vp-fw, vp-loop,
  * vpctl). Stop on SIGINT/SIGTERM, output files where "-" is stdout, and the
- * checks of numeric option values. Nothing here prints: each program words its
- * own messages (and exits 2 on a bad value).
+ * checks of numeric option values. Nothing here prints, except the hal_cli_opt_*
+ * helpers, which word the standard messages of a bad command line the one way
+ * every program does ("PROG: ..." on stderr, exit status 2).
  */
 #ifndef HAL_CLI_H
 #define HAL_CLI_H
@@ -44,6 +45,27 @@ int hal_cli_parse_positive(const char *s, double max, double *out);
  * optopt; returns 2, the exit status of a usage error. The one exception to
  * "nothing here prints": every program words this line the same way. */
 int hal_cli_bad_option(const char *prog, const char *optstring, int argc, char *const argv[]);
+
+/* a repeatable option's values (--set KEY=VALUE ...), in command-line order */
+#define HAL_CLI_LIST_MAX 128
+typedef struct {
+    const char *v[HAL_CLI_LIST_MAX];
+    int n;
+} hal_cli_list_t;
+/* 0 added, -1 full */
+int hal_cli_list_add(hal_cli_list_t *l, const char *v);
+
+/* The ends of a getopt loop. After it: 0 when no operand is left, else 2 with
+ * "PROG: unexpected argument 'X'" on stderr. */
+int hal_cli_opt_no_operands(const char *prog, int argc, char *const argv[], int optind);
+/* "PROG: OPT: 'VALUE' WHAT" on stderr (e.g. WHAT = "must be an integer 1..3600000"); returns 2 */
+int hal_cli_opt_bad(const char *prog, const char *opt, const char *value, const char *what);
+/* a repeatable option that is full: "PROG: too many OPT (at most 128)" on stderr; returns 2 */
+int hal_cli_opt_too_many(const char *prog, const char *opt);
+
+/* writes a file with fn (path "-": stdout): opened, written, closed in one call;
+ * 0, or -1 with errno set (open or write failed) */
+int hal_cli_write_file(const char *path, void (*fn)(FILE *fp, void *ctx), void *ctx);
 
 #ifdef __cplusplus
 }

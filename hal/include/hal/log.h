@@ -49,6 +49,24 @@ void hal_blackbox_push(hal_blackbox_t *b, uint64_t t_us, const vp_can_frame_t *f
 /* writes the held frames (oldest first) and frees; 0, or -errno of the first write error */
 int hal_blackbox_close(hal_blackbox_t *b);
 
+/* A program's bus recording: a candump log (--log) and a flight recorder (--blackbox), each
+ * optional, the same stamps in both. Zero-initialised it is off and closing it is a no-op. */
+typedef struct {
+    hal_canlog_t log;
+    int have_log;
+    hal_blackbox_t bb;
+} hal_canrec_t;
+/* log_path / bb_path NULL: that one off. Both files are opened here, so that a bad path fails
+ * before the bus is touched. 0 ok, -1 with message ("--log: ..." or "--blackbox: ..."; what
+ * was opened is closed again) */
+int hal_canrec_open(hal_canrec_t *r, const char *log_path, const char *bb_path, const char *iface,
+                    size_t bb_cap, char *err, size_t errlen);
+/* 1 when anything records */
+int hal_canrec_on(const hal_canrec_t *r);
+void hal_canrec_push(hal_canrec_t *r, uint64_t t_us, const vp_can_frame_t *f);
+/* writes the flight recorder and closes both; 0, or -1 with a message naming the failed one */
+int hal_canrec_close(hal_canrec_t *r, char *err, size_t errlen);
+
 #ifdef __cplusplus
 }
 #endif

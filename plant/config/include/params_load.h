@@ -8,6 +8,7 @@
 #ifndef VP_PARAMS_LOAD_H
 #define VP_PARAMS_LOAD_H
 
+#include "params_text.h"
 #include "vp/model.h"
 
 #include <stddef.h>

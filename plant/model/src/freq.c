@@ -5,19 +5,17 @@
 #include <string.h>
 
 #include "vp/freq.h"
+#include "vp/vpmath.h"
 
-#ifndef M_PI
-#define M_PI 3.14159265358979323846
-#endif
-#define TWO_PI (2.0 * M_PI)
+#define TWO_PI (2.0 * VP_PI)
 
 static double wrap_pi(double a)
 { /* to (-pi, pi] */
     a = fmod(a, TWO_PI);
-    if (a <= -M_PI) {
+    if (a <= -VP_PI) {
         a += TWO_PI;
     }
-    if (a > M_PI) {
+    if (a > VP_PI) {
         a -= TWO_PI;
     }
     return a;
@@ -26,15 +24,15 @@ static double wrap_pi(double a)
 static double wrap_half(double a)
 { /* to (-pi/2, pi/2]; within 1e-6 rad of -pi/2 counts as +pi/2 (a vertical axis is +90 deg,
    * never a printed -90.0000 from rounding a hair past +90) */
-    a = fmod(a, M_PI);
-    if (a <= -0.5 * M_PI) {
-        a += M_PI;
+    a = fmod(a, VP_PI);
+    if (a <= -0.5 * VP_PI) {
+        a += VP_PI;
     }
-    if (a > 0.5 * M_PI) {
-        a -= M_PI;
+    if (a > 0.5 * VP_PI) {
+        a -= VP_PI;
     }
-    if (a < -0.5 * M_PI + 1e-6) {
-        a += M_PI;
+    if (a < -0.5 * VP_PI + 1e-6) {
+        a += VP_PI;
     }
     return a;
 }
@@ -189,7 +187,7 @@ void vp_freq_eval(const vp_freq_t *fs, double t, double q[4], double dq[4])
     }
 }
 
-void vp_orbit_from_fundamental(double X, double Y, double psix, double psiy, vp_orbit_t *o)
+void vp_orbit_from_fundamental(double X, double Y, double psix, double psiy, vp_freq_orbit_t *o)
 {
     o->X = X;
     o->Y = Y;
@@ -221,7 +219,7 @@ static double width(const double *x, const double *y, size_t n, double a)
     return mx - mn;
 }
 
-void vp_orbit_shape(const double *x, const double *y, size_t n, vp_orbit_t *o)
+void vp_orbit_shape(const double *x, const double *y, size_t n, vp_freq_orbit_t *o)
 {
     if (n == 0) {
         return;
@@ -239,14 +237,14 @@ void vp_orbit_shape(const double *x, const double *y, size_t n, vp_orbit_t *o)
     const int NA = 360;
     double best = -1, ba = 0;
     for (int j = 0; j < NA; j++) {
-        double a = M_PI * j / NA;
+        double a = VP_PI * j / NA;
         double w = width(x, y, n, a);
         if (w > best) {
             best = w;
             ba = a;
         }
     }
-    double lo = ba - M_PI / NA, hi = ba + M_PI / NA;
+    double lo = ba - VP_PI / NA, hi = ba + VP_PI / NA;
     const double gr = 0.6180339887498949;
     double a1 = hi - gr * (hi - lo), a2 = lo + gr * (hi - lo);
     double w1 = width(x, y, n, a1), w2 = width(x, y, n, a2);
@@ -272,7 +270,7 @@ void vp_orbit_shape(const double *x, const double *y, size_t n, vp_orbit_t *o)
         am = ba;
     }
     o->major_angle = wrap_half(am);
-    o->axis_ratio = wmax > 0 ? width(x, y, n, am + 0.5 * M_PI) / wmax : 0.0;
+    o->axis_ratio = wmax > 0 ? width(x, y, n, am + 0.5 * VP_PI) / wmax : 0.0;
 }
 
 void vp_fourier_reset(vp_fourier_t *f)
@@ -291,7 +289,7 @@ void vp_fourier_add(vp_fourier_t *f, double ref_angle, double x, double y, doubl
     f->wsum += weight;
 }
 
-void vp_fourier_result(const vp_fourier_t *f, vp_orbit_t *o)
+void vp_fourier_result(const vp_fourier_t *f, vp_freq_orbit_t *o)
 {
     double k = f->wsum > 0 ? 2.0 / f->wsum : 0.0;
     double xr = k * f->cx_re, xi = k * f->cx_im, yr = k * f->cy_re, yi = k * f->cy_im;

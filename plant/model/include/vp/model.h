@@ -19,6 +19,8 @@
 #ifndef VP_MODEL_H
 #define VP_MODEL_H
 
+#include "vp/params.h"
+
 #include <stddef.h>
 #include <stdint.h>
 
@@ -26,102 +28,8 @@
 extern "C" {
 #endif
 
-#define VP_CH2 0
-#define VP_CH3 1
-
-#define VP_MAX_EVENTS 16
-#define VP_EVENT_KEY_LEN 32
-#define VP_EVENT_VAL_LEN 32
-#define VP_MAX_HARMONICS 32
-
-typedef enum { VP_DRIVE_IDEAL = 0, VP_DRIVE_TORQUE = 1, VP_DRIVE_SPEED = 2 } vp_drive_mode_t;
-typedef enum { VP_INIT_REST = 0, VP_INIT_STEADY = 1 } vp_init_mode_t;
-/* Integrator: auto = 6th-order Adams for the second-order system where it is stable and accurate
- * (running cranks), RK4 elsewhere (start-up history, standstill, after parameter changes); rk4 =
- * classical RK4 on every step. See plant/README.md, "Integrator choice". */
-typedef enum { VP_INTEG_AUTO = 0, VP_INTEG_RK4 = 1 } vp_integrator_t;
 #define VP_AB_ORDER 6 /* Adams order */
 #define VP_RK4_SUB 4  /* RK4 sub-steps per physics step while the Adams history builds up */
-
-typedef struct {
-    double t;                   /* s, applied at the first I/O boundary with time >= t */
-    char key[VP_EVENT_KEY_LEN]; /* any vp_params_set key (not event.*) */
-    char value[VP_EVENT_VAL_LEN];
-} vp_event_t;
-
-typedef struct vp_params {
-    /* machine (Section 3 baseline) */
-    double m1, m2[2];      /* kg; m2[VP_CH2] = m2, m2[VP_CH3] = m3 */
-    double kx, ky, cx, cy; /* N/m, N s/m */
-    double k[2], c[2];     /* link stiffness / damping N/m, N s/m */
-    double r[2], l[2];     /* crank radius / rod length m */
-    double theta[2];       /* guide angles rad, from x1 axis */
-    double gamma;          /* crank-pin offset rad: phi2 = phi + gamma */
-    double phi0;           /* initial crank angle rad (phi3(0) = phi0) */
-    double omega;          /* crank speed rad/s (ideal drive; frequency solution) */
-    int harmonics;         /* K, harmonics of the frequency solution (3..32) */
-    /* timing */
-    double h;            /* physics step s */
-    double io_period;    /* I/O period s, integer multiple of h */
-    vp_init_mode_t init; /* rest, or start on the steady-state orbit (ideal drive) */
-    vp_integrator_t integrator;
-    /* drives */
-    vp_drive_mode_t drive_mode;
-    double J;                  /* rotor inertia at the crank kg m^2 */
-    double tau_max;            /* torque limit N m (symmetric) */
-    double lag;                /* current-loop time constant s (0 = none) */
-    double b_visc;             /* viscous friction N m s/rad */
-    double tau_coulomb;        /* Coulomb friction N m */
-    double w_eps;              /* Coulomb smoothing speed rad/s */
-    double torque_cmd0;        /* initial torque command N m (torque mode) */
-    double speed_ref;          /* speed-mode reference rad/s (0 = omega) */
-    double speed_kp, speed_ki; /* speed loop N m s/rad, N m/rad */
-    double speed_ramp;         /* speed-mode reference ramp rad/s^2 (0 = step) */
-    /* encoders */
-    uint32_t enc_lines;
-    uint32_t enc_count0[2];
-    int enc_index; /* index pulse enabled */
-    /* accelerometer on m1 */
-    int acc_enable;
-    double acc_range_g;
-    int acc_bits;
-    double acc_noise; /* noise density g/sqrt(Hz) */
-    double acc_bw;    /* Hz, first-order low-pass */
-    double acc_rate;  /* Hz sample rate */
-    int acc_gravity;  /* add +1 g on y */
-    /* displacement sensor */
-    int disp_enable;
-    double disp_noise; /* m rms */
-    uint64_t seed;
-    /* disturbance schedule */
-    int n_events;
-    vp_event_t events[VP_MAX_EVENTS];
-} vp_params_t;
-
-void vp_params_default(vp_params_t *p);
-int vp_params_preset(vp_params_t *p, const char *name);
-const char *const *vp_params_preset_names(void);
-const char *vp_params_preset_description(const char *name);
-int vp_params_set(vp_params_t *p, const char *key, const char *value, char *err, size_t errlen);
-int vp_params_validate(const vp_params_t *p, char *err, size_t errlen);
-double vp_params_acc_lsb_g(const vp_params_t *p);
-uint32_t vp_params_counts_per_rev(const vp_params_t *p);
-
-/* Parameter table for --list-params / documentation. */
-typedef struct {
-    const char *key, *unit, *help;
-} vp_param_info_t;
-const vp_param_info_t *vp_params_info(size_t *n);
-/* Current value of a key as text (INI syntax); 0 ok, -1 unknown key. */
-int vp_params_get(const vp_params_t *p, const char *key, char *buf, size_t buflen);
-
-/* Highest natural frequency |lambda|max of the linear mechanical part (rad/s), from the roots of
- * det(K + sC + s^2 M) = 0. Also returns the slowest decay rate (min -Re lambda) if non-NULL. */
-double vp_params_max_eigen(const vp_params_t *p, double *slowest_decay);
-/* Largest |lambda| (rad/s) the integrator sees: the mechanical modes and, with real drives, the
- * link stiffness and damping seen through the crank, viscous friction and the speed loop; plus the
- * smoothed-Coulomb slope at standstill if coulomb != 0. */
-double vp_params_lambda_max(const vp_params_t *p, int coulomb);
 
 /* Crank-slider kinematics, Eq. (1): s(a), ds/da, a = angle between crank and guide axis. */
 double vp_slider_s(double r, double l, double a);
@@ -207,7 +115,8 @@ typedef struct vp_plant {
     uint64_t n_ab, n_rk4; /* physics steps taken by each method */
 } vp_plant_t;
 
-int vp_plant_init(vp_plant_t *pl, const vp_params_t *p, char *err, size_t errlen);
+/* checks p (vp_params_check; e may be NULL) and starts the plant from it; 0 ok, -1 invalid */
+int vp_plant_init(vp_plant_t *pl, const vp_params_t *p, vp_param_err_t *e);
 void vp_plant_set_torque(vp_plant_t *pl, const double tau_cmd[2]);
 void vp_plant_step_io(vp_plant_t *pl);
 void vp_plant_step(vp_plant_t *pl); /* one physics step h (no sensor sampling, no events) */
@@ -217,10 +126,10 @@ void vp_plant_step_io_observe(vp_plant_t *pl, vp_observer_fn obs, void *ctx);
 double vp_plant_time(const vp_plant_t *pl);
 void vp_plant_sensors(const vp_plant_t *pl, vp_sensors_t *s);
 void vp_plant_truth(const vp_plant_t *pl, vp_truth_t *t);
-/* Change a parameter of a running plant (vp_params_set semantics, re-validated, internals
- * re-derived). 0 ok, -1 with message (plant unchanged). */
-int vp_plant_set_param(vp_plant_t *pl, const char *key, const char *value, char *err,
-                       size_t errlen);
+/* Change parameter `id` (table index) of a running plant to v (struct units): re-checked, internals
+ * re-derived; the events do so at their time. 0 ok, -1 invalid (plant unchanged, e filled). Text
+ * keys and values: vp_plant_set_param in plant/config. */
+int vp_plant_set_value(vp_plant_t *pl, int id, vp_pvalue_t v, vp_param_err_t *e);
 
 /* Right-hand side of the full first-order model for external solvers (CVODE, tests):
  * y = [x1 y1 u2 u3 vx1 vy1 vu2 vu3 phi2 phi3 w2 w3 taum2 taum3] (phi unwrapped),

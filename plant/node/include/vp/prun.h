@@ -1,0 +1,97 @@
+/*
+ * The plant's host runner: the one tick loop of the plant node behind a hal_can_t, with its
+ * pacing policy. The plant's counterpart of firmware/host/fwhost, used by vp-plant (SocketCAN),
+ * vp-loop and the tests (in-memory bus). Pure: the clock, the stop request, the recording of
+ * frames and an in-process peer are injected (vp_prun_env_t); nothing here prints.
+ *
+ * One tick (vp_prun_tick): the node's burst (HB, EMCY, SYNC, ACC, DISP, ENC) goes out in one
+ * send_batch, then frames are received per the pacing, then the model advances one I/O period.
+ *
+ *   lockstep (default): the tick waits for its TORQUE answer. No answer within the lockstep
+ *            timeout is counted (a lockstep timeout) and the run goes on degraded: one period
+ *            of wait per tick, until any TORQUE shows the peer is back. The wait is bounded
+ *            from the first frame received, so the clock is read only when a frame interrupts
+ *            it (every read is a system call under User-Mode Linux).
+ *   realtime: ticks on absolute deadlines of the injected clock; frames are received until the
+ *            next deadline; late ticks (woke more than a fifth of a period after the deadline)
+ *            and overruns (a whole period late) are counted.
+ */
+#ifndef VP_PRUN_H
+#define VP_PRUN_H
+
+#include "hal/can.h"
+#include "vp/pnode.h"
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef enum { VP_PACE_LOCKSTEP = 0, VP_PACE_REALTIME = 1 } vp_pace_t;
+
+typedef struct {
+    vp_pace_t pace;
+    uint32_t lockstep_timeout_us; /* lockstep: wait this long for a tick's TORQUE (100 ms) */
+} vp_prun_cfg_t;
+
+typedef struct {
+    uint64_t (*now_ns)(void *ctx);                          /* monotonic clock */
+    int64_t (*sleep_until_ns)(void *ctx, uint64_t deadline); /* 0 or the lateness in ns */
+    int (*stop)(void *ctx);                                 /* non-zero: stop (may be NULL) */
+    /* every frame sent (as the bus took it) and received, stamped (may be NULL) */
+    void (*record)(void *ctx, uint64_t t_us, const vp_can_frame_t *f);
+    /* an in-process peer: called before every receive, so that it answers what it was sent
+     * (vp-loop, tests; NULL for a peer in another process) */
+    void (*peer)(void *ctx);
+    void *ctx;
+} vp_prun_env_t;
+
+typedef struct {
+    uint64_t lockstep_timeouts;
+    uint64_t late_ticks, overruns;
+    int64_t max_late_ns;
+    uint64_t tx_frames, rx_frames, tx_fail;
+} vp_prun_stats_t;
+
+/* what happened in a tick (bit set returned by vp_prun_tick) */
+#define VP_PRUN_EV_TIMEOUT 0x01u  /* lockstep: no TORQUE within the timeout; now degraded */
+#define VP_PRUN_EV_RESUMED 0x02u  /* degraded: a TORQUE came, lockstep resumed */
+#define VP_PRUN_EV_TX_FAIL 0x04u  /* the burst was not sent whole (message in can->err) */
+#define VP_PRUN_EV_RX_ERROR 0x08u /* receive failed (message in can->err): stop the run */
+
+typedef struct {
+    vp_pnode_t *pn;
+    hal_can_t *can;
+    vp_prun_cfg_t cfg;
+    vp_prun_env_t env;
+    vp_prun_stats_t st;
+    bool started;
+    bool degraded;       /* lockstep peer missing: one period of wait per tick */
+    uint64_t t_start_ns; /* clock at the first tick */
+    uint64_t deadline_ns;
+    uint64_t ev_tick; /* tick of the last event reported */
+} vp_prun_t;
+
+void vp_prun_cfg_default(vp_prun_cfg_t *cfg);
+void vp_prun_init(vp_prun_t *r, vp_pnode_t *pn, hal_can_t *can, const vp_prun_cfg_t *cfg,
+                  const vp_prun_env_t *env);
+/* one tick; returns VP_PRUN_EV_* bits */
+unsigned vp_prun_tick(vp_prun_t *r);
+/* ticks until max_ticks (0: no limit), a stop request or a receive error; after_tick (may be
+ * NULL) is called after every tick with its events. Returns 0, or -1 after a receive error */
+int vp_prun_run(vp_prun_t *r, uint64_t max_ticks, void (*after_tick)(void *ctx, unsigned ev),
+                void *ctx);
+/* before the first tick: wait up to timeout_us for any frame (a peer alive); the frame is not
+ * part of the run. 1 a frame came, 0 none, -1 receive error */
+int vp_prun_wait_peer(vp_prun_t *r, uint64_t timeout_us);
+/* stamp of the present tick's frames: simulated time (lockstep) or clock time since start */
+uint64_t vp_prun_stamp_us(const vp_prun_t *r);
+/* clock time since the first tick, s */
+double vp_prun_wall_s(const vp_prun_t *r);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

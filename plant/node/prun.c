@@ -1,0 +1,219 @@
+/* The plant's host runner: one tick loop, pacing policies. See vp/prun.h. */
+#include "vp/prun.h"
+
+#include <errno.h>
+#include <string.h>
+
+void vp_prun_cfg_default(vp_prun_cfg_t *cfg)
+{
+    memset(cfg, 0, sizeof *cfg);
+    cfg->pace = VP_PACE_LOCKSTEP;
+    cfg->lockstep_timeout_us = 100000u;
+}
+
+void vp_prun_init(vp_prun_t *r, vp_pnode_t *pn, hal_can_t *can, const vp_prun_cfg_t *cfg,
+                  const vp_prun_env_t *env)
+{
+    memset(r, 0, sizeof *r);
+    r->pn = pn;
+    r->can = can;
+    if (cfg) {
+        r->cfg = *cfg;
+    } else {
+        vp_prun_cfg_default(&r->cfg);
+    }
+    r->env = *env;
+}
+
+static bool stop_requested(const vp_prun_t *r)
+{
+    return r->env.stop && r->env.stop(r->env.ctx);
+}
+
+static uint64_t now_ns(const vp_prun_t *r)
+{
+    return r->env.now_ns(r->env.ctx);
+}
+
+static void record(const vp_prun_t *r, uint64_t t_us, const vp_can_frame_t *f)
+{
+    if (r->env.record) {
+        r->env.record(r->env.ctx, t_us, f);
+    }
+}
+
+static bool realtime(const vp_prun_t *r)
+{
+    return r->cfg.pace == VP_PACE_REALTIME;
+}
+
+static uint64_t period_ns(const vp_prun_t *r)
+{
+    return (uint64_t)r->pn->io_us * 1000u;
+}
+
+uint64_t vp_prun_stamp_us(const vp_prun_t *r)
+{
+    return realtime(r) ? (now_ns(r) - r->t_start_ns) / 1000u : r->pn->t_us;
+}
+
+double vp_prun_wall_s(const vp_prun_t *r)
+{
+    return r->started ? (double)(now_ns(r) - r->t_start_ns) * 1e-9 : 0.0;
+}
+
+int vp_prun_wait_peer(vp_prun_t *r, uint64_t timeout_us)
+{
+    const uint64_t t0 = now_ns(r);
+    vp_can_frame_t f;
+    while (!stop_requested(r)) {
+        int64_t left = (int64_t)timeout_us - (int64_t)((now_ns(r) - t0) / 1000u);
+        if (left <= 0) {
+            return 0;
+        }
+        if (r->env.peer) {
+            r->env.peer(r->env.ctx);
+        }
+        int rc = hal_can_recv(r->can, &f, left);
+        if (rc > 0) {
+            return 1; /* a peer is alive; its frame is not part of the run */
+        }
+        if (rc < 0 && rc != -EINTR) {
+            return -1;
+        }
+    }
+    return 0;
+}
+
+/* realtime: sleep to the tick's deadline, count lateness */
+static void pace_realtime(vp_prun_t *r)
+{
+    int64_t late = r->env.sleep_until_ns(r->env.ctx, r->deadline_ns);
+    const int64_t period = (int64_t)period_ns(r);
+    if (late > period / 5) { /* woke more than a fifth of a period after the deadline */
+        r->st.late_ticks++;
+        if (late > r->st.max_late_ns) {
+            r->st.max_late_ns = late;
+        }
+    }
+    /* overrun: started a whole period late, i.e. the previous tick's work (or the scheduler)
+     * ate this tick's slot; the ticks then follow back to back to catch up */
+    if (late >= period) {
+        r->st.overruns++;
+    }
+}
+
+/* the tick's burst in one system call; the frames the bus took are recorded */
+static unsigned send_burst(vp_prun_t *r, uint64_t t_log)
+{
+    vp_can_frame_t tx[VP_PNODE_TX_MAX];
+    size_t n = vp_pnode_begin_tick(r->pn, tx, VP_PNODE_TX_MAX);
+    uint64_t before = r->can->cnt.tx_frames;
+    unsigned ev = 0;
+    if (hal_can_send_batch(r->can, tx, n) < 0) {
+        r->st.tx_fail++;
+        ev |= VP_PRUN_EV_TX_FAIL;
+    }
+    size_t nsent = (size_t)(r->can->cnt.tx_frames - before);
+    r->st.tx_frames += nsent;
+    for (size_t k = 0; k < nsent && k < n; k++) {
+        record(r, t_log, &tx[k]);
+    }
+    return ev;
+}
+
+/* how long the next receive may wait, us */
+static int64_t wait_left_us(const vp_prun_t *r, uint64_t wait_t0)
+{
+    if (realtime(r)) {
+        uint64_t now = now_ns(r);
+        return now >= r->deadline_ns ? 0 : (int64_t)((r->deadline_ns - now) / 1000u);
+    }
+    const int64_t lim = r->degraded ? (int64_t)r->pn->io_us : (int64_t)r->cfg.lockstep_timeout_us;
+    if (!wait_t0) {
+        return lim;
+    }
+    int64_t left = lim - (int64_t)((now_ns(r) - wait_t0) / 1000u);
+    return left < 0 ? 0 : left;
+}
+
+/* receive for the present tick: lockstep until its TORQUE, realtime until the next deadline */
+static unsigned receive(vp_prun_t *r)
+{
+    unsigned ev = 0;
+    uint64_t wait_t0 = 0;
+    vp_can_frame_t f;
+    for (;;) {
+        if (stop_requested(r)) {
+            return ev;
+        }
+        if (r->env.peer) {
+            r->env.peer(r->env.ctx);
+        }
+        int rc = hal_can_recv(r->can, &f, wait_left_us(r, wait_t0));
+        if (rc == -EINTR) {
+            continue;
+        }
+        if (rc < 0) {
+            return ev | VP_PRUN_EV_RX_ERROR;
+        }
+        if (rc == 0) {
+            if (!realtime(r) && !r->degraded) {
+                r->st.lockstep_timeouts++;
+                r->degraded = true;
+                ev |= VP_PRUN_EV_TIMEOUT;
+            }
+            return ev;
+        }
+        r->st.rx_frames++;
+        if (r->env.record) {
+            record(r, vp_prun_stamp_us(r), &f);
+        }
+        if (!realtime(r) && !wait_t0) {
+            wait_t0 = now_ns(r);
+        }
+        /* degraded: any TORQUE, even one that came too late for its tick, shows the peer is
+         * back; wait for it with the full lockstep timeout again from now on (with the
+         * one-period wait, a peer slower than a period would never catch up) */
+        if (r->degraded && f.id == VP_ID_TORQUE) {
+            r->degraded = false;
+            ev |= VP_PRUN_EV_RESUMED;
+        }
+        if (vp_pnode_rx(r->pn, &f) == 1 && !realtime(r)) {
+            return ev;
+        }
+    }
+}
+
+unsigned vp_prun_tick(vp_prun_t *r)
+{
+    if (!r->started) {
+        r->t_start_ns = now_ns(r);
+        r->deadline_ns = r->t_start_ns;
+        r->started = true;
+    }
+    if (realtime(r)) {
+        pace_realtime(r);
+    }
+    r->ev_tick = r->pn->tick;
+    unsigned ev = send_burst(r, vp_prun_stamp_us(r));
+    r->deadline_ns += period_ns(r);
+    ev |= receive(r);
+    vp_pnode_end_tick(r->pn);
+    return ev;
+}
+
+int vp_prun_run(vp_prun_t *r, uint64_t max_ticks, void (*after_tick)(void *ctx, unsigned ev),
+                void *ctx)
+{
+    while (!stop_requested(r) && (max_ticks == 0 || r->pn->tick < max_ticks)) {
+        unsigned ev = vp_prun_tick(r);
+        if (after_tick) {
+            after_tick(ctx, ev);
+        }
+        if (ev & VP_PRUN_EV_RX_ERROR) {
+            return -1;
+        }
+    }
+    return 0;
+}
