@@ -22,7 +22,7 @@ endif()
 # Fuzzing (preset "fuzz", clang): every object instrumented for libFuzzer; tests/fuzz links the
 # harnesses with -fsanitize=fuzzer (tests/fuzz/README.md)
 option(VP_FUZZ "Build the fuzz harnesses for libFuzzer (clang only)" OFF)
-option(VP_FIRMWARE_ONLY "Build only the portable firmware core (cross builds)" OFF)
+option(VP_FIRMWARE_ONLY "Build only the portable libraries: protocol, firmware core, plant model (cross builds)" OFF)
 
 set(VP_WARNINGS -Wall -Wextra -Werror -Wshadow -Wstrict-prototypes -Wmissing-prototypes)
 
@@ -43,12 +43,13 @@ else()
   set(VP_HIL ON)
 endif()
 
-# portable, pure libraries
+# portable, pure libraries (also in the cross builds)
 add_subdirectory(common)
 add_subdirectory(protocol)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/firmware/core/CMakeLists.txt)
   add_subdirectory(firmware/core)
 endif()
+add_subdirectory(plant/model)
 
 # the STM32F405 image (hal/mcu + firmware/mcu) in the Cortex-M cross build
 if(CMAKE_CROSSCOMPILING AND CMAKE_SYSTEM_PROCESSOR STREQUAL "arm")
@@ -63,7 +64,7 @@ endif()
 find_package(PkgConfig REQUIRED)
 enable_testing()
 
-foreach(dir plant/model hal plant/config plant/node plant/sim)
+foreach(dir hal plant/config plant/node plant/sim)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

@@ -266,8 +266,8 @@ int main(int argc, char **argv)
         fprintf(stderr, PROG ": %s\n", err);
         return cleanup(&lp, 1);
     }
-    const vp_prun_env_t env = {clock_now, clock_sleep, NULL,
-                               hal_canrec_on(&lp.rec) ? record : NULL, controller, &lp};
+    const vp_prun_env_t env = {
+        clock_now, clock_sleep, NULL, hal_canrec_on(&lp.rec) ? record : NULL, controller, &lp};
     vp_prun_init(&lp.run, &lp.pn, &lp.pc, NULL, &env);
     if (vp_prun_run(&lp.run, o.ticks, NULL, NULL) != 0) {
         fprintf(stderr, PROG ": membus: %s\n", lp.pc.err);

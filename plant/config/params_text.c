@@ -151,7 +151,7 @@ void vp_params_format(int id, vp_pvalue_t v, char *buf, size_t len)
         break;
     case VP_PT_ENUM: {
         int k = 0;
-        while (d->enum_names[k] && k < v.i) {
+        while (k < v.i && d->enum_names[k]) {
             k++;
         }
         snprintf(buf, len, "%s", v.i >= 0 && d->enum_names[k] ? d->enum_names[k] : "?");
@@ -397,8 +397,7 @@ int vp_plant_start(vp_plant_t *pl, const vp_params_t *p, char *err, size_t errle
     return -1;
 }
 
-int vp_plant_set_param(vp_plant_t *pl, const char *key, const char *value, char *err,
-                       size_t errlen)
+int vp_plant_set_param(vp_plant_t *pl, const char *key, const char *value, char *err, size_t errlen)
 {
     int id = vp_params_find(key);
     if (id < 0) {

@@ -283,8 +283,8 @@ static int open_io(plant_prog_t *vp)
     vp_prun_cfg_default(&rc);
     rc.pace = o->realtime ? VP_PACE_REALTIME : VP_PACE_LOCKSTEP;
     rc.lockstep_timeout_us = (uint32_t)o->ls_timeout_ms * 1000u;
-    const vp_prun_env_t env = {clock_now, clock_sleep, stop_requested,
-                               hal_canrec_on(&vp->rec) ? record : NULL, NULL, vp};
+    const vp_prun_env_t env = {
+        clock_now, clock_sleep, stop_requested, hal_canrec_on(&vp->rec) ? record : NULL, NULL, vp};
     vp_prun_init(&vp->run, &vp->pn, &vp->can, &rc, &env);
     return 0;
 }

@@ -57,6 +57,6 @@ void vp_plant_report(const plant_prog_t *vp)
     fprintf(stderr,
             "vp-plant: %" PRIu64 " ticks (%.3f s simulated) in %.3f s wall; %" PRIu64
             " lockstep timeouts, %" PRIu64 " late, %" PRIu64 " overruns, %u rejected\n",
-            pn->tick, (double)pn->t_us * 1e-6, vp->wall_s, rs->lockstep_timeouts,
-            rs->late_ticks, rs->overruns, vp_rx_stats_rejected(&pn->rx));
+            pn->tick, (double)pn->t_us * 1e-6, vp->wall_s, rs->lockstep_timeouts, rs->late_ticks,
+            rs->overruns, vp_rx_stats_rejected(&pn->rx));
 }

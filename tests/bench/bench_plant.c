@@ -21,7 +21,6 @@
 #include "vp/model.h"
 #include "vp/vpmath.h"
 
-
 static double now(void)
 {
     struct timespec t;

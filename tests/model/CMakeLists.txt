@@ -20,3 +20,8 @@ if(TARGET vp-sim)
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_sim_config.sh $<TARGET_FILE:vp-sim> ${CMAKE_SOURCE_DIR})
   set_tests_properties(model.sim_config PROPERTIES LABELS "model" TIMEOUT 120)
 endif()
+if(TARGET vp-sim)
+  add_test(NAME model.params_doc
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_params_doc.sh $<TARGET_FILE:vp-sim> ${CMAKE_SOURCE_DIR})
+  set_tests_properties(model.params_doc PROPERTIES LABELS "model" TIMEOUT 60)
+endif()

@@ -8,6 +8,7 @@
  */
 #include "fwhost.h"
 #include "vp/pnode.h"
+#include "vp/prun.h"
 
 #include <setjmp.h>
 #include <stdarg.h>
@@ -279,41 +280,117 @@ static void test_gather_long_backlog(void **s)
 /* ---- closed loop: the plant runs on while the controller (re)starts ------------------------ */
 
 static vp_pnode_t pn;
-#define QCAP 256 /* ticks the "socket" holds */
-static vp_can_frame_t q[QCAP][VP_PNODE_TX_MAX];
-static size_t qn[QCAP];
+static vp_prun_t run;
 
-/* the queued ticks as a frame source for fwhost_gather */
-typedef struct {
-    size_t *tail;
-    size_t head;
-    size_t k; /* next frame of the tick at *tail */
-} qsrc_t;
+/* The wire as this test sees it, a hal_can_t: what the plant sends queues for the controller
+ * (its socket), what the controller answers queues for the plant. The controller is the
+ * runner's peer inside recv: when the plant waits and the controller is up with frames queued,
+ * it wakes up once and works them (drop: the stale-tick rule over everything queued, as vp-fw;
+ * otherwise one tick per wake-up, as a host that reads tick by tick). A wait with nothing to
+ * receive passes the timeout on the test's clock. */
+#define QFR ((size_t)256 * VP_PNODE_TX_MAX)
+#define OUTQ ((size_t)4 * FWHOST_TX_MAX)
+static struct {
+    vp_can_frame_t in[QFR]; /* plant -> controller, [in_tail, in_head) */
+    size_t in_head, in_tail;
+    vp_can_frame_t out[OUTQ]; /* controller -> plant */
+    size_t out_head, out_tail;
+    unsigned late, start_tick;
+    int drop, started;
+    uint64_t now_ns;
+} wire;
 
-static int qsrc_recv(void *ctx, vp_can_frame_t *f)
+static int wire_recv_in(void *ctx, vp_can_frame_t *f)
 {
-    qsrc_t *s = ctx;
-    while (*s->tail < s->head && s->k >= qn[*s->tail % QCAP]) {
-        (*s->tail)++;
-        s->k = 0;
-    }
-    if (*s->tail >= s->head) {
+    (void)ctx;
+    if (wire.in_tail >= wire.in_head) {
         return 0;
     }
-    *f = q[*s->tail % QCAP][s->k++];
-    if (s->k >= qn[*s->tail % QCAP]) {
-        (*s->tail)++;
-        s->k = 0;
-    }
+    *f = wire.in[wire.in_tail++ % QFR];
     return 1;
 }
 
-/* The plant (lockstep: it waits for the TORQUE whose counter matches its SYNC) runs on alone
- * while the controller is down, `late` ticks; then the controller is up with those ticks
- * queued for it. drop: the host applies the stale-tick rule to everything queued; otherwise it
- * works the queue one tick per wake-up, as a host that reads frame by frame. The late start is
- * 100 ticks (about 300 frames: several 64-frame batches) or 5. Returns 1 when
- * LOCKED within 4 s of START. */
+/* the controller wakes up: a batch from its queue, its answers to the plant's queue */
+static void controller_wakeup(void)
+{
+    vp_can_frame_t b[QFR + 1];
+    size_t n = 0;
+    if (pn.tick >= wire.start_tick && !wire.started) {
+        b[n++] = cmd_frame(VP_CMD_START, 1);
+        wire.started = 1;
+    }
+    if (wire.drop) { /* as vp-fw: batches of 64 frames, compacted until the queue is empty */
+        if (n == 0) {
+            wire_recv_in(NULL, &b[n++]);
+        }
+        n = fwhost_gather(&h, b, 64, n, wire_recv_in, NULL);
+    } else { /* one tick: its frames up to its ENC */
+        while (wire_recv_in(NULL, &b[n]) == 1) {
+            if (b[n++].id == VP_ID_ENC) {
+                break;
+            }
+        }
+    }
+    for (size_t i = 0; i < n; i++) {
+        vp_can_frame_t tx[FWHOST_TX_MAX];
+        size_t m = fwhost_on_frame(&h, &b[i], tx, FWHOST_TX_MAX);
+        for (size_t k = 0; k < m; k++) {
+            assert_true(wire.out_head - wire.out_tail < OUTQ);
+            wire.out[wire.out_head++ % (OUTQ)] = tx[k];
+        }
+    }
+}
+
+static int wire_send(hal_can_t *c, const vp_can_frame_t *f)
+{
+    assert_true(wire.in_head - wire.in_tail < QFR);
+    wire.in[wire.in_head++ % QFR] = *f;
+    c->cnt.tx_frames++;
+    return 0;
+}
+
+static int wire_recv(hal_can_t *c, vp_can_frame_t *f, int64_t timeout_us)
+{
+    (void)c;
+    if (wire.out_tail == wire.out_head && pn.tick >= wire.late && wire.in_tail < wire.in_head) {
+        controller_wakeup();
+    }
+    if (wire.out_tail < wire.out_head) {
+        *f = wire.out[wire.out_tail++ % (OUTQ)];
+        return 1;
+    }
+    wire.now_ns += (uint64_t)(timeout_us > 0 ? timeout_us : 0) * 1000u;
+    return 0;
+}
+
+static const struct hal_can_ops wire_ops = {wire_send, NULL, wire_recv, NULL, NULL, NULL};
+
+static uint64_t wire_now(void *ctx)
+{
+    (void)ctx;
+    return wire.now_ns;
+}
+
+static int64_t wire_sleep(void *ctx, uint64_t deadline)
+{
+    (void)ctx;
+    if (deadline > wire.now_ns) {
+        wire.now_ns = deadline;
+    }
+    return 0;
+}
+
+static int locked(void *ctx)
+{
+    (void)ctx;
+    return wire.started && h.fw.state == VP_ST_LOCKED;
+}
+
+/* The plant (lockstep through its runner: it waits for the TORQUE whose counter matches its
+ * SYNC) runs on alone while the controller is down, `late` ticks; then the controller is up
+ * with those ticks queued for it. drop: the host applies the stale-tick rule to everything
+ * queued; otherwise it works the queue one tick per wake-up. The late start is 100 ticks (about
+ * 300 frames: several 64-frame batches) or 5. Returns 1 when LOCKED within 4 s of START. */
 static int restart_run(unsigned late, int drop)
 {
     vp_params_t p;
@@ -325,60 +402,27 @@ static int restart_run(unsigned late, int drop)
     char err[128];
     assert_int_equal(vp_pnode_init(&pn, &p, &cfg, err, sizeof err), 0);
     init_host();
-    size_t head = 0, tail = 0; /* queued ticks [tail, head) */
-    bool begin = true;
-    unsigned ticks = 0, start_tick = late + 200u, started = 0;
-    while (ticks < start_tick + 4000u) {
-        if (begin) {
-            qn[head % QCAP] = vp_pnode_begin_tick(&pn, q[head % QCAP], VP_PNODE_TX_MAX);
-            head++;
-        }
-        assert_true(head - tail <= QCAP);
-        if (ticks >= late && tail < head) {
-            vp_can_frame_t b[QCAP * VP_PNODE_TX_MAX + 1];
-            size_t n = 0;
-            if (ticks >= start_tick && !started) {
-                b[n++] = cmd_frame(VP_CMD_START, 1);
-                started = 1;
-            }
-            if (drop) { /* as vp-fw: batches of 64 frames, compacted until the queue is empty */
-                qsrc_t src = {&tail, head, 0};
-                if (n == 0) {
-                    qsrc_recv(&src, &b[n++]);
-                }
-                n = fwhost_gather(&h, b, 64, n, qsrc_recv, &src);
-            } else {
-                memcpy(&b[n], q[tail % QCAP], qn[tail % QCAP] * sizeof b[0]);
-                n += qn[tail % QCAP];
-                tail++;
-            }
-            for (size_t i = 0; i < n; i++) {
-                vp_can_frame_t tx[FWHOST_TX_MAX];
-                size_t m = fwhost_on_frame(&h, &b[i], tx, FWHOST_TX_MAX);
-                for (size_t j = 0; j < m; j++) {
-                    (void)vp_pnode_rx(&pn, &tx[j]);
-                }
-            }
-        }
-        /* the controller down: the plant's lockstep timeout lets the tick go; up: the plant
-         * waits for its answer while the controller has queued ticks to work */
-        begin = ticks < late || pn.torque_this_tick || tail == head;
-        if (begin) {
-            vp_pnode_end_tick(&pn);
-            ticks++;
-        }
-        if (started && h.fw.state == VP_ST_LOCKED) {
-            printf("  late %u, %s: LOCKED %.2f s after START (plant: %u stale answers)\n", late,
-                   drop ? "stale ticks dropped" : "queue worked tick by tick",
-                   (ticks - start_tick) * 1e-3, pn.rx.stale);
-            return 1;
-        }
+    memset(&wire, 0, sizeof wire);
+    wire.late = late;
+    wire.drop = drop;
+    wire.start_tick = late + 200u;
+    hal_can_t can;
+    memset(&can, 0, sizeof can);
+    can.ops = &wire_ops;
+    can.fd = -1;
+    const vp_prun_env_t env = {wire_now, wire_sleep, locked, NULL, NULL, NULL};
+    vp_prun_init(&run, &pn, &can, NULL, &env);
+    assert_int_equal(vp_prun_run(&run, wire.start_tick + 4000u, NULL, NULL), 0);
+    const char *how = drop ? "stale ticks dropped" : "queue worked tick by tick";
+    if (locked(NULL)) {
+        printf("  late %u, %s: LOCKED %.2f s after START (plant: %u stale answers)\n", late, how,
+               (double)(pn.tick - wire.start_tick) * 1e-3, pn.rx.stale);
+        return 1;
     }
     printf("  late %u, %s: no lock in 4 s (plant: %u stale answers; controller %s, speeds %.1f "
            "%.1f rad/s, torques %.1f %.1f N m)\n",
-           late, drop ? "stale ticks dropped" : "queue worked tick by tick", pn.rx.stale,
-           vp_state_str(h.fw.state), (double)h.fw.omega[0], (double)h.fw.omega[1],
-           (double)h.fw.tau[0], (double)h.fw.tau[1]);
+           late, how, pn.rx.stale, vp_state_str(h.fw.state), (double)h.fw.omega[0],
+           (double)h.fw.omega[1], (double)h.fw.tau[0], (double)h.fw.tau[1]);
     return 0;
 }
 

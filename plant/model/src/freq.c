@@ -8,6 +8,8 @@
 #include "vp/vpmath.h"
 
 #define TWO_PI (2.0 * VP_PI)
+/* the imaginary unit as a double complex (I is a float complex: no promotion on the MCU) */
+#define IM ((double complex)I)
 
 static double wrap_pi(double a)
 { /* to (-pi, pi] */
@@ -110,7 +112,7 @@ int vp_freq_solve(const vp_params_t *p, double omega, vp_freq_t *fs)
                 ak += sv[j] * cos(TWO_PI * (double)((j * k) % N) / N);
             }
             ak *= 2.0 / N;
-            S[k][i] = ak * cexp(I * k * alpha);
+            S[k][i] = ak * cexp(IM * k * alpha);
             fs->S_re[k][i] = creal(S[k][i]);
             fs->S_im[k][i] = cimag(S[k][i]);
         }
@@ -120,10 +122,10 @@ int vp_freq_solve(const vp_params_t *p, double omega, vp_freq_t *fs)
     for (int k = 1; k <= K; k++) {
         double wk = k * omega;
         double complex A[4][4] = {{0}}, b[4] = {0};
-        A[0][0] = p->kx + I * wk * p->cx - wk * wk * p->m1;
-        A[1][1] = p->ky + I * wk * p->cy - wk * wk * p->m1;
+        A[0][0] = p->kx + IM * wk * p->cx - wk * wk * p->m1;
+        A[1][1] = p->ky + IM * wk * p->cy - wk * wk * p->m1;
         for (int i = 0; i < 2; i++) {
-            double complex z = p->k[i] + I * wk * p->c[i];
+            double complex z = p->k[i] + IM * wk * p->c[i];
             A[0][2 + i] = -z * ct[i];
             A[1][2 + i] = -z * st[i];
             A[2 + i][0] = -wk * wk * p->m2[i] * ct[i];
@@ -141,17 +143,17 @@ int vp_freq_solve(const vp_params_t *p, double omega, vp_freq_t *fs)
             fs->complex_im[k][j] = cimag(b[j]);
         }
         for (int i = 0; i < 2; i++) {
-            double complex z = p->k[i] + I * wk * p->c[i];
+            double complex z = p->k[i] + IM * wk * p->c[i];
             double complex Fk = z * (b[2 + i] - S[k][i]);
-            double complex sdk = I * wk * S[k][i];
+            double complex sdk = IM * wk * S[k][i];
             fs->p_link[i] += -0.5 * creal(Fk * conj(sdk));
         }
     }
     for (int i = 0; i < 2; i++) {
         fs->tau_load_mean[i] = -fs->p_link[i] / omega;
     }
-    double complex Qx = fs->complex_re[1][0] + I * fs->complex_im[1][0];
-    double complex Qy = fs->complex_re[1][1] + I * fs->complex_im[1][1];
+    double complex Qx = fs->complex_re[1][0] + IM * fs->complex_im[1][0];
+    double complex Qy = fs->complex_re[1][1] + IM * fs->complex_im[1][1];
     vp_orbit_from_fundamental(cabs(Qx), cabs(Qy), carg(Qx), carg(Qy), &fs->orbit);
     /* reconstructed orbit (all harmonics) for the shape measures */
     enum { NP = 1440 };
@@ -194,7 +196,7 @@ void vp_orbit_from_fundamental(double X, double Y, double psix, double psiy, vp_
     o->psix = psix;
     o->psiy = psiy;
     o->Delta = wrap_pi(psiy - psix);
-    o->rho = X > 0 ? Y / X : INFINITY;
+    o->rho = X > 0 ? Y / X : (double)INFINITY;
     double cd = cos(o->Delta);
     double S = X * X + Y * Y;
     double D = sqrt((X * X - Y * Y) * (X * X - Y * Y) + 4 * X * X * Y * Y * cd * cd);

@@ -149,8 +149,9 @@ static const vp_preset_t presets[] = {
      -45.0, 0.02, 0.02},
     {"wide-ellipse", "Fig. 2b curve 2: wide ellipse, gamma +60 deg (delta 150)", 60.0, -135.0,
      -45.0, 0.02, 0.02},
-    {"inclined-ellipse", "Fig. 2b curve 3: inclined ellipse, theta2 -110, theta3 -20, gamma -60 deg",
-     -60.0, -110.0, -20.0, 0.02, 0.02},
+    {"inclined-ellipse",
+     "Fig. 2b curve 3: inclined ellipse, theta2 -110, theta3 -20, gamma -60 deg", -60.0, -110.0,
+     -20.0, 0.02, 0.02},
     {"circle", "Fig. 2b curve 4: near-circle, gamma 0 deg (delta 90)", 0.0, -135.0, -45.0, 0.02,
      0.02},
 };
@@ -233,11 +234,10 @@ static int enum_count(const char *const *names)
 static int check_range(const vp_param_desc_t *d, int id, vp_pvalue_t v, vp_param_err_t *e)
 {
     if (d->type == VP_PT_ENUM) {
-        return v.i >= 0 && v.i < enum_count(d->enum_names) ? 0 : fail(e, VP_PE_ENUM, id, (double)v.i);
+        return v.i >= 0 && v.i < enum_count(d->enum_names) ? 0
+                                                           : fail(e, VP_PE_ENUM, id, (double)v.i);
     }
-    double x = d->type == VP_PT_DBL   ? v.d
-               : d->type == VP_PT_INT ? (double)v.i
-                                      : (double)v.u;
+    double x = d->type == VP_PT_DBL ? v.d : d->type == VP_PT_INT ? (double)v.i : (double)v.u;
     if (d->type == VP_PT_DBL && !isfinite(x)) {
         return fail(e, VP_PE_RANGE, id, x);
     }

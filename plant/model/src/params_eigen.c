@@ -72,7 +72,7 @@ double vp_params_max_eigen(const vp_params_t *p, double *slowest_decay)
     R += (p->cx + p->cy) / p->m1 + p->c[0] / p->m2[0] + p->c[1] / p->m2[1];
     double complex z[8];
     for (int i = 0; i < 8; i++) {
-        z[i] = R * cpow(0.4 + 0.9 * I, i);
+        z[i] = R * cpow(0.4 + 0.9 * (double complex)I, i);
     }
     for (int it = 0; it < 500; it++) {
         double change = 0;

@@ -17,16 +17,29 @@ static const char *const integ_names[] = {"auto", "rk4", NULL};
 #define F(f) offsetof(vp_params_t, f), sizeof(((vp_params_t *)0)->f)
 /* a double in (lo, hi] / [lo, hi] / [lo, inf) / any finite value */
 #define POS(key, f, scale, def, hi, unit, help)                                                    \
-    {key, VP_PT_DBL, F(f), scale, def, 0.0, hi, VP_PF_LO_OPEN, NULL, unit, help, NULL}
+    {                                                                                              \
+        key, VP_PT_DBL, F(f), scale, def, 0.0, hi, VP_PF_LO_OPEN, NULL, unit, help, NULL           \
+    }
 #define NONNEG(key, f, scale, def, hi, unit, help)                                                 \
-    {key, VP_PT_DBL, F(f), scale, def, 0.0, hi, 0u, NULL, unit, help, NULL}
+    {                                                                                              \
+        key, VP_PT_DBL, F(f), scale, def, 0.0, hi, 0u, NULL, unit, help, NULL                      \
+    }
 #define RANGE(key, f, scale, def, lo, hi, fl, unit, help, cross)                                   \
-    {key, VP_PT_DBL, F(f), scale, def, lo, hi, fl, NULL, unit, help, cross}
+    {                                                                                              \
+        key, VP_PT_DBL, F(f), scale, def, lo, hi, fl, NULL, unit, help, cross                      \
+    }
 #define INT(key, f, def, lo, hi, unit, help)                                                       \
-    {key, VP_PT_INT, F(f), 1.0, def, lo, hi, 0u, NULL, unit, help, NULL}
-#define FLAG(key, f, def, fl, help) {key, VP_PT_INT, F(f), 1.0, def, 0, 1, fl, NULL, "0/1", help, NULL}
+    {                                                                                              \
+        key, VP_PT_INT, F(f), 1.0, def, lo, hi, 0u, NULL, unit, help, NULL                         \
+    }
+#define FLAG(key, f, def, fl, help)                                                                \
+    {                                                                                              \
+        key, VP_PT_INT, F(f), 1.0, def, 0, 1, fl, NULL, "0/1", help, NULL                          \
+    }
 #define ENUM(key, f, names, help)                                                                  \
-    {key, VP_PT_ENUM, F(f), 1.0, 0, 0, 0, 0u, names, "-", help, NULL}
+    {                                                                                              \
+        key, VP_PT_ENUM, F(f), 1.0, 0, 0, 0, 0u, names, "-", help, NULL                            \
+    }
 
 static const vp_param_desc_t table[] = {
     POS("m1", m1, 1, 50.0, 1e6, "kg", "working-body mass m1"),

@@ -92,7 +92,8 @@ void pl_resync_angles(vp_plant_t *pl)
 {
     for (int i = 0; i < 2; i++) {
         if (pl->p.drive_mode == VP_DRIVE_IDEAL) { /* imposed law phi = omega t + phi0 (+ gamma) */
-            pl_set_angle(pl, i, pl->p.omega * pl->t + pl->p.phi0 + (i == VP_CH2 ? pl->p.gamma : 0.0));
+            pl_set_angle(pl, i,
+                         pl->p.omega * pl->t + pl->p.phi0 + (i == VP_CH2 ? pl->p.gamma : 0.0));
         }
         double a = pl->phf[i] - pl->p.theta[i];
         pl->cph[i] = cos(a);

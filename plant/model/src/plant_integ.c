@@ -262,7 +262,6 @@ void vp_plant_step(vp_plant_t *pl)
     }
 }
 
-
 void vp_plant_step_io_observe(vp_plant_t *pl, vp_observer_fn obs, void *ctx)
 {
     if (pl->next_event) {
@@ -283,4 +282,3 @@ void vp_plant_step_io(vp_plant_t *pl)
 {
     vp_plant_step_io_observe(pl, NULL, NULL);
 }
-

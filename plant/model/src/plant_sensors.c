@@ -102,4 +102,3 @@ void pl_sample_sensors(vp_plant_t *pl)
         s->disp[0] = s->disp[1] = 0.0;
     }
 }
-

@@ -32,7 +32,7 @@ typedef struct {
     double sbar[2];
     double p_link[2];        /* mean power from crank into each link W */
     double tau_load_mean[2]; /* mean reaction torque F ds/dphi N m (= -p_link / omega) */
-    vp_freq_orbit_t orbit;        /* from the fundamental + reconstructed orbit */
+    vp_freq_orbit_t orbit;   /* from the fundamental + reconstructed orbit */
 } vp_freq_t;
 
 /* Solve for all harmonics 1..p->harmonics at omega (p->omega if omega <= 0). 0 ok, -1 singular. */

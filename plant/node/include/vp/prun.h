@@ -37,9 +37,9 @@ typedef struct {
 } vp_prun_cfg_t;
 
 typedef struct {
-    uint64_t (*now_ns)(void *ctx);                          /* monotonic clock */
+    uint64_t (*now_ns)(void *ctx);                           /* monotonic clock */
     int64_t (*sleep_until_ns)(void *ctx, uint64_t deadline); /* 0 or the lateness in ns */
-    int (*stop)(void *ctx);                                 /* non-zero: stop (may be NULL) */
+    int (*stop)(void *ctx);                                  /* non-zero: stop (may be NULL) */
     /* every frame sent (as the bus took it) and received, stamped (may be NULL) */
     void (*record)(void *ctx, uint64_t t_us, const vp_can_frame_t *f);
     /* an in-process peer: called before every receive, so that it answers what it was sent

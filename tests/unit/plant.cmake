@@ -1,0 +1,11 @@
+# the plant's host runner (vp_prun) in process over the in-memory bus, controller as its peer
+if(NOT TARGET PkgConfig::CMOCKA)
+  pkg_check_modules(CMOCKA REQUIRED IMPORTED_TARGET cmocka)
+endif()
+if(TARGET vp_prun AND TARGET vp_fwhost AND TARGET vp_hal_mem)
+  add_executable(test_prun ${CMAKE_CURRENT_LIST_DIR}/test_prun.c)
+  target_link_libraries(test_prun PRIVATE vp_prun vp_fwhost vp_hal_mem PkgConfig::CMOCKA m)
+  target_compile_options(test_prun PRIVATE ${VP_WARNINGS})
+  add_test(NAME unit.prun COMMAND test_prun)
+  set_tests_properties(unit.prun PROPERTIES LABELS "unit" TIMEOUT 120)
+endif()

@@ -1,0 +1,291 @@
+/*
+ * The plant's host runner (vp_prun) in process over the in-memory bus (hal/mem), with the
+ * controller (fwhost + core) as its peer and a test clock: lockstep (every tick answered, the
+ * frames recorded in bus order), degraded mode (a silent controller: one timeout, one period of
+ * wait per tick, lockstep resumed by its next TORQUE), real time (deadlines, late ticks and
+ * overruns counted), stop requests and receive errors.
+ */
+#include "fwhost.h"
+#include "hal/membus.h"
+#include "vp/prun.h"
+
+#include <errno.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+static vp_pnode_t pn;
+static fwhost_t fh;
+static hal_membus_t bus;
+static hal_can_t pport, fport; /* membus ports of the plant and the controller */
+static hal_can_t pcan;         /* the plant's port as the runner sees it (see slow_recv) */
+static vp_prun_t run;
+
+static struct {
+    uint64_t now_ns;
+    int64_t late_ns[64]; /* lateness to report for tick k of a real-time run */
+    int fw_silent;       /* the controller works nothing (down) */
+    int rx_error;        /* the next receive fails */
+    uint64_t stop_at;    /* stop requested once the plant began this tick (0: never) */
+    unsigned n_rec, n_torque_rec;
+    uint64_t last_rec_us;
+    uint64_t waited_us; /* receive timeouts spent waiting */
+} T;
+
+static uint64_t t_now(void *ctx)
+{
+    (void)ctx;
+    return T.now_ns;
+}
+
+static int64_t t_sleep(void *ctx, uint64_t deadline)
+{
+    (void)ctx;
+    uint64_t k = pn.tick < 64 ? pn.tick : 63;
+    if (deadline > T.now_ns) {
+        T.now_ns = deadline;
+    }
+    T.now_ns += (uint64_t)T.late_ns[k];
+    return T.late_ns[k];
+}
+
+static int t_stop(void *ctx)
+{
+    (void)ctx;
+    return T.stop_at && pn.tick >= T.stop_at;
+}
+
+static void t_record(void *ctx, uint64_t t_us, const vp_can_frame_t *f)
+{
+    (void)ctx;
+    assert_true(t_us >= T.last_rec_us); /* stamps never go back */
+    T.last_rec_us = t_us;
+    T.n_rec++;
+    T.n_torque_rec += f->id == VP_ID_TORQUE;
+}
+
+/* the controller in process: everything that reached its port, answered at once */
+static void controller(void *ctx)
+{
+    (void)ctx;
+    vp_can_frame_t f, tx[FWHOST_TX_MAX];
+    if (T.fw_silent) {
+        while (hal_can_recv(&fport, &f, 0) == 1) {
+        }
+        return;
+    }
+    while (hal_can_recv(&fport, &f, 0) == 1) {
+        size_t m = fwhost_on_frame(&fh, &f, tx, FWHOST_TX_MAX);
+        for (size_t k = 0; k < m; k++) {
+            assert_int_equal(hal_can_send(&fport, &tx[k]), 0);
+        }
+    }
+}
+
+/* the plant's port: the membus port, but a receive with nothing queued waits its timeout on
+ * the test clock (the in-memory bus itself never blocks) */
+static int slow_send(hal_can_t *c, const vp_can_frame_t *f)
+{
+    int r = hal_can_send(&pport, f);
+    if (r == 0) {
+        c->cnt.tx_frames++;
+    }
+    return r;
+}
+
+static int slow_recv(hal_can_t *c, vp_can_frame_t *f, int64_t timeout_us)
+{
+    (void)c;
+    if (T.rx_error) {
+        snprintf(c->err, sizeof c->err, "test: receive failed");
+        return -EIO;
+    }
+    int r = hal_can_recv(&pport, f, 0);
+    if (r == 0 && timeout_us > 0) {
+        T.now_ns += (uint64_t)timeout_us * 1000u;
+        T.waited_us += (uint64_t)timeout_us;
+    }
+    return r;
+}
+
+static const struct hal_can_ops slow_ops = {slow_send, NULL, slow_recv, NULL, NULL, NULL};
+
+static void setup_run(vp_pace_t pace)
+{
+    memset(&T, 0, sizeof T);
+    vp_params_t p;
+    vp_params_default(&p);
+    p.drive_mode = VP_DRIVE_TORQUE;
+    vp_pnode_cfg_t cfg;
+    vp_pnode_cfg_default(&cfg);
+    cfg.lockstep = pace == VP_PACE_LOCKSTEP;
+    char err[160];
+    assert_int_equal(vp_pnode_init(&pn, &p, &cfg, err, sizeof err), 0);
+    vp_fw_params_t fp;
+    vp_fw_params_default(&fp);
+    assert_int_equal(fwhost_start(&fh, &fp, true, 15.0f, 0.0f, err, sizeof err), 0);
+    hal_membus_init(&bus, "vcan0");
+    assert_int_equal(hal_membus_open(&bus, &pport), 0);
+    assert_int_equal(hal_membus_open(&bus, &fport), 0);
+    memset(&pcan, 0, sizeof pcan);
+    pcan.ops = &slow_ops;
+    pcan.fd = -1;
+    vp_prun_cfg_t rc;
+    vp_prun_cfg_default(&rc);
+    rc.pace = pace;
+    const vp_prun_env_t env = {t_now, t_sleep, t_stop, t_record, controller, NULL};
+    vp_prun_init(&run, &pn, &pcan, &rc, &env);
+}
+
+static void teardown_run(void)
+{
+    hal_can_close(&pport);
+    hal_can_close(&fport);
+}
+
+/* lockstep: every tick answered by its own TORQUE, nothing lost, no timeout; the frames are
+ * recorded in bus order with simulated-time stamps */
+static void test_lockstep_every_tick_answered(void **s)
+{
+    (void)s;
+    setup_run(VP_PACE_LOCKSTEP);
+    assert_int_equal(vp_prun_run(&run, 3000, NULL, NULL), 0);
+    assert_int_equal(pn.tick, 3000);
+    assert_int_equal(pn.rx.ok, 3000);
+    assert_int_equal(pn.ticks_without_torque, 0);
+    assert_int_equal(run.st.lockstep_timeouts, 0);
+    assert_int_equal(T.n_torque_rec, 3000);
+    assert_int_equal(T.n_rec, run.st.tx_frames + run.st.rx_frames);
+    assert_int_equal(T.last_rec_us, 2999u * 1000u);
+    assert_int_equal(T.waited_us, 0); /* the peer always answered at once */
+    assert_int_equal(fh.steps, 3000);
+    assert_int_equal(fh.fw.state, VP_ST_LOCKED); /* the autostart reached the controller */
+    teardown_run();
+}
+
+static unsigned ev_seen[3000];
+static void note_events(void *ctx, unsigned ev)
+{
+    (void)ctx;
+    ev_seen[pn.tick - 1] = ev;
+    if (pn.tick == 300) {
+        T.fw_silent = 1; /* the controller goes down after tick 299 */
+    }
+    if (pn.tick == 310) {
+        T.fw_silent = 0; /* and is back for tick 310 */
+    }
+}
+
+/* degraded: the controller falls silent for 10 ticks. The first of them waits the lockstep
+ * timeout and is counted; the others wait one period each; the controller's first TORQUE
+ * resumes lockstep. The drive watchdog is no business of the runner's: no torque for 10 ms is
+ * within its 20 ms */
+static void test_degraded_and_resumed(void **s)
+{
+    (void)s;
+    setup_run(VP_PACE_LOCKSTEP);
+    memset(ev_seen, 0, sizeof ev_seen);
+    assert_int_equal(vp_prun_run(&run, 1000, note_events, NULL), 0);
+    assert_int_equal(run.st.lockstep_timeouts, 1);
+    assert_int_equal(ev_seen[300], VP_PRUN_EV_TIMEOUT);
+    assert_int_equal(ev_seen[310], VP_PRUN_EV_RESUMED);
+    for (unsigned k = 0; k < 1000; k++) {
+        if (k != 300 && k != 310) {
+            assert_int_equal(ev_seen[k], 0);
+        }
+    }
+    assert_int_equal(pn.ticks_without_torque, 10);
+    assert_int_equal(T.waited_us, 100000u + 9u * 1000u);
+    assert_false(run.degraded);
+    assert_int_equal(pn.wdg_trips, 0);
+    teardown_run();
+}
+
+/* a controller that never answers: one timeout, then one period per tick; the watchdog never
+ * trips as no torque was ever commanded */
+static void test_silent_peer_from_start(void **s)
+{
+    (void)s;
+    setup_run(VP_PACE_LOCKSTEP);
+    T.fw_silent = 1;
+    assert_int_equal(vp_prun_run(&run, 200, NULL, NULL), 0);
+    assert_int_equal(run.st.lockstep_timeouts, 1);
+    assert_true(run.degraded);
+    assert_int_equal(pn.ticks_without_torque, 200);
+    assert_int_equal(T.waited_us, 100000u + 199u * 1000u);
+    assert_int_equal(pn.wdg_trips, 0);
+    teardown_run();
+}
+
+/* real time: ticks on deadlines one period apart; lateness over a fifth of a period is a late
+ * tick, a whole period an overrun; frames are taken until the next deadline */
+static void test_realtime_deadlines(void **s)
+{
+    (void)s;
+    setup_run(VP_PACE_REALTIME);
+    T.now_ns = 5000000u;
+    T.late_ns[3] = 150000;  /* on time (below 200 us) */
+    T.late_ns[4] = 250000;  /* late */
+    T.late_ns[5] = 1200000; /* an overrun, the worst */
+    assert_int_equal(vp_prun_run(&run, 50, NULL, NULL), 0);
+    assert_int_equal(run.st.late_ticks, 2);
+    assert_int_equal(run.st.overruns, 1);
+    assert_int_equal(run.st.max_late_ns, 1200000);
+    assert_int_equal(run.st.lockstep_timeouts, 0);
+    /* the deadlines are absolute: the late ticks caught up, the run took its 50 periods */
+    assert_int_equal(T.now_ns, 5000000u + 50u * 1000000u);
+    assert_int_equal(pn.rx.ok, 50); /* the in-process controller answers within the period */
+    teardown_run();
+}
+
+/* a stop request ends the run at a tick boundary; a receive error ends it with -1 */
+static void test_stop_and_error(void **s)
+{
+    (void)s;
+    setup_run(VP_PACE_LOCKSTEP);
+    T.stop_at = 123;
+    assert_int_equal(vp_prun_run(&run, 0, NULL, NULL), 0);
+    assert_int_equal(pn.tick, 123);
+    teardown_run();
+    setup_run(VP_PACE_LOCKSTEP);
+    assert_int_equal(vp_prun_run(&run, 10, NULL, NULL), 0);
+    T.rx_error = 1;
+    assert_int_equal(vp_prun_tick(&run) & VP_PRUN_EV_RX_ERROR, VP_PRUN_EV_RX_ERROR);
+    assert_int_equal(vp_prun_run(&run, 20, NULL, NULL), -1);
+    assert_int_equal(pn.tick, 12); /* the failed ticks still end (the model advances) */
+    teardown_run();
+}
+
+/* waiting for a peer before the first tick: a frame ends the wait, none waits the time out */
+static void test_wait_peer(void **s)
+{
+    (void)s;
+    setup_run(VP_PACE_LOCKSTEP);
+    assert_int_equal(vp_prun_wait_peer(&run, 50000), 0);
+    assert_true(T.waited_us >= 50000);
+    vp_can_frame_t hb;
+    const vp_hb_t m = {VP_NODE_FW, VP_NMT_OPERATIONAL};
+    vp_encode_hb(&m, &hb);
+    assert_int_equal(hal_can_send(&fport, &hb), 0);
+    assert_int_equal(vp_prun_wait_peer(&run, 50000), 1);
+    assert_int_equal(pn.tick, 0);
+    teardown_run();
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_lockstep_every_tick_answered),
+        cmocka_unit_test(test_degraded_and_resumed),
+        cmocka_unit_test(test_silent_peer_from_start),
+        cmocka_unit_test(test_realtime_deadlines),
+        cmocka_unit_test(test_stop_and_error),
+        cmocka_unit_test(test_wait_peer),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
