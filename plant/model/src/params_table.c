@@ -14,32 +14,26 @@ static const char *const drive_names[] = {"ideal", "torque", "speed", NULL};
 static const char *const init_names[] = {"rest", "steady", NULL};
 static const char *const integ_names[] = {"auto", "rk4", NULL};
 
-#define F(f) offsetof(vp_params_t, f), sizeof(((vp_params_t *)0)->f)
-/* a double in (lo, hi] / [lo, hi] / [lo, inf) / any finite value */
+#define F(f) .off = offsetof(vp_params_t, f), .size = sizeof(((vp_params_t *)0)->f)
+#define E(k, t, f, sc, d, l, h, fl, names, u, hp, cr)                                              \
+    {                                                                                              \
+        .key = k, .type = t, F(f), .scale = sc, .def = d, .lo = l, .hi = h, .flags = fl,           \
+        .enum_names = names, .unit = u, .help = hp, .cross = cr                                    \
+    }
+/* a double in (0, hi] / [0, hi] / a range with flags; an int in [lo, hi]; 0/1; an enum */
 #define POS(key, f, scale, def, hi, unit, help)                                                    \
-    {                                                                                              \
-        key, VP_PT_DBL, F(f), scale, def, 0.0, hi, VP_PF_LO_OPEN, NULL, unit, help, NULL           \
-    }
+    E(key, VP_PT_DBL, f, scale, def, 0.0, hi, VP_PF_LO_OPEN, NULL, unit, help, NULL)
 #define NONNEG(key, f, scale, def, hi, unit, help)                                                 \
-    {                                                                                              \
-        key, VP_PT_DBL, F(f), scale, def, 0.0, hi, 0u, NULL, unit, help, NULL                      \
-    }
+    E(key, VP_PT_DBL, f, scale, def, 0.0, hi, 0u, NULL, unit, help, NULL)
 #define RANGE(key, f, scale, def, lo, hi, fl, unit, help, cross)                                   \
-    {                                                                                              \
-        key, VP_PT_DBL, F(f), scale, def, lo, hi, fl, NULL, unit, help, cross                      \
-    }
-#define INT(key, f, def, lo, hi, unit, help)                                                       \
-    {                                                                                              \
-        key, VP_PT_INT, F(f), 1.0, def, lo, hi, 0u, NULL, unit, help, NULL                         \
-    }
-#define FLAG(key, f, def, fl, help)                                                                \
-    {                                                                                              \
-        key, VP_PT_INT, F(f), 1.0, def, 0, 1, fl, NULL, "0/1", help, NULL                          \
-    }
-#define ENUM(key, f, names, help)                                                                  \
-    {                                                                                              \
-        key, VP_PT_ENUM, F(f), 1.0, 0, 0, 0, 0u, names, "-", help, NULL                            \
-    }
+    E(key, VP_PT_DBL, f, scale, def, lo, hi, fl, NULL, unit, help, cross)
+#define INT(key, f, def, lo, hi, fl, unit, help)                                                   \
+    E(key, VP_PT_INT, f, 1.0, def, lo, hi, fl, NULL, unit, help, NULL)
+#define U32(key, f, def, lo, hi, fl, unit, help)                                                   \
+    E(key, VP_PT_U32, f, 1.0, def, lo, hi, fl, NULL, unit, help, NULL)
+#define FLAG(key, f, def, fl, help) INT(key, f, def, 0, 1, fl, "0/1", help)
+#define ENUM(key, f, def, names, help)                                                             \
+    E(key, VP_PT_ENUM, f, 1.0, def, 0, 0, 0u, names, "-", help, NULL)
 
 static const vp_param_desc_t table[] = {
     POS("m1", m1, 1, 50.0, 1e6, "kg", "working-body mass m1"),
@@ -68,17 +62,17 @@ static const vp_param_desc_t table[] = {
     RANGE("phi0_deg", phi0, DEG, 0.0, -1e4, 1e4, 0u, "deg", "initial crank angle phi3(0)", NULL),
     POS("freq_hz", omega, HZ, 2.0 * VP_PI * 15.0, HZ * 1000.0, "Hz",
         "crank speed omega/2pi (ideal drive; frequency solution)"),
-    INT("harmonics", harmonics, 8, 3, VP_MAX_HARMONICS, "-", "harmonics of the frequency solution"),
+    INT("harmonics", harmonics, 8, 3, VP_MAX_HARMONICS, 0u, "-",
+        "harmonics of the frequency solution"),
     RANGE("h_us", h, 1e-6, 100e-6, 1e-7, 0.01, 0u, "us", "physics step",
           "h |lambda|max <= 2 (RK4 stability)"),
-    {"integrator", VP_PT_ENUM, F(integrator), 1.0, VP_INTEG_AUTO, 0, 0, 0u, integ_names, "-",
-     "auto (6th-order Adams while the cranks run, RK4 elsewhere) | rk4", NULL},
+    ENUM("integrator", integrator, VP_INTEG_AUTO, integ_names,
+         "auto (6th-order Adams while the cranks run, RK4 elsewhere) | rk4"),
     RANGE("io_us", io_period, 1e-6, 1e-3, 0.0, 1.0, VP_PF_LO_OPEN, "us", "I/O period",
           ">= h_us, integer multiple of h_us"),
-    {"init", VP_PT_ENUM, F(init), 1.0, VP_INIT_REST, 0, 0, 0u, init_names, "-",
-     "initial state: rest | steady (steady-state orbit)", NULL},
-    {"drive.mode", VP_PT_ENUM, F(drive_mode), 1.0, VP_DRIVE_IDEAL, 0, 0, 0u, drive_names, "-",
-     "ideal | torque | speed", NULL},
+    ENUM("init", init, VP_INIT_REST, init_names,
+         "initial state: rest | steady (steady-state orbit)"),
+    ENUM("drive.mode", drive_mode, VP_DRIVE_IDEAL, drive_names, "ideal | torque | speed"),
     POS("drive.J", J, 1, 0.05, 1e6, "kg m^2", "rotor inertia at the crank"),
     POS("drive.tau_max", tau_max, 1, 60.0, 1e7, "N m", "motor torque limit at the crank"),
     NONNEG("drive.lag_ms", lag, 1e-3, 1e-3, 1.0, "ms", "current-loop time constant"),
@@ -93,18 +87,17 @@ static const vp_param_desc_t table[] = {
     NONNEG("drive.ki", speed_ki, 1, 100.0, 1e9, "N m/rad", "speed-loop integral gain"),
     RANGE("drive.ramp_hz_s", speed_ramp, HZ, 2.0 * VP_PI * 10.0, 0.0, 0.0, VP_PF_NO_HI, "Hz/s",
           "speed reference ramp (0 = step)", NULL),
-    {"enc.lines", VP_PT_U32, F(enc_lines), 1.0, 4096, 1, 16777216.0, VP_PF_SENSOR, NULL, "lines",
-     "encoder lines per rev (x4 decoding)", NULL},
-    {"enc.count0_2", VP_PT_U32, F(enc_count0[0]), 1.0, 0, 0, 0, VP_PF_ANY | VP_PF_SENSOR, NULL,
-     "counts", "initial counter channel 2", NULL},
-    {"enc.count0_3", VP_PT_U32, F(enc_count0[1]), 1.0, 0, 0, 0, VP_PF_ANY | VP_PF_SENSOR, NULL,
-     "counts", "initial counter channel 3", NULL},
+    U32("enc.lines", enc_lines, 4096, 1, 16777216.0, VP_PF_SENSOR, "lines",
+        "encoder lines per rev (x4 decoding)"),
+    U32("enc.count0_2", enc_count0[0], 0, 0, 0, VP_PF_ANY | VP_PF_SENSOR, "counts",
+        "initial counter channel 2"),
+    U32("enc.count0_3", enc_count0[1], 0, 0, 0, VP_PF_ANY | VP_PF_SENSOR, "counts",
+        "initial counter channel 3"),
     FLAG("enc.index", enc_index, 1, VP_PF_SENSOR, "index pulse at phi = 0 mod 2pi"),
     FLAG("acc.enable", acc_enable, 1, VP_PF_SENSOR, "accelerometer on m1"),
     RANGE("acc.range_g", acc_range_g, 1, 16.0, 0.0, 1e4, VP_PF_LO_OPEN | VP_PF_SENSOR, "g",
           "full-scale range +-", NULL),
-    {"acc.bits", VP_PT_INT, F(acc_bits), 1.0, 16, 2, 16, VP_PF_SENSOR, NULL, "bits", "resolution",
-     NULL},
+    INT("acc.bits", acc_bits, 16, 2, 16, VP_PF_SENSOR, "bits", "resolution"),
     RANGE("acc.noise_ug", acc_noise, 1e-6, 150e-6, 0.0, 1.0, VP_PF_SENSOR, "ug/sqrt(Hz)",
           "noise density", NULL),
     RANGE("acc.bw_hz", acc_bw, 1, 500.0, 0.0, 1e6, VP_PF_LO_OPEN | VP_PF_SENSOR, "Hz",
@@ -115,8 +108,8 @@ static const vp_param_desc_t table[] = {
     FLAG("disp.enable", disp_enable, 0, VP_PF_SENSOR, "displacement sensor x1, y1"),
     RANGE("disp.noise_um", disp_noise, 1e-6, 0.0, 0.0, 1.0, VP_PF_SENSOR, "um",
           "displacement sensor noise rms", NULL),
-    {"seed", VP_PT_U64, F(seed), 1.0, 1, 0, 0, VP_PF_ANY | VP_PF_SENSOR, NULL, "-",
-     "sensor noise seed", NULL},
+    E("seed", VP_PT_U64, seed, 1.0, 1, 0, 0, VP_PF_ANY | VP_PF_SENSOR, NULL, "-",
+      "sensor noise seed", NULL),
 };
 
 const vp_param_desc_t *vp_params_table(size_t *n)

@@ -106,15 +106,15 @@ typedef enum { VP_PT_DBL, VP_PT_INT, VP_PT_U32, VP_PT_U64, VP_PT_ENUM } vp_ptype
 
 typedef struct {
     const char *key;
-    vp_ptype_t type;
     size_t off, size;              /* field in vp_params_t */
     double scale;                  /* struct value = text value x scale */
     double def;                    /* default, struct units (VP_PT_DBL) or the integer value */
     double lo, hi;                 /* range, struct units (see the flags) */
-    unsigned flags;                /* VP_PF_* */
     const char *const *enum_names; /* VP_PT_ENUM: names of the values 0.., NULL-terminated */
     const char *unit, *help;       /* the text unit of the key; one line of help */
     const char *cross;             /* further conditions checked with other keys, or NULL */
+    vp_ptype_t type;
+    unsigned flags; /* VP_PF_* */
 } vp_param_desc_t;
 
 /* the table (n entries); the index of an entry is the parameter's id */
