@@ -7,6 +7,7 @@
 #ifndef VP_TUNE_H
 #define VP_TUNE_H
 
+#include "params_text.h"
 #include "vp/fw.h"
 #include "vp/model.h"
 

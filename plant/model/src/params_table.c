@@ -17,8 +17,8 @@ static const char *const integ_names[] = {"auto", "rk4", NULL};
 #define F(f) .off = offsetof(vp_params_t, f), .size = sizeof(((vp_params_t *)0)->f)
 #define E(k, t, f, sc, d, l, h, fl, names, u, hp, cr)                                              \
     {                                                                                              \
-        .key = k, .type = t, F(f), .scale = sc, .def = d, .lo = l, .hi = h, .flags = fl,           \
-        .enum_names = names, .unit = u, .help = hp, .cross = cr                                    \
+        .key = (k), .type = (t), F(f), .scale = (sc), .def = (d), .lo = (l), .hi = (h),            \
+        .flags = (fl), .enum_names = (names), .unit = (u), .help = (hp), .cross = (cr)             \
     }
 /* a double in (0, hi] / [0, hi] / a range with flags; an int in [lo, hi]; 0/1; an enum */
 #define POS(key, f, scale, def, hi, unit, help)                                                    \
