@@ -64,7 +64,7 @@ static void usage(FILE *o)
 }
 
 #define OPTSTRING "i:c:p:s:n:d:l:qh"
-static int argc_g;     /* for hal_cli_bad_option */
+static int argc_g; /* for hal_cli_bad_option */
 static char **argv_g;
 
 enum { O_RT = 256, O_LST, O_WDG, O_LOGIF, O_CSV, O_CSVE, O_SUM, O_WAIT, O_BB, O_LIST };

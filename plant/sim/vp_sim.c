@@ -195,26 +195,17 @@ enum {
     O_HELP,
     O_QUIET
 };
-static const struct option sim_lo[] = {{"config", required_argument, 0, O_CONFIG},
-                                       {"preset", required_argument, 0, O_PRESET},
-                                       {"set", required_argument, 0, O_SET},
-                                       {"duration", required_argument, 0, O_DURATION},
-                                       {"drive", required_argument, 0, O_DRIVE},
-                                       {"torque", required_argument, 0, O_TORQUE},
-                                       {"speed", required_argument, 0, O_SPEED},
-                                       {"csv", required_argument, 0, O_CSV},
-                                       {"csv-every", required_argument, 0, O_CSVE},
-                                       {"periods", required_argument, 0, O_PERIODS},
-                                       {"summary", no_argument, 0, O_SUMMARY},
-                                       {"seed", required_argument, 0, O_SEED},
-                                       {"event", required_argument, 0, O_EVENT},
-                                       {"list-presets", no_argument, 0, O_LPRE},
-                                       {"list-params", no_argument, 0, O_LPAR},
-                                       {"params-md", no_argument, 0, O_MD},
-                                       {"print-ini", no_argument, 0, O_PRINT},
-                                       {"help", no_argument, 0, O_HELP},
-                                       {"quiet", no_argument, 0, O_QUIET},
-                                       {0, 0, 0, 0}};
+static const struct option sim_lo[] = {
+    {"config", required_argument, 0, O_CONFIG},  {"preset", required_argument, 0, O_PRESET},
+    {"set", required_argument, 0, O_SET},        {"duration", required_argument, 0, O_DURATION},
+    {"drive", required_argument, 0, O_DRIVE},    {"torque", required_argument, 0, O_TORQUE},
+    {"speed", required_argument, 0, O_SPEED},    {"csv", required_argument, 0, O_CSV},
+    {"csv-every", required_argument, 0, O_CSVE}, {"periods", required_argument, 0, O_PERIODS},
+    {"summary", no_argument, 0, O_SUMMARY},      {"seed", required_argument, 0, O_SEED},
+    {"event", required_argument, 0, O_EVENT},    {"list-presets", no_argument, 0, O_LPRE},
+    {"list-params", no_argument, 0, O_LPAR},     {"params-md", no_argument, 0, O_MD},
+    {"print-ini", no_argument, 0, O_PRINT},      {"help", no_argument, 0, O_HELP},
+    {"quiet", no_argument, 0, O_QUIET},          {0, 0, 0, 0}};
 
 /* pass 1: the options that print and exit; 1 printed, 0 none */
 static int pass_print(int c, const vp_params_t *p)
