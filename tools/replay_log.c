@@ -19,6 +19,8 @@ static bool sent_by_fw(const vp_can_frame_t *f)
     case VP_ID_STATUS:
     case VP_ID_ORBIT:
     case VP_ID_LOOP:
+    case VP_ID_SHAPE:
+    case VP_ID_SHAPEQ:
     case VP_ID_HB(VP_NODE_FW):
     case VP_ID_EMCY(VP_NODE_FW):
     case VP_ID_SDO_TX(VP_NODE_FW):

@@ -21,6 +21,8 @@ size_t vp_frame_set_default(uint32_t io_period_us, vp_frame_desc_t *out, size_t 
         {"STATUS", VP_ID_STATUS, VP_DLC_STATUS, VP_PERIOD_STATUS_US},
         {"ORBIT", VP_ID_ORBIT, VP_DLC_ORBIT, VP_PERIOD_ORBIT_US},
         {"LOOP", VP_ID_LOOP, VP_DLC_LOOP, VP_PERIOD_ORBIT_US},
+        {"SHAPE", VP_ID_SHAPE, VP_DLC_SHAPE, VP_PERIOD_ORBIT_US},
+        {"SHAPEQ", VP_ID_SHAPEQ, VP_DLC_SHAPEQ, VP_PERIOD_ORBIT_US},
         {"HB_PLANT", VP_ID_HB(VP_NODE_PLANT), VP_DLC_HB, VP_PERIOD_HB_US},
         {"HB_FW", VP_ID_HB(VP_NODE_FW), VP_DLC_HB, VP_PERIOD_HB_US},
         {"HB_TOOL", VP_ID_HB(VP_NODE_TOOL), VP_DLC_HB, VP_PERIOD_HB_US},

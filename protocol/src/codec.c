@@ -280,6 +280,63 @@ vp_rc_t vp_decode_loop(const vp_can_frame_t *f, vp_loop_t *m)
     return VP_OK;
 }
 
+/* ---- SHAPE, SHAPEQ ------------------------------------------------------------ */
+
+void vp_encode_shape(const vp_shape_t *m, vp_can_frame_t *f)
+{
+    frame_init(f, VP_ID_SHAPE, VP_DLC_SHAPE);
+    put_u16(&f->data[0], m->major_um);
+    put_u16(&f->data[2], m->minor_um);
+    put_i16(&f->data[4], m->orient_cdeg);
+    vp_e2e_seal(f, m->counter, m->flags);
+}
+
+vp_rc_t vp_decode_shape(const vp_can_frame_t *f, vp_shape_t *m)
+{
+    vp_shape_t t;
+    const vp_rc_t rc = open_e2e(f, VP_ID_SHAPE, VP_DLC_SHAPE, &t.counter, &t.flags);
+    if (rc != VP_OK) {
+        return rc;
+    }
+    t.major_um = get_u16(&f->data[0]);
+    t.minor_um = get_u16(&f->data[2]);
+    t.orient_cdeg = get_i16(&f->data[4]);
+    if (t.minor_um > t.major_um || t.orient_cdeg <= -VP_SHAPE_ORIENT_MAX_CDEG ||
+        t.orient_cdeg > VP_SHAPE_ORIENT_MAX_CDEG) {
+        return VP_E_RANGE;
+    }
+    *m = t;
+    return VP_OK;
+}
+
+void vp_encode_shapeq(const vp_shapeq_t *m, vp_can_frame_t *f)
+{
+    frame_init(f, VP_ID_SHAPEQ, VP_DLC_SHAPEQ);
+    put_u16(&f->data[0], m->ratio_e4);
+    put_u16(&f->data[2], m->h2_e4);
+    f->data[4] = m->sense;
+    f->data[5] = m->target;
+    vp_e2e_seal(f, m->counter, m->flags);
+}
+
+vp_rc_t vp_decode_shapeq(const vp_can_frame_t *f, vp_shapeq_t *m)
+{
+    vp_shapeq_t t;
+    const vp_rc_t rc = open_e2e(f, VP_ID_SHAPEQ, VP_DLC_SHAPEQ, &t.counter, &t.flags);
+    if (rc != VP_OK) {
+        return rc;
+    }
+    t.ratio_e4 = get_u16(&f->data[0]);
+    t.h2_e4 = get_u16(&f->data[2]);
+    t.sense = f->data[4];
+    t.target = f->data[5];
+    if (t.ratio_e4 > VP_SHAPEQ_RATIO_MAX || t.sense > VP_SENSE_CW || t.target > VP_TGT_LAST) {
+        return VP_E_RANGE;
+    }
+    *m = t;
+    return VP_OK;
+}
+
 /* ---- CMD --------------------------------------------------------------------- */
 
 void vp_encode_cmd(const vp_cmd_t *m, vp_can_frame_t *f)

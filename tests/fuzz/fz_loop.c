@@ -118,6 +118,8 @@ static void check_decodes(const vp_can_frame_t *f)
         vp_status_t s;
         vp_orbit_t o;
         vp_loop_t l;
+        vp_shape_t sh;
+        vp_shapeq_t sq;
         vp_ack_t a;
         vp_hb_t h;
         vp_emcy_t e;
@@ -136,6 +138,12 @@ static void check_decodes(const vp_can_frame_t *f)
         break;
     case VP_ID_LOOP:
         rc = vp_decode_loop(f, &u.l);
+        break;
+    case VP_ID_SHAPE:
+        rc = vp_decode_shape(f, &u.sh);
+        break;
+    case VP_ID_SHAPEQ:
+        rc = vp_decode_shapeq(f, &u.sq);
         break;
     case VP_ID_ACK:
         rc = vp_decode_ack(f, &u.a);

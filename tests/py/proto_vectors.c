@@ -165,6 +165,38 @@ static void vectors(void)
         emit("LOOP", &f, s, sizeof s / sizeof s[0]);
     }
 
+    const vp_shape_t shape[] = {{0, 0, 1, 0, 0},
+                                {65535, 65535, 9000, 15, VP_SHAPE_F_VALID | VP_SHAPE_F_ORIENT},
+                                {8100, 20, -8999, 7, VP_SHAPE_F_VALID}};
+    for (size_t i = 0; i < sizeof shape / sizeof shape[0]; i++) {
+        const vp_shape_t *m = &shape[i];
+        vp_encode_shape(m, &f);
+        const sig_t s[] = {{"Major", m->major_um * 0.001},
+                           {"Minor", m->minor_um * 0.001},
+                           {"Orient", m->orient_cdeg * 0.01},
+                           E2E(f, m->counter, m->flags, BIT("F_Valid", m->flags, VP_SHAPE_F_VALID),
+                               BIT("F_Orient", m->flags, VP_SHAPE_F_ORIENT))};
+        emit("SHAPE", &f, s, sizeof s / sizeof s[0]);
+    }
+
+    const vp_shapeq_t shapeq[] = {
+        {0, 0, VP_SENSE_NONE, VP_TGT_NONE, 0, 0},
+        {10000, 65535, VP_SENSE_CW, VP_TGT_CIRCLE, 15, 0xF0},
+        {25, 310, VP_SENSE_CCW, VP_TGT_LINE, 9, VP_SHAPEQ_F_RATIO | VP_SHAPEQ_F_BEST}};
+    for (size_t i = 0; i < sizeof shapeq / sizeof shapeq[0]; i++) {
+        const vp_shapeq_t *m = &shapeq[i];
+        vp_encode_shapeq(m, &f);
+        const sig_t s[] = {{"Ratio", m->ratio_e4 * 0.0001},
+                           {"H2", m->h2_e4 * 0.0001},
+                           {"Sense", m->sense},
+                           {"Target", m->target},
+                           E2E(f, m->counter, m->flags, BIT("F_Ratio", m->flags, VP_SHAPEQ_F_RATIO),
+                               BIT("F_H2", m->flags, VP_SHAPEQ_F_H2),
+                               BIT("F_Reached", m->flags, VP_SHAPEQ_F_REACHED),
+                               BIT("F_Best", m->flags, VP_SHAPEQ_F_BEST))};
+        emit("SHAPEQ", &f, s, sizeof s / sizeof s[0]);
+    }
+
     const vp_cmd_t cmd[] = {{VP_CMD_NOP, VP_MODE_PHASE, 0, 0, 0, 0},
                             {VP_CMD_START, VP_MODE_ORBIT, 6283, -9000, 1, 0x70},
                             {VP_CMD_SET, VP_MODE_PHASE, INT16_MIN, 18000, 15, VP_CMD_F_GAMMA},

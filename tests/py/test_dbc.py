@@ -20,7 +20,7 @@ import canmatrix  # noqa: E402
 import canmatrix.formats  # noqa: E402
 
 ARGS = None
-E2E_FRAMES = {"SYNC", "ENC", "ACC", "DISP", "TORQUE", "STATUS", "ORBIT", "LOOP", "CMD", "ACK"}
+E2E_FRAMES = {"SYNC", "ENC", "ACC", "DISP", "TORQUE", "STATUS", "ORBIT", "LOOP", "SHAPE", "SHAPEQ", "CMD", "ACK"}
 
 
 def parse_candump(line):
@@ -80,7 +80,7 @@ class DbcTest(unittest.TestCase):
             self.assertIn(fr.name, names, "no C vector for DBC frame %s" % fr.name)
 
     def test_default_set_in_dbc(self):
-        self.assertEqual(len(self.frame_set), 18)
+        self.assertEqual(len(self.frame_set), 20)
         for d in self.frame_set:
             fr = self.frame(d["id"])
             self.assertEqual(fr.name, d["name"])

@@ -14,10 +14,12 @@ replay() { # file.log.xz, vp-replay options...
   grep -q ": identical$" <<<"$out" || fail "$f: no 'identical': $out"
   echo "ok: $f: $out"
 }
-# both were recorded before the controller answered CMDs with ACK (0x1C2): that frame is left
-# out of the comparison; everything else it sends must be identical
-replay loop_15hz_6000.log.xz --autostart 15,0 --ignore-id 0x1C2
+# both were recorded before the controller answered CMDs with ACK (0x1C2) and sent the orbit
+# shape (SHAPE 0x3C2, SHAPEQ 0x4C2): those frames are left out of the comparison; everything
+# else it sends must be identical
+NEW=(--ignore-id 0x1C2 --ignore-id 0x3C2 --ignore-id 0x4C2)
+replay loop_15hz_6000.log.xz --autostart 15,0 "${NEW[@]}"
 for f in "$DATA"/vcan_*.log.xz; do
   [ -e "$f" ] || continue
-  replay "$(basename "$f")" --ignore-id 0x1C2
+  replay "$(basename "$f")" "${NEW[@]}"
 done

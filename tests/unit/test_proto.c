@@ -241,6 +241,45 @@ static void test_roundtrip_orbit_loop(void **st)
     assert_bytes(&f, (const uint8_t[]){0x50, 0x46, 0x00, 0x80, 0xFF, 0x01, 0x00, f.data[7]}, 8);
 }
 
+static void test_roundtrip_shape(void **st)
+{
+    (void)st;
+    vp_can_frame_t f;
+    const vp_shape_t a = {.major_um = 8100,
+                          .minor_um = 8000,
+                          .orient_cdeg = 9000,
+                          .counter = 3,
+                          .flags = VP_SHAPE_F_VALID | VP_SHAPE_F_ORIENT};
+    vp_shape_t aa;
+    vp_encode_shape(&a, &f);
+    assert_int_equal(f.id, VP_ID_SHAPE);
+    assert_int_equal(vp_decode_shape(&f, &aa), VP_OK);
+    assert_memory_equal(&a, &aa, sizeof a);
+    assert_bytes(&f, (const uint8_t[]){0xA4, 0x1F, 0x40, 0x1F, 0x28, 0x23, 0x33, f.data[7]}, 8);
+    vp_encode_shape(&(vp_shape_t){.major_um = 1, .minor_um = 2}, &f); /* minor > major */
+    assert_int_equal(vp_decode_shape(&f, &aa), VP_E_RANGE);
+    vp_encode_shape(&(vp_shape_t){.orient_cdeg = -9000}, &f); /* (-90, 90] */
+    assert_int_equal(vp_decode_shape(&f, &aa), VP_E_RANGE);
+    const vp_shapeq_t q = {.ratio_e4 = 10000,
+                           .h2_e4 = 65535,
+                           .sense = VP_SENSE_CW,
+                           .target = VP_TGT_CIRCLE,
+                           .counter = 15,
+                           .flags = VP_SHAPEQ_F_RATIO | VP_SHAPEQ_F_BEST};
+    vp_shapeq_t qq;
+    vp_encode_shapeq(&q, &f);
+    assert_int_equal(f.id, VP_ID_SHAPEQ);
+    assert_int_equal(vp_decode_shapeq(&f, &qq), VP_OK);
+    assert_memory_equal(&q, &qq, sizeof q);
+    assert_bytes(&f, (const uint8_t[]){0x10, 0x27, 0xFF, 0xFF, 2, 4, 0x9F, f.data[7]}, 8);
+    vp_encode_shapeq(&(vp_shapeq_t){.ratio_e4 = 10001}, &f);
+    assert_int_equal(vp_decode_shapeq(&f, &qq), VP_E_RANGE);
+    vp_encode_shapeq(&(vp_shapeq_t){.sense = 3}, &f);
+    assert_int_equal(vp_decode_shapeq(&f, &qq), VP_E_RANGE);
+    vp_encode_shapeq(&(vp_shapeq_t){.target = 5}, &f);
+    assert_int_equal(vp_decode_shapeq(&f, &qq), VP_E_RANGE);
+}
+
 static void test_roundtrip_cmd(void **st)
 {
     (void)st;
@@ -721,11 +760,11 @@ static void test_frame_set_default(void **st)
     vp_frame_desc_t set[VP_FRAME_SET_MAX];
     const size_t n = vp_frame_set_default(VP_PERIOD_IO_US, set, VP_FRAME_SET_MAX);
     assert_true(n <= VP_FRAME_SET_MAX);
-    assert_int_equal(n, 18);
+    assert_int_equal(n, 20);
     assert_int_equal(vp_frame_set_default(VP_PERIOD_IO_US, NULL, 0), n);
     const double pct = vp_bus_load_pct(set, n, 1000000u);
     assert_true(pct <= 40.0);
-    assert_true(pct > 39.38 && pct < 39.40); /* 393900 bit/s */
+    assert_true(pct > 39.65 && pct < 39.67); /* 396600 bit/s */
 
     const struct {
         uint32_t id;
@@ -738,6 +777,8 @@ static void test_frame_set_default(void **st)
                {VP_ID_STATUS, 8, 20000},
                {VP_ID_ORBIT, 8, 100000},
                {VP_ID_LOOP, 8, 100000},
+               {VP_ID_SHAPE, 8, 100000},
+               {VP_ID_SHAPEQ, 8, 100000},
                {0x701, 1, 100000},
                {0x702, 1, 100000},
                {0x703, 1, 100000},
@@ -778,7 +819,7 @@ static void test_frame_set_default(void **st)
     vp_frame_set_default(500, set, VP_FRAME_SET_MAX);
     assert_int_equal(find(set, n, VP_ID_ACC)->period_us, 1000);
     const double pct2 = vp_bus_load_pct(set, n, 1000000u);
-    assert_true(pct2 > 77.63 && pct2 < 77.65); /* 2*382500 + 11400 bit/s */
+    assert_true(pct2 > 77.90 && pct2 < 77.92); /* 2*382500 + 14100 bit/s */
     assert_true(vp_bus_load_pct(set, n, 0u) == 0.0);
     assert_true(vp_bus_load_pct(set, 0, 1000000u) == 0.0);
 }
@@ -795,6 +836,7 @@ int main(void)
         cmocka_unit_test(test_roundtrip_acc_disp_torque),
         cmocka_unit_test(test_roundtrip_status),
         cmocka_unit_test(test_roundtrip_orbit_loop),
+        cmocka_unit_test(test_roundtrip_shape),
         cmocka_unit_test(test_roundtrip_cmd),
         cmocka_unit_test(test_roundtrip_canopen),
         cmocka_unit_test(test_bad_frames_e2e),

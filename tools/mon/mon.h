@@ -43,7 +43,7 @@ typedef enum {
     MON_E2E_CRC       /* CRC only: CMD, an event frame from any number of tools */
 } mon_e2e_t;
 
-#define MON_SIG_MAX 9
+#define MON_SIG_MAX 10
 
 typedef struct {
     uint32_t id;

@@ -27,6 +27,9 @@ static const mon_enum_t k_result[] = {{0, "APPLIED"},   {1, "NO_CHANGE"},     {2
                                       {3, "NOT_READY"}, {4, "REFUSED_RANGE"}, {5, "AMBIGUOUS"},
                                       {0, NULL}};
 static const mon_enum_t k_mode[] = {{0, "PHASE"}, {1, "ORBIT"}, {0, NULL}};
+static const mon_enum_t k_sense[] = {{0, "NONE"}, {1, "CCW"}, {2, "CW"}, {0, NULL}};
+static const mon_enum_t k_target[] = {{0, "NONE"},    {1, "ZETA"},   {2, "LINE"},
+                                      {3, "ELLIPSE"}, {4, "CIRCLE"}, {0, NULL}};
 static const mon_enum_t k_nmt[] = {
     {0, "BOOTUP"}, {4, "STOPPED"}, {5, "OPERATIONAL"}, {127, "PRE_OPERATIONAL"}, {0, NULL}};
 static const mon_enum_t k_emcy[] = {{0x0000, "NO_ERROR"}, {0x8100, "COMM"},   {0x8130, "HEARTBEAT"},
@@ -84,6 +87,16 @@ static const mon_sig_t s_orbit[] = {V("AmpX", "mm", 0.001),
                                     V("F_Valid", "", 1),
                                     V("F_NoDelta", "", 1),
                                     CRC};
+static const mon_sig_t s_shape[] = {V("Major", "mm", 0.001),
+                                    V("Minor", "mm", 0.001),
+                                    V("Orient", "deg", 0.01),
+                                    CNT,
+                                    V("F_Valid", "", 1),
+                                    V("F_Orient", "", 1),
+                                    CRC};
+static const mon_sig_t s_shapeq[] = {
+    V("Ratio", "", 0.0001), V("H2", "", 0.0001), E("Sense", k_sense),   E("Target", k_target), CNT,
+    V("F_Ratio", "", 1),    V("F_H2", "", 1),    V("F_Reached", "", 1), V("F_Best", "", 1),    CRC};
 static const mon_sig_t s_loop[] = {
     V("GammaRef", "deg", 0.01), V("GammaErr", "deg", 0.001), V("Faults", "", 1),     CNT,
     V("F_Orbit", "", 1),        V("F_OrbitOk", "", 1),       V("F_OrbitSat", "", 1), CRC};
@@ -227,6 +240,41 @@ static int dec_orbit(const vp_can_frame_t *f, int64_t r[MON_SIG_MAX])
     return rc;
 }
 
+static int dec_shape(const vp_can_frame_t *f, int64_t r[MON_SIG_MAX])
+{
+    vp_shape_t m;
+    vp_rc_t rc = vp_decode_shape(f, &m);
+    if (rc == VP_OK) {
+        r[0] = m.major_um;
+        r[1] = m.minor_um;
+        r[2] = m.orient_cdeg;
+        r[3] = m.counter;
+        r[4] = bit(m.flags, VP_SHAPE_F_VALID);
+        r[5] = bit(m.flags, VP_SHAPE_F_ORIENT);
+        r[6] = crc_of(f);
+    }
+    return rc;
+}
+
+static int dec_shapeq(const vp_can_frame_t *f, int64_t r[MON_SIG_MAX])
+{
+    vp_shapeq_t m;
+    vp_rc_t rc = vp_decode_shapeq(f, &m);
+    if (rc == VP_OK) {
+        r[0] = m.ratio_e4;
+        r[1] = m.h2_e4;
+        r[2] = m.sense;
+        r[3] = m.target;
+        r[4] = m.counter;
+        r[5] = bit(m.flags, VP_SHAPEQ_F_RATIO);
+        r[6] = bit(m.flags, VP_SHAPEQ_F_H2);
+        r[7] = bit(m.flags, VP_SHAPEQ_F_REACHED);
+        r[8] = bit(m.flags, VP_SHAPEQ_F_BEST);
+        r[9] = crc_of(f);
+    }
+    return rc;
+}
+
 static int dec_loop(const vp_can_frame_t *f, int64_t r[MON_SIG_MAX])
 {
     vp_loop_t m;
@@ -339,6 +387,8 @@ static const mon_msg_t k_msgs[] = {
     {VP_ID_TORQUE, "TORQUE", VP_DLC_TORQUE, F, 1, MON_E2E_TICK, N(s_torque), s_torque, dec_torque},
     {VP_ID_STATUS, "STATUS", VP_DLC_STATUS, F, 20, MON_E2E_SEQ, N(s_status), s_status, dec_status},
     {VP_ID_ORBIT, "ORBIT", VP_DLC_ORBIT, F, 100, MON_E2E_SEQ, N(s_orbit), s_orbit, dec_orbit},
+    {VP_ID_SHAPE, "SHAPE", VP_DLC_SHAPE, F, 100, MON_E2E_SEQ, N(s_shape), s_shape, dec_shape},
+    {VP_ID_SHAPEQ, "SHAPEQ", VP_DLC_SHAPEQ, F, 100, MON_E2E_SEQ, N(s_shapeq), s_shapeq, dec_shapeq},
     {VP_ID_LOOP, "LOOP", VP_DLC_LOOP, F, 100, MON_E2E_SEQ, N(s_loop), s_loop, dec_loop},
     {VP_ID_ACK, "ACK", VP_DLC_ACK, F, 0, MON_E2E_SEQ, N(s_ack), s_ack, dec_ack},
     {VP_ID_CMD, "CMD", VP_DLC_CMD, T, 0, MON_E2E_CRC, N(s_cmd), s_cmd, dec_cmd},

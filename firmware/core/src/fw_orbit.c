@@ -39,11 +39,23 @@ float vp_fw_orbit_trim_deg(const vp_fw_t *fw)
     return fw->mode == VP_MODE_ORBIT ? vp_wrap180f(fw->p.gamma_ref_deg - fw->orbit_gamma0) : 0.0f;
 }
 
+uint8_t vp_fw_target_kind(const vp_fw_t *fw)
+{
+    return fw->mode == VP_MODE_ORBIT ? (uint8_t)VP_TGT_ZETA : (uint8_t)VP_TGT_NONE;
+}
+
+uint8_t vp_fw_shape_loop_flags(const vp_fw_t *fw)
+{
+    (void)fw;
+    return 0u;
+}
+
 /* ---- estimate: lock-in at the master crank angle over whole revolutions -------------------- */
 
 static void orbit_clear_block(vp_fw_orbit_t *o)
 {
     o->sx_re = o->sx_im = o->sy_re = o->sy_im = 0.0f;
+    o->s2x_re = o->s2x_im = o->s2y_re = o->s2y_im = 0.0f;
     o->omega_sum = o->wsum = 0.0f;
     o->n = o->omega_n = 0u;
     o->sat = false;
@@ -55,6 +67,50 @@ static void orbit_first(vp_fw_orbit_t *o, int64_t pos, int64_t rev)
     o->rev_start = rev;
     o->pos0 = o->prev_pos = pos;
     o->px_re = o->px_im = o->py_re = o->py_im = o->pw = 0.0f;
+    o->p2x_re = o->p2x_im = o->p2y_re = o->p2y_im = 0.0f;
+}
+
+static float wrap_half_pi(float a)
+{
+    if (a > 0.5f * VP_PIF) {
+        a -= VP_PIF;
+    }
+    if (a <= -0.5f * VP_PIF) {
+        a += VP_PIF;
+    }
+    return a;
+}
+
+/* The block's fundamental as an ellipse. Displacement phasors D = -A / w^2 (um) of x1 and y1
+ * at the master angle; x1 + j y1 = P+ e^{j phi} + P- e^{-j phi} with P+ = (Dx + j Dy) / 2,
+ * P- = (conj Dx + j conj Dy) / 2: semi-axes |P+| +- |P-|, major axis at (arg P+ + arg P-) / 2,
+ * counter-clockwise (y1 up) when |P+| > |P-| and the master turns forward. The 2w content is
+ * the 2w displacement (its acceleration / (2w)^2) against the fundamental's. */
+static void orbit_shape(vp_fw_orbit_t *o, float k, float w)
+{
+    vp_fw_shape_t *sh = &o->shape;
+    float g = -k / (w * w) * 1e6f;
+    sh->dx_re = g * o->sx_re;
+    sh->dx_im = g * o->sx_im;
+    sh->dy_re = g * o->sy_re;
+    sh->dy_im = g * o->sy_im;
+    float pr = 0.5f * (sh->dx_re - sh->dy_im), pi = 0.5f * (sh->dx_im + sh->dy_re);
+    float mr = 0.5f * (sh->dx_re + sh->dy_im), mi = 0.5f * (sh->dy_re - sh->dx_im);
+    float mp = sqrtf(pr * pr + pi * pi), mm = sqrtf(mr * mr + mi * mi);
+    sh->major_um = mp + mm;
+    sh->minor_um = fabsf(mp - mm);
+    sh->ratio = sh->major_um > 0.0f ? sh->minor_um / sh->major_um : 0.0f;
+    sh->orient_deg = wrap_half_pi(0.5f * (atan2f(pi, pr) + atan2f(mi, mr))) / VP_RAD_PER_DEGF;
+    sh->orient_valid = sh->ratio <= VP_FW_SHAPE_ROUND;
+    bool ccw = (mp > mm) == (w > 0.0f);
+    sh->sense = sh->ratio < VP_FW_SHAPE_FLAT ? (uint8_t)VP_SENSE_NONE
+                : ccw                        ? (uint8_t)VP_SENSE_CCW
+                                             : (uint8_t)VP_SENSE_CW;
+    float f1 =
+        o->sx_re * o->sx_re + o->sx_im * o->sx_im + o->sy_re * o->sy_re + o->sy_im * o->sy_im;
+    float f2 = o->s2x_re * o->s2x_re + o->s2x_im * o->s2x_im + o->s2y_re * o->s2y_re +
+               o->s2y_im * o->s2y_im;
+    sh->h2 = f1 > 0.0f ? 0.25f * sqrtf(f2 / f1) : 0.0f;
 }
 
 /* the block's estimate from its windowed sums */
@@ -81,7 +137,10 @@ static void orbit_finish(vp_fw_t *fw)
         /* too slow, clipped, or no motion (dead or stuck sensor): not an orbit */
         o->valid = fabsf(w) >= fw->p.afc_min_omega && !o->sat &&
                    o->x_um + o->y_um >= fw->p.orbit_min_um && isfinite(o->x_um + o->y_um);
+        orbit_shape(o, k, w);
     }
+    o->shape.valid = o->valid && isfinite(o->shape.major_um + o->shape.h2);
+    o->shape.orient_valid = o->shape.orient_valid && o->shape.valid;
     o->seq++;
 }
 
@@ -97,13 +156,24 @@ static int orbit_accumulate(vp_fw_t *fw, float ax, float ay, float ph3, int64_t 
     float span = (float)fw->p.counts_per_rev * (float)fw->p.orbit_revs;
     float x = fminf((float)rel / span, 1.0f);
     float w = 1.0f - cosf(VP_FW_TWO_PI * x);
-    float c = w * cosf(ph3), s = w * sinf(ph3);
+    float cp = cosf(ph3), sp = sinf(ph3);
+    float c = w * cp, s = w * sp;
+    float c2 = w * (cp * cp - sp * sp), s2 = w * 2.0f * sp * cp;
     float xr = ax * c, xi = -ax * s, yr = ay * c, yi = -ay * s;
+    float x2r = ax * c2, x2i = -ax * s2, y2r = ay * c2, y2i = -ay * s2;
     float h = 0.5f * (float)gap; /* half the counts since the previous sample */
     o->sx_re += h * (o->px_re + xr);
     o->sx_im += h * (o->px_im + xi);
     o->sy_re += h * (o->py_re + yr);
     o->sy_im += h * (o->py_im + yi);
+    o->s2x_re += h * (o->p2x_re + x2r);
+    o->s2x_im += h * (o->p2x_im + x2i);
+    o->s2y_re += h * (o->p2y_re + y2r);
+    o->s2y_im += h * (o->p2y_im + y2i);
+    o->p2x_re = x2r;
+    o->p2x_im = x2i;
+    o->p2y_re = y2r;
+    o->p2y_im = y2i;
     o->wsum += h * (o->pw + w);
     o->px_re = xr;
     o->px_im = xi;

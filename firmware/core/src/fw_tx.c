@@ -109,6 +109,40 @@ static void tx_orbit(vp_fw_t *fw, vp_fw_txq_t *q)
     vp_fw_tx_push(fw, q, &f);
 }
 
+/* the orbit estimate as an ellipse (SHAPE) and its quality figures (SHAPEQ) */
+static void tx_shape(vp_fw_t *fw, vp_fw_txq_t *q)
+{
+    const vp_fw_shape_t *sh = &fw->orbit.shape;
+    vp_shape_t a;
+    a.major_um = vp_sat_u16(sh->major_um);
+    a.minor_um = vp_sat_u16(sh->minor_um);
+    if (a.minor_um > a.major_um) {
+        a.minor_um = a.major_um;
+    }
+    int16_t o = vp_sat_i16(sh->orient_deg * 100.0f);
+    a.orient_cdeg = o <= -VP_SHAPE_ORIENT_MAX_CDEG ? (int16_t)VP_SHAPE_ORIENT_MAX_CDEG : o;
+    if (a.orient_cdeg > VP_SHAPE_ORIENT_MAX_CDEG) {
+        a.orient_cdeg = VP_SHAPE_ORIENT_MAX_CDEG;
+    }
+    a.counter = next_counter(&fw->ctr_shape);
+    a.flags = (uint8_t)((sh->valid ? VP_SHAPE_F_VALID : 0u) |
+                        (sh->orient_valid ? VP_SHAPE_F_ORIENT : 0u));
+    vp_can_frame_t f;
+    vp_encode_shape(&a, &f);
+    vp_fw_tx_push(fw, q, &f);
+    vp_shapeq_t b;
+    float r = sh->ratio * 10000.0f;
+    b.ratio_e4 = (uint16_t)(r > 10000.0f ? 10000u : vp_sat_u16(r));
+    b.h2_e4 = vp_sat_u16(sh->h2 * 10000.0f);
+    b.sense = sh->valid ? sh->sense : (uint8_t)VP_SENSE_NONE;
+    b.target = vp_fw_target_kind(fw);
+    b.counter = next_counter(&fw->ctr_shapeq);
+    b.flags = (uint8_t)(sh->valid ? (VP_SHAPEQ_F_RATIO | VP_SHAPEQ_F_H2) : 0u);
+    b.flags |= vp_fw_shape_loop_flags(fw);
+    vp_encode_shapeq(&b, &f);
+    vp_fw_tx_push(fw, q, &f);
+}
+
 static void tx_loop(vp_fw_t *fw, vp_fw_txq_t *q)
 {
     vp_loop_t lp;
@@ -142,6 +176,7 @@ void vp_fw_tx_periodic(vp_fw_t *fw, vp_fw_txq_t *q)
     if (due(now, &fw->t_orbit, VP_PERIOD_ORBIT_US)) {
         tx_orbit(fw, q);
         tx_loop(fw, q);
+        tx_shape(fw, q);
     }
 }
 

@@ -64,6 +64,8 @@ typedef struct {
 #define VP_ID_STATUS 0x282u /* firmware TPDO2 */
 #define VP_ID_ORBIT 0x382u  /* firmware TPDO3 */
 #define VP_ID_LOOP 0x482u   /* firmware TPDO4 */
+#define VP_ID_SHAPE 0x3C2u  /* firmware: orbit ellipse semi-axes and orientation */
+#define VP_ID_SHAPEQ 0x4C2u /* firmware: axis ratio, sense, 2w content, shape target */
 #define VP_ID_CMD 0x202u    /* firmware RPDO1 <- tools */
 #define VP_ID_ACK 0x1C2u /* firmware -> tools: CMD acknowledgement (0x180 + 0x40 + node, TPDO5) */
 #define VP_ID_SDO_TX(node) (0x580u + (node)) /* server -> client */
@@ -79,6 +81,8 @@ typedef struct {
 #define VP_DLC_STATUS 8u
 #define VP_DLC_ORBIT 8u
 #define VP_DLC_LOOP 8u
+#define VP_DLC_SHAPE 8u
+#define VP_DLC_SHAPEQ 8u
 #define VP_DLC_CMD 8u
 #define VP_DLC_ACK 8u
 #define VP_DLC_HB 1u
@@ -89,7 +93,7 @@ typedef struct {
 #define VP_PERIOD_IO_US 1000u      /* SYNC, ENC, TORQUE */
 #define VP_ACC_DIV 2u              /* ACC every 2nd SYNC: 500 Hz */
 #define VP_PERIOD_STATUS_US 20000u /* STATUS 50 Hz */
-#define VP_PERIOD_ORBIT_US 100000u /* ORBIT, LOOP 10 Hz */
+#define VP_PERIOD_ORBIT_US 100000u /* ORBIT, LOOP, SHAPE, SHAPEQ 10 Hz */
 #define VP_PERIOD_HB_US 100000u    /* heartbeats 10 Hz */
 
 /* ---- result codes --------------------------------------------------------- */
@@ -250,6 +254,45 @@ typedef struct {
 #define VP_LOOP_F_ORBIT_OK 0x20u  /* orbit mode: the last orbit estimate is at its target */
 #define VP_LOOP_F_ORBIT_SAT 0x40u /* orbit mode: gamma held at the trim limit */
 
+/* SHAPE: the fundamental orbit as an ellipse (x1 + j y1 = P+ e^{j phi} + P- e^{-j phi}):
+ * semi-axes |P+| + |P-| and ||P+| - |P-||, orientation of the major axis from x1 */
+typedef struct {
+    uint16_t major_um;   /* semi-major axis, micrometres */
+    uint16_t minor_um;   /* semi-minor axis */
+    int16_t orient_cdeg; /* major-axis angle from x1, 0.01 deg, (-90, 90] */
+    uint8_t counter;
+    uint8_t flags;
+} vp_shape_t;
+#define VP_SHAPE_F_VALID 0x10u  /* semi-axes valid (the orbit estimate is) */
+#define VP_SHAPE_F_ORIENT 0x20u /* orientation defined: not a circle (axis ratio <= 0.99) */
+#define VP_SHAPE_ORIENT_MAX_CDEG 9000
+
+/* sense of rotation of the orbit in the (x1, y1) plane, y1 up (SHAPEQ.sense) */
+typedef enum { VP_SENSE_NONE = 0, VP_SENSE_CCW = 1, VP_SENSE_CW = 2 } vp_sense_t;
+/* target of the orbit loop (SHAPEQ.target) */
+typedef enum {
+    VP_TGT_NONE = 0,    /* phase mode */
+    VP_TGT_ZETA = 1,    /* orbit mode: aspect angle zeta */
+    VP_TGT_LINE = 2,    /* shape mode: a line at an angle */
+    VP_TGT_ELLIPSE = 3, /* shape mode: axis ratio, orientation, sense */
+    VP_TGT_CIRCLE = 4,  /* shape mode: a circle with a sense */
+    VP_TGT_LAST = 4
+} vp_target_t;
+/* SHAPEQ: the orbit's quality figures and the loop's target */
+typedef struct {
+    uint16_t ratio_e4; /* minor / major, 0.0001, 0..1 */
+    uint16_t h2_e4;    /* 2w content: |2w displacement| / |fundamental|, 0.0001, saturated */
+    uint8_t sense;     /* vp_sense_t; NONE for a line (axis ratio < 0.01) */
+    uint8_t target;    /* vp_target_t */
+    uint8_t counter;
+    uint8_t flags;
+} vp_shapeq_t;
+#define VP_SHAPEQ_F_RATIO 0x10u   /* ratio valid (the orbit estimate is) */
+#define VP_SHAPEQ_F_H2 0x20u      /* 2w content valid */
+#define VP_SHAPEQ_F_REACHED 0x40u /* shape mode: the orbit is at the target within tolerance */
+#define VP_SHAPEQ_F_BEST 0x80u    /* shape mode: settled at the best reachable orbit, short of it */
+#define VP_SHAPEQ_RATIO_MAX 10000u
+
 /* CMD: tools -> firmware */
 typedef enum {
     VP_CMD_NOP = 0,
@@ -363,6 +406,10 @@ void vp_encode_orbit(const vp_orbit_t *m, vp_can_frame_t *f);
 vp_rc_t vp_decode_orbit(const vp_can_frame_t *f, vp_orbit_t *m);
 void vp_encode_loop(const vp_loop_t *m, vp_can_frame_t *f);
 vp_rc_t vp_decode_loop(const vp_can_frame_t *f, vp_loop_t *m);
+void vp_encode_shape(const vp_shape_t *m, vp_can_frame_t *f);
+vp_rc_t vp_decode_shape(const vp_can_frame_t *f, vp_shape_t *m);
+void vp_encode_shapeq(const vp_shapeq_t *m, vp_can_frame_t *f);
+vp_rc_t vp_decode_shapeq(const vp_can_frame_t *f, vp_shapeq_t *m);
 void vp_encode_cmd(const vp_cmd_t *m, vp_can_frame_t *f);
 vp_rc_t vp_decode_cmd(const vp_can_frame_t *f, vp_cmd_t *m);
 void vp_encode_ack(const vp_ack_t *m, vp_can_frame_t *f);

@@ -135,8 +135,25 @@ typedef struct {
     float g_omega;                        /* speed the compensation was computed at */
 } vp_fw_afc_t;
 
+/* the fundamental orbit as an ellipse, from one orbit estimate (firmware/README.md, "Orbit
+ * shape"): x1 + j y1 = P+ e^{j phi3} + P- e^{-j phi3} */
+typedef struct {
+    float dx_re, dx_im, dy_re, dy_im; /* displacement phasors of x1, y1 at the master angle, um */
+    float major_um, minor_um;         /* semi-axes |P+| + |P-|, ||P+| - |P-|| */
+    float orient_deg;                 /* major-axis angle from x1, (-90, 90] */
+    float ratio;                      /* minor / major, 0..1 */
+    float h2;                         /* |2w displacement| / |fundamental| */
+    uint8_t sense;                    /* vp_sense_t */
+    bool valid;                       /* semi-axes, ratio, 2w content (the estimate is valid) */
+    bool orient_valid;                /* orientation defined: ratio <= VP_FW_SHAPE_ROUND */
+} vp_fw_shape_t;
+#define VP_FW_SHAPE_ROUND 0.99f /* axis ratio above this: a circle, no orientation */
+#define VP_FW_SHAPE_FLAT 0.01f  /* axis ratio below this: a line, no sense of rotation */
+
 typedef struct {
     float sx_re, sx_im, sy_re, sy_im;     /* windowed lock-in sums over the current block */
+    float s2x_re, s2x_im, s2y_re, s2y_im; /* the same at twice the master angle (2w content) */
+    float p2x_re, p2x_im, p2y_re, p2y_im; /* the previous sample's 2w terms */
     float wsum;                           /* integral of the window over the phase span */
     float px_re, px_im, py_re, py_im, pw; /* the previous sample's windowed terms */
     int64_t prev_pos;                     /* and its master position (counts) */
@@ -147,6 +164,7 @@ typedef struct {
     float omega_sum;
     uint32_t omega_n;
     float x_um, y_um, delta_deg;
+    vp_fw_shape_t shape; /* the last estimate as an ellipse */
     bool valid;
     bool sat;      /* a sample of the current block was clipped */
     uint32_t seq;  /* completed estimates */
@@ -232,7 +250,7 @@ struct vp_fw {
     bool in_tol, out_tol;
     /* periodic tx */
     uint32_t t_status, t_orbit, t_hb_tx;
-    uint8_t ctr_status, ctr_orbit, ctr_loop, ctr_ack;
+    uint8_t ctr_status, ctr_orbit, ctr_loop, ctr_ack, ctr_shape, ctr_shapeq;
     uint8_t ack_last; /* result of the last accepted CMD, answered again to its duplicates */
     vp_fw_orbit_t orbit;
     /* orbit loop (VP_MODE_ORBIT) */
