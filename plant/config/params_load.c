@@ -1,9 +1,48 @@
+#define _POSIX_C_SOURCE 200809L
 #include "params_load.h"
 #include "params_text.h"
 
+#include <errno.h>
 #include <ini.h>
+#include <stdbool.h>
 #include <stdio.h>
 #include <string.h>
+#include <sys/stat.h>
+
+/* a message made printable in place: bytes outside 0x20..0x7e (binary input quoted in it)
+ * become \xNN, cut to fit */
+void vp_params_msg_printable(char *msg, size_t cap)
+{
+    char out[512];
+    size_t o = 0;
+    for (const unsigned char *s = (const unsigned char *)msg; *s && o + 5 < sizeof out; s++) {
+        if (*s >= 0x20 && *s < 0x7f) {
+            out[o++] = (char)*s;
+        } else {
+            o += (size_t)snprintf(out + o, sizeof out - o, "\\x%02X", *s);
+        }
+    }
+    out[o] = '\0';
+    snprintf(msg, cap, "%s", out);
+}
+
+/* inih's line reader, counting lines (Debian's inih passes no line number to the handler) */
+typedef struct {
+    FILE *f;
+    int line;
+    bool at_start;
+} reader_t;
+
+static char *read_line(char *str, int num, void *stream)
+{
+    reader_t *r = stream;
+    if (r->at_start) {
+        r->line++;
+    }
+    char *s = fgets(str, num, r->f);
+    r->at_start = s == NULL || strchr(s, '\n') != NULL;
+    return s;
+}
 
 typedef struct {
     vp_params_t *p;
@@ -11,12 +50,18 @@ typedef struct {
     const char *own; /* a program's own section, or NULL */
     vp_ini_section_fn fn;
     void *user;
+    const reader_t *rd;
+    int e_line; /* the line of the first error */
 } ini_ctx_t;
 
 static int on_kv(void *user, const char *section, const char *name, const char *value)
 {
     ini_ctx_t *c = user;
     char key[96];
+    if (c->e[0]) {
+        return 0; /* inih goes on after an error: keep the first message */
+    }
+    c->e_line = c->rd->line;
     if (section && c->own && strcmp(section, c->own) == 0) {
         return c->fn(c->user, name, value, c->e, sizeof c->e) == 0;
     }
@@ -33,17 +78,59 @@ static int on_kv(void *user, const char *section, const char *name, const char *
     return vp_params_set(c->p, key, value, c->e, sizeof c->e) == 0;
 }
 
+/* inih stopped at line ln of path: the handler's message for that line, or the syntax error in
+ * words */
+static void syntax_message(const char *path, int ln, const ini_ctx_t *c, char *err, size_t errlen)
+{
+    char text[256] = "";
+    FILE *f = fopen(path, "r");
+    for (int i = 1; f && i <= ln && fgets(text, (int)sizeof text, f); i++) {
+    }
+    if (f) {
+        fclose(f);
+    }
+    text[strcspn(text, "\r\n")] = '\0';
+    const char *t = text + strspn(text, " \t");
+    if (c->e[0] && c->e_line == ln) {
+        snprintf(err, errlen, "%s:%d: %s", path, ln, c->e);
+    } else if (t[0] == '[' && strchr(t, ']') == NULL) {
+        snprintf(err, errlen, "%s:%d: section header without ']': %.80s", path, ln, t);
+    } else {
+        snprintf(err, errlen, "%s:%d: syntax error: not '[section]' nor 'key = value': %.80s", path,
+                 ln, t);
+    }
+    vp_params_msg_printable(err, errlen);
+}
+
 int vp_params_load_ini_ex(vp_params_t *p, const char *path, const char *section,
                           vp_ini_section_fn fn, void *user, char *err, size_t errlen)
 {
-    ini_ctx_t c = {p, "", fn ? section : NULL, fn, user};
-    int r = ini_parse(path, on_kv, &c);
-    if (r == -1) {
-        snprintf(err, errlen, "%s: cannot open", path);
+    ini_ctx_t c = {p, "", fn ? section : NULL, fn, user, NULL, 0};
+    FILE *f = fopen(path, "r");
+    if (f == NULL) {
+        snprintf(err, errlen, "%s: cannot open: %s", path, strerror(errno));
+        vp_params_msg_printable(err, errlen);
+        return -1;
+    }
+    struct stat st;
+    if (fstat(fileno(f), &st) == 0 && S_ISDIR(st.st_mode)) {
+        fclose(f);
+        snprintf(err, errlen, "%s: is a directory, not an INI file", path);
+        vp_params_msg_printable(err, errlen);
+        return -1;
+    }
+    reader_t rd = {f, 0, true};
+    c.rd = &rd;
+    int r = ini_parse_stream(read_line, &rd, on_kv, &c);
+    const int rd_err = ferror(f);
+    fclose(f);
+    if (rd_err) {
+        snprintf(err, errlen, "%s: read error", path);
+        vp_params_msg_printable(err, errlen);
         return -1;
     }
     if (r != 0) { /* inih: the first line whose handler failed, or a syntax error */
-        snprintf(err, errlen, "%s:%d: %s", path, r, c.e[0] ? c.e : "syntax error");
+        syntax_message(path, r, &c, err, errlen);
         return -1;
     }
     return 0;
@@ -59,12 +146,17 @@ int vp_params_set_kv(vp_params_t *p, const char *kv, char *err, size_t errlen)
     const char *eq = strchr(kv, '=');
     char key[96];
     if (!eq || eq == kv || (size_t)(eq - kv) >= sizeof key) {
-        snprintf(err, errlen, "'%s': expected KEY=VALUE", kv);
+        snprintf(err, errlen, "'%.100s': expected KEY=VALUE", kv);
+        vp_params_msg_printable(err, errlen);
         return -1;
     }
     memcpy(key, kv, (size_t)(eq - kv));
     key[eq - kv] = '\0';
-    return vp_params_set(p, key, eq + 1, err, errlen);
+    if (vp_params_set(p, key, eq + 1, err, errlen) != 0) {
+        vp_params_msg_printable(err, errlen);
+        return -1;
+    }
+    return 0;
 }
 
 int vp_params_build(vp_params_t *p, const char *preset, const char *config, const char *const *sets,
@@ -82,5 +174,9 @@ int vp_params_build(vp_params_t *p, const char *preset, const char *config, cons
             return -1;
         }
     }
-    return vp_params_validate(p, err, errlen);
+    if (vp_params_validate(p, err, errlen) != 0) {
+        vp_params_msg_printable(err, errlen);
+        return -1;
+    }
+    return 0;
 }

@@ -41,8 +41,11 @@ static int parse_double(const char *s, double *out)
     char *end;
     errno = 0;
     double v = strtod(s, &end);
-    if (end == s || errno == ERANGE) {
+    if (end == s) {
         return -1;
+    }
+    if (errno == ERANGE) {
+        return -2; /* a number, but outside a double's normal range (overflow or underflow) */
     }
     while (*end == ' ' || *end == '\t') {
         end++;
@@ -97,7 +100,14 @@ int vp_params_parse(int id, const char *text, vp_pvalue_t *v, char *err, size_t 
     switch (d->type) {
     case VP_PT_DBL: {
         double x;
-        if (parse_double(text, &x) || !isfinite(x)) {
+        const int pr = parse_double(text, &x);
+        if (pr == -2) {
+            return fail(err, errlen,
+                        "%s: \"%s\" is out of range: its magnitude is outside a double's normal "
+                        "range (2.2e-308 .. 1.8e308)",
+                        d->key, text);
+        }
+        if (pr || !isfinite(x)) {
             return fail(err, errlen, "%s: \"%s\" is not a finite number", d->key, text);
         }
         v->d = x * d->scale;
@@ -357,6 +367,12 @@ static void err_text(const vp_param_err_t *e, char *buf, size_t len)
         break;
     case VP_PE_EVENT:
         snprintf(buf, len, "an event names no parameter (id %d)", e->param);
+        break;
+    case VP_PE_BOUND:
+        snprintf(buf, len,
+                 "the natural frequencies cannot be bounded (an eigenvalue is not finite) with "
+                 "m2 = %g and m3 = %g kg: masses or stiffnesses out of any physical proportion",
+                 e->value, e->other_value);
         break;
     }
 }

@@ -68,7 +68,10 @@ static void usage(FILE *f)
 
 static int bad(const char *msg)
 {
-    fprintf(stderr, PROG ": %s\n", msg);
+    char m[512];
+    snprintf(m, sizeof m, "%s", msg);
+    vp_params_msg_printable(m, sizeof m); /* binary input is quoted, not echoed raw */
+    fprintf(stderr, PROG ": %s\n", m);
     return 2;
 }
 
@@ -77,12 +80,22 @@ static int sim_section(void *user, const char *name, const char *value, char *er
 {
     simopt_t *o = user;
     char *end;
+    errno = 0;
     if (!strcmp(name, "duration")) {
         o->duration = strtod(value, &end);
-    } else if (!strcmp(name, "csv_every")) {
-        o->csv_every = strtol(value, &end, 10);
-    } else if (!strcmp(name, "periods")) {
-        o->periods = (int)strtol(value, &end, 10);
+    } else if (!strcmp(name, "csv_every") || !strcmp(name, "periods")) {
+        const long v = strtol(value, &end, 10);
+        const long max = !strcmp(name, "periods") ? 100000L : 1000000000L;
+        if (end != value && !*end && (errno == ERANGE || v < 1 || v > max)) {
+            snprintf(err, errlen, "[sim] %s = %s is out of range: must be 1..%ld", name, value,
+                     max);
+            return -1;
+        }
+        if (!strcmp(name, "periods")) {
+            o->periods = (int)v;
+        } else {
+            o->csv_every = v;
+        }
     } else {
         snprintf(err, errlen, "[sim] unknown key \"%s\"", name);
         return -1;
@@ -266,13 +279,16 @@ static int number_option(simopt_t *o, int c, const char *v)
             return bad("--duration must be > 0 and <= 1e7 s");
         }
     } else if (c == O_CSVE) {
+        errno = 0;
         o->csv_every = strtol(v, &end, 10);
-        if (*end || o->csv_every < 1) {
-            return bad("--csv-every must be an integer >= 1");
+        if (end == v || *end || errno || o->csv_every < 1 || o->csv_every > 1000000000L) {
+            return bad("--csv-every must be an integer 1..1000000000");
         }
     } else {
-        o->periods = (int)strtol(v, &end, 10);
-        if (*end || o->periods < 1 || o->periods > 100000) {
+        errno = 0;
+        const long np = strtol(v, &end, 10);
+        o->periods = np >= 1 && np <= 100000 ? (int)np : 0;
+        if (end == v || *end || errno || o->periods == 0) {
             return bad("--periods must be 1..100000");
         }
     }

@@ -41,6 +41,9 @@ endif()
 if(TARGET vp_replay)
   vp_fuzz_harness(replay vp_replay)
 endif()
+if(TARGET vp_params_load)
+  vp_fuzz_harness(plant_params vp_params_load vp_params_text vp_model m)
+endif()
 add_custom_target(fuzz_all DEPENDS ${VP_FUZZ_HARNESSES})
 
 # the core's defects found by fuzzing, as readable unit tests on the same small plant

@@ -105,9 +105,23 @@ def replay_seeds():
     write('replay', 'binary', b'(0.1) vcan0 080#00\xff\xfe\x01\n')
 
 
+def plant_params_seeds():
+    """byte 0: bit 0 INI / KEY=VALUE lines; byte 1: torque command (0x80 = 0 N m)"""
+    write('plant_params', 'ini', b'\x01\x90[plant]\nm1 = 55\nm2 = 2.5\n[drive]\nmode = torque\n'
+          b'torque = 5\n[sim]\nduration = 1\n')
+    write('plant_params', 'kv', b'\x00\x80m1=60\nk2=1e5\ndrive.mode=speed\ndrive.speed_hz=10\n')
+    # issue 11 reproducers: m2/m3 so small that the state turned NaN, a header without ']',
+    # binary text in a value
+    write('plant_params', 'defect-m2-tiny', b'\x00\x80m2=1e-55\n')
+    write('plant_params', 'defect-m3-event', b'\x00\x80event=0.0001 m3 1e-55\n')
+    write('plant_params', 'defect-header', b'\x01\x80[plant]\nm1 = 50\n[drive\nturbo = 1\n')
+    write('plant_params', 'binary', b'\x00\x80m1=\x01\xff\x80\n')
+
+
 if __name__ == '__main__':
     proto_seeds()
     canlog_seeds()
     fw_core_seeds()
     fw_params_seeds()
     replay_seeds()
+    plant_params_seeds()

@@ -91,6 +91,9 @@ expect 2 "'x' is not a number" orbit --from x "$W/sim.csv"
 expect 2 "no such file" orbit "$W/none.csv"
 expect 2 "empty file" orbit "$W/empty.csv"
 expect 2 "no time column" orbit "$W/other.csv"
+# issue 11: binary input is quoted in messages, not echoed raw
+printf 'x\001\377y,z\n1,2\n' >"$W/bin.csv"
+expect 2 'columns: x\\x01\\xFFy z' orbit "$W/bin.csv"
 expect 2 "unknown output type" orbit -o "$W/o.jpg" "$W/sim.csv"
 expect 2 "no such directory" orbit -o "$W/nodir/o.png" "$W/sim.csv"
 # gnuplot fails: exit 1, the existing plot is untouched, no temporary left

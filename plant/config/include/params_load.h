@@ -27,6 +27,9 @@ typedef int (*vp_ini_section_fn)(void *user, const char *name, const char *value
 int vp_params_load_ini_ex(vp_params_t *p, const char *path, const char *section,
                           vp_ini_section_fn fn, void *user, char *err, size_t errlen);
 /* "key=value" */
+/* a message made printable in place (binary input quoted in it: bytes outside 0x20..0x7e
+ * become \\xNN), cut to cap */
+void vp_params_msg_printable(char *msg, size_t cap);
 int vp_params_set_kv(vp_params_t *p, const char *kv, char *err, size_t errlen);
 /* preset (may be NULL), then config file (may be NULL), then sets; validates. 0 ok, -1 */
 int vp_params_build(vp_params_t *p, const char *preset, const char *config, const char *const *sets,

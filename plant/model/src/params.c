@@ -272,6 +272,9 @@ static int check_cross(const vp_params_t *p, vp_param_err_t *e)
      * axis) at the system's highest natural frequency, with margin: h |lambda|max <= 2. (The
      * Adams steps have a smaller stability region; the plant only takes them where it holds.) */
     double lmax = vp_params_lambda_max(p, 1);
+    if (!isfinite(lmax)) { /* m2 = 1e-55: NaN roots; the state would turn NaN (issue 11) */
+        return fail2(e, VP_PE_BOUND, ID(m2[0]), p->m2[0], ID(m2[1]), p->m2[1]);
+    }
     if (!(p->h * lmax <= 2.0)) {
         fail(e, VP_PE_TICK, ID(h), p->h);
         if (e) {

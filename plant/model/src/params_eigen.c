@@ -99,6 +99,10 @@ double vp_params_max_eigen(const vp_params_t *p, double *slowest_decay)
     }
     double mx = 0, slow = INFINITY;
     for (int i = 0; i < 8; i++) {
+        if (!isfinite(creal(z[i])) || !isfinite(cimag(z[i]))) {
+            mx = NAN; /* no bound (fmax would skip a NaN root and call the system slow) */
+            break;
+        }
         mx = fmax(mx, cabs(z[i]));
         slow = fmin(slow, -creal(z[i]));
     }

@@ -146,6 +146,7 @@ typedef enum {
     VP_PE_TICK,     /* param (h) too large for the highest natural frequency `limit` */
     VP_PE_N_EVENTS, /* n_events outside 0..VP_MAX_EVENTS (value) */
     VP_PE_EVENT,    /* an event names no parameter (param = its id) */
+    VP_PE_BOUND,    /* no bound on the natural frequencies (an eigenvalue not finite) */
 } vp_perr_code_t;
 
 typedef struct {
