@@ -3,7 +3,7 @@
 # hypercube + NLopt search over a two-plant family, refused candidates recorded, the best gains'
 # INI loaded by vp-fw; shards (run directly and through GNU parallel) merge byte-identically to
 # the single run; the Slurm array script (generated, syntax-checked, its array tasks run by hand
-# with the variables Slurm would set: no slurmctld here); SIGINT keeps the finished rows, says
+# with the variables Slurm would set; test_vp_tune_slurm.sh runs it on a real slurmd); SIGINT keeps the finished rows, says
 # how to resume, and the resumed result equals an uninterrupted one.
 # usage: test_vp_tune.sh BIN_DIR
 set -euo pipefail
