@@ -2,7 +2,7 @@
 # for Cortex-M4F in the arm preset, where cmake/check-libm-only.sh checks that every symbol it
 # needs from outside comes from libm (or is one of the memcpy/memset family GCC requires).
 add_library(vp_model STATIC src/params_table.c src/params.c src/params_eigen.c src/plant.c
-                            src/plant_integ.c src/plant_sensors.c src/freq.c)
+                            src/plant_integ.c src/plant_sensors.c src/freq.c src/synth.c)
 target_include_directories(vp_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_options(vp_model PRIVATE ${VP_WARNINGS})
 target_link_libraries(vp_model PUBLIC vp_common m)

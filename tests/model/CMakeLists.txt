@@ -1,5 +1,5 @@
 pkg_check_modules(CMOCKA REQUIRED IMPORTED_TARGET cmocka)
-foreach(t presets numerics drive)
+foreach(t presets numerics drive synth)
   add_executable(test_model_${t} test_${t}.c)
   target_compile_options(test_model_${t} PRIVATE ${VP_WARNINGS})
   target_link_libraries(test_model_${t} PRIVATE vp_model vp_params_text PkgConfig::CMOCKA m)

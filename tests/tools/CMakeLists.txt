@@ -45,3 +45,8 @@ if(TARGET vp-sim AND TARGET vp-loop AND TARGET vp-mon)
                    $<TARGET_FILE:proto_vectors>)
   set_tests_properties(tools.vp_plot_figs PROPERTIES LABELS "tools" TIMEOUT 180)
 endif()
+# vp-orbit: synthesis verdicts, the geometry change, the figure, bad targets
+if(TARGET vp-orbit)
+  add_test(NAME tools.vp_orbit COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_vp_orbit.sh ${CMAKE_BINARY_DIR}/bin)
+  set_tests_properties(tools.vp_orbit PROPERTIES LABELS "tools" TIMEOUT 300)
+endif()

@@ -1,0 +1,7 @@
+# vp-orbit: trajectory synthesis from the frequency-domain model (plant/model synth.c)
+if(TARGET vp_params_load AND TARGET vp_hal_cli)
+  add_executable(vp-orbit ${CMAKE_CURRENT_LIST_DIR}/vp-orbit.c)
+  target_link_libraries(vp-orbit PRIVATE vp_model vp_params_load vp_hal_cli m)
+  target_compile_options(vp-orbit PRIVATE ${VP_WARNINGS})
+  set_target_properties(vp-orbit PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+endif()
