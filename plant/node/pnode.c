@@ -129,27 +129,12 @@ size_t vp_pnode_begin_tick(vp_pnode_t *pn, vp_can_frame_t *tx, size_t cap)
 
 static bool is_known_foreign(uint32_t id)
 {
-    /* frames of the protocol that are meant for other nodes */
-    switch (id) {
-    case VP_ID_STATUS:
-    case VP_ID_ORBIT:
-    case VP_ID_LOOP:
-    case VP_ID_CMD:
-    case VP_ID_ACK:
-    case VP_ID_SDO_RX(VP_NODE_FW):
-    case VP_ID_SDO_TX(VP_NODE_FW):
-    case VP_ID_NMT:
-        return true;
-    default:
-        break;
+    /* frames of the protocol meant for other nodes; the plant's own (SYNC, ENC, ACC, DISP)
+     * coming from elsewhere are not: those count as bad ids */
+    if (id == VP_ID_SYNC || id == VP_ID_ENC || id == VP_ID_ACC || id == VP_ID_DISP) {
+        return false;
     }
-    if (id >= VP_ID_HB(1) && id <= VP_ID_HB(127)) {
-        return true;
-    }
-    if (id >= VP_ID_EMCY(1) && id <= VP_ID_EMCY(127)) {
-        return true;
-    }
-    return false;
+    return vp_id_known(id) != 0;
 }
 
 int vp_pnode_rx(vp_pnode_t *pn, const vp_can_frame_t *f)

@@ -43,6 +43,24 @@ size_t vp_frame_set_default(uint32_t io_period_us, vp_frame_desc_t *out, size_t 
     return n;
 }
 
+int vp_id_known(uint32_t id)
+{
+    if (id == VP_ID_NMT || (id >= VP_ID_HB(1) && id <= VP_ID_HB(127)) ||
+        (id >= VP_ID_EMCY(1) && id <= VP_ID_EMCY(127)) ||
+        (id >= VP_ID_SDO_TX(1) && id <= VP_ID_SDO_TX(127)) ||
+        (id >= VP_ID_SDO_RX(1) && id <= VP_ID_SDO_RX(127))) {
+        return 1;
+    }
+    vp_frame_desc_t set[VP_FRAME_SET_MAX];
+    const size_t n = vp_frame_set_default(0u, set, VP_FRAME_SET_MAX);
+    for (size_t i = 0; i < n && i < VP_FRAME_SET_MAX; i++) {
+        if (set[i].id == id) {
+            return 1;
+        }
+    }
+    return 0;
+}
+
 double vp_bus_load_pct(const vp_frame_desc_t *set, size_t n, uint32_t bitrate)
 {
     if (bitrate == 0u) {

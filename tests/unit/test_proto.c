@@ -824,9 +824,30 @@ static void test_frame_set_default(void **st)
     assert_true(vp_bus_load_pct(set, 0, 1000000u) == 0.0);
 }
 
+/* vp_id_known: every frame of the set, NMT and the per-node ranges; nothing else */
+static void test_id_known(void **state)
+{
+    (void)state;
+    vp_frame_desc_t set[VP_FRAME_SET_MAX];
+    const size_t n = vp_frame_set_default(0u, set, VP_FRAME_SET_MAX);
+    for (size_t i = 0; i < n; i++) {
+        assert_int_equal(vp_id_known(set[i].id), 1);
+    }
+    assert_int_equal(vp_id_known(VP_ID_NMT), 1);
+    assert_int_equal(vp_id_known(VP_ID_HB(127)), 1);
+    assert_int_equal(vp_id_known(VP_ID_EMCY(5)), 1);
+    assert_int_equal(vp_id_known(VP_ID_SDO_RX(9)), 1);
+    assert_int_equal(vp_id_known(VP_ID_SHAPE), 1);
+    const uint32_t unknown[] = {0x001u, 0x123u, 0x700u, 0x780u, 0x7FFu, 0x800u};
+    for (size_t i = 0; i < sizeof unknown / sizeof unknown[0]; i++) {
+        assert_int_equal(vp_id_known(unknown[i]), 0);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_id_known),
         cmocka_unit_test(test_crc_check_value),
         cmocka_unit_test(test_crc_frame_vectors),
         cmocka_unit_test(test_crc_table_vs_bitwise),

@@ -442,6 +442,10 @@ typedef struct {
  * io_period_us == 0 means VP_PERIOD_IO_US. The cyclic frames come first, then the
  * sporadic ones (CMD, EMCY, SDO) with period_us == 0. */
 size_t vp_frame_set_default(uint32_t io_period_us, vp_frame_desc_t *out, size_t cap);
+/* 1 when `id` (11-bit base format) is a frame of the protocol: one of
+ * vp_frame_set_default's, NMT, or a heartbeat/EMCY/SDO id of any node; 0 otherwise.
+ * A node counts a known frame meant for others as ignored, an unknown one as bad_id. */
+int vp_id_known(uint32_t id);
 /* worst-case load in percent of bitrate */
 double vp_bus_load_pct(const vp_frame_desc_t *set, size_t n, uint32_t bitrate);
 
