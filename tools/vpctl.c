@@ -38,8 +38,9 @@ static void usage(FILE *o)
         "  wait STATE [TOL_DEG [GAMMA_DEG [HOLD_S]]]\n"
         "                           wait until the controller is in STATE (idle, spinup, locked,\n"
         "                           fault, ...) and, if TOL_DEG is given, |gamma error| <= TOL\n"
-        "                           (or |gamma - GAMMA| <= TOL), held for HOLD_S;\n"
-        "                           exit 0 when reached, 1 on timeout\n"
+        "                           (or |gamma - GAMMA| <= TOL), held for HOLD_S without a\n"
+        "                           break (an excursion restarts the hold); exit 0 when\n"
+        "                           reached, 1 on timeout\n"
         "  wait orbit [HOLD_S]      wait until LOCKED in orbit mode with the orbit at its target\n"
         "  get NAME                 read a controller parameter (SDO upload)\n"
         "  set NAME VALUE           write a controller parameter (SDO download)\n"
@@ -517,7 +518,7 @@ int main(int argc, char **argv)
         mon_t m;
         memset(&m, 0, sizeof m);
         double deadline = now_s() + g_timeout, hold_end = 0.0;
-        int reached = 0;
+        int reached = 0, excursions = 0;
         rc = 1;
         for (;;) {
             int r = monitor_once(&m, reached ? hold_end : deadline);
@@ -549,12 +550,18 @@ int main(int argc, char **argv)
                 }
                 hold_end = now_s() + hold;
             } else if (reached && !in) {
-                fprintf(stderr, "vpctl: '%s' reached but not held: ", av[0]);
-                print_status(&m);
-                break;
+                /* left the band before the hold time was over (an overshoot, a ripple
+                 * peak): the hold starts again when it is back, until the deadline */
+                reached = 0;
+                excursions++;
             }
         }
-        if (rc && !reached) {
+        if (rc && excursions > 0) {
+            fprintf(stderr,
+                    "vpctl: '%s' reached %d times but never held %.1f s within %.1f s; last: ",
+                    av[0], excursions, (double)hold, g_timeout);
+            print_status(&m);
+        } else if (rc && !reached) {
             fprintf(stderr, "vpctl: '%s' not reached within %.1f s; last: ", av[0], g_timeout);
             if (m.have_st) {
                 print_status(&m);
