@@ -4,8 +4,8 @@
 
 #include <string.h>
 
-#define VP_FLT_LAST VP_FLT_DRIVE_WDG
-#define VP_LOOP_FAULTS_MASK ((uint16_t)((1u << VP_FLT_LAST) - 1u)) /* bits 0..8 */
+#define VP_FLT_LAST VP_FLT_TORQUE_LIMIT
+#define VP_LOOP_FAULTS_MASK ((uint16_t)((1u << VP_FLT_LAST) - 1u)) /* bits 0..9 */
 
 /* ---- little-endian helpers ----------------------------------------------- */
 
@@ -476,6 +476,29 @@ vp_rc_t vp_decode_emcy(const vp_can_frame_t *f, vp_emcy_t *m)
     }
     *m = t;
     return VP_OK;
+}
+
+/* a non-negative value in units of lsb, rounded, saturated at max */
+static uint32_t sat_field(float v, float lsb, uint32_t max)
+{
+    float u = v / lsb + 0.5f;
+    if (!(u > 0.0f)) {
+        return 0u;
+    }
+    return u >= (float)max ? max : (uint32_t)u;
+}
+
+uint32_t vp_tlim_info_pack(const vp_tlim_info_t *t)
+{
+    return (uint32_t)t->drive | (sat_field(t->lack_nm, 0.1f, 0xFFFu) << 8) |
+           (sat_field(t->duration_s, 0.01f, 0xFFFu) << 20);
+}
+
+void vp_tlim_info_unpack(uint32_t info, vp_tlim_info_t *t)
+{
+    t->drive = (uint8_t)(info & 0xFFu);
+    t->lack_nm = (float)((info >> 8) & 0xFFFu) * 0.1f;
+    t->duration_s = (float)(info >> 20) * 0.01f;
 }
 
 /* ---- CANopen SDO (expedited) ------------------------------------------------------ */

@@ -176,6 +176,6 @@ const char *vp_fault_str(uint8_t code)
 {
     static const char *const names[] = {"NONE",      "SYNC_TIMEOUT", "SENSOR_TIMEOUT", "E2E_RATE",
                                         "OVERSPEED", "LOCK_LOST",    "PLANT_HB",       "ENCODER",
-                                        "PARAM",     "DRIVE_WDG"};
+                                        "PARAM",     "DRIVE_WDG",    "TORQUE_LIMIT"};
     return (code < sizeof names / sizeof names[0]) ? names[code] : "?";
 }

@@ -118,19 +118,24 @@ static void vectors(void)
         emit("TORQUE", &f, st, sizeof st / sizeof st[0]);
     }
 
-    const vp_status_t status[] = {{VP_ST_BOOT, VP_FLT_NONE, 0, 0, 0, 0},
-                                  {VP_ST_LOCKED, VP_FLT_NONE, 18000, INT16_MAX, 15, 0x10},
-                                  {VP_ST_FAULT, VP_FLT_DRIVE_WDG, -18000, INT16_MIN, 1, 0},
-                                  {VP_ST_SPINUP, VP_FLT_LOCK_LOST, -1, 6283, 8, 0x10}};
+    const vp_status_t status[] = {
+        {VP_ST_BOOT, VP_FLT_NONE, 0, 0, 0, 0},
+        {VP_ST_LOCKED, VP_FLT_NONE, 18000, INT16_MAX, 15, 0x10},
+        {VP_ST_FAULT, VP_FLT_DRIVE_WDG, -18000, INT16_MIN, 1, 0},
+        {VP_ST_SPINUP, VP_FLT_LOCK_LOST, -1, 6283, 8, 0x10},
+        {VP_ST_LOCKED, VP_FLT_NONE, 5, 9425, 3, VP_STATUS_F_ENABLED | VP_STATUS_F_SHARED},
+        {VP_ST_FAULT, VP_FLT_TORQUE_LIMIT, 120, 9000, 9, VP_STATUS_F_SHARED | VP_STATUS_F_LACK}};
     for (size_t i = 0; i < sizeof status / sizeof status[0]; i++) {
         const vp_status_t *m = &status[i];
         vp_encode_status(m, &f);
-        const sig_t s[] = {
-            {"State", m->state},
-            {"Fault", m->fault},
-            {"Gamma", m->gamma_cdeg * 0.01},
-            {"Omega", m->omega_crads * 0.01},
-            E2E(f, m->counter, m->flags, BIT("F_Enabled", m->flags, VP_STATUS_F_ENABLED))};
+        const sig_t s[] = {{"State", m->state},
+                           {"Fault", m->fault},
+                           {"Gamma", m->gamma_cdeg * 0.01},
+                           {"Omega", m->omega_crads * 0.01},
+                           E2E(f, m->counter, m->flags,
+                               BIT("F_Enabled", m->flags, VP_STATUS_F_ENABLED),
+                               BIT("F_Shared", m->flags, VP_STATUS_F_SHARED),
+                               BIT("F_Lack", m->flags, VP_STATUS_F_LACK))};
         emit("STATUS", &f, s, sizeof s / sizeof s[0]);
     }
 
@@ -243,10 +248,12 @@ static void vectors(void)
         }
     }
 
-    const vp_emcy_t emcy[] = {{VP_NODE_PLANT, VP_EMCY_NO_ERROR, 0, VP_FLT_NONE, 0},
-                              {VP_NODE_PLANT, VP_EMCY_DEVICE, 0x81, VP_FLT_DRIVE_WDG, 0xFFFFFFFFu},
-                              {VP_NODE_FW, VP_EMCY_HEARTBEAT, 0x11, VP_FLT_PLANT_HB, 0x01020304u},
-                              {VP_NODE_FW, VP_EMCY_COMM, 0x10, VP_FLT_E2E_RATE, 12345u}};
+    const vp_emcy_t emcy[] = {
+        {VP_NODE_PLANT, VP_EMCY_NO_ERROR, 0, VP_FLT_NONE, 0},
+        {VP_NODE_PLANT, VP_EMCY_DEVICE, 0x81, VP_FLT_DRIVE_WDG, 0xFFFFFFFFu},
+        {VP_NODE_FW, VP_EMCY_HEARTBEAT, 0x11, VP_FLT_PLANT_HB, 0x01020304u},
+        {VP_NODE_FW, VP_EMCY_COMM, 0x10, VP_FLT_E2E_RATE, 12345u},
+        {VP_NODE_FW, VP_EMCY_DEVICE, 0x11, VP_FLT_TORQUE_LIMIT, 3u | (123u << 8) | (150u << 20)}};
     for (size_t i = 0; i < sizeof emcy / sizeof emcy[0]; i++) {
         const vp_emcy_t *m = &emcy[i];
         char name[16];

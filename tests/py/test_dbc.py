@@ -111,6 +111,9 @@ class DbcTest(unittest.TestCase):
         st = self.db.frame_by_name("STATUS")
         self.assertEqual(st.signal_by_name("State").values.get(3), "LOCKED")
         self.assertEqual(st.signal_by_name("Fault").values.get(9), "DRIVE_WDG")
+        self.assertEqual(st.signal_by_name("Fault").values.get(10), "TORQUE_LIMIT")
+        em = self.db.frame_by_name("EMCY_FW")
+        self.assertEqual(em.signal_by_name("VpFault").values.get(10), "TORQUE_LIMIT")
         self.assertEqual(self.db.frame_by_name("CMD").signal_by_name("Cmd").values.get(4), "SET")
         for hb in ("HB_PLANT", "HB_FW", "HB_TOOL"):
             self.assertEqual(self.db.frame_by_name(hb).signal_by_name("NMT_State").values.get(127),

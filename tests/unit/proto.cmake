@@ -2,7 +2,7 @@
 pkg_check_modules(CMOCKA REQUIRED IMPORTED_TARGET cmocka)
 foreach(_t test_proto test_proto_canlog)
   add_executable(${_t} ${CMAKE_CURRENT_LIST_DIR}/${_t}.c)
-  target_link_libraries(${_t} PRIVATE vp_proto PkgConfig::CMOCKA)
+  target_link_libraries(${_t} PRIVATE vp_proto PkgConfig::CMOCKA m)
   target_compile_options(${_t} PRIVATE ${VP_WARNINGS})
   string(REPLACE "test_proto" "proto" _name ${_t})
   string(REPLACE "_" "." _name ${_name})

@@ -1,6 +1,7 @@
 /* Unit tests of the vibrophase protocol codec (vp_proto): CRC, E2E, every
  * message's round trip and byte layout, every kind of bad frame, rx stats,
  * names, unit helpers and the bus load. */
+#include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -348,6 +349,24 @@ static void test_roundtrip_canopen(void **st)
     assert_int_equal(eo.vp_fault, e.vp_fault);
     assert_int_equal(eo.info, e.info);
 
+    /* TORQUE_LIMIT info: drive, lacked torque 0.1 N m, duration 10 ms; saturating fields */
+    vp_tlim_info_t ti = {3, 12.34f, 1.5f}, to;
+    uint32_t info = vp_tlim_info_pack(&ti);
+    assert_int_equal(info, 3u | (123u << 8) | (150u << 20));
+    vp_tlim_info_unpack(info, &to);
+    assert_int_equal(to.drive, 3);
+    assert_true(fabsf(to.lack_nm - 12.3f) < 1e-4f && fabsf(to.duration_s - 1.5f) < 1e-4f);
+    ti = (vp_tlim_info_t){2, 1000.0f, 99.0f};
+    assert_int_equal(vp_tlim_info_pack(&ti), 2u | (0xFFFu << 8) | (0xFFFu << 20));
+    ti = (vp_tlim_info_t){2, -1.0f, NAN};
+    assert_int_equal(vp_tlim_info_pack(&ti), 2u);
+    const vp_emcy_t et = {VP_NODE_FW, VP_EMCY_DEVICE, 0x11, VP_FLT_TORQUE_LIMIT, info};
+    vp_encode_emcy(&et, &f);
+    assert_int_equal(vp_decode_emcy(&f, &eo), VP_OK);
+    assert_int_equal(eo.vp_fault, VP_FLT_TORQUE_LIMIT);
+    f.data[3] = VP_FLT_TORQUE_LIMIT + 1;
+    assert_int_equal(vp_decode_emcy(&f, &eo), VP_E_RANGE);
+
     const vp_sdo_t s = {.node = VP_NODE_FW,
                         .cs = VP_SDO_CCS_DOWNLOAD,
                         .index = 0x2001,
@@ -484,7 +503,7 @@ static void test_bad_frames_range(void **st)
     /* the encoders do not validate; a sealed but out-of-range frame has a valid CRC */
     vp_encode_status(&(vp_status_t){.state = 6}, &f);
     expect_reject(dec_status, &f, VP_E_RANGE, &stats);
-    vp_encode_status(&(vp_status_t){.state = 0, .fault = 10}, &f);
+    vp_encode_status(&(vp_status_t){.state = 0, .fault = 11}, &f);
     expect_reject(dec_status, &f, VP_E_RANGE, &stats);
     vp_encode_status(&(vp_status_t){.gamma_cdeg = 18001}, &f);
     expect_reject(dec_status, &f, VP_E_RANGE, &stats);
@@ -494,7 +513,7 @@ static void test_bad_frames_range(void **st)
     expect_reject(dec_orbit, &f, VP_E_RANGE, &stats);
     vp_encode_loop(&(vp_loop_t){.gamma_ref_cdeg = 18001}, &f);
     expect_reject(dec_loop, &f, VP_E_RANGE, &stats);
-    vp_encode_loop(&(vp_loop_t){.faults = 0x0200}, &f); /* no fault code 10 */
+    vp_encode_loop(&(vp_loop_t){.faults = 0x0400}, &f); /* no fault code 11 */
     expect_reject(dec_loop, &f, VP_E_RANGE, &stats);
     vp_encode_cmd(&(vp_cmd_t){.cmd = 5}, &f);
     expect_reject(dec_cmd, &f, VP_E_RANGE, &stats);
@@ -506,7 +525,7 @@ static void test_bad_frames_range(void **st)
     expect_reject(dec_hb, &f, VP_E_RANGE, &stats);
     vp_encode_hb(&(vp_hb_t){.node = 1, .state = 0x80}, &f);
     expect_reject(dec_hb, &f, VP_E_RANGE, &stats);
-    vp_encode_emcy(&(vp_emcy_t){.node = 2, .vp_fault = 10}, &f);
+    vp_encode_emcy(&(vp_emcy_t){.node = 2, .vp_fault = 11}, &f);
     expect_reject(dec_emcy, &f, VP_E_RANGE, &stats);
     assert_int_equal(stats.bad_range, 13);
     assert_int_equal(vp_rx_stats_rejected(&stats), 13);
@@ -705,7 +724,8 @@ static void test_names(void **st)
     assert_string_equal(vp_fault_str(VP_FLT_NONE), "NONE");
     assert_string_equal(vp_fault_str(VP_FLT_SYNC_TIMEOUT), "SYNC_TIMEOUT");
     assert_string_equal(vp_fault_str(VP_FLT_DRIVE_WDG), "DRIVE_WDG");
-    assert_string_equal(vp_fault_str(10), "?");
+    assert_string_equal(vp_fault_str(VP_FLT_TORQUE_LIMIT), "TORQUE_LIMIT");
+    assert_string_equal(vp_fault_str(11), "?");
 }
 
 /* ---- unit helpers ----------------------------------------------------------------------- */

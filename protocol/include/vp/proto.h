@@ -218,11 +218,19 @@ typedef enum {
     VP_FLT_PLANT_HB = 6,
     VP_FLT_ENCODER = 7,
     VP_FLT_PARAM = 8,
-    VP_FLT_DRIVE_WDG = 9 /* plant side: drive watchdog tripped */
+    VP_FLT_DRIVE_WDG = 9,    /* plant side: drive watchdog tripped */
+    VP_FLT_TORQUE_LIMIT = 10 /* no split of the two drives' torque holds gamma: the drive named
+                              * in the EMCY info lacked the torque given there (VP_TLIM_*) */
 } vp_fault_t;
 const char *vp_fault_str(uint8_t code);
 
 #define VP_STATUS_F_ENABLED 0x10u /* drives enabled */
+/* since the previous STATUS: the master gave up speed torque so that gamma held (gamma
+ * priority, firmware parameter gamma_priority) */
+#define VP_STATUS_F_SHARED 0x20u
+/* since the previous STATUS: no split of the two drives' torque delivered what gamma asked
+ * (|tau2 - tau3| wanted beyond 2 tau_max); the lack episode is in the diagnostics 0x2121.. */
+#define VP_STATUS_F_LACK 0x40u
 typedef struct {
     uint8_t state;
     uint8_t fault;
@@ -359,8 +367,22 @@ typedef struct {
     uint16_t code;
     uint8_t reg;
     uint8_t vp_fault;
-    uint32_t info;
+    uint32_t info; /* firmware: VP_FLT_TORQUE_LIMIT as below, any other fault the latched fault
+                    * bits (LOOP.faults); plant: fault specific */
 } vp_emcy_t;
+
+/* EMCY info of VP_FLT_TORQUE_LIMIT (firmware node), the u32 at bytes 4..7, little-endian:
+ *   bits  0..7   the drive that lacked the torque: 2 (crank 2, slave) or 3 (crank 3, master)
+ *   bits  8..19  the torque it lacked, the largest of the episode, 0.1 N m (0..409.5)
+ *   bits 20..31  how long the episode lasted (first to last tick lacking), 10 ms (0..40.95 s)
+ * Values beyond a field saturate it. */
+typedef struct {
+    uint8_t drive;    /* 2 or 3 */
+    float lack_nm;    /* N m */
+    float duration_s; /* s */
+} vp_tlim_info_t;
+uint32_t vp_tlim_info_pack(const vp_tlim_info_t *t);
+void vp_tlim_info_unpack(uint32_t info, vp_tlim_info_t *t);
 
 /* CANopen SDO, expedited transfers of up to 4 bytes */
 #define VP_SDO_CCS_DOWNLOAD 0x23u        /* expedited write, 4 bytes */
