@@ -238,7 +238,7 @@ int main(int argc, char **argv)
     printf("orbit estimate at gamma=0 (phase design): X %.0f um, Y %.0f um, Delta %.1f deg\n",
            a.orbit_x, a.orbit_y, a.orbit_d);
     printf("(ratio = baseline / phase+AFC; never: not within +-0.5 deg for good inside 2 s, or\n"
-           " never LOCKED = |gamma err| <= 0.5 deg for 200 ms; goals: <= 0.05 deg RMS,\n"
+           " never LOCKED = |gamma err| <= lock_tol_deg for 200 ms; goals: <= 0.05 deg RMS,\n"
            " <= 0.15 deg peak, <= 0.3 s for a 90 deg step, <= 3 s spin-up to lock)\n");
     return (ra == 0 && rb == 0) ? 0 : 1;
 }

@@ -59,7 +59,7 @@ stop_pid $PL_PID
 [ "$(json "$W/plant2.json" wdg_trips)" -ge 1 ] || fail "plant watchdog did not trip"
 ok "plant drive watchdog tripped while the firmware was gone"
 start_plant "$W" --summary "$W/plant3.json" -q
-expect_fault "plant replaced" "(SYNC_TIMEOUT|SENSOR_TIMEOUT|PLANT_HB|E2E_RATE|ENCODER|LOCK_LOST|OVERSPEED)"
+expect_fault "plant replaced" "(SYNC_TIMEOUT|SENSOR_TIMEOUT|PLANT_HB|E2E_RATE|ENCODER|LOCK_LOST|OVERSPEED|TORQUE_LIMIT)"
 recover "plant replaced"
 
 # 3. bus silence: the plant frozen (no frames at all) past the controller's liveness limit
@@ -97,7 +97,7 @@ ok "controller stalled 0.5 s in lockstep: waited for, still locked ($line)"
 kill -STOP $FW_PID
 sleep 4
 kill -CONT $FW_PID
-expect_fault "controller stalled 4 s" "(LOCK_LOST|PLANT_HB|SYNC_TIMEOUT|SENSOR_TIMEOUT|DRIVE_WDG|E2E_RATE|ENCODER)"
+expect_fault "controller stalled 4 s" "(LOCK_LOST|TORQUE_LIMIT|PLANT_HB|SYNC_TIMEOUT|SENSOR_TIMEOUT|DRIVE_WDG|E2E_RATE|ENCODER)"
 torque_off 30
 recover "controller stall"
 

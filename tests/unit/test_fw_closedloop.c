@@ -172,8 +172,41 @@ static void test_sensor_silence_and_recovery(void **s)
     assert_true(hold(0.0, 0.5) < 0.5);
 }
 
+/* the fault and the torque lack as the tool sees them: state, zero torque on the wire, EMCY
+ * with the drive named in its info, the diagnostics over the dictionary */
+static void expect_torque_limit(uint8_t drive)
+{
+    assert_int_equal(fx.fw.state, VP_ST_FAULT);
+    assert_int_equal(fx.fw.fault, VP_FLT_TORQUE_LIMIT);
+    assert_int_equal(fx.torque.flags, 0);
+    assert_int_equal(fx.torque.cnm[0], 0);
+    assert_int_equal(fx.torque.cnm[1], 0);
+    assert_int_equal(fx.emcy.vp_fault, VP_FLT_TORQUE_LIMIT);
+    vp_tlim_info_t ti;
+    vp_tlim_info_unpack(fx.emcy.info, &ti);
+    assert_int_equal(ti.drive, drive);
+    float v = 0.0f;
+    const vp_fw_obj_info_t *o = NULL;
+    for (size_t i = 0; (o = vp_fw_obj_info(i)) != NULL; i++) {
+        if (strcmp(o->name, "tlim_drive") == 0) {
+            break;
+        }
+    }
+    if (o == NULL) {
+        fail_msg("no diagnostic tlim_drive");
+        return;
+    }
+    assert_int_equal(vp_fw_od_read(&fx.fw, o->index, 0u, &v), 0u);
+    assert_true(v == (float)drive);
+    printf("  EMCY TORQUE_LIMIT: drive %u lacked %.1f N m, episode %.2f s\n", (unsigned)ti.drive,
+           (double)ti.lack_nm, (double)ti.duration_s);
+}
+
 /* a spin-up that cannot converge ends in a fault with the drives off, not at the torque
- * limit for ever: the slave drive delivers 5 N m only, less than its link load */
+ * limit for ever: the slave drive delivers 5 N m only, less than its link load. The controller
+ * sees the lack (the master gives up its speed torque, the speed stays below target) and names
+ * it: TORQUE_LIMIT, drive 2, tlim_fault_us after the speed ramp. Without that rule the spin-up
+ * timeout ends it, and names it the same way. */
 static void test_spinup_timeout(void **s)
 {
     (void)s;
@@ -181,16 +214,31 @@ static void test_spinup_timeout(void **s)
     fx_run(&fx, 0.05);
     fx.slave_limit_nm = 5.0;
     fx_cmd(&fx, VP_CMD_START, VP_CMD_F_OMEGA | VP_CMD_F_GAMMA, 94.2477796f, 0.0f);
+    double t0 = fx_time(&fx);
+    bool lack_flag = false;
+    while (fx.fw.state != VP_ST_FAULT && fx_time(&fx) - t0 < 5.0) {
+        fx_tick(&fx);
+        lack_flag = lack_flag || (fx.status.flags & VP_STATUS_F_LACK);
+    }
+    printf("spin-up with a 5 N m slave drive: %s %s after %.2f s\n", vp_state_str(fx.fw.state),
+           vp_fault_str(fx.fw.fault), fx_time(&fx) - t0);
+    assert_true(lack_flag);
+    fx_run(&fx, 0.05);
+    expect_torque_limit(2);
+
+    vp_fw_params_t fp;
+    vp_fw_params_default(&fp);
+    fp.tlim_fault_us = 0u; /* the spin-up timeout only */
+    assert_int_equal(fx_init(&fx, NULL, &fp), 0);
+    fx_run(&fx, 0.05);
+    fx.slave_limit_nm = 5.0;
+    fx_cmd(&fx, VP_CMD_START, VP_CMD_F_OMEGA | VP_CMD_F_GAMMA, 94.2477796f, 0.0f);
     fx_run(&fx, 19.5);
     assert_int_equal(fx.fw.state, VP_ST_SPINUP);
     fx_run(&fx, 1.0);
-    printf("spin-up with a 5 N m slave drive: state %s, fault %s after 20.5 s\n",
+    printf("the same, tlim_fault_us 0: state %s, fault %s after 20.5 s\n",
            vp_state_str(fx.fw.state), vp_fault_str(fx.fw.fault));
-    assert_int_equal(fx.fw.state, VP_ST_FAULT);
-    assert_int_equal(fx.fw.fault, VP_FLT_LOCK_LOST);
-    assert_int_equal(fx.torque.flags, 0);
-    assert_int_equal(fx.torque.cnm[0], 0);
-    assert_int_equal(fx.torque.cnm[1], 0);
+    expect_torque_limit(2);
     fx.slave_limit_nm = 0.0;
 }
 
@@ -199,12 +247,25 @@ static void test_lock_lost_and_stop(void **s)
     (void)s;
     start_and_lock();
     fx_run(&fx, 0.3);
-    /* the slave drive weakens to 5 N m: it cannot carry its link load, gamma runs away */
+    /* the slave drive weakens to 5 N m: it cannot carry its link load. With gamma priority the
+     * master gives up speed to hold gamma, the speed falls: TORQUE_LIMIT, drive 2 */
+    fx.slave_limit_nm = 5.0;
+    fx_run(&fx, 1.5);
+    expect_torque_limit(2);
+    fx.slave_limit_nm = 0.0;
+    /* each drive clipped alone (the earlier design): gamma runs away; the lock is lost while
+     * the slave asked more than both drives give, which is named the same way */
+    vp_fw_params_t fp;
+    vp_fw_params_default(&fp);
+    fp.gamma_priority = 0.0f;
+    assert_int_equal(fx_init(&fx, NULL, &fp), 0);
+    fx_run(&fx, 0.05);
+    fx_cmd(&fx, VP_CMD_START, VP_CMD_F_OMEGA | VP_CMD_F_GAMMA, 94.2477796f, 0.0f);
+    assert_true(until_locked(3.0) > 0.0);
+    fx_run(&fx, 0.3);
     fx.slave_limit_nm = 5.0;
     fx_run(&fx, 1.0);
-    assert_int_equal(fx.fw.state, VP_ST_FAULT);
-    assert_int_equal(fx.fw.fault, VP_FLT_LOCK_LOST);
-    assert_int_equal(fx.torque.flags, 0);
+    expect_torque_limit(2);
     fx.slave_limit_nm = 0.0;
     /* a controlled stop from lock: STOPPING ramps down, then IDLE */
     start_and_lock();

@@ -33,7 +33,7 @@ expect2 'phase_kp = 1\n' 'bad\.ini:1: key .phase_kp. outside the \[fw\] section'
 expect2 '[fw]\npll_bw = 600\n' 'bad\.ini:2: pll_bw: inconsistent with the other parameters'
 expect2 '[fw]\nphase_kp = -5\n' 'bad\.ini:2: phase_kp = -5 refused: value out of range'
 expect2 '[fw]\nlock_tol_deg = 6\n' 'bad\.ini: the parameters are inconsistent: check fails on lock_lost_deg'
-expect2 '[fw]\nlock_lost_deg = 0.4\n' 'bad\.ini:2: lock_lost_deg: inconsistent with the other parameters'
+expect2 '[fw]\nlock_lost_deg = 0.1\n' 'bad\.ini:2: lock_lost_deg: inconsistent with the other parameters'
 # valid only together with a later key, in a direction the one-by-one check would refuse
 printf '[fw]\nmodel_J = 0.4\nphase_kd = 96\n' >"$W/e.ini"
 "$FW" -c "$W/e.ini" --print-ini >"$W/e.out"

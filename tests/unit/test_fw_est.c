@@ -199,7 +199,7 @@ static void test_gain_check(void **s)
     assert_int_equal(vp_fw_params_check(&p, &bad), -1);
     assert_string_equal(bad, "count_bits");
     vp_fw_params_default(&p);
-    p.lock_lost_deg = 0.2f;
+    p.lock_lost_deg = 0.1f; /* not above lock_tol_deg (0.15) */
     assert_int_equal(vp_fw_params_check(&p, &bad), -1);
     vp_fw_params_default(&p);
     p.omega_ref = 200.0f; /* above overspeed */

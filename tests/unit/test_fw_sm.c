@@ -196,14 +196,19 @@ static void test_boot_and_transitions(void **s)
     assert_true(S.fw.p.omega_ref < 100.0f);
 }
 
-/* brings the core to SPINUP with enabled drives */
-static void running(void)
+/* brings the core to SPINUP with enabled drives (parameters p, NULL: defaults) */
+static void running_with(const vp_fw_params_t *p)
 {
-    sim_init(NULL);
+    sim_init(p);
     ticks(20);
     cmd(VP_CMD_START, 0u, 0.0f, 0.0f);
     ticks(5);
     assert_int_equal(S.fw.state, VP_ST_SPINUP);
+}
+
+static void running(void)
+{
+    running_with(NULL);
 }
 
 static void expect_fault(uint8_t code, uint16_t emcy_code)
@@ -324,12 +329,14 @@ static void test_fault_encoder_and_drive(void **s)
     expect_fault(VP_FLT_DRIVE_WDG, VP_EMCY_DEVICE);
 }
 
-static void test_fault_lock_lost(void **s)
+/* LOCKED, then gamma pushed 20 deg off and held there (no drive could hold it) */
+static void lock_and_slip(float tlim_min_nm)
 {
-    (void)s;
-    running();
-    /* force LOCKED (reached in the closed-loop tests), then hold gamma 20 deg off */
-    S.fw.state = VP_ST_LOCKED;
+    vp_fw_params_t p;
+    vp_fw_params_default(&p);
+    p.tlim_min_nm = tlim_min_nm;
+    running_with(&p);
+    S.fw.state = VP_ST_LOCKED;     /* reached in the closed-loop tests */
     for (int i = 0; i < 10; i++) { /* gamma was -1100 counts; move it at a plausible rate */
         S.pos[0] += (1100.0 + 16384.0 * 20.0 / 360.0) / 10.0;
         tick();
@@ -337,7 +344,24 @@ static void test_fault_lock_lost(void **s)
     ticks(140);
     assert_int_equal(S.fw.state, VP_ST_LOCKED);
     ticks(60);
+}
+
+static void test_fault_lock_lost(void **s)
+{
+    (void)s;
+    /* the loop asked for no more than the drives can give (the lack threshold out of reach):
+     * the lock is lost for another reason -> LOCK_LOST */
+    lock_and_slip(1000.0f);
     expect_fault(VP_FLT_LOCK_LOST, VP_EMCY_DEVICE);
+    /* the same push with the lack counted: before gamma left lock_lost_deg the slave asked
+     * beyond what both drives together give -> TORQUE_LIMIT, the EMCY info names the slave */
+    lock_and_slip(1.0f);
+    expect_fault(VP_FLT_TORQUE_LIMIT, VP_EMCY_DEVICE);
+    vp_tlim_info_t ti;
+    vp_tlim_info_unpack(S.emcy.info, &ti);
+    assert_int_equal(ti.drive, 2);
+    assert_true(ti.lack_nm > 1.0f);
+    assert_int_equal(S.fw.tlim.drive, 2);
 }
 
 /* Encoder counts that jump by more than a crank can turn in one tick (plant replaced, counter

@@ -1,6 +1,13 @@
 /* Adaptive harmonic feedforward (AFC), per channel, harmonics k = 1..afc_nh of the channel's own
  * crank angle: ff = sum Re(C_k e^{jk phi}), C_k <- C_k + mu 2 u_fb e^{-jk phi} / T(e^{jk w dt}).
- * T is the loop's complementary sensitivity from the loop model (fw_model.c). */
+ * T is the loop's complementary sensitivity from the loop model (fw_model.c).
+ *
+ * Why: the loop sees an input disturbance w = ff - load (+ aw) and answers u_fb = -T w, so
+ * -u_fb / T is w harmonic by harmonic, and C moves to cancel the load's. Where the torque
+ * applied is not the one wanted (gamma priority: aw = applied - wanted, fw_share.c) that part
+ * of w is known exactly, at the plant input: it is taken out as it is, without 1/T
+ * (vp_fw_afc_backcalc), so that the channel learns its load and not the torque it was not
+ * given. mu = afc_mu, times afc_mu_boost until LOCKED (decaying after). */
 #include "fw_int.h"
 
 /* cos(k phi), sin(k phi) for k = 1..VP_FW_NH by the angle-sum recurrence */
@@ -14,22 +21,27 @@ static void harmonics(float ph, float *ck, float *sk)
     }
 }
 
-/* C += mu U / T with U = 2 u_fb e^{-jk phi}, each |C_k| held within afc_max */
-static void afc_adapt(vp_fw_afc_t *a, const vp_fw_params_t *p, float u_fb, const float *ck,
+/* each |C_k| held within afc_max */
+static void afc_clamp(vp_fw_afc_t *a, uint32_t k, float lim)
+{
+    float m2 = a->c_re[k] * a->c_re[k] + a->c_im[k] * a->c_im[k];
+    if (m2 > lim * lim) {
+        float s = lim / sqrtf(m2);
+        a->c_re[k] *= s;
+        a->c_im[k] *= s;
+    }
+}
+
+/* C += mu U / T with U = 2 u_fb e^{-jk phi} */
+static void afc_adapt(vp_fw_afc_t *a, const vp_fw_params_t *p, float mu, float u, const float *ck,
                       const float *sk)
 {
-    float mu2 = 2.0f * p->afc_mu * u_fb;
+    float mu2 = 2.0f * mu * u;
     for (uint32_t k = 0; k < p->afc_nh; k++) {
         float ure = mu2 * ck[k], uim = -mu2 * sk[k];
         a->c_re[k] += ure * a->g_re[k] - uim * a->g_im[k];
         a->c_im[k] += ure * a->g_im[k] + uim * a->g_re[k];
-        float m2 = a->c_re[k] * a->c_re[k] + a->c_im[k] * a->c_im[k];
-        float lim = p->afc_max;
-        if (m2 > lim * lim) {
-            float s = lim / sqrtf(m2);
-            a->c_re[k] *= s;
-            a->c_im[k] *= s;
-        }
+        afc_clamp(a, k, p->afc_max);
     }
 }
 
@@ -43,21 +55,53 @@ static float afc_ff(const vp_fw_afc_t *a, uint32_t nh, const float *ck, const fl
     return ff;
 }
 
-void vp_fw_afc_run(vp_fw_t *fw, bool adapt)
+static float afc_mu(const vp_fw_t *fw)
+{
+    return fw->p.afc_mu * (1.0f + (fw->p.afc_mu_boost - 1.0f) * fw->mu_boost);
+}
+
+void vp_fw_afc_run(vp_fw_t *fw, bool adapt, vp_fw_harm_t *h)
 {
     const vp_fw_params_t *p = &fw->p;
     float wabs = fabsf(fw->omega[VP_FW_CH3]);
+    float mu = afc_mu(fw);
     for (int ch = 0; ch < 2; ch++) {
-        float ck[VP_FW_NH], sk[VP_FW_NH];
+        float *ck = h->c[ch], *sk = h->s[ch];
         harmonics(vp_fw_phase(fw, ch), ck, sk);
         vp_fw_afc_t *a = &fw->afc[ch];
         if (adapt && fabsf(wabs - a->g_omega) > 0.02f * wabs) {
             vp_fw_afc_update_comp(a, p, ch, wabs); /* the speed moved by 2 % */
         }
         if (adapt) {
-            afc_adapt(a, p, fw->u_fb[ch], ck, sk);
+            afc_adapt(a, p, mu, fw->u_fb[ch], ck, sk);
         }
         fw->u_ff[ch] = afc_ff(a, p->afc_nh, ck, sk);
+    }
+    /* the master's phasors low-passed: what the slave takes of the master's feedforward */
+    vp_fw_afc_t *m = &fw->afc[VP_FW_CH3];
+    float al =
+        p->afc_slow_tc_us == 0u ? 1.0f : fminf(1.0f, fw->dt / ((float)p->afc_slow_tc_us * 1e-6f));
+    float ffs = 0.0f;
+    for (uint32_t k = 0; k < p->afc_nh; k++) {
+        m->s_re[k] += (m->c_re[k] - m->s_re[k]) * al;
+        m->s_im[k] += (m->c_im[k] - m->s_im[k]) * al;
+        ffs += m->s_re[k] * h->c[VP_FW_CH3][k] - m->s_im[k] * h->s[VP_FW_CH3][k];
+    }
+    fw->ff3_slow = ffs;
+}
+
+void vp_fw_afc_backcalc(vp_fw_t *fw, const vp_fw_harm_t *h, const float aw[2])
+{
+    const vp_fw_params_t *p = &fw->p;
+    float mu = afc_mu(fw);
+    for (int ch = 0; ch < 2; ch++) {
+        vp_fw_afc_t *a = &fw->afc[ch];
+        float mu2 = 2.0f * mu * aw[ch];
+        for (uint32_t k = 0; k < p->afc_nh; k++) {
+            a->c_re[k] += mu2 * h->c[ch][k];
+            a->c_im[k] -= mu2 * h->s[ch][k];
+            afc_clamp(a, k, p->afc_max);
+        }
     }
 }
 

@@ -5,7 +5,8 @@
  *   loop errors   master: virtual angle - master angle (anti-windup clamp), slave: gamma error
  *                 (phase design) or virtual angle + gamma_ref - slave angle (baseline)
  *   slip guard    outside LOCKED a large gamma error restarts the reference (phase design)
- *   loops         ctl_mode 0: master speed loop + slave phase lock + AFC + cross-coupling;
+ *   loops         ctl_mode 0: master speed loop + slave phase lock + AFC + cross-coupling,
+ *                 the torque pair shared with gamma priority (fw_share.c);
  *                 ctl_mode 1: the baseline PID pair. Every loop is one PID step (fw_pid.h).
  */
 #include "fw_int.h"
@@ -34,6 +35,12 @@ void vp_fw_ctl_start(vp_fw_t *fw)
     vp_fw_pid_reset(&fw->pid[1]);
     fw->loop_init = false;
     fw->in_tol = fw->out_tol = false;
+    fw->aw[0] = fw->aw[1] = 0.0f;
+    fw->mu_boost = 1.0f;
+    fw->tlim.active = false;
+    fw->share_ticks = 0u;
+    fw->given_up = 0.0f;
+    fw->lack_gamma = 0.0f;
 }
 
 /* ---- references ----------------------------------------------------------------------------- */
@@ -194,14 +201,39 @@ static void control_phase(vp_fw_t *fw, const float e[2], const float de[2], floa
     fw->u_fb[VP_FW_CH2] = vp_fw_pid_out(&cs, &fw->pid[VP_FW_CH2], e[VP_FW_CH2], de[VP_FW_CH2]);
     bool adapt = p->afc_mu > 0.0f && fabsf(fw->omega[VP_FW_CH3]) >= p->afc_min_omega &&
                  (uint32_t)(fw->t_now - fw->t_gamma_moved) >= p->afc_hold_us;
-    vp_fw_afc_run(fw, adapt);
+    vp_fw_harm_t h;
+    vp_fw_afc_run(fw, adapt, &h);
     float t3 = fw->u_fb[VP_FW_CH3] + fw->u_ff[VP_FW_CH3] + acc_ff;
-    fw->tau[VP_FW_CH3] = vp_fw_pid_apply(&cm, &fw->pid[VP_FW_CH3], e[VP_FW_CH3], t3, tmax, el);
     /* cross-coupling: the part of the master torque that accelerates the master (its feedback
      * and reference acceleration, not its own load compensation) drives the slave too */
     float couple = p->couple_ff * (fw->u_fb[VP_FW_CH3] + acc_ff) + p->model_J * fw->gamma_acc;
+    if (p->afc_slow_tc_us > 0u) {
+        couple += fw->u_ff[VP_FW_CH3] - fw->ff3_slow;
+    }
     float t2 = fw->u_fb[VP_FW_CH2] + fw->u_ff[VP_FW_CH2] + couple;
-    fw->tau[VP_FW_CH2] = vp_fw_pid_apply(&cs, &fw->pid[VP_FW_CH2], e[VP_FW_CH2], t2, tmax, el);
+    if (p->gamma_priority > 0.0f) {
+        vp_fw_share(fw, cs.ki, cs.ilim, e[VP_FW_CH2], t2, t3, el);
+        if (adapt) {
+            vp_fw_afc_backcalc(fw, &h, fw->aw);
+        }
+    } else {
+        fw->tau[VP_FW_CH3] = vp_fw_pid_apply(&cm, &fw->pid[VP_FW_CH3], e[VP_FW_CH3], t3, tmax, el);
+        fw->tau[VP_FW_CH2] = vp_fw_pid_apply(&cs, &fw->pid[VP_FW_CH2], e[VP_FW_CH2], t2, tmax, el);
+    }
+    vp_fw_lack(fw, t2, t3, el);
+}
+
+/* the adaptation gain boost: whole until LOCKED, then decaying with afc_boost_tc_us (an abrupt
+ * switch at the lock moved gamma by 0.45 deg on a mismatched plant) */
+static void boost_decay(vp_fw_t *fw, float el)
+{
+    if (fw->state != VP_ST_LOCKED) {
+        fw->mu_boost = 1.0f;
+    } else if (fw->p.afc_boost_tc_us == 0u) {
+        fw->mu_boost = 0.0f;
+    } else {
+        fw->mu_boost -= fw->mu_boost * fminf(1.0f, el / ((float)fw->p.afc_boost_tc_us * 1e-6f));
+    }
 }
 
 void vp_fw_control(vp_fw_t *fw)
@@ -216,6 +248,7 @@ void vp_fw_control(vp_fw_t *fw)
     slip_guard(fw, e);
     loop_rates(fw, e, de, el);
     float acc_ff = fw->p.model_J * alpha_ref;
+    boost_decay(fw, el);
     if (fw->p.ctl_mode == VP_FW_CTL_BASELINE) {
         control_baseline(fw, e, de, acc_ff, el);
     } else {

@@ -112,5 +112,14 @@ int vp_fw_est_tick(vp_fw_t *fw)
         }
         fw->omega[ch] = fw->est[ch].vel * fw->rad_per_count;
     }
+    /* the master speed averaged (first order) for the lock criterion: with gamma priority the
+     * speed ripples where a drive saturates, and the criterion asks for the mean */
+    uint32_t tc = fw->p.lock_omega_tc_us;
+    if (tc == 0u) {
+        fw->omega_avg = fw->omega[VP_FW_CH3];
+    } else {
+        float a = fminf(1.0f, (float)(n * fw->p.io_period_us) / (float)tc);
+        fw->omega_avg += (fw->omega[VP_FW_CH3] - fw->omega_avg) * a;
+    }
     return jump;
 }

@@ -11,6 +11,7 @@
  *   fw_est.c      counter unwrapping, tracking PLL, the tick's estimator update
  *   fw_control.c  references (speed ramp, gamma profile), loop errors, slip guard, the loops
  *   fw_pid.h      the one PID step unit of the loops
+ *   fw_share.c    torque saturation: gamma priority between the drives, the lack diagnostics
  *   fw_afc.c      adaptive harmonic feedforward
  *   fw_model.c    sampled-data loop model: stability check, complementary sensitivity
  *   fw_orbit.c    orbit estimate (lock-in) and orbit loop (gamma from the measured orbit)
@@ -106,6 +107,12 @@ static inline bool vp_fw_running(const vp_fw_t *fw)
 /* ---- fw.c ---------------------------------------------------------------------------------- */
 void vp_fw_apply_params(vp_fw_t *fw, const vp_fw_params_t *np);
 
+/* the last torque lack episode: from its first to its last tick lacking, s (0: none yet) */
+static inline float vp_fw_tlim_duration_s(const vp_fw_t *fw)
+{
+    return fw->tlim.ticks == 0u ? 0.0f : (float)(fw->tlim.t_last - fw->tlim.t_first) * 1e-6f;
+}
+
 /* ---- fw_tx.c: the step's tx queue; one slot is kept for TORQUE once a SYNC came --------- */
 typedef struct {
     vp_can_frame_t *tx;
@@ -170,9 +177,24 @@ void vp_fw_control(vp_fw_t *fw);   /* one control tick (drives running) */
 void vp_fw_set_gamma_target(vp_fw_t *fw, float deg);
 int64_t vp_fw_gamma_deg_to_q16(const vp_fw_t *fw, float deg);
 
+/* ---- fw_share.c --------------------------------------------------------------------------- */
+/* the torque pair from the wanted t2, t3 with gamma priority; the slave integrator (ki, ilim)
+ * advanced on eg over el unless the difference applied falls short in eg's direction */
+void vp_fw_share(vp_fw_t *fw, float ki, float ilim, float eg, float t2, float t3, float el);
+/* the tick's torque lack into the episode record (after the torques are set) */
+void vp_fw_lack(vp_fw_t *fw, float t2, float t3, float el);
+
 /* ---- fw_afc.c ----------------------------------------------------------------------------- */
-/* the harmonic feedforward of both channels (u_ff), adapted from u_fb when `adapt` */
-void vp_fw_afc_run(vp_fw_t *fw, bool adapt);
+/* cos, sin of k phi, k = 1..VP_FW_NH, of each channel's crank angle this tick */
+typedef struct {
+    float c[2][VP_FW_NH], s[2][VP_FW_NH];
+} vp_fw_harm_t;
+/* the harmonic feedforward of both channels (u_ff), adapted from u_fb when `adapt`; the tick's
+ * harmonics into h */
+void vp_fw_afc_run(vp_fw_t *fw, bool adapt, vp_fw_harm_t *h);
+/* the adaptation's back-calculation: aw (applied - wanted torque this tick, N m per channel)
+ * taken out of what the channels learn, at the plant input (no loop compensation) */
+void vp_fw_afc_backcalc(vp_fw_t *fw, const vp_fw_harm_t *h, const float aw[2]);
 void vp_fw_afc_update_comp(vp_fw_afc_t *a, const vp_fw_params_t *p, int ch, float omega);
 
 /* ---- fw_model.c --------------------------------------------------------------------------- */

@@ -23,6 +23,7 @@ void vp_fw_enter_fault(vp_fw_t *fw, uint8_t code)
             vp_fw_est_reset(&fw->est[ch]);
             fw->omega[ch] = 0.0f;
         }
+        fw->omega_avg = 0.0f;
     }
 }
 
@@ -62,6 +63,11 @@ void vp_fw_set_state(vp_fw_t *fw, uint8_t st)
     }
     fw->in_tol = fw->out_tol = false;
     fw->state = st;
+    /* a lack episode is judged within one state (fw->tlim keeps its whole span for the
+     * diagnostics) */
+    fw->tlim.t_eval = fw->t_now;
+    fw->tlim.err_deg = 0.0f;
+    fw->tlim.speed = false;
     fw->enabled = (st == VP_ST_SPINUP || st == VP_ST_LOCKED || st == VP_ST_STOPPING);
     if (!fw->enabled) {
         fw->tau[0] = fw->tau[1] = 0.0f;
@@ -178,6 +184,39 @@ static void supervise_sensors(vp_fw_t *fw)
     }
 }
 
+/* a lock that is lost, or never reached, while the drives lacked torque for gamma is reported
+ * as what it is: a lack episode (fw_share.c) went on at time t (the lock lost: when gamma
+ * left lock_lost_deg; the spin-up timeout: now) */
+static uint8_t lock_fault(const vp_fw_t *fw, uint32_t t)
+{
+    const vp_fw_tlim_t *l = &fw->tlim;
+    bool lacking = l->ticks > 0u && (int32_t)(t - l->t_first) >= 0 &&
+                   (int32_t)(t - l->t_last) <= (int32_t)fw->p.tlim_gap_us;
+    return lacking ? (uint8_t)VP_FLT_TORQUE_LIMIT : (uint8_t)VP_FLT_LOCK_LOST;
+}
+
+/* the lack episode's gamma error, and the fault when the drives lacked torque for
+ * tlim_fault_us: in SPINUP once the speed ramp is through (the lock would be due), in LOCKED
+ * once gamma left lock_tol_deg during the episode or the speed lacked */
+static void supervise_lack(vp_fw_t *fw, float gerr)
+{
+    vp_fw_tlim_t *l = &fw->tlim;
+    if (!l->active || !(fw->state == VP_ST_SPINUP || fw->state == VP_ST_LOCKED)) {
+        return;
+    }
+    l->err_deg = fmaxf(l->err_deg, gerr);
+    uint32_t lim = fw->p.tlim_fault_us;
+    uint32_t t0 = (int32_t)(l->t_eval - l->t_first) > 0 ? l->t_eval : l->t_first;
+    if (lim == 0u || (int32_t)(l->t_last - t0) < (int32_t)lim) {
+        return;
+    }
+    bool held = fw->state == VP_ST_LOCKED ? l->err_deg <= fw->p.lock_tol_deg && !l->speed
+                                          : fw->omega_ramp != fw->omega_target;
+    if (!held) {
+        vp_fw_enter_fault(fw, VP_FLT_TORQUE_LIMIT);
+    }
+}
+
 /* LOCKED: |gamma error| above lock_lost_deg for lock_lost_us -> LOCK_LOST */
 static void supervise_lock(vp_fw_t *fw, float gerr)
 {
@@ -189,7 +228,7 @@ static void supervise_lock(vp_fw_t *fw, float gerr)
             fw->out_tol = true;
             fw->t_out_tol = fw->t_now;
         } else if ((uint32_t)(fw->t_now - fw->t_out_tol) >= fw->p.lock_lost_us) {
-            vp_fw_enter_fault(fw, VP_FLT_LOCK_LOST);
+            vp_fw_enter_fault(fw, lock_fault(fw, fw->t_out_tol));
         }
     } else {
         fw->out_tol = false;
@@ -205,13 +244,13 @@ static void supervise_spinup(vp_fw_t *fw, float gerr)
     uint32_t now = fw->t_now;
     if (fw->state == VP_ST_SPINUP && p->spinup_timeout_us > 0u &&
         (uint32_t)(now - fw->t_spinup) >= p->spinup_timeout_us) {
-        vp_fw_enter_fault(fw, VP_FLT_LOCK_LOST);
+        vp_fw_enter_fault(fw, lock_fault(fw, now));
     }
     if (fw->state != VP_ST_SPINUP) {
         return;
     }
     bool ok = fw->omega_ramp == fw->omega_target &&
-              fabsf(fw->omega[VP_FW_CH3] - fw->omega_target) <= p->omega_tol &&
+              fabsf(fw->omega_avg - fw->omega_target) <= p->omega_tol &&
               fw->gamma_ref_q16 == fw->gamma_tgt_q16 && gerr <= p->lock_tol_deg;
     if (!ok) {
         fw->in_tol = false;
@@ -227,6 +266,7 @@ void vp_fw_supervise_tick(vp_fw_t *fw)
 {
     supervise_sensors(fw);
     float gerr = fabsf(fw->gamma_err) / VP_RAD_PER_DEGF;
+    supervise_lack(fw, gerr);
     supervise_lock(fw, gerr);
     supervise_spinup(fw, gerr);
     if (fw->state == VP_ST_STOPPING && fw->omega_ramp == 0.0f &&

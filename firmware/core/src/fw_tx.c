@@ -54,11 +54,17 @@ void vp_fw_tx_boot(vp_fw_t *fw, vp_fw_txq_t *q)
     fw->t_orbit = fw->t_now;
 }
 
+/* EMCY info: for TORQUE_LIMIT the drive, the torque it lacked and for how long (proto.h
+ * vp_tlim_info_t), for any other fault the latched fault bits */
 static void tx_emcy(vp_fw_t *fw, vp_fw_txq_t *q)
 {
+    uint32_t info = (uint32_t)fw->faults;
+    if (fw->fault == VP_FLT_TORQUE_LIMIT) {
+        vp_tlim_info_t ti = {fw->tlim.drive, fw->tlim.lack_nm, vp_fw_tlim_duration_s(fw)};
+        info = vp_tlim_info_pack(&ti);
+    }
     vp_emcy_t em = {VP_NODE_FW, vp_fw_emcy_code(fw->fault),
-                    (uint8_t)(VP_EMCY_REG_GENERIC | VP_EMCY_REG_COMM), fw->fault,
-                    (uint32_t)fw->faults};
+                    (uint8_t)(VP_EMCY_REG_GENERIC | VP_EMCY_REG_COMM), fw->fault, info};
     vp_can_frame_t f;
     vp_encode_emcy(&em, &f);
     vp_fw_tx_push(fw, q, &f);
@@ -82,7 +88,10 @@ static void tx_status(vp_fw_t *fw, vp_fw_txq_t *q)
     st.gamma_cdeg = vp_sat_i16(vp_fw_gamma_deg(fw) * 100.0f);
     st.omega_crads = vp_sat_i16(fw->omega[VP_FW_CH3] * 100.0f);
     st.counter = next_counter(&fw->ctr_status);
-    st.flags = fw->enabled ? VP_STATUS_F_ENABLED : 0u;
+    st.flags = (uint8_t)((fw->enabled ? VP_STATUS_F_ENABLED : 0u) |
+                         (fw->shared_seen ? VP_STATUS_F_SHARED : 0u) |
+                         (fw->lack_seen ? VP_STATUS_F_LACK : 0u));
+    fw->shared_seen = fw->lack_seen = false;
     vp_can_frame_t f;
     vp_encode_status(&st, &f);
     vp_fw_tx_push(fw, q, &f);

@@ -99,6 +99,15 @@ typedef struct {
     float slip_reseed_deg;
     uint32_t spinup_timeout_us;
     float orbit_deadband_deg;
+    /* torque saturation shared between the drives, adaptation under it, lock criterion */
+    float gamma_priority;
+    uint32_t lock_omega_tc_us;
+    float afc_mu_boost;
+    uint32_t afc_boost_tc_us;
+    float tlim_min_nm;
+    uint32_t tlim_gap_us;
+    uint32_t tlim_fault_us;
+    uint32_t afc_slow_tc_us;
 } vp_fw_params_t;
 
 void vp_fw_params_default(vp_fw_params_t *p);
@@ -131,6 +140,7 @@ void vp_fw_est_predict(vp_fw_est_t *e, float dt);
 /* adaptive harmonic feedforward of one channel */
 typedef struct {
     float c_re[VP_FW_NH], c_im[VP_FW_NH]; /* feedforward phasors, N m */
+    float s_re[VP_FW_NH], s_im[VP_FW_NH]; /* the same low-passed (afc_slow_tc_us) */
     float g_re[VP_FW_NH], g_im[VP_FW_NH]; /* 1/T(e^{j k w dt}) compensation */
     float g_omega;                        /* speed the compensation was computed at */
 } vp_fw_afc_t;
@@ -175,6 +185,21 @@ typedef struct {
 typedef struct {
     float integ; /* integral term, output units */
 } vp_fw_pid_t;
+
+/* a torque lack episode: ticks in which no split of the two drives' torque delivered the
+ * difference gamma asked for, recurring within tlim_gap_us of each other */
+typedef struct {
+    bool active;      /* the last lack is at most tlim_gap_us old */
+    uint8_t drive;    /* 2 or 3: the drive whose own demand was further beyond its limit */
+    float lack_nm;    /* largest lack of the episode, N m */
+    uint32_t t_first; /* first and last tick lacking, us */
+    uint32_t t_last;
+    uint32_t ticks; /* ticks lacking in the episode */
+    /* judged in the present state only (fw_sm.c): since t_eval (state entry, us) */
+    uint32_t t_eval;
+    float err_deg; /* largest |gamma error| while the episode was active, deg */
+    bool speed;    /* the speed lacked (not only gamma): the master's speed torque given up */
+} vp_fw_tlim_t;
 
 /* orbit loop phases */
 #define VP_FW_ORB_WAIT 0u    /* gamma reference moving or settling */
@@ -239,10 +264,20 @@ struct vp_fw {
                          * master integrates in theta_v) */
     float u_fb[2];      /* feedback torques */
     float u_ff[2];      /* AFC feedforward torques */
+    float ff3_slow;     /* the master's AFC torque from its low-passed phasors */
     float tau[2];       /* commanded torque, N m */
     bool enabled;
     bool loop_init;
     vp_fw_afc_t afc[2];
+    float aw[2];     /* N m, applied - wanted of the last tick, for the adaptation (back-calc.) */
+    float mu_boost;  /* adaptation gain boost left, 1 before LOCKED, decaying to 0 once LOCKED */
+    float omega_avg; /* rad/s, master speed low-passed over lock_omega_tc_us (lock criterion) */
+    /* torque saturation: sharing and lack (no split held gamma) */
+    bool shared_seen, lack_seen; /* since the last STATUS (its flags) */
+    uint32_t share_ticks;        /* ticks the master gave up speed torque for gamma */
+    float given_up;              /* N m, master torque applied - wanted, low-passed */
+    float lack_gamma;            /* N m, |t2 - t3| beyond 2 tau_max, low-passed (5 ms) */
+    vp_fw_tlim_t tlim;           /* the last (or the present) lack episode */
     /* supervision timers */
     uint32_t t_in_tol;  /* time the lock conditions have held */
     uint32_t t_spinup;  /* SPINUP entered (or its speed target changed) */

@@ -1,0 +1,208 @@
+/* closed loop in process on plants that are not the nominal one (issue 10): the hard cell
+ * (k2 = 0.85 k3 with m1 + 20 %), plant events while LOCKED, a slowly varying material load,
+ * drives too weak for the load. Same fixture as test_fw_closedloop.c (tests/fixture: the real
+ * plant node and the controller core over encoded frames); errors from the plant's true crank
+ * angles. Label "closedloop". */
+#include "fx.h"
+
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include <cmocka.h>
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+static fx_t fx;
+
+typedef struct {
+    double n, s2, peak;
+} stat_t;
+
+static void stat_add(stat_t *s, double e)
+{
+    s->n += 1.0;
+    s->s2 += e * e;
+    s->peak = fmax(s->peak, fabs(e));
+}
+
+static double stat_rms(const stat_t *s)
+{
+    return s->n > 0.0 ? sqrt(s->s2 / s->n) : NAN;
+}
+
+/* START to 15 Hz, gamma 0 from rest; the time to LOCKED (-1: not within max_s) */
+static double start(const vp_params_t *pp, double max_s)
+{
+    assert_int_equal(fx_init(&fx, pp, NULL), 0);
+    fx_run(&fx, 0.05);
+    fx_cmd(&fx, VP_CMD_START, VP_CMD_F_OMEGA | VP_CMD_F_GAMMA, 94.2477796f, 0.0f);
+    double t0 = fx_time(&fx);
+    while (fx_time(&fx) - t0 < max_s) {
+        fx_tick(&fx);
+        if (fx.fw.state == VP_ST_LOCKED) {
+            return fx_time(&fx) - t0;
+        }
+    }
+    return -1.0;
+}
+
+/* ticks until plant time t_end, every tick LOCKED; the true gamma error into st */
+static void hold_until(double t_end, stat_t *st)
+{
+    while (fx_time(&fx) < t_end) {
+        fx_tick(&fx);
+        assert_int_equal(fx.fw.state, VP_ST_LOCKED);
+        stat_add(st, fx_gamma_true_err_deg(&fx, 0.0));
+    }
+}
+
+/* The issue's hard cell: k2 = 0.85 k3 (crank 2 needs 67.8 N m peak with ideal drives, past the
+ * 58 N m command limit) with m1 + 20 %. Before gamma priority it never locked (SPINUP 20 s,
+ * then LOCK_LOST). Now: LOCKED within 3 s, RMS <= 0.05, peak <= 0.15 deg from the lock instant
+ * on, the master giving up speed torque so that gamma holds. */
+static void test_hard_cell(void **s)
+{
+    (void)s;
+    vp_params_t pp;
+    fx_default_plant(&pp);
+    pp.k[VP_CH2] = 0.85 * pp.k[VP_CH3];
+    pp.m1 *= 1.2;
+    double t = start(&pp, 3.0);
+    stat_t st = {0};
+    bool shared = false;
+    double t_end = fx_time(&fx) + 4.0;
+    while (fx_time(&fx) < t_end) {
+        fx_tick(&fx);
+        assert_int_equal(fx.fw.state, VP_ST_LOCKED);
+        stat_add(&st, fx_gamma_true_err_deg(&fx, 0.0));
+        shared = shared || (fx.status.flags & VP_STATUS_F_SHARED);
+    }
+    printf("k2 = 0.85 k3, m1 + 20 %%: LOCKED after %.3f s; over 4 s from the lock: RMS %.4f, "
+           "peak %.4f deg; the master shared %.2f s\n",
+           t, stat_rms(&st), st.peak, (double)fx.fw.share_ticks * 1e-3);
+    assert_true(t > 0.0 && t <= 3.0);
+    assert_true(stat_rms(&st) <= 0.05);
+    assert_true(st.peak <= 0.15);
+    assert_true(shared); /* STATUS F_Shared: the torque was shared */
+    assert_int_equal(fx.fw.faults, 0);
+}
+
+static void add_event(vp_params_t *pp, double t, const char *key, const char *value)
+{
+    vp_event_t *e = &pp->events[pp->n_events++];
+    e->t = t;
+    snprintf(e->key, sizeof e->key, "%s", key);
+    snprintf(e->value, sizeof e->value, "%s", value);
+}
+
+/* Plant events while LOCKED on the default plant: m1 + 20 % at t = 10 s, k2 - 15 % at
+ * t = 15 s (plant time), which ends on the hard cell. The lock holds throughout and the
+ * adaptation follows each change. Measured: m1 step peak 0.14 deg; the k2 step (crank 2's
+ * branch, m2 on k2, moves to 92 rad/s, next to the 94 rad/s drive speed) peaks at 0.6 deg
+ * within the first 0.1 s, before any adaptation can act: the phase loop passes 1 and 2 times
+ * the crank frequency almost unattenuated (|S| 0.44 and 0.78 at 80 rad/s), see
+ * firmware/README.md. Guarded: the m1 step within 0.15 deg, the k2 step within 0.8 deg and
+ * back under 0.05 deg RMS within 1.5 s. */
+static void test_plant_events(void **s)
+{
+    (void)s;
+    vp_params_t pp;
+    fx_default_plant(&pp);
+    char m1[32], k2[32];
+    snprintf(m1, sizeof m1, "%.6g", pp.m1 * 1.2);
+    snprintf(k2, sizeof k2, "%.6g", pp.k[VP_CH2] * 0.85);
+    add_event(&pp, 10.0, "m1", m1);
+    add_event(&pp, 15.0, "k2", k2);
+    assert_true(start(&pp, 3.0) > 0.0);
+    stat_t before = {0}, after_m1 = {0}, after_k2 = {0}, settled = {0};
+    hold_until(10.0, &before);
+    hold_until(15.0, &after_m1);
+    hold_until(16.5, &after_k2);
+    hold_until(18.0, &settled);
+    printf("plant events while LOCKED: before (lock..10 s) peak %.4f deg; m1 + 20 %% at 10 s: "
+           "peak %.4f deg; k2 - 15 %% at 15 s: peak %.4f deg, then 16.5..18 s RMS %.4f peak "
+           "%.4f deg\n",
+           before.peak, after_m1.peak, after_k2.peak, stat_rms(&settled), settled.peak);
+    assert_true(fabs(pp.m1 - fx.pn.plant.p.m1) > 1.0); /* the events were applied */
+    assert_true(after_m1.peak <= 0.15);
+    assert_true(after_k2.peak <= 0.8);
+    assert_true(stat_rms(&settled) <= 0.05);
+    assert_true(settled.peak <= 0.15);
+    assert_int_equal(fx.fw.faults, 0);
+}
+
+/* A slowly varying material load: m1 50 -> 60 -> 40 -> 50 kg (+-20 %) over 10 s, while LOCKED;
+ * the adaptation follows it */
+static void test_material_load(void **s)
+{
+    (void)s;
+    assert_true(start(NULL, 3.0) > 0.0);
+    fx_run(&fx, 1.0);
+    stat_t st = {0};
+    const double m10 = fx.pn.plant.p.m1, t0 = fx_time(&fx);
+    for (long k = 0; k < 10000; k++) {
+        if (k % 10 == 0) {
+            char v[32], err[160];
+            snprintf(v, sizeof v, "%.6f", m10 * (1.0 + 0.2 * sin(6.283185307 * (double)k / 1e4)));
+            assert_int_equal(vp_plant_set_param(&fx.pn.plant, "m1", v, err, sizeof err), 0);
+        }
+        fx_tick(&fx);
+        assert_int_equal(fx.fw.state, VP_ST_LOCKED);
+        stat_add(&st, fx_gamma_true_err_deg(&fx, 0.0));
+    }
+    printf("m1 +-20 %% over %.0f s while LOCKED: RMS %.4f, peak %.4f deg\n", fx_time(&fx) - t0,
+           stat_rms(&st), st.peak);
+    assert_true(stat_rms(&st) <= 0.05);
+    assert_true(st.peak <= 0.15);
+}
+
+/* Drives too weak for the load (0.7 x the nominal peak load: no split carries it): the named
+ * diagnostic within seconds, drives off, instead of SPINUP at the limits for 20 s */
+static void test_weak_drives(void **s)
+{
+    (void)s;
+    vp_params_t pp;
+    fx_default_plant(&pp);
+    pp.tau_max = 0.7 * 48.2;
+    vp_fw_params_t fp;
+    vp_fw_params_default(&fp);
+    fp.tau_max = (float)(pp.tau_max * 58.0 / 60.0);
+    assert_int_equal(fx_init(&fx, &pp, &fp), 0);
+    fx_run(&fx, 0.05);
+    fx_cmd(&fx, VP_CMD_START, VP_CMD_F_OMEGA | VP_CMD_F_GAMMA, 94.2477796f, 0.0f);
+    double t0 = fx_time(&fx);
+    bool lack = false;
+    while (fx.fw.state != VP_ST_FAULT && fx_time(&fx) - t0 < 6.0) {
+        fx_tick(&fx);
+        lack = lack || (fx.status.flags & VP_STATUS_F_LACK);
+    }
+    fx_run(&fx, 0.05);
+    vp_tlim_info_t ti;
+    vp_tlim_info_unpack(fx.emcy.info, &ti);
+    printf("drives at %.1f N m: %s %s after %.2f s; EMCY: drive %u lacked %.1f N m for %.2f s\n",
+           pp.tau_max, vp_state_str(fx.fw.state), vp_fault_str(fx.fw.fault), fx_time(&fx) - t0,
+           (unsigned)ti.drive, (double)ti.lack_nm, (double)ti.duration_s);
+    assert_true(lack);
+    assert_int_equal(fx.fw.fault, VP_FLT_TORQUE_LIMIT);
+    assert_true(fx_time(&fx) - t0 < 4.0);
+    assert_int_equal(fx.emcy.vp_fault, VP_FLT_TORQUE_LIMIT);
+    assert_true(ti.drive == 2 || ti.drive == 3);
+    assert_true(ti.lack_nm > 5.0f && ti.duration_s >= 0.99f);
+    assert_int_equal(fx.torque.flags, 0);
+    assert_int_equal(fx.torque.cnm[0], 0);
+    assert_int_equal(fx.torque.cnm[1], 0);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_hard_cell),
+        cmocka_unit_test(test_plant_events),
+        cmocka_unit_test(test_material_load),
+        cmocka_unit_test(test_weak_drives),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
