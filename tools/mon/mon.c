@@ -294,6 +294,7 @@ void mon_node(const mon_t *m, uint8_t node, mon_node_t *o)
         o->emcy_seen = true;
         o->emcy_code = (uint16_t)m->st[e].raw[0];
         o->emcy_fault = (uint8_t)m->st[e].raw[2];
+        o->emcy_info = (uint32_t)m->st[e].raw[3];
         o->emcy_age_s = (double)(m->t_now - m->st[e].t_good) * 1e-6;
     }
 }
@@ -335,7 +336,7 @@ static void fw_alarms(const mon_t *m, mon_alarms_t *a)
     }
     if (m->st[lp].have && m->st[lp].raw[2] != 0) {
         int len = snprintf(t, sizeof t, "FW latched faults:");
-        for (uint8_t c = 1; c <= VP_FLT_DRIVE_WDG && len < (int)sizeof t; c++) {
+        for (uint8_t c = 1; c <= VP_FLT_TORQUE_LIMIT && len < (int)sizeof t; c++) {
             if (m->st[lp].raw[2] & (1 << (c - 1))) {
                 len += snprintf(t + len, sizeof t - (size_t)len, " %s", vp_fault_str(c));
             }
@@ -363,9 +364,16 @@ void mon_alarms(const mon_t *m, mon_alarms_t *a)
             add(a, (size_t)mon_msg_index(VP_ID_HB(node)), t);
         }
         if (nd.emcy_seen && nd.emcy_code != VP_EMCY_NO_ERROR) {
-            snprintf(t, sizeof t, "%s EMCY %s (0x%04X), %s, %.1f s ago", nd.name,
+            char why[64] = "";
+            if (node == VP_NODE_FW && nd.emcy_fault == VP_FLT_TORQUE_LIMIT) {
+                vp_tlim_info_t ti;
+                vp_tlim_info_unpack(nd.emcy_info, &ti);
+                snprintf(why, sizeof why, " (drive %u lacked %.1f N m for %.2f s)",
+                         (unsigned)ti.drive, (double)ti.lack_nm, (double)ti.duration_s);
+            }
+            snprintf(t, sizeof t, "%s EMCY %s (0x%04X), %s%s, %.1f s ago", nd.name,
                      mon_emcy_str(nd.emcy_code), (unsigned)nd.emcy_code,
-                     vp_fault_str(nd.emcy_fault), nd.emcy_age_s);
+                     vp_fault_str(nd.emcy_fault), why, nd.emcy_age_s);
             add(a, (size_t)mon_msg_index(VP_ID_EMCY(node)), t);
         }
     }

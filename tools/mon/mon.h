@@ -157,6 +157,7 @@ typedef struct {
     bool emcy_seen;
     uint16_t emcy_code;
     uint8_t emcy_fault;
+    uint32_t emcy_info; /* fault specific (TORQUE_LIMIT: vp_tlim_info_t) */
     double emcy_age_s;
 } mon_node_t;
 

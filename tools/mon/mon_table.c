@@ -17,10 +17,10 @@
 
 static const mon_enum_t k_state[] = {{0, "BOOT"},     {1, "IDLE"},  {2, "SPINUP"}, {3, "LOCKED"},
                                      {4, "STOPPING"}, {5, "FAULT"}, {0, NULL}};
-static const mon_enum_t k_fault[] = {
-    {0, "NONE"},      {1, "SYNC_TIMEOUT"}, {2, "SENSOR_TIMEOUT"}, {3, "E2E_RATE"}, {4, "OVERSPEED"},
-    {5, "LOCK_LOST"}, {6, "PLANT_HB"},     {7, "ENCODER"},        {8, "PARAM"},    {9, "DRIVE_WDG"},
-    {0, NULL}};
+static const mon_enum_t k_fault[] = {{0, "NONE"},      {1, "SYNC_TIMEOUT"},  {2, "SENSOR_TIMEOUT"},
+                                     {3, "E2E_RATE"},  {4, "OVERSPEED"},     {5, "LOCK_LOST"},
+                                     {6, "PLANT_HB"},  {7, "ENCODER"},       {8, "PARAM"},
+                                     {9, "DRIVE_WDG"}, {10, "TORQUE_LIMIT"}, {0, NULL}};
 static const mon_enum_t k_cmd[] = {{0, "NOP"},   {1, "START"}, {2, "STOP"},
                                    {3, "RESET"}, {4, "SET"},   {0, NULL}};
 static const mon_enum_t k_result[] = {{0, "APPLIED"},   {1, "NO_CHANGE"},     {2, "REFUSED_STATE"},
@@ -79,6 +79,8 @@ static const mon_sig_t s_status[] = {E("State", k_state),
                                      V("Omega", "rad/s", 0.01),
                                      CNT,
                                      V("F_Enabled", "", 1),
+                                     V("F_Shared", "", 1),
+                                     V("F_Lack", "", 1),
                                      CRC};
 static const mon_sig_t s_orbit[] = {V("AmpX", "mm", 0.001),
                                     V("AmpY", "mm", 0.001),
@@ -219,7 +221,9 @@ static int dec_status(const vp_can_frame_t *f, int64_t r[MON_SIG_MAX])
         r[3] = m.omega_crads;
         r[4] = m.counter;
         r[5] = bit(m.flags, VP_STATUS_F_ENABLED);
-        r[6] = crc_of(f);
+        r[6] = bit(m.flags, VP_STATUS_F_SHARED);
+        r[7] = bit(m.flags, VP_STATUS_F_LACK);
+        r[8] = crc_of(f);
     }
     return rc;
 }
