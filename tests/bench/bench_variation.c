@@ -14,6 +14,7 @@
  * lines, drive torque limit 1.1x..2x the nominal peak load. Processes: -j N.
  */
 #define _POSIX_C_SOURCE 200809L
+#include "bench_variation.h"
 #include "fx.h"
 #include "vp/vpmath.h"
 
@@ -24,31 +25,6 @@
 #include <string.h>
 #include <sys/wait.h>
 #include <unistd.h>
-
-#define NOMINAL_PEAK_LOAD 48.2 /* N m, crank 2 with ideal drives on the nominal plant */
-
-typedef struct {
-    double k2f;     /* k2 = k2f k3 */
-    double m1f;     /* m1 factor */
-    double Jf;      /* plant drive inertia factor (the controller assumes the nominal J) */
-    double lag;     /* plant current-loop lag s (the controller assumes 1 ms) */
-    double coulf;   /* Coulomb friction factor */
-    unsigned lines; /* encoder lines */
-    double tauf;    /* drive torque limit = tauf x NOMINAL_PEAK_LOAD (0: the nominal 60 N m) */
-} cell_t;
-
-typedef struct {
-    double need_d, need_sum; /* N m: max |tau2 - tau3|, mean(tau2 + tau3), ideal drives */
-    double need_cmd;         /* N m: max |d + lag d'|, the command difference through the lag */
-    double tau_drive;        /* drive limit N m */
-    double tau_fw;           /* controller's limit N m */
-    double t_lock;           /* s after START, < 0: never */
-    double rms, peak;
-    double tau_peak, t_sat, w_pp;
-    double base_rms, base_peak; /* baseline controller: the last 3 s, whatever its state */
-    int feasible, drives_off, pass;
-    uint8_t state, fault, base_fault;
-} result_t;
 
 static void plant_of(const cell_t *c, vp_params_t *pp)
 {
@@ -133,8 +109,12 @@ static int need(const cell_t *c, double T, result_t *r)
     r->need_d = dmax;
     r->need_cmd = cmax;
     r->need_sum = sum / (double)n;
-    const double cmean = (r->need_sum - dsum / (double)n) / 2.0;
-    r->feasible = cmax <= 2.0 * T && cmean >= lo / (double)n && cmean <= hi / (double)n;
+    /* mean(tau2 + tau3) = 2 mean(c) + mean(d): the range the allowed c leaves it */
+    r->mean_lo = 2.0 * lo / (double)n + dsum / (double)n;
+    r->mean_hi = 2.0 * hi / (double)n + dsum / (double)n;
+    r->why = (cmax > 2.0 * T ? WHY_DIFF : 0u) |
+             (r->need_sum < r->mean_lo || r->need_sum > r->mean_hi ? WHY_MEAN : 0u);
+    r->feasible = r->why == 0u;
     return 0;
 }
 
@@ -175,7 +155,7 @@ static int run_one(const cell_t *c, int baseline, double dur, result_t *r)
     double s2 = 0, wmin = 1e9, wmax = -1e9, pk = 0;
     long n = 0, nsat = 0;
     const double tlim = fx.fw.p.tau_max - 1e-3;
-    r->t_lock = -1;
+    r->t_lock = r->t_fault = -1;
     while (fx_time(&fx) - t0 < dur) {
         fx_tick(&fx);
         const double t = fx_time(&fx) - t0;
@@ -184,6 +164,9 @@ static int run_one(const cell_t *c, int baseline, double dur, result_t *r)
         nsat += tq >= tlim;
         if (r->t_lock < 0 && fx.fw.state == VP_ST_LOCKED) {
             r->t_lock = t;
+        }
+        if (r->t_fault < 0 && fx.fw.state == VP_ST_FAULT) {
+            r->t_fault = t;
         }
         const int in = baseline ? t >= dur - 3.0 : r->t_lock >= 0 && fx.fw.state == VP_ST_LOCKED;
         if (in) {
@@ -198,7 +181,10 @@ static int run_one(const cell_t *c, int baseline, double dur, result_t *r)
     if (baseline) {
         r->base_rms = n ? sqrt(s2 / (double)n) : NAN;
         r->base_peak = n ? pk : NAN;
+        r->base_state = fx.fw.state;
         r->base_fault = fx.fw.fault;
+        r->base_tau_peak = r->tau_peak;
+        r->base_t_sat = (double)nsat * 1e-3;
         return 0;
     }
     r->rms = n ? sqrt(s2 / (double)n) : NAN;
@@ -207,7 +193,16 @@ static int run_one(const cell_t *c, int baseline, double dur, result_t *r)
     r->t_sat = (double)nsat * 1e-3;
     r->state = fx.fw.state;
     r->fault = fx.fw.fault;
-    r->drives_off = fx.fw.tau[0] == 0.0f && fx.fw.tau[1] == 0.0f;
+    /* drives safe: the controller commands zero and the plant's drives got zero, disabled */
+    r->drives_off = fx.fw.tau[0] == 0.0f && fx.fw.tau[1] == 0.0f && fx.torque_seen &&
+                    fx.torque.flags == 0 && fx.torque.cnm[0] == 0 && fx.torque.cnm[1] == 0;
+    if (fx.fw.fault == VP_FLT_TORQUE_LIMIT && fx.emcy.vp_fault == VP_FLT_TORQUE_LIMIT) {
+        vp_tlim_info_t ti;
+        vp_tlim_info_unpack(fx.emcy.info, &ti);
+        r->tlim_drive = ti.drive;
+        r->tlim_lack_nm = ti.lack_nm;
+        r->tlim_dur_s = ti.duration_s;
+    }
     return 0;
 }
 
@@ -224,18 +219,27 @@ static int run(const cell_t *c, int with_baseline, double dur, result_t *r)
     }
     if (with_baseline) {
         result_t b = *r;
+        b.tau_peak = 0.0;
         if (run_one(c, 1, dur, &b) != 0) {
             return -1;
         }
         r->base_rms = b.base_rms;
         r->base_peak = b.base_peak;
+        r->base_state = b.base_state;
         r->base_fault = b.base_fault;
+        r->base_tau_peak = b.base_tau_peak;
+        r->base_t_sat = b.base_t_sat;
     }
+    const int held = r->t_lock >= 0 && r->t_lock <= 3.0 && r->state == VP_ST_LOCKED &&
+                     r->rms <= 0.05 && r->peak <= 0.15;
     if (r->feasible) {
-        r->pass = r->t_lock >= 0 && r->t_lock <= 3.0 && r->state == VP_ST_LOCKED &&
-                  r->rms <= 0.05 && r->peak <= 0.15;
+        r->pass = held;
     } else {
-        r->pass = r->state == VP_ST_FAULT && r->fault == VP_FLT_TORQUE_LIMIT && r->drives_off;
+        /* the estimate neglects the loads' change with the speed ripple: a cell it calls
+         * infeasible that the controller holds in spec anyway is counted apart ("held") */
+        r->held = held;
+        r->pass = held || (r->state == VP_ST_FAULT && r->fault == VP_FLT_TORQUE_LIMIT &&
+                           r->drives_off && r->tlim_drive != 0u);
     }
     return 0;
 }
@@ -243,10 +247,14 @@ static int run(const cell_t *c, int with_baseline, double dur, result_t *r)
 static void usage(FILE *o)
 {
     fprintf(o,
-            "usage: bench_variation [--grid] [--no-baseline] [-j N] [--duration S] [--csv FILE]\n"
+            "usage: bench_variation [--grid | --full-grid] [--no-baseline] [-j N] [--duration S]\n"
+            "                       [--csv FILE]\n"
             "       bench_variation --cell K2F,M1F,JF,LAG_MS,COULF,LINES,TAUF\n"
             "The closed loop on non-nominal plants, in process (plant node + controller core).\n"
-            "  --grid         the full grid (2430 cells); default: one factor at a time\n"
+            "  --grid         the benchmark grid (735 cells: k2/k3 x m1 x lag x drive limit in\n"
+            "                 full, each with 5 combinations of J, Coulomb friction and encoder\n"
+            "                 lines, and weak drives 0.6..0.9x); default: one factor at a time\n"
+            "  --full-grid    every combination of the axes (2430 cells, about 4x as long)\n"
             "  --no-baseline  without the textbook baseline controller's run beside each cell\n"
             "  -j N           processes (default 2)\n"
             "  --duration S   simulated seconds per cell (default 6)\n"
@@ -255,113 +263,12 @@ static void usage(FILE *o)
             "                 as a multiple of the nominal peak load 48.2 N m, 0: 60 N m)\n"
             "Feasible: with ideal drives at 15 Hz and gamma 0, the command difference that\n"
             "delivers tau2 - tau3 = d(t) through the drive lag, d + lag d', stays within\n"
-            "2 tau_max (need_c), and the mean load fits what is left to the common part.\n"
+            "2 tau_max (need_c; else why: diff), and the mean load fits what is left to the\n"
+            "common part (mean_lo..mean_hi; else why: mean).\n"
             "Pass: a feasible cell locks within 3 s with gamma RMS <= 0.05 deg and peak\n"
-            "<= 0.15 deg while LOCKED; an infeasible one ends in FAULT TORQUE_LIMIT with\n"
-            "zero torque.\n");
+            "<= 0.15 deg while LOCKED; an infeasible one ends in FAULT TORQUE_LIMIT, its EMCY\n"
+            "naming the drive, with zero torque commanded and the drives disabled.\n");
 }
-
-/* "K2F,M1F,JF,LAG_MS,COULF,LINES,TAUF": one cell (TAUF 0: the nominal 60 N m drives) */
-static int parse_cell(const char *s, cell_t *c)
-{
-    double v[7];
-    const char *q = s;
-    for (int k = 0; k < 7; k++) {
-        char *end;
-        v[k] = strtod(q, &end);
-        if (end == q || (k < 6 && *end != ',') || (k == 6 && *end != '\0')) {
-            return -1;
-        }
-        q = end + 1;
-    }
-    if (!(v[0] > 0 && v[1] > 0 && v[2] > 0 && v[3] >= 0 && v[4] >= 0 && v[5] >= 1 && v[6] >= 0)) {
-        return -1;
-    }
-    *c = (cell_t){v[0], v[1], v[2], v[3] * 1e-3, v[4], (unsigned)v[5], v[6]};
-    return 0;
-}
-
-static size_t make_cells(int grid, cell_t *out, size_t cap)
-{
-    static const double k2[] = {0.8, 0.9, 1.0, 1.1, 1.2}, m1[] = {0.8, 1.0, 1.2},
-                        J[] = {0.75, 1.0, 1.25}, lag[] = {0.5e-3, 1e-3, 2e-3}, cf[] = {1, 4},
-                        tf[] = {1.1, 1.5, 2.0};
-    static const unsigned ln[] = {1024, 4096, 16384};
-    const cell_t nom = {1.0, 1.0, 1.0, 1e-3, 1.0, 4096, 0};
-    size_t n = 0;
-#define NA(a) (sizeof(a) / sizeof((a)[0]))
-    if (grid) {
-        /* every combination, the last factor fastest (mixed-radix count) */
-        const size_t dims[7] = {NA(k2), NA(m1), NA(J), NA(lag), NA(cf), NA(ln), NA(tf)};
-        size_t total = 1;
-        for (int k = 0; k < 7; k++) {
-            total *= dims[k];
-        }
-        for (size_t i = 0; i < total && i < cap; i++) {
-            size_t ix[7], r = i;
-            for (int k = 6; k >= 0; k--) {
-                ix[k] = r % dims[k];
-                r /= dims[k];
-            }
-            out[i] = (cell_t){k2[ix[0]], m1[ix[1]], J[ix[2]], lag[ix[3]],
-                              cf[ix[4]], ln[ix[5]], tf[ix[6]]};
-        }
-        n = total;
-        return n;
-    }
-    /* one factor at a time around the nominal cell, then the hard case */
-    out[n++] = nom;
-    for (size_t i = 0; i < NA(k2); i++) {
-        out[n] = nom, out[n++].k2f = k2[i];
-    }
-    for (size_t i = 0; i < NA(m1); i++) {
-        out[n] = nom, out[n++].m1f = m1[i];
-    }
-    for (size_t i = 0; i < NA(J); i++) {
-        out[n] = nom, out[n++].Jf = J[i];
-    }
-    for (size_t i = 0; i < NA(lag); i++) {
-        out[n] = nom, out[n++].lag = lag[i];
-    }
-    out[n] = nom, out[n++].coulf = 4;
-    for (size_t i = 0; i < NA(ln); i++) {
-        out[n] = nom, out[n++].lines = ln[i];
-    }
-    for (size_t i = 0; i < NA(tf); i++) {
-        out[n] = nom, out[n++].tauf = tf[i];
-    }
-    /* the hard cell; the tightest grid corner */
-    out[n] = nom, out[n].k2f = 0.85, out[n++].m1f = 1.2;
-    out[n] = nom, out[n].k2f = 0.8, out[n].m1f = 1.2, out[n++].tauf = 1.1;
-    /* below the grid: drives weaker than the load, where the diagnostic has to speak */
-    static const double weak[] = {0.9, 0.8, 0.7, 0.6};
-    for (size_t i = 0; i < NA(weak); i++) {
-        out[n] = nom, out[n++].tauf = weak[i];
-    }
-    out[n] = nom, out[n].k2f = 0.8, out[n++].tauf = 0.9;
-    out[n] = nom, out[n].k2f = 0.85, out[n].m1f = 1.2, out[n++].tauf = 0.8;
-#undef NA
-    return n;
-}
-
-static void row(FILE *o, const cell_t *c, const result_t *r)
-{
-    fprintf(o,
-            "%5.2f %5.2f %5.2f %4.1f %3.0f %6u %5.1f | %6.1f %6.1f %6.1f %-3s | %6.3f %7.4f %7.4f "
-            "%6.1f %5.2f %5.2f %-7s %-12s | %7.4f %7.4f | %s\n",
-            c->k2f, c->m1f, c->Jf, c->lag * 1e3, c->coulf, c->lines, r->tau_drive, r->need_d,
-            r->need_cmd, 2.0 * r->tau_fw, r->feasible ? "yes" : "NO", r->t_lock, r->rms, r->peak,
-            r->tau_peak, r->t_sat, r->w_pp, vp_state_str(r->state), vp_fault_str(r->fault),
-            r->base_rms, r->base_peak, r->pass ? "pass" : "FAIL");
-}
-
-typedef struct {
-    int grid, baseline, jobs;
-    double dur;
-    const char *csv;
-    cell_t one;
-    int have_one;
-} opts_t;
 
 /* 0 ok, 1 --help shown, 2 bad option (message printed) */
 static int parse_args(int argc, char **argv, opts_t *o)
@@ -374,6 +281,8 @@ static int parse_args(int argc, char **argv, opts_t *o)
         char *end = NULL;
         if (strcmp(argv[i], "--grid") == 0) {
             o->grid = 1;
+        } else if (strcmp(argv[i], "--full-grid") == 0) {
+            o->grid = o->full = 1;
         } else if (strcmp(argv[i], "--no-baseline") == 0) {
             o->baseline = 0;
         } else if (strcmp(argv[i], "-j") == 0 && i + 1 < argc) {
@@ -454,82 +363,6 @@ static int run_cells(const cell_t *cells, size_t n, const opts_t *o, result_t *r
     return 0;
 }
 
-static void csv_row(FILE *co, const cell_t *c, const result_t *r)
-{
-    fprintf(co,
-            "%g,%g,%g,%g,%g,%u,%.2f,%.2f,%.2f,%.2f,%d,%.3f,%.5f,%.5f,%.2f,%.3f,%.3f,%s,%s,%.5f,"
-            "%.5f,%d\n",
-            c->k2f, c->m1f, c->Jf, c->lag * 1e3, c->coulf, c->lines, r->tau_drive, r->need_d,
-            r->need_cmd, 2.0 * r->tau_fw, r->feasible, r->t_lock, r->rms, r->peak, r->tau_peak,
-            r->t_sat, r->w_pp, vp_state_str(r->state), vp_fault_str(r->fault), r->base_rms,
-            r->base_peak, r->pass);
-}
-
-/* the table (the grid: failures only) and the summary; 0 ok, 2 the CSV cannot be written */
-static int report(const cell_t *cells, const result_t *res, size_t n, const opts_t *o)
-{
-    FILE *co = o->csv ? fopen(o->csv, "w") : NULL;
-    if (o->csv && !co) {
-        fprintf(stderr, "bench_variation: %s: %s\n", o->csv, strerror(errno));
-        return 2;
-    }
-    printf(
-        "bench_variation: %zu cells, %.0f s each from rest to 15 Hz, gamma 0; gamma errors from "
-        "the plant's truth\n  phase+AFC (defaults): time to LOCKED, RMS / peak while LOCKED from "
-        "the lock instant, peak torque,\n  time at the limit, master speed p-p, end state; "
-        "baseline (textbook PID pair, bench_fw's tuning):\n  RMS / peak over the last 3 s\n",
-        n, o->dur);
-    if (!o->grid) {
-        printf("k2/k3    m1     J  lag Cf  lines  tauD | need_d need_c   2tau feas | lock_s     "
-               "rms    peak tau_pk sat_s  w_pp state   fault        | b_rms  b_peak  | verdict\n");
-    }
-    if (co) {
-        fprintf(co,
-                "k2f,m1f,Jf,lag_ms,coulf,lines,tau_drive,need_d,need_cmd,two_tau,feasible,t_lock,"
-                "rms_deg,peak_deg,tau_peak,t_sat,w_pp,state,fault,base_rms_deg,base_peak_deg,"
-                "pass\n");
-    }
-    unsigned nf = 0, nfp = 0, ni = 0, nip = 0;
-    double worst_rms = 0, worst_peak = 0, worst_lock = 0, base_rms = 0, base_peak = 0;
-    for (size_t i = 0; i < n; i++) {
-        const result_t *r = &res[i];
-        if (!o->grid || !r->pass) {
-            row(stdout, &cells[i], r);
-        }
-        if (co) {
-            csv_row(co, &cells[i], r);
-        }
-        if (!r->feasible) {
-            ni++;
-            nip += (unsigned)r->pass;
-            continue;
-        }
-        nf++;
-        nfp += (unsigned)r->pass;
-        if (r->t_lock >= 0) {
-            worst_rms = fmax(worst_rms, r->rms);
-            worst_peak = fmax(worst_peak, r->peak);
-            worst_lock = fmax(worst_lock, r->t_lock);
-        }
-        if (o->baseline && isfinite(r->base_rms)) {
-            base_rms = fmax(base_rms, r->base_rms);
-            base_peak = fmax(base_peak, r->base_peak);
-        }
-    }
-    if (co) {
-        fclose(co);
-    }
-    printf("feasible cells: %u, passed %u (worst while locked: lock %.3f s, RMS %.4f deg, peak "
-           "%.4f deg)\ninfeasible cells (no split of 2 tau_max carries d + lag d', or the mean "
-           "load): %u, ended in FAULT TORQUE_LIMIT with zero torque: %u\n",
-           nf, nfp, worst_lock, worst_rms, worst_peak, ni, nip);
-    if (o->baseline) {
-        printf("baseline on the feasible cells, last 3 s: worst RMS %.4f deg, peak %.4f deg\n",
-               base_rms, base_peak);
-    }
-    return 0;
-}
-
 int main(int argc, char **argv)
 {
     opts_t o;
@@ -543,7 +376,7 @@ int main(int argc, char **argv)
     if (o.have_one) {
         cells[0] = o.one;
     } else {
-        n = make_cells(o.grid, cells, sizeof cells / sizeof cells[0]);
+        n = make_cells(o.grid, o.full, cells, sizeof cells / sizeof cells[0]);
     }
     if (run_cells(cells, n, &o, res) != 0) {
         return 1;
