@@ -162,8 +162,9 @@ static void row(FILE *o, const cell_t *c, const result_t *r)
     char end[48], bend[24];
     end_str(end, sizeof end, r);
     snprintf(bend, sizeof bend, "%s",
-             r->base_state == VP_ST_FAULT ? vp_fault_str(r->base_fault)
-                                          : vp_state_str(r->base_state));
+             !(r->base_tau_peak > 0.0)      ? "-" /* --no-baseline */
+             : r->base_state == VP_ST_FAULT ? vp_fault_str(r->base_fault)
+                                            : vp_state_str(r->base_state));
     fprintf(o,
             "%4.2f %4.2f %4.2f %3.1f %2.0f %5u %5.1f | %6.1f %6.1f %6.1f %-9s | %6.3f %7.4f "
             "%7.4f %5.1f %5.2f %5.2f %-32s | %7.4f %7.4f %5.1f %5.2f %-10s | %s\n",

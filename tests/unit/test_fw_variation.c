@@ -159,6 +159,35 @@ static void test_material_load(void **s)
     assert_true(st.peak <= 0.15);
 }
 
+/* Drives that differ from the controller's model (issue 10, ask 2): inertia and current-loop
+ * lag 25 % off the assumed J 0.05 kg m^2 and 1 ms, each corner on the hard cell (k2 0.85 k3,
+ * m1 + 20 %): LOCKED within 3 s and in spec over 3 s from the lock. Measured
+ * (fw.variation): lock 1.99..2.14 s, RMS 0.0084..0.0145 deg, peak 0.047..0.066 deg. */
+static void test_drive_mismatch(void **s)
+{
+    (void)s;
+    static const double jf[] = {0.75, 0.75, 1.25, 1.25},
+                        lag[] = {0.75e-3, 1.25e-3, 0.75e-3, 1.25e-3};
+    for (int i = 0; i < 4; i++) {
+        vp_params_t pp;
+        fx_default_plant(&pp);
+        pp.k[VP_CH2] = 0.85 * pp.k[VP_CH3];
+        pp.m1 *= 1.2;
+        pp.J *= jf[i];
+        pp.lag = lag[i];
+        double t = start(&pp, 3.0);
+        assert_true(t > 0.0 && t <= 3.0);
+        stat_t st = {0};
+        hold_until(fx_time(&fx) + 3.0, &st);
+        printf("hard cell, drive J %.2fx, lag %.2f ms (model 1x, 1 ms): LOCKED after %.3f s; "
+               "3 s from the lock: RMS %.4f, peak %.4f deg\n",
+               jf[i], lag[i] * 1e3, t, stat_rms(&st), st.peak);
+        assert_true(stat_rms(&st) <= 0.05);
+        assert_true(st.peak <= 0.15);
+        assert_int_equal(fx.fw.faults, 0);
+    }
+}
+
 /* Drives too weak for the load (0.7 x the nominal peak load: no split carries it): the named
  * diagnostic within seconds, drives off, instead of SPINUP at the limits for 20 s */
 static void test_weak_drives(void **s)
@@ -199,9 +228,8 @@ static void test_weak_drives(void **s)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_hard_cell),
-        cmocka_unit_test(test_plant_events),
-        cmocka_unit_test(test_material_load),
+        cmocka_unit_test(test_hard_cell),     cmocka_unit_test(test_plant_events),
+        cmocka_unit_test(test_material_load), cmocka_unit_test(test_drive_mismatch),
         cmocka_unit_test(test_weak_drives),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
