@@ -247,14 +247,16 @@ static int run(const cell_t *c, int with_baseline, double dur, result_t *r)
 static void usage(FILE *o)
 {
     fprintf(o,
-            "usage: bench_variation [--grid | --full-grid] [--no-baseline] [-j N] [--duration S]\n"
+            "usage: bench_variation [--grid | --quick] [--no-baseline] [-j N] [--duration S]\n"
             "                       [--csv FILE]\n"
             "       bench_variation --cell K2F,M1F,JF,LAG_MS,COULF,LINES,TAUF\n"
             "The closed loop on non-nominal plants, in process (plant node + controller core).\n"
-            "  --grid         the benchmark grid (735 cells: k2/k3 x m1 x lag x drive limit in\n"
-            "                 full, each with 5 combinations of J, Coulomb friction and encoder\n"
-            "                 lines, and weak drives 0.6..0.9x); default: one factor at a time\n"
-            "  --full-grid    every combination of the axes (2430 cells, about 4x as long)\n"
+            "  --grid         every combination of the axes (k2/k3 0.8..1.2, m1 0.8..1.2, J\n"
+            "                 0.75..1.25, lag 0.5..2 ms, Coulomb x1/x4, 1024..16384 lines, drive\n"
+            "                 limit 1.1..2x the nominal peak load: 2430 cells) and weak drives\n"
+            "                 0.6..0.9x over k2/k3 and m1 (60); default: one factor at a time\n"
+            "  --quick        the grid with k2/k3 x m1 x lag x drive limit in full but only five\n"
+            "                 combinations of J, Coulomb and lines (675), and the weak drives\n"
             "  --no-baseline  without the textbook baseline controller's run beside each cell\n"
             "  -j N           processes (default 2)\n"
             "  --duration S   simulated seconds per cell (default 6)\n"
@@ -281,8 +283,8 @@ static int parse_args(int argc, char **argv, opts_t *o)
         char *end = NULL;
         if (strcmp(argv[i], "--grid") == 0) {
             o->grid = 1;
-        } else if (strcmp(argv[i], "--full-grid") == 0) {
-            o->grid = o->full = 1;
+        } else if (strcmp(argv[i], "--quick") == 0) {
+            o->grid = o->quick = 1;
         } else if (strcmp(argv[i], "--no-baseline") == 0) {
             o->baseline = 0;
         } else if (strcmp(argv[i], "-j") == 0 && i + 1 < argc) {
@@ -376,7 +378,7 @@ int main(int argc, char **argv)
     if (o.have_one) {
         cells[0] = o.one;
     } else {
-        n = make_cells(o.grid, o.full, cells, sizeof cells / sizeof cells[0]);
+        n = make_cells(o.grid, o.quick, cells, sizeof cells / sizeof cells[0]);
     }
     if (run_cells(cells, n, &o, res) != 0) {
         return 1;

@@ -44,7 +44,7 @@ typedef struct {
 } result_t;
 
 typedef struct {
-    int grid, full, baseline, jobs;
+    int grid, quick, baseline, jobs;
     double dur;
     const char *csv;
     cell_t one;
@@ -52,8 +52,9 @@ typedef struct {
 } opts_t;
 
 int parse_cell(const char *s, cell_t *c);
-/* the cells: one factor at a time (grid 0), the benchmark grid (1), the full grid (full) */
-size_t make_cells(int grid, int full, cell_t *out, size_t cap);
+/* the cells: one factor at a time (grid 0), or the grid (every combination of the axes, or the
+ * quick one) and weak drives */
+size_t make_cells(int grid, int quick, cell_t *out, size_t cap);
 /* the table, the per-axis summary and the CSV; 0 ok, 2 the CSV cannot be written */
 int report(const cell_t *cells, const result_t *res, size_t n, const opts_t *o);
 

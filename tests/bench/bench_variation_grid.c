@@ -58,20 +58,34 @@ static size_t full_grid(cell_t *out, size_t cap)
     return total < cap ? total : cap;
 }
 
-/* The benchmark grid: the axes that set the load and what the drives can give (k2/k3, m1, the
+/* drives weaker than the grid's (0.6..0.9x the nominal peak load) over k2/k3 and m1: where the
+ * two drives together cannot carry the load, the named diagnostic */
+static size_t weak_cells(cell_t *out, size_t cap)
+{
+    static const double weak[] = {0.6, 0.7, 0.8, 0.9};
+    size_t n = 0;
+    for (size_t a = 0; a < NA(k2); a++) {
+        for (size_t b = 0; b < NA(m1); b++) {
+            for (size_t d = 0; d < NA(weak) && n < cap; d++) {
+                out[n++] = (cell_t){k2[a], m1[b], 1.0, 1e-3, 1.0, 4096, weak[d]};
+            }
+        }
+    }
+    return n;
+}
+
+/* The quick grid: the axes that set the load and what the drives can give (k2/k3, m1, the
  * plant's lag, the drive limit) in full, each with five combinations of the drive inertia,
  * Coulomb friction and encoder lines: the nominal one, the tightest (J 0.75, Coulomb x4, 1024
  * lines, where the full grid's failures were), and three that put every other level of each
- * against the others. Then drives weaker than the grid's (0.6..0.9x the nominal peak load) over
- * k2/k3 and m1: where the two drives together cannot carry the load, the named diagnostic. */
-static size_t bench_grid(cell_t *out, size_t cap)
+ * against the others. */
+static size_t quick_grid(cell_t *out, size_t cap)
 {
     static const struct {
         double Jf, coulf;
         unsigned lines;
     } jcl[] = {
         {1.0, 1, 4096}, {0.75, 4, 1024}, {1.25, 4, 1024}, {0.75, 1, 16384}, {1.25, 1, 16384}};
-    static const double weak[] = {0.6, 0.7, 0.8, 0.9};
     size_t n = 0;
     for (size_t a = 0; a < NA(k2); a++) {
         for (size_t b = 0; b < NA(m1); b++) {
@@ -85,40 +99,45 @@ static size_t bench_grid(cell_t *out, size_t cap)
             }
         }
     }
-    for (size_t a = 0; a < NA(k2); a++) {
-        for (size_t b = 0; b < NA(m1); b++) {
-            for (size_t d = 0; d < NA(weak) && n < cap; d++) {
-                out[n++] = (cell_t){k2[a], m1[b], 1.0, 1e-3, 1.0, 4096, weak[d]};
-            }
-        }
-    }
     return n;
 }
 
-size_t make_cells(int grid, int full, cell_t *out, size_t cap)
+size_t make_cells(int grid, int quick, cell_t *out, size_t cap)
 {
     const cell_t nom = {1.0, 1.0, 1.0, 1e-3, 1.0, 4096, 0};
     size_t n = 0;
     if (grid) {
-        return full ? full_grid(out, cap) : bench_grid(out, cap);
+        n = quick ? quick_grid(out, cap) : full_grid(out, cap);
+        return n + weak_cells(out + n, cap - n);
     }
-    /* one factor at a time around the nominal cell, then the hard case */
+    /* one factor at a time around the nominal cell (its own levels left out), then the issue's
+     * hard case */
     out[n++] = nom;
     for (size_t i = 0; i < NA(k2); i++) {
-        out[n] = nom, out[n++].k2f = k2[i];
+        if (k2[i] != nom.k2f) {
+            out[n] = nom, out[n++].k2f = k2[i];
+        }
     }
     for (size_t i = 0; i < NA(m1); i++) {
-        out[n] = nom, out[n++].m1f = m1[i];
+        if (m1[i] != nom.m1f) {
+            out[n] = nom, out[n++].m1f = m1[i];
+        }
     }
     for (size_t i = 0; i < NA(J); i++) {
-        out[n] = nom, out[n++].Jf = J[i];
+        if (J[i] != nom.Jf) {
+            out[n] = nom, out[n++].Jf = J[i];
+        }
     }
     for (size_t i = 0; i < NA(lag); i++) {
-        out[n] = nom, out[n++].lag = lag[i];
+        if (lag[i] != nom.lag) {
+            out[n] = nom, out[n++].lag = lag[i];
+        }
     }
     out[n] = nom, out[n++].coulf = 4;
     for (size_t i = 0; i < NA(ln); i++) {
-        out[n] = nom, out[n++].lines = ln[i];
+        if (ln[i] != nom.lines) {
+            out[n] = nom, out[n++].lines = ln[i];
+        }
     }
     for (size_t i = 0; i < NA(tf); i++) {
         out[n] = nom, out[n++].tauf = tf[i];
