@@ -16,6 +16,7 @@
 #define _POSIX_C_SOURCE 200809L
 #include "bench_variation.h"
 #include "fx.h"
+#include "params_text.h"
 #include "vp/vpmath.h"
 
 #include <errno.h>
@@ -80,8 +81,10 @@ static int need(const cell_t *c, double T, result_t *r)
     pp.acc_enable = 0;
     static vp_plant_t pl;
     static need_trace_t tr;
-    char err[160];
-    if (vp_plant_init(&pl, &pp, err, sizeof err) != 0) {
+    vp_param_err_t pe;
+    if (vp_plant_init(&pl, &pp, &pe) != 0) {
+        char err[160];
+        vp_param_err_format(&pe, err, sizeof err);
         fprintf(stderr, "bench_variation: %s\n", err);
         return -1;
     }

@@ -8,7 +8,7 @@ if(TARGET vp_fw AND TARGET vp_fx)
   # bench_variation: the closed loop on non-nominal plants (one factor at a time, --grid)
   add_executable(bench_variation ${CMAKE_CURRENT_LIST_DIR}/bench_variation.c
                  ${CMAKE_CURRENT_LIST_DIR}/bench_variation_grid.c)
-  target_link_libraries(bench_variation PRIVATE vp_fx vp_common m)
+  target_link_libraries(bench_variation PRIVATE vp_fx vp_params_text vp_common m)
   target_compile_options(bench_variation PRIVATE ${VP_WARNINGS})
 endif()
 # bench_orbit: the orbit estimate (SHAPE/SHAPEQ) against the plant's true x1, y1

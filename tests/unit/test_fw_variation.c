@@ -90,12 +90,26 @@ static void test_hard_cell(void **s)
     assert_int_equal(fx.fw.faults, 0);
 }
 
-static void add_event(vp_params_t *pp, double t, const char *key, const char *value)
+/* the plant table's id of key (struct units: m1 kg, k2 N/m) */
+static int param_id(const char *key)
+{
+    size_t n;
+    const vp_param_desc_t *t = vp_params_table(&n);
+    for (size_t i = 0; i < n; i++) {
+        if (strcmp(t[i].key, key) == 0) {
+            return (int)i;
+        }
+    }
+    fail_msg("no plant parameter %s", key);
+    return -1;
+}
+
+static void add_event(vp_params_t *pp, double t, const char *key, double value)
 {
     vp_event_t *e = &pp->events[pp->n_events++];
     e->t = t;
-    snprintf(e->key, sizeof e->key, "%s", key);
-    snprintf(e->value, sizeof e->value, "%s", value);
+    e->param = param_id(key);
+    e->value.d = value;
 }
 
 /* Plant events while LOCKED on the default plant: m1 + 20 % at t = 10 s, k2 - 15 % at
@@ -111,11 +125,8 @@ static void test_plant_events(void **s)
     (void)s;
     vp_params_t pp;
     fx_default_plant(&pp);
-    char m1[32], k2[32];
-    snprintf(m1, sizeof m1, "%.6g", pp.m1 * 1.2);
-    snprintf(k2, sizeof k2, "%.6g", pp.k[VP_CH2] * 0.85);
-    add_event(&pp, 10.0, "m1", m1);
-    add_event(&pp, 15.0, "k2", k2);
+    add_event(&pp, 10.0, "m1", pp.m1 * 1.2);
+    add_event(&pp, 15.0, "k2", pp.k[VP_CH2] * 0.85);
     assert_true(start(&pp, 3.0) > 0.0);
     stat_t before = {0}, after_m1 = {0}, after_k2 = {0}, settled = {0};
     hold_until(10.0, &before);
@@ -143,11 +154,11 @@ static void test_material_load(void **s)
     fx_run(&fx, 1.0);
     stat_t st = {0};
     const double m10 = fx.pn.plant.p.m1, t0 = fx_time(&fx);
+    const int id = param_id("m1");
     for (long k = 0; k < 10000; k++) {
         if (k % 10 == 0) {
-            char v[32], err[160];
-            snprintf(v, sizeof v, "%.6f", m10 * (1.0 + 0.2 * sin(6.283185307 * (double)k / 1e4)));
-            assert_int_equal(vp_plant_set_param(&fx.pn.plant, "m1", v, err, sizeof err), 0);
+            vp_pvalue_t v = {.d = m10 * (1.0 + 0.2 * sin(6.283185307 * (double)k / 1e4))};
+            assert_int_equal(vp_plant_set_value(&fx.pn.plant, id, v, NULL), 0);
         }
         fx_tick(&fx);
         assert_int_equal(fx.fw.state, VP_ST_LOCKED);
