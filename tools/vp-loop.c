@@ -13,6 +13,7 @@
 #include "hal/log.h"
 #include "hal/membus.h"
 #include "params_load.h"
+#include "vp/gstats.h"
 #include "vp/prun.h"
 #include "vp/vpmath.h"
 
@@ -60,6 +61,7 @@ typedef struct {
     hal_can_t pc, fc; /* the plant's and the controller's port */
     int ports;
     hal_canrec_t rec;
+    vp_gstats_t gs;
     double wall_s;
 } loop_t;
 
@@ -219,13 +221,23 @@ static void summary(FILE *fp, void *ctx)
             "\"plant_tx\":%" PRIu64 ",\"plant_rx\":%" PRIu64 ",\"torque_ok\":%u,"
             "\"plant_rejected\":%u,\"lockstep_misses\":%" PRIu64 ",\"fw_rx_ok\":%u,"
             "\"fw_rejected\":%u,\"fw_state\":\"%s\",\"fw_fault\":\"%s\","
-            "\"membus_dropped\":%" PRIu64 ",\"w3_rad_s\":%.4f,\"gamma_true_deg\":%.4f}\n",
+            "\"membus_dropped\":%" PRIu64 ",\"w3_rad_s\":%.4f,\"gamma_true_deg\":%.4f,"
+            "\"locked_s\":%.3f,\"gamma_err_rms_deg\":%.5f,\"gamma_err_peak_deg\":%.5f}\n",
             pn->tick, lp->wall_s, (double)pn->tick / lp->wall_s, lp->run.st.tx_frames,
             lp->run.st.rx_frames, pn->rx.ok, vp_rx_stats_rejected(&pn->rx),
             pn->ticks_without_torque, fw->rx.ok, vp_rx_stats_rejected(&fw->rx),
             vp_state_str(fw->state), vp_fault_str(fw->fault),
             lp->pc.cnt.rx_dropped + lp->fc.cnt.rx_dropped, tr.dphi[VP_CH3],
-            vp_wrap180((tr.phi[VP_CH2] - tr.phi[VP_CH3]) * 180.0 / VP_PI));
+            vp_wrap180((tr.phi[VP_CH2] - tr.phi[VP_CH3]) * 180.0 / VP_PI),
+            (double)lp->gs.ticks_locked * (double)pn->io_us * 1e-6, vp_gstats_rms(&lp->gs),
+            lp->gs.peak);
+}
+
+static void after_tick(void *ctx, unsigned ev)
+{
+    loop_t *lp = ctx;
+    (void)ev;
+    vp_gstats_tick(&lp->gs, &lp->pn);
 }
 
 /* the one cleanup path; returns rc, or 1 when closing failed */
@@ -269,7 +281,8 @@ int main(int argc, char **argv)
     const vp_prun_env_t env = {
         clock_now, clock_sleep, NULL, hal_canrec_on(&lp.rec) ? record : NULL, controller, &lp};
     vp_prun_init(&lp.run, &lp.pn, &lp.pc, NULL, &env);
-    if (vp_prun_run(&lp.run, o.ticks, NULL, NULL) != 0) {
+    vp_gstats_init(&lp.gs);
+    if (vp_prun_run(&lp.run, o.ticks, after_tick, &lp) != 0) {
         fprintf(stderr, PROG ": membus: %s\n", lp.pc.err);
         return cleanup(&lp, 1);
     }

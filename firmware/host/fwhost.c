@@ -13,6 +13,7 @@ int fwhost_init(fwhost_t *h, const vp_fw_params_t *p)
         return -1;
     }
     h->io_us = p->io_period_us;
+    h->peer_timeout_us = FWHOST_PEER_TIMEOUT_US;
     return 0;
 }
 
@@ -124,11 +125,23 @@ static bool is_tick_frame(const vp_can_frame_t *f)
     }
 }
 
+/* a frame of the plant's (its sensor burst, heartbeat, EMCY): the plant lives */
+static bool from_plant(const vp_can_frame_t *f)
+{
+    return is_tick_frame(f) || f->id == VP_ID_HB(VP_NODE_PLANT) ||
+           f->id == VP_ID_EMCY(VP_NODE_PLANT);
+}
+
 /* the tick clock: time advances by the SYNC count, lost SYNCs included; a repeated counter
  * does not advance it (the core rejects the frame) */
 static void count_sync(fwhost_t *h, const vp_can_frame_t *f)
 {
     const uint8_t cnt = f->data[0] & 0x0Fu;
+    h->silent_us = 0;
+    if (h->plant_lost) {
+        h->plant_lost = false;
+        h->events |= FWHOST_EV_PLANT_BACK;
+    }
     if (h->seen_sync) {
         h->now_us += (uint64_t)((cnt - h->last_sync_counter) & 0x0Fu) * h->io_us;
     }
@@ -230,6 +243,9 @@ size_t fwhost_on_frame(fwhost_t *h, const vp_can_frame_t *f, vp_can_frame_t *tx,
 {
     size_t n = 0;
     const bool data = is_data(f);
+    if (from_plant(f)) {
+        h->silent_us = 0;
+    }
     if (is_sync(f)) {
         if (h->tick_open) {
             /* the previous tick never closed (its ENC was lost): run it anyway */
@@ -261,8 +277,121 @@ size_t fwhost_on_idle(fwhost_t *h, uint64_t elapsed_us, vp_can_frame_t *tx, size
     if (!h->seen_sync) {
         return 0;
     }
+    if (h->lockstep && !h->plant_lost) {
+        /* time belongs to the plant: a slow plant is waited for, only a dead one is a fault */
+        h->silent_us += elapsed_us;
+        if (h->silent_us < h->peer_timeout_us) {
+            return 0;
+        }
+        h->plant_lost = true;
+        h->plant_lost_events++;
+        h->lost_silence_us = h->silent_us;
+        h->events |= FWHOST_EV_PLANT_LOST;
+        elapsed_us = h->silent_us; /* all of it becomes time now: the core's timeouts fire */
+        if (h->tick_open) {
+            h->ticks_without_enc++;
+        }
+    }
     h->now_us += elapsed_us;
     h->idle_steps++;
+    return step(h, tx, cap);
+}
+
+void fwhost_timer_init(fwhost_timer_t *t, uint64_t now_ns, uint32_t io_us, double time_scale,
+                       double ppm, double phase)
+{
+    memset(t, 0, sizeof *t);
+    t->io_us = io_us;
+    t->time_scale = time_scale;
+    t->ppm = ppm;
+    t->phase = phase;
+    t->period_ns = (double)io_us * 1e3 / (time_scale * (1.0 + ppm * 1e-6));
+    t->t0_ns = now_ns + (uint64_t)(phase * t->period_ns);
+}
+
+uint64_t fwhost_timer_deadline_ns(const fwhost_timer_t *t)
+{
+    return t->t0_ns + (uint64_t)((double)t->k * t->period_ns);
+}
+
+uint64_t fwhost_timer_fire(fwhost_timer_t *t, uint64_t now_ns)
+{
+    const uint64_t due = fwhost_timer_deadline_ns(t);
+    const int64_t late = now_ns > due ? (int64_t)(now_ns - due) : 0;
+    uint64_t k = t->k;
+    if ((double)late > t->period_ns / 5.0) {
+        t->late++;
+    }
+    if (late > t->max_late_ns) {
+        t->max_late_ns = late;
+    }
+    if ((double)late >=
+        t->period_ns) { /* blocked for a period or more: the missed steps are gone */
+        uint64_t now_k = (uint64_t)((double)(now_ns - t->t0_ns) / t->period_ns);
+        t->overruns++;
+        t->skipped += now_k - k;
+        k = now_k;
+    }
+    t->k = k + 1u;
+    t->steps++;
+    return k;
+}
+
+/* own timer, the frames kept for the next step are full (the controller was late): ticks older
+ * than the newest kept SYNC are history and go (counted as stale); the newest of them stays as
+ * the kept tick's predecessor (see fwhost_drop_stale); CMD, SDO and the rest stay */
+static void compact_kept(fwhost_t *h)
+{
+    size_t last = h->nrx;
+    for (size_t i = h->nrx; i-- > 0;) {
+        if (is_sync(&h->rx[i]) && is_tick_frame(&h->rx[i])) {
+            last = i;
+            break;
+        }
+    }
+    if (last == h->nrx) {
+        return;
+    }
+    size_t carrier = h->nrx;
+    for (size_t i = 0; i < last; i++) {
+        if (is_sync(&h->rx[i]) && is_tick_frame(&h->rx[i])) {
+            carrier = i;
+        }
+    }
+    size_t k = 0;
+    for (size_t i = 0; i < h->nrx; i++) {
+        if (i < last && is_tick_frame(&h->rx[i]) && i != carrier) {
+            h->stale_frames++;
+            h->stale_ticks += is_sync(&h->rx[i]);
+            continue;
+        }
+        h->rx[k++] = h->rx[i];
+    }
+    h->nrx = k;
+}
+
+void fwhost_timer_rx(fwhost_t *h, const vp_can_frame_t *f)
+{
+    if (h->nrx >= FWHOST_RX_MAX) {
+        compact_kept(h);
+    }
+    if (is_sync(f) && h->autostart && h->fw.state == VP_ST_IDLE) {
+        vp_can_frame_t c;
+        h->autostart_cmd.counter = 0;
+        vp_encode_cmd(&h->autostart_cmd, &c);
+        append(h, &c);
+        h->autostart = false;
+    }
+    if (is_sync(f)) {
+        h->seen_sync = true;
+        h->lockstep = (f->data[0] & VP_SYNC_F_LOCKSTEP) != 0;
+    }
+    append(h, f);
+}
+
+size_t fwhost_on_timer(fwhost_t *h, uint64_t now_us, vp_can_frame_t *tx, size_t cap)
+{
+    h->now_us = now_us;
     return step(h, tx, cap);
 }
 

@@ -6,9 +6,18 @@
  * SYNC mode (the plant is the time master, PX4-lockstep style): a SYNC opens a
  * tick, the tick's ENC closes it and the core steps with every frame received
  * since the previous step. Tick time = SYNC count x I/O period, so a lockstep
- * run is deterministic. Before the first SYNC the core does not run. When the
- * bus falls silent, fwhost_on_idle() advances time by the wall-clock gap and
- * steps, so the core's timeouts fire and it commands zero torque.
+ * run is deterministic. Before the first SYNC the core does not run.
+ *
+ * Silence (fwhost_on_idle): in lockstep time belongs to the plant. A silent plant is a slow
+ * one and is waited for, without a step and without simulated time passing, until it has been
+ * silent for peer_timeout_us of wall time (5 s): then it is dead, the whole silence becomes
+ * time at once, the core's timeouts fire (SYNC_TIMEOUT: drives off) and the host program says
+ * so (FWHOST_EV_PLANT_LOST); its next SYNC brings it back (FWHOST_EV_PLANT_BACK). Outside
+ * lockstep (a real-time plant) the wall-clock gap advances time at once, as before.
+ *
+ * Own timer (real time on the controller's clock, as on an MCU): fwhost_timer_* pace the steps
+ * on the host's clock scaled by a time factor and off the plant's by a rate offset (ppm) with a
+ * random phase; fwhost_on_timer steps with every frame that arrived since the last step.
  *
  * Stale ticks: a host that fell behind its receive queue (a stalled process, a
  * restart while the plant ran on) must not work through old ticks: its answers
@@ -30,6 +39,11 @@
 
 #define FWHOST_RX_MAX 64
 #define FWHOST_TX_MAX 32
+#define FWHOST_PEER_TIMEOUT_US 5000000u /* lockstep: a plant silent this long (wall) is dead */
+
+/* what the host program reports (fwhost_t.events: set here, read and cleared there) */
+#define FWHOST_EV_PLANT_LOST 0x01u /* lockstep: the plant was silent for peer_timeout_us */
+#define FWHOST_EV_PLANT_BACK 0x02u /* a SYNC after the plant was lost */
 
 typedef struct {
     vp_fw_t fw;
@@ -49,7 +63,24 @@ typedef struct {
     uint64_t stale_frames; /* their sensor frames (SYNC, ENC, ACC, DISP) */
     bool autostart;
     vp_cmd_t autostart_cmd;
+    uint64_t peer_timeout_us; /* lockstep: wall silence after which the plant is dead */
+    uint64_t silent_us;       /* wall silence of the plant so far (lockstep, idle calls) */
+    bool plant_lost;          /* declared dead; its next SYNC clears it */
+    uint64_t plant_lost_events;
+    uint64_t lost_silence_us; /* the silence that made it dead, for the report */
+    unsigned events;          /* FWHOST_EV_* */
 } fwhost_t;
+
+/* the controller's own timer: step k is due at t0 + k period (wall) */
+typedef struct {
+    uint64_t t0_ns;   /* wall time of step 0, the phase included */
+    double period_ns; /* io period / (time scale x (1 + ppm 1e-6)) */
+    uint32_t io_us;
+    double time_scale, ppm, phase; /* phase: of a period, [0, 1) */
+    uint64_t k;                    /* the next step */
+    uint64_t steps, late, overruns, skipped;
+    int64_t max_late_ns;
+} fwhost_timer_t;
 
 int fwhost_init(fwhost_t *h, const vp_fw_params_t *p);
 /* request a START at the first tick, injected as a CMD frame (same path as a tool's) */
@@ -78,8 +109,24 @@ size_t fwhost_gather(fwhost_t *h, vp_can_frame_t *b, size_t cap, size_t n,
                      int (*recv)(void *ctx, vp_can_frame_t *f), void *ctx);
 /* a tick was opened by SYNC but its ENC did not come: step without it */
 size_t fwhost_close_tick(fwhost_t *h, vp_can_frame_t *tx, size_t cap);
-/* the bus has been silent for elapsed_us of wall time */
+/* the bus has been silent for elapsed_us of wall time (since the last frame or idle call). In
+ * lockstep: nothing, until the plant has been silent for peer_timeout_us (then it is lost, see
+ * above); otherwise time advances by elapsed_us and the core steps */
 size_t fwhost_on_idle(fwhost_t *h, uint64_t elapsed_us, vp_can_frame_t *tx, size_t cap);
+
+/* own timer: time_scale (0, 10] of wall speed, ppm the rate offset, phase in [0, 1) */
+void fwhost_timer_init(fwhost_timer_t *t, uint64_t now_ns, uint32_t io_us, double time_scale,
+                       double ppm, double phase);
+uint64_t fwhost_timer_deadline_ns(const fwhost_timer_t *t);
+/* the timer fired at now_ns: returns the step's number (its controller time is that times the
+ * io period). Woken over a fifth of a period late: a late step; a whole period or more: an
+ * overrun, and the steps missed are skipped (as a timer interrupt that was blocked fires once) */
+uint64_t fwhost_timer_fire(fwhost_timer_t *t, uint64_t now_ns);
+/* own timer: keep a received frame for the next step */
+void fwhost_timer_rx(fwhost_t *h, const vp_can_frame_t *f);
+/* own timer: a step at controller time now_us with the frames kept since the last one (an
+ * autostart goes in with the first SYNC) */
+size_t fwhost_on_timer(fwhost_t *h, uint64_t now_us, vp_can_frame_t *tx, size_t cap);
 
 /* object-dictionary index of a parameter or diagnostic by name; 0 ok, -1 unknown */
 int fwhost_param_find(const char *name, uint16_t *index);

@@ -1,173 +1,148 @@
 /*
  * vp-fw: the firmware on a Linux host. Binds the portable core (vp_fw) to a
  * SocketCAN interface. Steps on the plant's SYNC/ENC (lockstep and real time
- * with the plant as master) or on its own CLOCK_MONOTONIC timer (--timer).
+ * with the plant as master) or on its own timer (--timer: scaled, off the
+ * plant's clock by a rate offset, as an MCU). The loops are in vp_fw_loop.c.
  */
 #define _GNU_SOURCE
-#include "fwhost.h"
 #include "fwhost_ini.h"
-#include "hal/can.h"
 #include "hal/cli.h"
 #include "hal/clock.h"
-#include "hal/log.h"
 #include "hal/socketcan.h"
+#include "vp_fw.h"
 
 #include <errno.h>
+#include <float.h>
 #include <getopt.h>
 #include <inttypes.h>
 #include <math.h>
-#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#define PROG "vp-fw"
 
 static void usage(FILE *o)
 {
     fprintf(
-        o,
-        "usage: vp-fw [options]\n"
-        "The vibrophase controller (encoder phase/speed estimation, speed and gamma phase\n"
-        "lock, orbit mode, supervision) as a CAN node on a Linux host.\n\n"
-        "  -i, --iface IF        CAN interface (default vcan0)\n"
-        "  -c, --config FILE.ini controller parameters from an INI file ([fw] NAME = VALUE;\n"
-        "                        errors name file and line); applied in command-line\n"
-        "                        order with --set (later wins)\n"
-        "      --print-ini       print the effective parameters as an INI file and exit\n"
-        "  -s, --set NAME=VALUE  set a controller parameter before start (repeatable;\n"
-        "                        names as listed by --list-params; also writable at run\n"
-        "                        time over SDO 0x602, see vpctl)\n"
-        "      --list-params     print the object dictionary (parameters with type, access,\n"
-        "                        default, range, unit and meaning; diagnostics) and exit\n"
-        "      --params-md       the same as Markdown tables (firmware/README.md) and exit\n"
-        "      --timer           step on an own 1 kHz CLOCK_MONOTONIC timer instead of SYNC\n"
-        "      --autostart HZ,DEG  START at the first tick with that crank frequency and gamma\n"
-        "                        (same path as a vpctl start; for scripted lockstep runs)\n"
-        "      --idle-ms MS      bus silence after which time is advanced by the wall clock\n"
-        "                        so the supervision sees the loss (default 200; not in\n"
-        "                        lockstep, see --peer-timeout)\n"
-        "      --peer-timeout MS lockstep: the plant owns the time, silence is waited for; only\n"
-        "                        after MS of it (default 5000) the plant is taken as gone:\n"
-        "                        reported, time advanced so that the supervision faults and\n"
-        "                        the drives are commanded off\n"
-        "  -l, --log FILE        record the bus as this node sees it (candump -l format)\n"
-        "      --blackbox FILE   flight recorder: keep the last 524288 frames (about 100 s of\n"
-        "                        the loop) in memory and write them to FILE (candump -l\n"
-        "                        format) at exit (SIGINT/SIGTERM; after SIGKILL or a crash\n"
-        "                        the file stays empty); no system call per frame\n"
-        "      --summary FILE    JSON summary at exit (\"-\" = stdout)\n"
-        "  -q, --quiet\n"
-        "  -h, --help\n\n"
-        "Steps on the plant's SYNC/ENC (lockstep or real time). When ticks have queued up\n"
-        "(the process was late), only the newest is worked: the older ones are dropped and\n"
-        "counted (summary: stale_ticks), never answered late (not with --timer, which steps\n"
-        "with whatever arrived).\n"
-        "Stops on SIGINT/SIGTERM. Exit status: 0 ok, 1 CAN failure, 2 bad option/parameter.\n");
+        o, "usage: vp-fw [options]\n"
+           "The vibrophase controller (encoder phase/speed estimation, speed and gamma phase\n"
+           "lock, orbit mode, supervision) as a CAN node on a Linux host.\n\n"
+           "  -i, --iface IF        CAN interface (default vcan0)\n"
+           "  -c, --config FILE.ini controller parameters from an INI file ([fw] NAME = VALUE;\n"
+           "                        errors name file and line); applied in command-line\n"
+           "                        order with --set (later wins)\n"
+           "      --print-ini       print the effective parameters as an INI file and exit\n"
+           "  -s, --set NAME=VALUE  set a controller parameter before start (repeatable;\n"
+           "                        names as listed by --list-params; also writable at run\n"
+           "                        time over SDO 0x602, see vpctl)\n"
+           "      --list-params     print the object dictionary (parameters with type, access,\n"
+           "                        default, range, unit and meaning; diagnostics) and exit\n"
+           "      --params-md       the same as Markdown tables (firmware/README.md) and exit\n"
+           "      --timer           step on the controller's own timer (CLOCK_MONOTONIC) instead\n"
+           "                        of SYNC, as an MCU does: real time on its own clock\n"
+           "      --time-scale F    own timer: run at F of wall speed, 0 < F <= 10 (default 1;\n"
+           "                        e.g. 0.2 where the machine cannot keep 1 kHz; the plant\n"
+           "                        runs with the same --time-scale)\n"
+           "      --clock-ppm PPM   own timer: rate offset from the plant's clock, -10000..10000\n"
+           "                        (a real MCU's crystal: +-200)\n"
+           "      --clock-phase F   own timer: phase of its steps, 0 <= F < 1 of a period\n"
+           "                        (default random)\n"
+           "      --autostart HZ,DEG  START at the first tick with that crank frequency and gamma\n"
+           "                        (same path as a vpctl start; for scripted lockstep runs)\n"
+           "      --idle-ms MS      outside lockstep: bus silence after which time is advanced\n"
+           "                        by the wall clock so the supervision sees the loss; in\n"
+           "                        lockstep: how often the silence is counted (default 200)\n"
+           "      --peer-timeout MS lockstep: the plant owns the time, its silence is waited for;\n"
+           "                        only after MS of it (wall time, default 5000) the plant is\n"
+           "                        dead: reported, the silence becomes time, SYNC_TIMEOUT,\n"
+           "                        drives off (summary: peer_losses)\n"
+           "  -l, --log FILE        record the bus as this node sees it (candump -l format)\n"
+           "      --blackbox FILE   flight recorder: keep the last 524288 frames (about 100 s of\n"
+           "                        the loop) in memory and write them to FILE (candump -l\n"
+           "                        format) at exit (SIGINT/SIGTERM; after SIGKILL or a crash\n"
+           "                        the file stays empty); no system call per frame\n"
+           "      --summary FILE    JSON summary at exit (\"-\" = stdout)\n"
+           "  -q, --quiet\n"
+           "  -h, --help\n\n"
+           "Steps on the plant's SYNC/ENC (lockstep or real time). In lockstep simulated time\n"
+           "belongs to the plant: its silence never turns into time unless it is dead.\n"
+           "When ticks have queued up\n"
+           "(the process was late), only the newest is worked: the older ones are dropped and\n"
+           "counted (summary: stale_ticks), never answered late (not with --timer, which steps\n"
+           "with whatever arrived).\n"
+           "Stops on SIGINT/SIGTERM. Exit status: 0 ok, 1 CAN failure, 2 bad option/parameter.\n");
 }
 
-/* frames read in one go behind a wake-up: a few ticks' bursts */
-#define FW_BATCH 64
+enum {
+    O_LIST = 256,
+    O_TIMER,
+    O_AUTO,
+    O_IDLE,
+    O_SUM,
+    O_PRINT,
+    O_BB,
+    O_PEER,
+    O_SCALE,
+    O_PPM,
+    O_PHASE,
+    O_MD
+};
+#define OPTSTRING "i:c:s:l:qh"
+static int argc_g; /* for hal_cli_bad_option */
+static char **argv_g;
 
-typedef struct {
-    const char *iface, *logpath, *sumpath, *bbpath;
-    int timer, quiet, autostart;
-    long idle_ms, peer_ms;
-    float as_hz, as_deg;
-    vp_fw_params_t prm;
-} opts_t;
-
-/* what the program holds while it runs, and its counts */
-typedef struct {
-    hal_can_t can;
-    hal_canlog_t lg;
-    int have_log;
-    hal_blackbox_t bb;
-    uint64_t rx_frames;
-    uint64_t peer_losses; /* lockstep plant silent for peer_ms: taken as gone */
-    uint64_t tx_frames, tx_fail;
-} io_t;
-
-/* the receive side of a batch: one more queued frame (no waiting), recorded */
-typedef struct {
-    io_t *io;
-    const fwhost_t *h;
-} rx_ctx_t;
-
-static void rx_record(io_t *io, uint64_t t_us, const vp_can_frame_t *f)
+/* the pacing options; 0 taken, 2 bad */
+static int pace_option(fw_opts_t *o, int c, const char *arg)
 {
-    io->rx_frames++;
-    if (io->have_log) {
-        hal_canlog_write(&io->lg, t_us, f);
-    }
-    hal_blackbox_push(&io->bb, t_us, f);
-}
-
-static int rx_next(void *ctx, vp_can_frame_t *f)
-{
-    rx_ctx_t *c = ctx;
-    if (hal_can_recv(&c->io->can, f, 0) != 1) {
-        return 0;
-    }
-    rx_record(c->io, c->h->now_us, f);
-    return 1;
-}
-
-/* send the step's frames in one batch; record the ones the bus took */
-static void transmit(io_t *io, const vp_can_frame_t *tx, size_t n, uint64_t t_us)
-{
-    if (n == 0) {
-        return;
-    }
-    uint64_t before = io->can.cnt.tx_frames;
-    if (hal_can_send_batch(&io->can, tx, n) < 0) {
-        io->tx_fail++;
-    }
-    size_t nsent = (size_t)(io->can.cnt.tx_frames - before);
-    io->tx_frames += nsent;
-    for (size_t k = 0; k < nsent && k < n; k++) {
-        if (io->have_log) {
-            hal_canlog_write(&io->lg, t_us, &tx[k]);
-        }
-        hal_blackbox_push(&io->bb, t_us, &tx[k]);
+    char *end;
+    double v = strtod(arg, &end);
+    int ok = end != arg && !*end && isfinite(v);
+    switch (c) {
+    case O_IDLE:
+        return hal_cli_parse_long(arg, 1, 60000, &o->idle_ms) == 0
+                   ? 0
+                   : hal_cli_opt_bad(PROG, "--idle-ms", arg, "not in [1, 60000]");
+    case O_PEER:
+        return hal_cli_parse_long(arg, 100, 3600000, &o->peer_timeout_ms) == 0
+                   ? 0
+                   : hal_cli_opt_bad(PROG, "--peer-timeout", arg, "not in [100, 3600000]");
+    case O_SCALE:
+        o->time_scale = v;
+        return ok && v > 0.0 && v <= 10.0
+                   ? 0
+                   : hal_cli_opt_bad(PROG, "--time-scale", arg, "must be a number > 0 and <= 10");
+    case O_PPM:
+        o->clock_ppm = v;
+        return ok && fabs(v) <= 10000.0
+                   ? 0
+                   : hal_cli_opt_bad(PROG, "--clock-ppm", arg, "must be a number -10000..10000");
+    default: /* O_PHASE */
+        o->clock_phase = v;
+        return ok && v >= 0.0 && v < 1.0
+                   ? 0
+                   : hal_cli_opt_bad(PROG, "--clock-phase", arg, "must be a number 0 <= F < 1");
     }
 }
 
-enum { O_LIST = 256, O_TIMER, O_AUTO, O_IDLE, O_SUM, O_PRINT, O_BB, O_MD, O_PEER };
-
-/* one option; 0 go on, 1 done (exit 0), 2 bad (message printed) */
-static int apply_option(int c, opts_t *o, int *print_ini, int argc, char **argv)
+/* one option; 0 taken, 1 done (printed), 2 bad */
+static int option(fw_opts_t *o, vp_fw_params_t *prm, int c, const char *arg)
 {
     char err[256];
     switch (c) {
     case 'c':
-        if (fwhost_params_load_ini(&o->prm, optarg, err, sizeof err) != 0) {
-            fprintf(stderr, "vp-fw: %s\n", err);
-            return 2;
-        }
-        return 0;
     case 's':
-        if (fwhost_param_set_kv(&o->prm, optarg, err, sizeof err) != 0) {
-            fprintf(stderr, "vp-fw: %s\n", err);
-            return 2;
-        }
-        return 0;
-    case O_AUTO:
-        if (fwhost_parse_autostart(optarg, &o->as_hz, &o->as_deg, err, sizeof err) != 0) {
-            fprintf(stderr, "vp-fw: %s\n", err);
-            return 2;
-        }
-        o->autostart = 1;
-        return 0;
-    case O_PEER:
-        if (hal_cli_parse_long(optarg, 100, 600000, &o->peer_ms) != 0) {
-            fprintf(stderr, "vp-fw: --peer-timeout: '%s' not in [100, 600000]\n", optarg);
-            return 2;
-        }
-        return 0;
-    case O_IDLE:
-        if (hal_cli_parse_long(optarg, 1, 60000, &o->idle_ms) != 0) {
-            fprintf(stderr, "vp-fw: --idle-ms: '%s' not in [1, 60000]\n", optarg);
+        if ((c == 'c' ? fwhost_params_load_ini(prm, arg, err, sizeof err)
+                      : fwhost_param_set_kv(prm, arg, err, sizeof err)) != 0) {
+            fprintf(stderr, PROG ": %s\n", err);
             return 2;
         }
         return 0;
     case O_PRINT:
-        *print_ini = 1;
+        o->print_ini = 1;
+        return 0;
+    case 'i':
+        o->iface = arg;
         return 0;
     case O_LIST:
         fwhost_params_list(stdout);
@@ -175,16 +150,44 @@ static int apply_option(int c, opts_t *o, int *print_ini, int argc, char **argv)
     case O_MD:
         fwhost_params_print_md(stdout);
         return 1;
+    case O_TIMER:
+        o->timer = 1;
+        return 0;
+    case O_AUTO:
+        if (fwhost_parse_autostart(arg, &o->as_hz, &o->as_deg, err, sizeof err) != 0) {
+            fprintf(stderr, PROG ": %s\n", err);
+            return 2;
+        }
+        o->autostart = 1;
+        return 0;
+    case O_IDLE:
+    case O_PEER:
+    case O_SCALE:
+    case O_PPM:
+    case O_PHASE:
+        return pace_option(o, c, arg);
+    case 'l':
+        o->logpath = arg;
+        return 0;
+    case O_BB:
+        o->bbpath = arg;
+        return 0;
+    case O_SUM:
+        o->sumpath = arg;
+        return 0;
+    case 'q':
+        o->quiet = 1;
+        return 0;
     case 'h':
         usage(stdout);
         return 1;
     default:
-        return hal_cli_bad_option("vp-fw", "i:c:s:l:qh", argc, argv);
+        return hal_cli_bad_option(PROG, OPTSTRING, argc_g, argv_g);
     }
 }
 
-/* the command line into o; 0 run, 1 done (exit 0), 2 bad option */
-static int parse_args(int argc, char **argv, opts_t *o)
+/* 0 run, 1 done (printed), 2 bad command line */
+static int parse_options(fw_opts_t *o, vp_fw_params_t *prm, int argc, char **argv)
 {
     static const struct option lo[] = {{"iface", required_argument, 0, 'i'},
                                        {"config", required_argument, 0, 'c'},
@@ -193,255 +196,135 @@ static int parse_args(int argc, char **argv, opts_t *o)
                                        {"list-params", no_argument, 0, O_LIST},
                                        {"params-md", no_argument, 0, O_MD},
                                        {"timer", no_argument, 0, O_TIMER},
+                                       {"time-scale", required_argument, 0, O_SCALE},
+                                       {"clock-ppm", required_argument, 0, O_PPM},
+                                       {"clock-phase", required_argument, 0, O_PHASE},
                                        {"autostart", required_argument, 0, O_AUTO},
                                        {"idle-ms", required_argument, 0, O_IDLE},
                                        {"peer-timeout", required_argument, 0, O_PEER},
+                                       {"peer-timeout-ms", required_argument, 0, O_PEER},
                                        {"log", required_argument, 0, 'l'},
                                        {"blackbox", required_argument, 0, O_BB},
                                        {"summary", required_argument, 0, O_SUM},
                                        {"quiet", no_argument, 0, 'q'},
                                        {"help", no_argument, 0, 'h'},
                                        {0, 0, 0, 0}};
-    int c, print_ini = 0, rc = 0;
+    memset(o, 0, sizeof *o);
+    o->iface = "vcan0";
+    o->idle_ms = 200;
+    o->peer_timeout_ms = FWHOST_PEER_TIMEOUT_US / 1000;
+    o->time_scale = 1.0;
+    o->clock_phase = -1.0;
+    int c;
+    argc_g = argc;
+    argv_g = argv;
     opterr = 0; /* hal_cli_bad_option words the message */
-    while (rc == 0 && (c = getopt_long(argc, argv, "i:c:s:l:qh", lo, NULL)) != -1) {
-        if (c == 'i') {
-            o->iface = optarg;
-        } else if (c == 'l') {
-            o->logpath = optarg;
-        } else if (c == O_BB) {
-            o->bbpath = optarg;
-        } else if (c == O_SUM) {
-            o->sumpath = optarg;
-        } else if (c == 'q') {
-            o->quiet = 1;
-        } else if (c == O_TIMER) {
-            o->timer = 1;
-        } else {
-            rc = apply_option(c, o, &print_ini, argc, argv);
+    while ((c = getopt_long(argc, argv, OPTSTRING, lo, NULL)) != -1) {
+        int r = option(o, prm, c, optarg);
+        if (r != 0) {
+            return r;
         }
     }
-    if (rc != 0) {
-        return rc;
-    }
-    if (optind < argc) {
-        fprintf(stderr, "vp-fw: unexpected argument '%s'\n", argv[optind]);
-        return 2;
-    }
-    if (print_ini) {
-        fwhost_params_print_ini(&o->prm, stdout);
+    int r = hal_cli_opt_no_operands(PROG, argc, argv, optind);
+    if (r == 0 && o->print_ini) {
+        fwhost_params_print_ini(prm, stdout);
         return 1;
     }
-    return 0;
+    return r;
 }
 
-/* the flight recorder (its file opened now, so that a bad path fails before the bus is
- * touched), the bus, the log; 0 ok, 1 with message (everything opened closed again) */
-static int open_io(io_t *io, const opts_t *o)
+/* the recorders and the bus; 0 ok, 1 failed (with message; cleanup closes) */
+static int open_io(fw_prog_t *p)
 {
+    const fw_opts_t *o = p->o;
     char err[256];
-    if (hal_blackbox_open(&io->bb, o->bbpath, o->iface, 1u << 19, err, sizeof err) != 0) {
-        fprintf(stderr, "vp-fw: --blackbox: %s\n", err);
+    /* the recorders' files first, so that a bad path fails before the bus is touched */
+    if (hal_canrec_open(&p->rec, o->logpath, o->bbpath, o->iface, 1u << 19, err, sizeof err) != 0) {
+        fprintf(stderr, PROG ": %s\n", err);
         return 1;
     }
     hal_socketcan_opts_t so = {0};
-    if (hal_socketcan_open(&io->can, o->iface, &so, err, sizeof err) != 0) {
-        fprintf(stderr, "vp-fw: %s\n", err);
-        hal_blackbox_close(&io->bb);
+    if (hal_socketcan_open(&p->can, o->iface, &so, err, sizeof err) != 0) {
+        fprintf(stderr, PROG ": %s\n", err);
         return 1;
     }
-    if (o->logpath) {
-        if (hal_canlog_open(&io->lg, o->logpath, o->iface, err, sizeof err) != 0) {
-            fprintf(stderr, "vp-fw: %s\n", err);
-            hal_blackbox_close(&io->bb);
-            hal_can_close(&io->can);
-            return 1;
-        }
-        io->have_log = 1;
-    }
+    p->have_can = 1;
     return 0;
 }
 
-/* SYNC mode, a frame received: take what has queued up behind it without waiting (a backlog
- * of ticks is history, only the newest is worked: fwhost_gather) and step on each */
-static void on_frames(fwhost_t *h, io_t *io, const vp_can_frame_t *f)
+/* the one cleanup path: whatever is open is closed; returns the exit status */
+static int cleanup(fw_prog_t *p)
 {
-    vp_can_frame_t b[FW_BATCH], tx[FWHOST_TX_MAX];
-    rx_ctx_t rc = {io, h};
-    b[0] = *f;
-    size_t nb = fwhost_gather(h, b, FW_BATCH, 1, rx_next, &rc);
-    for (size_t i = 0; i < nb; i++) {
-        size_t n = fwhost_on_frame(h, &b[i], tx, FWHOST_TX_MAX);
-        transmit(io, tx, n, h->now_us);
-    }
-}
-
-/* Nothing from a lockstep plant for peer_ms of wall time: gone. Time is advanced by that much
- * so that the supervision sees it (SYNC timeout: FAULT, drives off); the next SYNC, if one
- * comes, is the plant's time again. Returns the frames to send (in tx). */
-static size_t plant_gone(fwhost_t *h, io_t *io, const opts_t *o, vp_can_frame_t *tx)
-{
-    io->peer_losses++;
-    if (!o->quiet) {
+    char err[160];
+    size_t held = hal_canring_count(&p->rec.bb.ring);
+    uint64_t lost = hal_canring_lost(&p->rec.bb.ring);
+    int bb = p->rec.bb.on;
+    if (hal_canrec_close(&p->rec, err, sizeof err) != 0) {
+        fprintf(stderr, PROG ": %s\n", err);
+        p->rc = 1;
+    } else if (bb && !p->o->quiet) {
         fprintf(stderr,
-                "vp-fw: lockstep plant silent for %.1f s (last SYNC at %.3f s): taken as gone, "
-                "drives commanded off\n",
-                (double)o->peer_ms * 1e-3, (double)h->now_us * 1e-6);
+                PROG ": blackbox: %zu frames written (%" PRIu64 " older ones overwritten)\n", held,
+                lost);
     }
-    if (h->tick_open) {
-        size_t n = fwhost_close_tick(h, tx, FWHOST_TX_MAX);
-        transmit(io, tx, n, h->now_us);
+    if (p->have_can) {
+        hal_can_close(&p->can);
+        p->have_can = 0;
     }
-    h->lockstep = false; /* until the next SYNC says so again */
-    return fwhost_on_idle(h, (uint64_t)o->peer_ms * 1000u, tx, FWHOST_TX_MAX);
+    return p->rc;
 }
 
-/* until a stop is requested or the bus fails; 0 or 1 (receive failure) */
-static int run(fwhost_t *h, io_t *io, const opts_t *o)
+/* the own timer's phase: given, or random */
+static double timer_phase(const fw_opts_t *o)
 {
-    vp_can_frame_t tx[FWHOST_TX_MAX], f;
-    const uint64_t period_ns = (uint64_t)o->prm.io_period_us * 1000u;
-    const uint64_t t0 = hal_clock_now_ns();
-    uint64_t next_timer = t0 + period_ns;
-    while (!hal_cli_stop_requested()) {
-        /* no clock reads on the SYNC path: under User-Mode Linux every system call costs tens
-         * of microseconds */
-        int64_t to_us;
-        uint64_t now = o->timer ? hal_clock_now_ns() : 0;
-        if (o->timer) {
-            to_us = now >= next_timer ? 0 : (int64_t)((next_timer - now) / 1000u);
-        } else if (h->lockstep) {
-            /* lockstep: the plant owns the time and a slow plant is waited for (a loaded
-             * machine, a stalled process); only a long silence means it is gone */
-            to_us = o->peer_ms * 1000;
-        } else if (h->tick_open) {
-            /* the tick's ENC follows its SYNC in the same burst */
-            to_us = 2 * (int64_t)o->prm.io_period_us;
-        } else {
-            to_us = o->idle_ms * 1000;
-        }
-        int r = hal_can_recv(&io->can, &f, to_us);
-        if (r == -EINTR) {
-            continue;
-        }
-        if (r < 0) {
-            fprintf(stderr, "vp-fw: receive: %s\n", io->can.err);
-            return 1;
-        }
-        size_t n = 0;
-        if (r > 0) {
-            rx_record(io, h->now_us, &f);
-            if (!o->timer) {
-                on_frames(h, io, &f);
-                continue;
-            }
-            if (h->nrx < FWHOST_RX_MAX) {
-                h->rx[h->nrx++] = f;
-            } else {
-                h->rx_overflow++;
-            }
-        } else if (o->timer) {
-            /* own timer: every period, step with what arrived */
-            h->now_us = (hal_clock_now_ns() - t0) / 1000u;
-            h->seen_sync = true;
-            n = fwhost_on_idle(h, 0, tx, FWHOST_TX_MAX);
-            next_timer += period_ns;
-        } else if (h->lockstep) {
-            n = plant_gone(h, io, o, tx);
-        } else if (h->tick_open) {
-            n = fwhost_close_tick(h, tx, FWHOST_TX_MAX);
-        } else {
-            /* silent for the whole idle timeout (a few us more, not less) */
-            n = fwhost_on_idle(h, (uint64_t)o->idle_ms * 1000u, tx, FWHOST_TX_MAX);
-        }
-        transmit(io, tx, n, h->now_us);
+    if (o->clock_phase >= 0.0) {
+        return o->clock_phase;
     }
-    return 0;
-}
-
-/* the log closed, the flight recorder written; 0 or 1 (write failed) */
-static int close_io(io_t *io, const opts_t *o)
-{
-    int rc = 0;
-    if (io->have_log) {
-        hal_canlog_close(&io->lg);
-    }
-    if (io->bb.on) {
-        size_t held = hal_canring_count(&io->bb.ring);
-        uint64_t lost = hal_canring_lost(&io->bb.ring);
-        if (hal_blackbox_close(&io->bb) != 0) {
-            fprintf(stderr, "vp-fw: --blackbox: write failed\n");
-            rc = 1;
-        } else if (!o->quiet) {
-            fprintf(stderr,
-                    "vp-fw: blackbox: %zu frames written (%" PRIu64 " older ones overwritten)\n",
-                    held, lost);
-        }
-    }
-    return rc;
-}
-
-static void write_summary(const fwhost_t *h, const io_t *io, const char *path)
-{
-    const vp_fw_t *fw = &h->fw;
-    FILE *o = hal_cli_open_out(path);
-    if (!o) {
-        return;
-    }
-    fprintf(o,
-            "{\"node\":\"fw\",\"steps\":%" PRIu64 ",\"idle_steps\":%" PRIu64
-            ",\"ticks_without_enc\":%" PRIu64 ",\"rx_frames\":%" PRIu64 ",\"rx_overflow\":%" PRIu64
-            ",\"stale_ticks\":%" PRIu64 ",\"stale_frames\":%" PRIu64 ",\"tx_frames\":%" PRIu64
-            ",\"tx_fail\":%" PRIu64
-            ",\"rx_ok\":%u,\"rx_rejected\":%u,\"rx_bad_id\":%u,\"rx_bad_dlc\":%u,"
-            "\"rx_bad_crc\":%u,\"rx_repeated\":%u,\"rx_skipped\":%u,\"rx_stale\":%u,"
-            "\"rx_bad_range\":%u,\"state\":\"%s\",\"fault\":\"%s\","
-            "\"rx_dropped\":%" PRIu64 ",\"peer_losses\":%" PRIu64 "}\n",
-            h->steps, h->idle_steps, h->ticks_without_enc, io->rx_frames, h->rx_overflow,
-            h->stale_ticks, h->stale_frames, io->tx_frames, io->tx_fail, fw->rx.ok,
-            vp_rx_stats_rejected(&fw->rx), fw->rx.bad_id, fw->rx.bad_dlc, fw->rx.bad_crc,
-            fw->rx.repeated, fw->rx.skipped, fw->rx.stale, fw->rx.bad_range,
-            vp_state_str(fw->state), vp_fault_str(fw->fault), io->can.cnt.rx_dropped,
-            io->peer_losses);
-    hal_cli_close_out(o);
+    uint64_t x = hal_clock_now_ns() ^ ((uint64_t)getpid() << 32);
+    x ^= x >> 33;
+    x *= 0xff51afd7ed558ccdull;
+    x ^= x >> 33;
+    return (double)(x >> 11) * 0x1.0p-53;
 }
 
 int main(int argc, char **argv)
 {
-    static opts_t o = {.iface = "vcan0", .idle_ms = 200, .peer_ms = 5000};
-    vp_fw_params_default(&o.prm);
-    int rc = parse_args(argc, argv, &o);
-    if (rc != 0) {
-        return rc == 1 ? 0 : 2;
-    }
-    static fwhost_t h;
+    static fw_opts_t o;
+    static fw_prog_t p;
     char err[256];
-    if (fwhost_start(&h, &o.prm, o.autostart, o.as_hz, o.as_deg, err, sizeof err) != 0) {
-        fprintf(stderr, "vp-fw: %s\n", err);
+    vp_fw_params_t prm;
+    vp_fw_params_default(&prm);
+    int r = parse_options(&o, &prm, argc, argv);
+    if (r != 0) {
+        return r == 1 ? 0 : r;
+    }
+    p.o = &o;
+    if (fwhost_start(&p.h, &prm, o.autostart, o.as_hz, o.as_deg, err, sizeof err) != 0) {
+        fprintf(stderr, PROG ": %s\n", err);
         return 2;
     }
-    static io_t io;
-    if (open_io(&io, &o) != 0) {
-        return 1;
+    p.h.peer_timeout_us = (uint64_t)o.peer_timeout_ms * 1000u;
+    if (open_io(&p) != 0) {
+        p.rc = 1;
+        return cleanup(&p);
     }
     hal_cli_catch_stop_signals();
     /* readiness line: scripts start the plant once the controller listens */
-    fprintf(stderr, "vp-fw: listening on %s (%s)\n", o.iface,
+    fprintf(stderr, PROG ": listening on %s (%s)\n", o.iface,
             o.timer ? "own timer" : "stepping on SYNC");
-    rc = run(&h, &io, &o);
-    if (close_io(&io, &o) != 0) {
-        rc = 1;
+    if (o.timer) {
+        fwhost_timer_init(&p.timer, hal_clock_now_ns(), p.h.io_us, o.time_scale, o.clock_ppm,
+                          timer_phase(&o));
+        vp_fw_run_timer(&p);
+    } else {
+        vp_fw_run_sync(&p);
     }
-    if (o.sumpath) {
-        write_summary(&h, &io, o.sumpath);
+    if (o.sumpath && hal_cli_write_file(o.sumpath, vp_fw_summary, &p) != 0) {
+        fprintf(stderr, PROG ": --summary %s: %s\n", o.sumpath, strerror(errno));
+        p.rc = 1;
     }
     if (!o.quiet) {
-        fprintf(stderr,
-                "vp-fw: %" PRIu64 " steps, state %s, fault %s, %u frames rejected, %" PRIu64
-                " stale ticks dropped\n",
-                h.steps, vp_state_str(h.fw.state), vp_fault_str(h.fw.fault),
-                vp_rx_stats_rejected(&h.fw.rx), h.stale_ticks);
+        vp_fw_report(&p);
     }
-    hal_can_close(&io.can);
-    return rc;
+    return cleanup(&p);
 }

@@ -1,7 +1,7 @@
 # The plant's CAN node role (pure: model + codec), its host runner (one tick loop behind hal_can_t
 # with the pacing policies; clock injected) and the vp-plant program that binds them to SocketCAN
 # and a clock.
-add_library(vp_pnode STATIC pnode.c)
+add_library(vp_pnode STATIC pnode.c gstats.c)
 target_include_directories(vp_pnode PUBLIC include)
 target_link_libraries(vp_pnode PUBLIC vp_model vp_params_text vp_proto)
 target_compile_options(vp_pnode PRIVATE ${VP_WARNINGS})

@@ -177,10 +177,31 @@ int vp_pnode_rx(vp_pnode_t *pn, const vp_can_frame_t *f)
     }
     if (!(f->flags & VP_CAN_F_EXT) && is_known_foreign(f->id)) {
         pn->ignored++;
+        if (f->id == VP_ID_STATUS && vp_decode_status(f, &pn->status) == VP_OK) {
+            pn->have_status = true;
+        } else if (f->id == VP_ID_LOOP && vp_decode_loop(f, &pn->loop) == VP_OK) {
+            pn->have_loop = true;
+        }
         return 0;
     }
     vp_rx_stats_count(&pn->rx, VP_E_ID);
     return 0;
+}
+
+static void trip(vp_pnode_t *pn)
+{
+    pn->wdg_tripped = true;
+    pn->wdg_trips++;
+    pn->emcy_pending = true;
+    pn->emcy_fault = VP_FLT_DRIVE_WDG;
+}
+
+void vp_pnode_cut_drives(vp_pnode_t *pn)
+{
+    if (pn->have_torque && !pn->wdg_tripped && pn->enable_flags != 0u) {
+        trip(pn);
+        pn->enable_flags = 0;
+    }
 }
 
 void vp_pnode_end_tick(vp_pnode_t *pn)
@@ -188,13 +209,11 @@ void vp_pnode_end_tick(vp_pnode_t *pn)
     if (!pn->torque_this_tick) {
         pn->ticks_without_torque++;
     }
-    /* drive watchdog: torque only while the controller keeps commanding it */
-    if (pn->have_torque && !pn->wdg_tripped &&
+    /* drive watchdog: torque only while the controller keeps commanding it (drives it
+     * disabled have none to lose) */
+    if (pn->have_torque && !pn->wdg_tripped && pn->enable_flags != 0u &&
         pn->t_us + pn->io_us - pn->last_torque_us > (uint64_t)pn->cfg.wdg_timeout_us) {
-        pn->wdg_tripped = true;
-        pn->wdg_trips++;
-        pn->emcy_pending = true;
-        pn->emcy_fault = VP_FLT_DRIVE_WDG;
+        trip(pn);
     }
     double tau[2] = {pn->tau_cmd[0], pn->tau_cmd[1]};
     if (pn->wdg_tripped || !pn->have_torque) {

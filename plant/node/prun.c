@@ -8,7 +8,8 @@ void vp_prun_cfg_default(vp_prun_cfg_t *cfg)
 {
     memset(cfg, 0, sizeof *cfg);
     cfg->pace = VP_PACE_LOCKSTEP;
-    cfg->lockstep_timeout_us = 100000u;
+    cfg->peer_timeout_us = VP_PRUN_PEER_TIMEOUT_US;
+    cfg->time_scale = 1.0;
 }
 
 void vp_prun_init(vp_prun_t *r, vp_pnode_t *pn, hal_can_t *can, const vp_prun_cfg_t *cfg,
@@ -23,6 +24,9 @@ void vp_prun_init(vp_prun_t *r, vp_pnode_t *pn, hal_can_t *can, const vp_prun_cf
         vp_prun_cfg_default(&r->cfg);
     }
     r->env = *env;
+    if (!(r->cfg.time_scale > 0.0)) {
+        r->cfg.time_scale = 1.0;
+    }
 }
 
 static bool stop_requested(const vp_prun_t *r)
@@ -47,14 +51,18 @@ static bool realtime(const vp_prun_t *r)
     return r->cfg.pace == VP_PACE_REALTIME;
 }
 
+/* one I/O period of wall time */
 static uint64_t period_ns(const vp_prun_t *r)
 {
-    return (uint64_t)r->pn->io_us * 1000u;
+    return (uint64_t)((double)r->pn->io_us * 1000.0 / r->cfg.time_scale + 0.5);
 }
 
 uint64_t vp_prun_stamp_us(const vp_prun_t *r)
 {
-    return realtime(r) ? (now_ns(r) - r->t_start_ns) / 1000u : r->pn->t_us;
+    if (!realtime(r)) {
+        return r->pn->t_us;
+    }
+    return (uint64_t)((double)(now_ns(r) - r->t_start_ns) * 1e-3 * r->cfg.time_scale);
 }
 
 double vp_prun_wall_s(const vp_prun_t *r)
@@ -129,7 +137,8 @@ static int64_t wait_left_us(const vp_prun_t *r, uint64_t wait_t0)
         uint64_t now = now_ns(r);
         return now >= r->deadline_ns ? 0 : (int64_t)((r->deadline_ns - now) / 1000u);
     }
-    const int64_t lim = r->degraded ? (int64_t)r->pn->io_us : (int64_t)r->cfg.lockstep_timeout_us;
+    const int64_t lim =
+        r->degraded ? (int64_t)(period_ns(r) / 1000u) : (int64_t)r->cfg.peer_timeout_us;
     if (!wait_t0) {
         return lim;
     }
@@ -141,7 +150,7 @@ static int64_t wait_left_us(const vp_prun_t *r, uint64_t wait_t0)
 static unsigned receive(vp_prun_t *r)
 {
     unsigned ev = 0;
-    uint64_t wait_t0 = 0;
+    uint64_t wait_t0 = 0; /* lockstep: the silence is counted from the last frame */
     vp_can_frame_t f;
     for (;;) {
         if (stop_requested(r)) {
@@ -157,11 +166,15 @@ static unsigned receive(vp_prun_t *r)
         if (rc < 0) {
             return ev | VP_PRUN_EV_RX_ERROR;
         }
-        if (rc == 0) {
-            if (!realtime(r) && !r->degraded) {
-                r->st.lockstep_timeouts++;
-                r->degraded = true;
-                ev |= VP_PRUN_EV_TIMEOUT;
+        if (rc == HAL_RECV_NONE) {
+            if (!realtime(r)) {
+                if (!r->degraded) { /* silent for the whole peer timeout: dead, not slow */
+                    r->st.lockstep_timeouts++;
+                    r->degraded = true;
+                    ev |= VP_PRUN_EV_PEER_LOST;
+                    vp_pnode_cut_drives(r->pn); /* no controller: no torque, now */
+                }
+                r->st.ticks_degraded++;
             }
             return ev;
         }
@@ -169,18 +182,17 @@ static unsigned receive(vp_prun_t *r)
         if (r->env.record) {
             record(r, vp_prun_stamp_us(r), &f);
         }
-        if (!realtime(r) && !wait_t0) {
-            wait_t0 = now_ns(r);
-        }
         /* degraded: any TORQUE, even one that came too late for its tick, shows the peer is
-         * back; wait for it with the full lockstep timeout again from now on (with the
-         * one-period wait, a peer slower than a period would never catch up) */
+         * back; from now on it is waited for again */
         if (r->degraded && f.id == VP_ID_TORQUE) {
             r->degraded = false;
             ev |= VP_PRUN_EV_RESUMED;
         }
         if (vp_pnode_rx(r->pn, &f) == 1 && !realtime(r)) {
             return ev;
+        }
+        if (!realtime(r)) {
+            wait_t0 = now_ns(r); /* a sign of life: the silence starts again */
         }
     }
 }

@@ -5,6 +5,7 @@
 #include "hal/can.h"
 #include "hal/cli.h"
 #include "hal/log.h"
+#include "vp/gstats.h"
 #include "vp/prun.h"
 
 #include <stdint.h>
@@ -15,7 +16,8 @@ typedef struct {
     uint64_t max_ticks;
     double duration;
     int realtime, quiet, csv_every, list_params;
-    long ls_timeout_ms, wdg_ms, wait_peer_ms;
+    long peer_timeout_ms, wdg_ms, wait_peer_ms;
+    double time_scale;
     hal_cli_list_t sets;
 } plant_opts_t;
 
@@ -23,13 +25,15 @@ typedef struct {
 typedef struct {
     vp_pnode_t pn;
     vp_prun_t run;
+    vp_gstats_t gs;
     hal_can_t can;
     int have_can;
     hal_canrec_t rec;
     FILE *csv;
     const plant_opts_t *o;
-    double wall_s; /* of the tick loop */
-    int rc;        /* exit status so far */
+    uint64_t wdg_reported; /* watchdog trips already reported */
+    double wall_s;         /* of the tick loop */
+    int rc;                /* exit status so far */
 } plant_prog_t;
 
 /* CSV of the plant's truth: header, and one row after a tick */

@@ -3,10 +3,11 @@
  * libraries (vp_model, vp_pnode, vp_prun); this program binds them to a SocketCAN interface
  * and the monotonic clock, and is the time master of the bus.
  *
- *   lockstep  (default): every tick waits for the firmware's TORQUE answer
- *             (timeout = a counted fault, the drive watchdog cuts torque)
- *   realtime: ticks on absolute CLOCK_MONOTONIC deadlines; late ticks and
- *             overruns are counted and reported
+ *   lockstep  (default): every tick waits for the firmware's TORQUE answer while
+ *             the firmware lives; silent for the peer timeout it is dead (counted,
+ *             reported, the drive watchdog cuts torque)
+ *   realtime: ticks on absolute CLOCK_MONOTONIC deadlines, at --time-scale of wall
+ *             speed; late ticks and overruns are counted and reported
  */
 #define _GNU_SOURCE
 #include "hal/clock.h"
@@ -39,10 +40,13 @@ static void usage(FILE *o)
         "  -n, --ticks N           stop after N ticks (default: run until signalled)\n"
         "  -d, --duration S        stop after S simulated seconds\n"
         "      --realtime          pace ticks on CLOCK_MONOTONIC deadlines (default lockstep)\n"
-        "      --lockstep-timeout MS  wait at most MS of wall time for a tick's TORQUE (default\n"
-        "                          3000): a slow controller is waited for, only a silent one\n"
-        "                          is gone; then it is reported and counted, and the ticks\n"
-        "                          proceed one per period (the drive watchdog cuts torque)\n"
+        "      --time-scale F      real time at F of wall speed, 0 < F <= 10 (default 1; e.g.\n"
+        "                          0.2 where the machine cannot keep 1 kHz)\n"
+        "      --lockstep-timeout MS  lockstep: a firmware silent this long (wall time, default\n"
+        "                          3000, below the firmware's 5000 so that a lost TORQUE\n"
+        "                          resumes the run before it gives up on the plant) is dead:\n"
+        "                          reported, counted, the drive watchdog cuts torque at once,\n"
+        "                          ticks go on at one per period; a slow one is waited for\n"
         "      --wdg-ms MS         drive watchdog: torque off after MS without TORQUE (default "
         "20)\n"
         "  -l, --log FILE          record the bus as this node sees it, candump -l format,\n"
@@ -55,7 +59,10 @@ static void usage(FILE *o)
         "      --csv FILE          truth trace (time, crank angles, gamma, speeds, torques, x1, "
         "y1)\n"
         "      --csv-every N       one CSV row every N ticks (default 1)\n"
-        "      --summary FILE      JSON summary at exit (\"-\" = stdout)\n"
+        "      --summary FILE      JSON summary at exit (\"-\" = stdout): counters, the "
+        "firmware's\n"
+        "                          last state and fault, gamma RMS/peak while it was LOCKED\n"
+        "                          (true crank angles against its gamma reference)\n"
         "      --wait-peer MS      before the first tick, wait up to MS for any frame (firmware\n"
         "                          heartbeat); default 0 = start at once\n"
         "  -q, --quiet             no progress on stderr\n"
@@ -67,7 +74,7 @@ static void usage(FILE *o)
 static int argc_g; /* for hal_cli_bad_option */
 static char **argv_g;
 
-enum { O_RT = 256, O_LST, O_WDG, O_LOGIF, O_CSV, O_CSVE, O_SUM, O_WAIT, O_BB, O_LIST };
+enum { O_RT = 256, O_PEER, O_WDG, O_LOGIF, O_CSV, O_CSVE, O_SUM, O_WAIT, O_BB, O_LIST, O_SCALE };
 
 /* the integer options: name, smallest value, where it goes */
 static int int_option(plant_opts_t *o, int c, const char *arg)
@@ -76,7 +83,7 @@ static int int_option(plant_opts_t *o, int c, const char *arg)
         int c;
         const char *name;
         long min;
-    } tab[] = {{O_LST, "--lockstep-timeout", 1},
+    } tab[] = {{O_PEER, "--lockstep-timeout", 1},
                {O_WDG, "--wdg-ms", 1},
                {O_WAIT, "--wait-peer", 0},
                {O_CSVE, "--csv-every", 1}};
@@ -90,8 +97,8 @@ static int int_option(plant_opts_t *o, int c, const char *arg)
                                    tab[i].min ? "must be an integer 1..3600000"
                                               : "must be an integer 0..3600000");
         }
-        if (c == O_LST) {
-            o->ls_timeout_ms = v;
+        if (c == O_PEER) {
+            o->peer_timeout_ms = v;
         } else if (c == O_WDG) {
             o->wdg_ms = v;
         } else if (c == O_WAIT) {
@@ -130,6 +137,10 @@ static int option(plant_opts_t *o, int c, const char *arg)
     case O_RT:
         o->realtime = 1;
         return 0;
+    case O_SCALE:
+        return hal_cli_parse_positive(arg, 10.0, &o->time_scale) == 0
+                   ? 0
+                   : hal_cli_opt_bad(PROG, "--time-scale", arg, "must be a number > 0 and <= 10");
     case O_LIST:
         o->list_params = 1;
         return 0;
@@ -154,7 +165,7 @@ static int option(plant_opts_t *o, int c, const char *arg)
     case 'h':
         usage(stdout);
         return 1;
-    case O_LST:
+    case O_PEER:
     case O_WDG:
     case O_WAIT:
     case O_CSVE:
@@ -175,7 +186,9 @@ static int parse_options(plant_opts_t *o, int argc, char **argv)
                                        {"ticks", required_argument, 0, 'n'},
                                        {"duration", required_argument, 0, 'd'},
                                        {"realtime", no_argument, 0, O_RT},
-                                       {"lockstep-timeout", required_argument, 0, O_LST},
+                                       {"peer-timeout-ms", required_argument, 0, O_PEER},
+                                       {"lockstep-timeout", required_argument, 0, O_PEER},
+                                       {"time-scale", required_argument, 0, O_SCALE},
                                        {"wdg-ms", required_argument, 0, O_WDG},
                                        {"log", required_argument, 0, 'l'},
                                        {"blackbox", required_argument, 0, O_BB},
@@ -190,7 +203,8 @@ static int parse_options(plant_opts_t *o, int argc, char **argv)
     memset(o, 0, sizeof *o);
     o->iface = "vcan0";
     o->csv_every = 1;
-    o->ls_timeout_ms = 3000;
+    o->peer_timeout_ms = VP_PRUN_PEER_TIMEOUT_US / 1000;
+    o->time_scale = 1.0;
     o->wdg_ms = 20;
     int c;
     argc_g = argc;
@@ -229,6 +243,7 @@ static int setup(plant_prog_t *vp, const plant_opts_t *o)
         return 2;
     }
     vp->o = o;
+    vp_gstats_init(&vp->gs);
     return 0;
 }
 
@@ -282,7 +297,8 @@ static int open_io(plant_prog_t *vp)
     vp_prun_cfg_t rc;
     vp_prun_cfg_default(&rc);
     rc.pace = o->realtime ? VP_PACE_REALTIME : VP_PACE_LOCKSTEP;
-    rc.lockstep_timeout_us = (uint32_t)o->ls_timeout_ms * 1000u;
+    rc.peer_timeout_us = (uint32_t)o->peer_timeout_ms * 1000u;
+    rc.time_scale = o->time_scale;
     const vp_prun_env_t env = {
         clock_now, clock_sleep, stop_requested, hal_canrec_on(&vp->rec) ? record : NULL, NULL, vp};
     vp_prun_init(&vp->run, &vp->pn, &vp->can, &rc, &env);
@@ -313,11 +329,12 @@ static void after_tick(void *ctx, unsigned ev)
     if ((ev & VP_PRUN_EV_TX_FAIL) && !o->quiet) {
         fprintf(stderr, PROG ": send: %s\n", vp->can.err);
     }
-    if ((ev & VP_PRUN_EV_TIMEOUT) && !o->quiet) {
+    if (ev & VP_PRUN_EV_PEER_LOST) {
         fprintf(stderr,
-                PROG ": tick %" PRIu64 ": no TORQUE within %ld ms (lockstep timeout); continuing "
-                     "at one tick per period until it answers\n",
-                vp->run.ev_tick, o->ls_timeout_ms);
+                PROG ": tick %" PRIu64 ": no frame from the firmware for %.1f s in lockstep: it "
+                     "is lost (dead, not slow); ticking on at one per period, the drive watchdog "
+                     "cuts torque\n",
+                vp->run.ev_tick, (double)o->peer_timeout_ms * 1e-3);
     }
     if ((ev & VP_PRUN_EV_RESUMED) && !o->quiet) {
         fprintf(stderr, PROG ": tick %" PRIu64 ": TORQUE seen, lockstep resumed\n",
@@ -327,6 +344,13 @@ static void after_tick(void *ctx, unsigned ev)
         fprintf(stderr, PROG ": receive: %s\n", vp->can.err);
         vp->rc = 1;
     }
+    if (vp->pn.wdg_tripped && vp->pn.wdg_trips != vp->wdg_reported) {
+        vp->wdg_reported = vp->pn.wdg_trips;
+        fprintf(stderr,
+                PROG ": tick %" PRIu64 ": drive watchdog: no TORQUE for %ld ms, torque off\n",
+                vp->run.ev_tick, o->wdg_ms);
+    }
+    vp_gstats_tick(&vp->gs, &vp->pn);
     if (vp->csv && vp->pn.tick % (uint64_t)o->csv_every == 0) {
         vp_plant_csv_row(vp->csv, &vp->pn);
     }

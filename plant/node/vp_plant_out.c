@@ -41,13 +41,24 @@ void vp_plant_summary(FILE *fp, void *plant)
             "\"rx_bad_dlc\":%u,\"ignored\":%" PRIu64 ",\"ticks_without_torque\":%" PRIu64
             ",\"wdg_trips\":%" PRIu64 ",\"lockstep_timeouts\":%" PRIu64 ",\"late_ticks\":%" PRIu64
             ",\"overruns\":%" PRIu64 ",\"max_late_us\":%.1f,\"rx_dropped\":%" PRIu64
-            ",\"w3_rad_s\":%.4f,\"gamma_true_deg\":%.4f}\n",
+            ",\"w3_rad_s\":%.4f,\"gamma_true_deg\":%.4f,",
             vp->o->realtime ? "realtime" : "lockstep", pn->tick, (double)pn->t_us * 1e-6,
             vp->wall_s, rs->tx_frames, rs->tx_fail, rs->rx_frames, pn->rx.ok,
             vp_rx_stats_rejected(&pn->rx), pn->rx.bad_id, pn->rx.stale, pn->rx.repeated,
             pn->rx.bad_crc, pn->rx.bad_dlc, pn->ignored, pn->ticks_without_torque, pn->wdg_trips,
             rs->lockstep_timeouts, rs->late_ticks, rs->overruns, (double)rs->max_late_ns * 1e-3,
             vp->can.cnt.rx_dropped, tr.dphi[VP_CH3], gamma_true_deg(&tr));
+    const vp_gstats_t *g = &vp->gs;
+    fprintf(
+        fp,
+        "\"time_scale\":%.4f,\"ticks_degraded\":%" PRIu64 ",\"fw_state\":\"%s\","
+        "\"fw_fault\":\"%s\",\"locked_s\":%.3f,\"first_lock_s\":%.3f,\"lock_entries\":%" PRIu64
+        ",\"gamma_err_rms_deg\":%.5f,\"gamma_err_peak_deg\":%.5f,\"gamma_err_mean_deg\":%.5f}\n",
+        vp->run.cfg.time_scale, rs->ticks_degraded,
+        pn->have_status ? vp_state_str(pn->status.state) : "none",
+        pn->have_status ? vp_fault_str(pn->status.fault) : "none",
+        (double)g->ticks_locked * (double)pn->io_us * 1e-6, g->first_lock_s, g->lock_entries,
+        vp_gstats_rms(g), g->peak, vp_gstats_mean(g));
 }
 
 void vp_plant_report(const plant_prog_t *vp)
@@ -56,7 +67,8 @@ void vp_plant_report(const plant_prog_t *vp)
     const vp_prun_stats_t *rs = &vp->run.st;
     fprintf(stderr,
             "vp-plant: %" PRIu64 " ticks (%.3f s simulated) in %.3f s wall; %" PRIu64
-            " lockstep timeouts, %" PRIu64 " late, %" PRIu64 " overruns, %u rejected\n",
+            " lockstep timeouts (firmware lost), %" PRIu64 " late, %" PRIu64
+            " overruns, %u rejected\n",
             pn->tick, (double)pn->t_us * 1e-6, vp->wall_s, rs->lockstep_timeouts, rs->late_ticks,
             rs->overruns, vp_rx_stats_rejected(&pn->rx));
 }

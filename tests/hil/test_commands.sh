@@ -31,6 +31,8 @@ expect1 "freq out of range" "refused: out of range" freq 30
 stop_pid "$PL_PID"; PL_PID=
 CTL -t 15 wait fault >/dev/null || fail "no fault with the plant gone"
 start_plant "$W" --summary "$W/plant2.json" -q
+# the new plant's ticks reach the controller (it runs them in FAULT, its encoder estimate anew)
+timeout 10 candump -n 20 vcan0,181:7FF >/dev/null || fail "no ENC from the new plant"
 expect1 "start in FAULT" "refused in state FAULT \(fault [A-Z_]+\): send 'vpctl reset' first" -t 5 start 15 0
 out=$(CTL -t 5 reset) || fail "reset: $out"
 grep -q "reset: applied (state IDLE)" <<<"$out" || fail "reset not confirmed: $out"
@@ -39,5 +41,6 @@ grep -q "stop: no change" <<<"$out" || fail "stop when idle: $out"
 # 5. controller gone, plant running: the lockstep plant waits for it 3 s (--lockstep-timeout),
 #    then runs on one tick per period
 stop_pid "$FW_PID"; FW_PID=
+timeout 30 candump -n 5 vcan0,080:7FF >/dev/null || fail "the plant did not tick on without a controller"
 expect1 "no controller" "no controller on vcan0 \(SYNC seen" -t 5 start 15 0
 ok "commands confirmed"

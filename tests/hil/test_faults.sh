@@ -47,6 +47,13 @@ recover "plant restart"
 kill -KILL $FW_PID; wait $FW_PID 2>/dev/null || true
 sleep 4
 start_fw "$W" -i vcan0 --summary "$W/fw2.json"
+# under load the plant may find the killed controller gone only after the new one listens: then
+# the new one sees the plant's EMCY DRIVE_WDG (the drives cut) and reports it; RESET clears it
+line=$(CTL -t 20 status -n 1) || fail "restarted firmware silent"
+if grep -q "fault=DRIVE_WDG" <<<"$line"; then
+  ok "restarted firmware saw the plant's drive watchdog trip: $line"
+  CTL reset
+fi
 CTL -t 10 wait idle || fail "restarted firmware not idle"
 torque_off 30
 # the restarted controller comes up behind its socket queue (the plant ran on): it must work
@@ -73,9 +80,11 @@ recover "bus silence"
 #    (CRC wrong) from one process (cangen, can-utils), no gap
 #    Each has a 1-in-256 chance to pass the CRC-8 and then 1-in-16 to match the
 #    tick's counter: such a frame carries implausible counts, which the firmware
-#    reports as ENCODER (drives on) -- also a correct end of this scenario.
+#    reports as ENCODER (drives on) -- also a correct end of this scenario. A burst larger than
+#    what the controller holds for one step (64 frames) also crowds out the plant's SYNCs: then
+#    SYNC_TIMEOUT comes first, as safe an end.
 cangen vcan0 -I 181 -L 8 -D i -g 0 -n 400
-expect_fault "corrupted burst" "(E2E_RATE|ENCODER)"
+expect_fault "corrupted burst" "(E2E_RATE|ENCODER|SYNC_TIMEOUT)"
 torque_off 30
 recover "corrupted burst"
 

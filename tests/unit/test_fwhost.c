@@ -10,11 +10,13 @@
 #include "vp/pnode.h"
 #include "vp/prun.h"
 
+#include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdint.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include <cmocka.h>
@@ -387,8 +389,9 @@ static int locked(void *ctx)
 }
 
 /* The plant (lockstep through its runner: it waits for the TORQUE whose counter matches its
- * SYNC) runs on alone while the controller is down, `late` ticks; then the controller is up
- * with those ticks queued for it. drop: the host applies the stale-tick rule to everything
+ * SYNC) finds the controller dead (silent for the peer timeout on the test's clock) and runs on
+ * alone, degraded, while it is down, `late` ticks; then the controller is up with those ticks
+ * queued for it. drop: the host applies the stale-tick rule to everything
  * queued; otherwise it works the queue one tick per wake-up. The late start is 100 ticks (about
  * 300 frames: several 64-frame batches) or 5. Returns 1 when LOCKED within 4 s of START. */
 static int restart_run(unsigned late, int drop)
@@ -442,6 +445,156 @@ static void test_restart_behind_the_plant(void **s)
     assert_int_equal(restart_run(5, 1), 1);
 }
 
+/* ---- silence and the own timer ------------------------------------------------------------ */
+
+/* lockstep: a silent plant is waited for -- no step, no simulated time -- until it has been
+ * silent for the peer timeout; then it is lost: the whole silence becomes time, the core faults
+ * (SYNC_TIMEOUT, drives off), the host is told; the next SYNC brings it back */
+static void test_lockstep_silence_is_not_time(void **s)
+{
+    (void)s;
+    init_host();
+    vp_can_frame_t b0[2] = {sync_frame(0), enc_frame(0, 100u, 100u)};
+    assert_int_equal(feed(b0, 2, NULL), 0);
+    assert_true(h.lockstep);
+    vp_can_frame_t tx[FWHOST_TX_MAX];
+    for (int i = 0; i < 24; i++) { /* 4.8 s of silence */
+        assert_int_equal(fwhost_on_idle(&h, 200000u, tx, FWHOST_TX_MAX), 0);
+    }
+    assert_int_equal(h.now_us, 0);
+    assert_int_equal(h.steps, 1);
+    assert_int_equal(h.events, 0);
+    assert_int_equal(h.fw.fault, VP_FLT_NONE);
+    /* a plant frame in between restarts the count */
+    vp_can_frame_t b1[2] = {sync_frame(1), enc_frame(1, 100u, 100u)};
+    assert_int_equal(feed(b1, 2, NULL), 1);
+    for (int i = 0; i < 24; i++) {
+        assert_int_equal(fwhost_on_idle(&h, 200000u, tx, FWHOST_TX_MAX), 0);
+    }
+    assert_int_equal(h.now_us, 1000u);
+    /* 5 s: dead */
+    size_t n = fwhost_on_idle(&h, 200000u, tx, FWHOST_TX_MAX);
+    assert_true(n > 0);
+    assert_true(h.plant_lost);
+    assert_int_equal(h.events, FWHOST_EV_PLANT_LOST);
+    assert_int_equal(h.plant_lost_events, 1);
+    assert_int_equal(h.now_us, 1000u + 5000000u);
+    assert_int_equal(h.fw.state, VP_ST_FAULT);
+    assert_int_equal(h.fw.fault, VP_FLT_SYNC_TIMEOUT);
+    /* lost: from now on silence is time at once */
+    h.events = 0;
+    assert_true(fwhost_on_idle(&h, 200000u, tx, FWHOST_TX_MAX) > 0);
+    assert_int_equal(h.now_us, 1000u + 5200000u);
+    /* back */
+    vp_can_frame_t b2[2] = {sync_frame(2), enc_frame(2, 100u, 100u)};
+    feed(b2, 2, NULL);
+    assert_false(h.plant_lost);
+    assert_int_equal(h.events, FWHOST_EV_PLANT_BACK);
+}
+
+/* outside lockstep (a real-time plant) a silence is time at once, as before */
+static void test_realtime_silence_is_time(void **s)
+{
+    (void)s;
+    init_host();
+    vp_sync_t sy = {0, 0};
+    vp_can_frame_t b0[2];
+    vp_encode_sync(&sy, &b0[0]);
+    b0[1] = enc_frame(0, 100u, 100u);
+    assert_int_equal(feed(b0, 2, NULL), 0);
+    assert_false(h.lockstep);
+    vp_can_frame_t tx[FWHOST_TX_MAX];
+    assert_true(fwhost_on_idle(&h, 200000u, tx, FWHOST_TX_MAX) > 0);
+    assert_int_equal(h.now_us, 200000u);
+    assert_int_equal(h.fw.fault, VP_FLT_SYNC_TIMEOUT);
+    assert_false(h.plant_lost);
+}
+
+/* the own timer: its period is the io period over the time scale and the rate offset; lateness
+ * over a fifth of a period counts as late, a whole period as an overrun that skips the missed
+ * steps; step numbers (controller time) stay true */
+static void test_own_timer(void **s)
+{
+    (void)s;
+    fwhost_timer_t t;
+    fwhost_timer_init(&t, 1000000000u, 1000u, 0.2, 200.0, 0.5);
+    assert_true(fabs(t.period_ns - 5000000.0 / 1.0002) < 1e-6);
+    assert_int_equal(t.t0_ns, 1000000000u + (uint64_t)(0.5 * t.period_ns));
+    uint64_t due = fwhost_timer_deadline_ns(&t);
+    assert_int_equal(fwhost_timer_fire(&t, due + 100000u), 0); /* 0.1 ms late: on time */
+    due = fwhost_timer_deadline_ns(&t);
+    assert_int_equal(fwhost_timer_fire(&t, due + 1500000u), 1); /* 1.5 ms: late */
+    assert_int_equal(t.late, 1);
+    due = fwhost_timer_deadline_ns(&t);
+    assert_int_equal(fwhost_timer_fire(&t, due + 12000000u), 4); /* 12 ms: steps 2, 3 gone */
+    assert_int_equal(t.overruns, 1);
+    assert_int_equal(t.skipped, 2);
+    assert_int_equal(t.late, 2);
+    assert_int_equal(fwhost_timer_fire(&t, fwhost_timer_deadline_ns(&t)), 5);
+    assert_int_equal(t.steps, 4);
+    /* 10^4 steps at -200 ppm take 10^4 x 5 ms x 1.0002 of wall time */
+    fwhost_timer_init(&t, 0u, 1000u, 0.2, -200.0, 0.0);
+    t.k = 10000u;
+    assert_true(llabs((long long)fwhost_timer_deadline_ns(&t) - 50010002000LL) < 2);
+}
+
+/* own timer: frames are kept until the step; the autostart goes in with the first SYNC once the
+ * controller is idle; a step answers the newest SYNC it saw, a step without one answers nothing */
+static int torque_counter(const vp_can_frame_t *tx, size_t n)
+{
+    int tq = -1;
+    for (size_t k = 0; k < n; k++) {
+        vp_torque_t t;
+        if (vp_decode_torque(&tx[k], &t) == VP_OK) {
+            tq = t.counter;
+        }
+    }
+    return tq;
+}
+
+static void test_timer_steps(void **s)
+{
+    (void)s;
+    init_host();
+    fwhost_autostart(&h, 94.25f, 0.0f);
+    vp_can_frame_t tx[FWHOST_TX_MAX];
+    vp_can_frame_t f[2] = {sync_frame(0), enc_frame(0, 5000u, 5000u)};
+    fwhost_timer_rx(&h, &f[0]);
+    fwhost_timer_rx(&h, &f[1]);
+    assert_true(h.autostart); /* still booting: no position yet */
+    assert_int_equal(torque_counter(tx, fwhost_on_timer(&h, 1000u, tx, FWHOST_TX_MAX)), 0);
+    assert_int_equal(h.fw.state, VP_ST_IDLE);
+    /* no SYNC since: no TORQUE */
+    assert_int_equal(torque_counter(tx, fwhost_on_timer(&h, 2000u, tx, FWHOST_TX_MAX)), -1);
+    /* two ticks in one step (a slow controller clock): the newest is answered, and the
+     * autostart went in with the first of them */
+    for (uint8_t k = 1; k <= 2; k++) {
+        vp_can_frame_t b[2] = {sync_frame(k), enc_frame(k, 5000u, 5000u)};
+        fwhost_timer_rx(&h, &b[0]);
+        fwhost_timer_rx(&h, &b[1]);
+    }
+    assert_false(h.autostart);
+    assert_int_equal(torque_counter(tx, fwhost_on_timer(&h, 3000u, tx, FWHOST_TX_MAX)), 2);
+    assert_int_equal(h.fw.state, VP_ST_SPINUP);
+    assert_int_equal(h.now_us, 3000u);
+    /* a stalled controller: 100 ticks and a RESET in the middle kept for one step; the old ticks
+     * go, the CMD stays, the newest tick is answered */
+    for (uint8_t k = 3; k < 103; k++) {
+        vp_can_frame_t b[2] = {sync_frame(k), enc_frame(k, 5000u, 5000u)};
+        fwhost_timer_rx(&h, &b[0]);
+        fwhost_timer_rx(&h, &b[1]);
+        if (k == 50) {
+            vp_can_frame_t c = cmd_frame(VP_CMD_STOP, 3);
+            fwhost_timer_rx(&h, &c);
+        }
+    }
+    assert_int_equal(h.rx_overflow, 0);
+    assert_true(h.stale_ticks > 0);
+    assert_int_equal(torque_counter(tx, fwhost_on_timer(&h, 103000u, tx, FWHOST_TX_MAX)),
+                     102 & 0x0F);
+    assert_int_equal(h.fw.state, VP_ST_STOPPING); /* the STOP was not lost */
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -452,6 +605,10 @@ int main(void)
         cmocka_unit_test(test_drop_multiple_of_16),
         cmocka_unit_test(test_gather_long_backlog),
         cmocka_unit_test(test_restart_behind_the_plant),
+        cmocka_unit_test(test_lockstep_silence_is_not_time),
+        cmocka_unit_test(test_realtime_silence_is_time),
+        cmocka_unit_test(test_own_timer),
+        cmocka_unit_test(test_timer_steps),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

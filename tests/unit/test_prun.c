@@ -1,9 +1,10 @@
 /*
  * The plant's host runner (vp_prun) in process over the in-memory bus (hal/mem), with the
  * controller (fwhost + core) as its peer and a test clock: lockstep (every tick answered, the
- * frames recorded in bus order), degraded mode (a silent controller: one timeout, one period of
- * wait per tick, lockstep resumed by its next TORQUE), real time (deadlines, late ticks and
- * overruns counted), stop requests and receive errors.
+ * frames recorded in bus order), a slow controller waited for (the run identical to an
+ * undisturbed one), a dead one (silent for the peer timeout: counted once, then one period of
+ * wait per tick, lockstep resumed by its next TORQUE), real time (deadlines, time scale, late
+ * ticks and overruns), the drive watchdog, stop requests and receive errors.
  */
 #include "fwhost.h"
 #include "hal/membus.h"
@@ -32,9 +33,13 @@ static struct {
     int fw_silent;       /* the controller works nothing (down) */
     int rx_error;        /* the next receive fails */
     uint64_t stop_at;    /* stop requested once the plant began this tick (0: never) */
-    unsigned n_rec, n_torque_rec;
+    unsigned n_rec, n_torque_rec, n_emcy;
     uint64_t last_rec_us;
-    uint64_t waited_us; /* receive timeouts spent waiting */
+    uint64_t waited_us;  /* receive timeouts spent waiting */
+    uint64_t fw_wake_ns; /* > 0: the controller is stalled until then */
+    uint64_t stall_at;   /* stall the controller for stall_ns once the plant began this tick */
+    uint64_t stall_ns;
+    uint64_t hash; /* of every frame recorded, with its stamp */
 } T;
 
 static uint64_t t_now(void *ctx)
@@ -66,7 +71,13 @@ static void t_record(void *ctx, uint64_t t_us, const vp_can_frame_t *f)
     assert_true(t_us >= T.last_rec_us); /* stamps never go back */
     T.last_rec_us = t_us;
     T.n_rec++;
+    const unsigned char *b = (const unsigned char *)f;
+    T.hash = (T.hash ^ t_us) * 0x100000001b3ull;
+    for (size_t i = 0; i < sizeof *f; i++) {
+        T.hash = (T.hash ^ b[i]) * 0x100000001b3ull;
+    }
     T.n_torque_rec += f->id == VP_ID_TORQUE;
+    T.n_emcy += f->id == VP_ID_EMCY(VP_NODE_PLANT);
 }
 
 /* the controller in process: everything that reached its port, answered at once */
@@ -74,6 +85,13 @@ static void controller(void *ctx)
 {
     (void)ctx;
     vp_can_frame_t f, tx[FWHOST_TX_MAX];
+    if (T.stall_at && pn.tick >= T.stall_at) {
+        T.fw_wake_ns = T.now_ns + T.stall_ns; /* descheduled: works nothing until then */
+        T.stall_at = 0;
+    }
+    if (T.fw_wake_ns > T.now_ns) {
+        return;
+    }
     if (T.fw_silent) {
         while (hal_can_recv(&fport, &f, 0) == 1) {
         }
@@ -106,11 +124,19 @@ static int slow_recv(hal_can_t *c, vp_can_frame_t *f, int64_t timeout_us)
         return -EIO;
     }
     int r = hal_can_recv(&pport, f, 0);
-    if (r == 0 && timeout_us > 0) {
-        T.now_ns += (uint64_t)timeout_us * 1000u;
-        T.waited_us += (uint64_t)timeout_us;
+    if (r != 0 || timeout_us <= 0) {
+        return r;
     }
-    return r;
+    uint64_t until = T.now_ns + (uint64_t)timeout_us * 1000u;
+    if (T.fw_wake_ns > T.now_ns && T.fw_wake_ns <= until) { /* the stalled controller wakes up */
+        T.waited_us += (T.fw_wake_ns - T.now_ns) / 1000u;
+        T.now_ns = T.fw_wake_ns;
+        controller(NULL);
+        return hal_can_recv(&pport, f, 0);
+    }
+    T.now_ns = until;
+    T.waited_us += (uint64_t)timeout_us;
+    return 0;
 }
 
 static const struct hal_can_ops slow_ops = {slow_send, NULL, slow_recv, NULL, NULL, NULL};
@@ -181,18 +207,47 @@ static void note_events(void *ctx, unsigned ev)
     }
 }
 
-/* degraded: the controller falls silent for 10 ticks. The first of them waits the lockstep
- * timeout and is counted; the others wait one period each; the controller's first TORQUE
- * resumes lockstep. The drive watchdog is no business of the runner's: no torque for 10 ms is
- * within its 20 ms */
-static void test_degraded_and_resumed(void **s)
+/* a controller stalled for 2.9 s in the middle of a run is waited for: no timeout, no tick
+ * without its answer, and the bus record is the same as an undisturbed run's, bit for bit */
+static void test_slow_peer_waited_for(void **s)
+{
+    (void)s;
+    setup_run(VP_PACE_LOCKSTEP);
+    assert_int_equal(vp_prun_run(&run, 2000, NULL, NULL), 0);
+    uint64_t ref = T.hash;
+    teardown_run();
+    setup_run(VP_PACE_LOCKSTEP);
+    T.stall_at = 700;
+    T.stall_ns = 2900000000u;
+    assert_int_equal(vp_prun_run(&run, 2000, NULL, NULL), 0);
+    assert_int_equal(run.st.lockstep_timeouts, 0);
+    assert_int_equal(run.st.ticks_degraded, 0);
+    assert_int_equal(pn.ticks_without_torque, 0);
+    assert_true(T.waited_us >= 2900000u);
+    assert_true(T.hash == ref);
+    teardown_run();
+    /* 3.1 s: that is a dead controller */
+    setup_run(VP_PACE_LOCKSTEP);
+    T.stall_at = 700;
+    T.stall_ns = 3100000000u;
+    assert_int_equal(vp_prun_run(&run, 2000, NULL, NULL), 0);
+    assert_int_equal(run.st.lockstep_timeouts, 1);
+    assert_true(T.hash != ref);
+    teardown_run();
+}
+
+/* a dead controller: silent for 10 ticks. The first of them waits the peer timeout and is
+ * counted once, and the drives it was spinning up lose their torque at once; the others wait
+ * one period each; the controller's first TORQUE resumes lockstep and re-arms the drives */
+static void test_dead_peer_and_back(void **s)
 {
     (void)s;
     setup_run(VP_PACE_LOCKSTEP);
     memset(ev_seen, 0, sizeof ev_seen);
     assert_int_equal(vp_prun_run(&run, 1000, note_events, NULL), 0);
     assert_int_equal(run.st.lockstep_timeouts, 1);
-    assert_int_equal(ev_seen[300], VP_PRUN_EV_TIMEOUT);
+    assert_int_equal(run.st.ticks_degraded, 10);
+    assert_int_equal(ev_seen[300], VP_PRUN_EV_PEER_LOST);
     assert_int_equal(ev_seen[310], VP_PRUN_EV_RESUMED);
     for (unsigned k = 0; k < 1000; k++) {
         if (k != 300 && k != 310) {
@@ -200,13 +255,14 @@ static void test_degraded_and_resumed(void **s)
         }
     }
     assert_int_equal(pn.ticks_without_torque, 10);
-    assert_int_equal(T.waited_us, 100000u + 9u * 1000u);
+    assert_int_equal(T.waited_us, 3000000u + 9u * 1000u);
     assert_false(run.degraded);
-    assert_int_equal(pn.wdg_trips, 0);
+    assert_int_equal(pn.wdg_trips, 1);
+    assert_false(pn.wdg_tripped);
     teardown_run();
 }
 
-/* a controller that never answers: one timeout, then one period per tick; the watchdog never
+/* a controller that never answers: lost once, then one period per tick; the watchdog never
  * trips as no torque was ever commanded */
 static void test_silent_peer_from_start(void **s)
 {
@@ -217,13 +273,51 @@ static void test_silent_peer_from_start(void **s)
     assert_int_equal(run.st.lockstep_timeouts, 1);
     assert_true(run.degraded);
     assert_int_equal(pn.ticks_without_torque, 200);
-    assert_int_equal(T.waited_us, 100000u + 199u * 1000u);
+    assert_int_equal(T.waited_us, 3000000u + 199u * 1000u);
+    assert_int_equal(pn.wdg_trips, 0);
+    teardown_run();
+}
+
+/* the drive watchdog: a controller lost while it drove the cranks (LOCKED) -> the plant cuts
+ * the torque as soon as it finds it dead and says so once (EMCY DRIVE_WDG); a TORQUE-less gap
+ * trips it after its 20 ms; one lost while it held the drives off (IDLE) trips nothing */
+static void test_watchdog_only_while_driving(void **s)
+{
+    (void)s;
+    setup_run(VP_PACE_LOCKSTEP);
+    assert_int_equal(vp_prun_run(&run, 3000, NULL, NULL), 0);
+    assert_int_equal(fh.fw.state, VP_ST_LOCKED);
+    assert_true(pn.enable_flags != 0);
+    T.fw_silent = 1;
+    assert_int_equal(vp_prun_run(&run, 3001, NULL, NULL), 0);
+    assert_int_equal(run.st.lockstep_timeouts, 1);
+    assert_int_equal(pn.wdg_trips, 1); /* at once */
+    assert_true(pn.wdg_tripped);
+    assert_int_equal(pn.enable_flags, 0);
+    assert_int_equal(vp_prun_run(&run, 3040, NULL, NULL), 0);
+    assert_int_equal(pn.wdg_trips, 1);
+    vp_truth_t t;
+    vp_plant_truth(&pn.plant, &t);
+    assert_true(t.tau_cmd[0] == 0.0 && t.tau_cmd[1] == 0.0);
+    assert_int_equal(T.n_emcy, 1); /* said once, at the tick after the trip */
+    teardown_run();
+    /* idle controller: drives off in every TORQUE */
+    setup_run(VP_PACE_LOCKSTEP);
+    vp_fw_params_t fp;
+    vp_fw_params_default(&fp);
+    char err[128];
+    assert_int_equal(fwhost_start(&fh, &fp, false, 0.0f, 0.0f, err, sizeof err), 0);
+    assert_int_equal(vp_prun_run(&run, 500, NULL, NULL), 0);
+    assert_int_equal(pn.rx.ok, 500);
+    T.fw_silent = 1;
+    assert_int_equal(vp_prun_run(&run, 600, NULL, NULL), 0);
     assert_int_equal(pn.wdg_trips, 0);
     teardown_run();
 }
 
 /* real time: ticks on deadlines one period apart; lateness over a fifth of a period is a late
- * tick, a whole period an overrun; frames are taken until the next deadline */
+ * tick, a whole period an overrun; frames are taken until the next deadline. At time scale 0.2
+ * a period is 5 ms of wall time and the stamps are the plant's clock (wall x 0.2) */
 static void test_realtime_deadlines(void **s)
 {
     (void)s;
@@ -240,6 +334,15 @@ static void test_realtime_deadlines(void **s)
     /* the deadlines are absolute: the late ticks caught up, the run took its 50 periods */
     assert_int_equal(T.now_ns, 5000000u + 50u * 1000000u);
     assert_int_equal(pn.rx.ok, 50); /* the in-process controller answers within the period */
+    teardown_run();
+    setup_run(VP_PACE_REALTIME);
+    run.cfg.time_scale = 0.2;
+    T.late_ns[2] = 1100000; /* late (a fifth of 5 ms is 1 ms), no overrun */
+    assert_int_equal(vp_prun_run(&run, 40, NULL, NULL), 0);
+    assert_int_equal(run.st.late_ticks, 1);
+    assert_int_equal(run.st.overruns, 0);
+    assert_int_equal(T.now_ns, 40u * 5000000u);
+    assert_true(T.last_rec_us >= 38000u && T.last_rec_us <= 40000u);
     teardown_run();
 }
 
@@ -281,7 +384,9 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_lockstep_every_tick_answered),
-        cmocka_unit_test(test_degraded_and_resumed),
+        cmocka_unit_test(test_slow_peer_waited_for),
+        cmocka_unit_test(test_dead_peer_and_back),
+        cmocka_unit_test(test_watchdog_only_while_driving),
         cmocka_unit_test(test_silent_peer_from_start),
         cmocka_unit_test(test_realtime_deadlines),
         cmocka_unit_test(test_stop_and_error),

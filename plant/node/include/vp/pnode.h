@@ -28,8 +28,9 @@ extern "C" {
 #define VP_PNODE_TX_MAX 8
 
 typedef struct {
-    uint32_t
-        wdg_timeout_us; /* drives lose torque when no valid TORQUE for this long (default 20 ms) */
+    /* drives lose torque when no valid TORQUE enabling them came for this long (default 20 ms);
+     * drives the last TORQUE disabled have no torque to lose: no trip, no EMCY */
+    uint32_t wdg_timeout_us;
     uint32_t hb_period_us; /* heartbeat period (default 100 ms) */
     bool lockstep;         /* announced in SYNC flags */
 } vp_pnode_cfg_t;
@@ -55,6 +56,10 @@ typedef struct {
     uint64_t wdg_trips;
     uint64_t ticks_without_torque;
     bool booted; /* boot-up heartbeat sent */
+    /* the controller as its frames show it (valid STATUS and LOOP, last of each) */
+    bool have_status, have_loop;
+    vp_status_t status;
+    vp_loop_t loop;
 } vp_pnode_t;
 
 void vp_pnode_cfg_default(vp_pnode_cfg_t *cfg);
@@ -65,6 +70,9 @@ size_t vp_pnode_begin_tick(vp_pnode_t *pn, vp_can_frame_t *tx, size_t cap);
 /* returns 1 when f was this tick's TORQUE (accepted), 0 otherwise (counted in pn->rx) */
 int vp_pnode_rx(vp_pnode_t *pn, const vp_can_frame_t *f);
 void vp_pnode_end_tick(vp_pnode_t *pn);
+/* the controller is known dead (its silence, see vp/prun.h): the drive watchdog trips now
+ * instead of after its timeout, if the drives were enabled (EMCY DRIVE_WDG at the next tick) */
+void vp_pnode_cut_drives(vp_pnode_t *pn);
 
 #ifdef __cplusplus
 }

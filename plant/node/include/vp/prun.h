@@ -7,14 +7,18 @@
  * One tick (vp_prun_tick): the node's burst (HB, EMCY, SYNC, ACC, DISP, ENC) goes out in one
  * send_batch, then frames are received per the pacing, then the model advances one I/O period.
  *
- *   lockstep (default): the tick waits for its TORQUE answer. No answer within the lockstep
- *            timeout is counted (a lockstep timeout) and the run goes on degraded: one period
- *            of wait per tick, until any TORQUE shows the peer is back. The wait is bounded
- *            from the first frame received, so the clock is read only when a frame interrupts
- *            it (every read is a system call under User-Mode Linux).
- *   realtime: ticks on absolute deadlines of the injected clock; frames are received until the
- *            next deadline; late ticks (woke more than a fifth of a period after the deadline)
- *            and overruns (a whole period late) are counted.
+ *   lockstep (default): time belongs to the plant: no tick proceeds without its TORQUE answer
+ *            while the controller lives. A slow controller is waited for; only one silent for
+ *            the peer timeout (wall time, 3 s: every frame restarts it) is dead: that is
+ *            counted and reported (a lockstep timeout, VP_PRUN_EV_PEER_LOST), the drive
+ *            watchdog trips at once (zero torque, EMCY DRIVE_WDG) and the run goes on
+ *            degraded, one period of wait per tick, until any TORQUE shows the peer is back. The
+ * clock is read only when a frame other than the answer interrupts the wait (every read is a system
+ * call under User-Mode Linux). realtime: ticks on absolute deadlines of the injected clock, one I/O
+ * period / time_scale apart (time_scale < 1: slower than wall speed, for machines that cannot keep
+ *            1 kHz); frames are received until the next deadline; late ticks (woke more than a
+ *            fifth of a period after the deadline) and overruns (a whole period late) are
+ *            counted. Stamps are the plant's clock: wall time since the start x time_scale.
  */
 #ifndef VP_PRUN_H
 #define VP_PRUN_H
@@ -31,9 +35,14 @@ extern "C" {
 
 typedef enum { VP_PACE_LOCKSTEP = 0, VP_PACE_REALTIME = 1 } vp_pace_t;
 
+/* below the controller's 5 s (FWHOST_PEER_TIMEOUT_US): a TORQUE lost on the way (a flooded
+ * socket) resumes the run before the controller gives up on the plant */
+#define VP_PRUN_PEER_TIMEOUT_US 3000000u
+
 typedef struct {
     vp_pace_t pace;
-    uint32_t lockstep_timeout_us; /* lockstep: wait this long for a tick's TORQUE (100 ms) */
+    uint32_t peer_timeout_us; /* lockstep: a controller silent this long (wall) is dead (3 s) */
+    double time_scale;        /* realtime and degraded: simulated over wall speed (1) */
 } vp_prun_cfg_t;
 
 typedef struct {
@@ -49,17 +58,18 @@ typedef struct {
 } vp_prun_env_t;
 
 typedef struct {
-    uint64_t lockstep_timeouts;
+    uint64_t lockstep_timeouts; /* lockstep: the peer found dead (each outage once) */
+    uint64_t ticks_degraded;    /* lockstep: ticks that went on without waiting for an answer */
     uint64_t late_ticks, overruns;
     int64_t max_late_ns;
     uint64_t tx_frames, rx_frames, tx_fail;
 } vp_prun_stats_t;
 
 /* what happened in a tick (bit set returned by vp_prun_tick) */
-#define VP_PRUN_EV_TIMEOUT 0x01u  /* lockstep: no TORQUE within the timeout; now degraded */
-#define VP_PRUN_EV_RESUMED 0x02u  /* degraded: a TORQUE came, lockstep resumed */
-#define VP_PRUN_EV_TX_FAIL 0x04u  /* the burst was not sent whole (message in can->err) */
-#define VP_PRUN_EV_RX_ERROR 0x08u /* receive failed (message in can->err): stop the run */
+#define VP_PRUN_EV_PEER_LOST 0x01u /* lockstep: the controller silent for the peer timeout */
+#define VP_PRUN_EV_RESUMED 0x02u   /* degraded: a TORQUE came, lockstep resumed */
+#define VP_PRUN_EV_TX_FAIL 0x04u   /* the burst was not sent whole (message in can->err) */
+#define VP_PRUN_EV_RX_ERROR 0x08u  /* receive failed (message in can->err): stop the run */
 
 typedef struct {
     vp_pnode_t *pn;
@@ -68,7 +78,7 @@ typedef struct {
     vp_prun_env_t env;
     vp_prun_stats_t st;
     bool started;
-    bool degraded;       /* lockstep peer missing: one period of wait per tick */
+    bool degraded;       /* lockstep peer dead: one period of wait per tick */
     uint64_t t_start_ns; /* clock at the first tick */
     uint64_t deadline_ns;
     uint64_t ev_tick; /* tick of the last event reported */
