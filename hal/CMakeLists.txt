@@ -19,6 +19,7 @@ target_compile_options(vp_hal_mem PRIVATE ${VP_WARNINGS})
 
 set(VP_HAL_LINUX_SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/linux/socketcan.c
+  ${CMAKE_CURRENT_SOURCE_DIR}/linux/socketcan_link.c
   ${CMAKE_CURRENT_SOURCE_DIR}/linux/clock_posix.c
   ${CMAKE_CURRENT_SOURCE_DIR}/linux/canlog_file.c)
 add_library(vp_hal_linux STATIC ${VP_HAL_LINUX_SOURCES})
@@ -27,7 +28,7 @@ target_include_directories(vp_hal_linux PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inclu
 target_link_libraries(vp_hal_linux PUBLIC vp_hal vp_proto PkgConfig::SOCKETCAN)
 target_compile_options(vp_hal_linux PRIVATE ${VP_WARNINGS})
 
-set(VP_HAL_CLI_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/linux/cli.c)
+set(VP_HAL_CLI_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/linux/cli.c ${CMAKE_CURRENT_SOURCE_DIR}/linux/cli_opts.c)
 add_library(vp_hal_cli STATIC ${VP_HAL_CLI_SOURCES})
 target_include_directories(vp_hal_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_options(vp_hal_cli PRIVATE ${VP_WARNINGS})

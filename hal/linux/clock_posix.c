@@ -27,3 +27,15 @@ int64_t hal_clock_sleep_until_ns(uint64_t deadline_ns)
     } while (rc == EINTR);
     return 0;
 }
+
+uint64_t hal_clock_now_ctx(void *ctx)
+{
+    (void)ctx;
+    return hal_clock_now_ns();
+}
+
+int64_t hal_clock_sleep_until_ctx(void *ctx, uint64_t deadline_ns)
+{
+    (void)ctx;
+    return hal_clock_sleep_until_ns(deadline_ns);
+}

@@ -67,6 +67,43 @@ int hal_cli_opt_too_many(const char *prog, const char *opt);
  * 0, or -1 with errno set (open or write failed) */
 int hal_cli_write_file(const char *path, void (*fn)(FILE *fp, void *ctx), void *ctx);
 
+/* ---- a program's options as one table (hal_cli_getopt) ----
+ * Each entry names a long option (and a short letter, or 0), what its value is and where it
+ * goes; hal_cli_getopt builds getopt_long's tables from it, stores and checks every value,
+ * words every message and answers -h/--help. One table per program, no switch. */
+typedef enum {
+    HAL_OPT_FLAG, /* int *dst = 1, no value */
+    HAL_OPT_STR,  /* const char **dst = the value */
+    HAL_OPT_LONG, /* long *dst: an integer in [lo, hi] */
+    HAL_OPT_INT,  /* int *dst: an integer in [lo, hi] */
+    HAL_OPT_U64,  /* uint64_t *dst: a count */
+    HAL_OPT_NUM,  /* double *dst: a finite number in [lo, hi] */
+    HAL_OPT_POS,  /* double *dst: a finite number > 0 and <= hi */
+    HAL_OPT_LIST, /* hal_cli_list_t *dst: appended (a repeatable option) */
+    HAL_OPT_CALL, /* fn(ctx, value): 0 taken, 1 done (exit 0), 2 bad (fn printed why) */
+    HAL_OPT_CALL0 /* as HAL_OPT_CALL without a value (fn gets NULL) */
+} hal_cli_kind_t;
+
+typedef struct {
+    const char *name; /* long name without "--" (NULL: short only) */
+    char key;         /* short option letter, or 0 */
+    hal_cli_kind_t kind;
+    void *dst;
+    double lo, hi;
+    int (*fn)(void *ctx, const char *value);
+} hal_cli_opt_t;
+
+#define HAL_CLI_OPTS_MAX 48
+/* flags of hal_cli_getopt */
+#define HAL_CLI_OPERANDS 1u /* operands allowed (*first_operand = their index), else refused */
+#define HAL_CLI_IN_ORDER 2u /* stop at the first operand (a command word, as vpctl's) */
+
+/* Parses argv by the table (at most HAL_CLI_OPTS_MAX entries; -h/--help is added: usage(stdout)).
+ * Returns 0 go on, 1 done (help printed, or an HAL_OPT_CALL said so: exit 0), 2 bad command line
+ * ("PROG: ..." printed). first_operand may be NULL without HAL_CLI_OPERANDS. */
+int hal_cli_getopt(const char *prog, const hal_cli_opt_t *t, size_t n, unsigned flags, void *ctx,
+                   void (*usage)(FILE *o), int argc, char **argv, int *first_operand);
+
 #ifdef __cplusplus
 }
 #endif
