@@ -1,5 +1,6 @@
 /* slcan (LAWICEL) codec and the byte-stream CAN port (hal/slcan.h). */
 #include "hal/slcan.h"
+#include "vp/hex.h"
 
 #include <errno.h>
 #include <string.h>
@@ -36,25 +37,11 @@ size_t hal_slcan_encode(const vp_can_frame_t *f, char *out)
     return n;
 }
 
-static int hexval(char c)
-{
-    if (c >= '0' && c <= '9') {
-        return c - '0';
-    }
-    if (c >= 'A' && c <= 'F') {
-        return c - 'A' + 10;
-    }
-    if (c >= 'a' && c <= 'f') {
-        return c - 'a' + 10;
-    }
-    return -1;
-}
-
 static bool get_hex(const char *s, int digits, uint32_t *v)
 {
     uint32_t x = 0;
     for (int i = 0; i < digits; i++) {
-        const int h = hexval(s[i]);
+        const int h = vp_hex_digit(s[i]);
         if (h < 0) {
             return false;
         }

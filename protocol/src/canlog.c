@@ -1,6 +1,7 @@
 /* candump log format (can-utils lib.c / candump -l), formatted and parsed by
  * hand: no stdio, no heap, and no 64-bit printf (newlib-nano lacks %llu). */
 #include "vp/canlog.h"
+#include "vp/hex.h"
 
 #include <string.h>
 
@@ -99,20 +100,6 @@ int vp_canlog_format(char *buf, size_t cap, uint64_t t_us, const char *iface,
     return (int)s.len;
 }
 
-static int hex_val(char c)
-{
-    if (c >= '0' && c <= '9') {
-        return c - '0';
-    }
-    if (c >= 'A' && c <= 'F') {
-        return c - 'A' + 10;
-    }
-    if (c >= 'a' && c <= 'f') {
-        return c - 'a' + 10;
-    }
-    return -1;
-}
-
 static bool is_blank(char c)
 {
     return c == ' ' || c == '\t';
@@ -123,124 +110,127 @@ static bool is_end(char c)
     return c == '\0' || c == '\n' || c == '\r';
 }
 
-int vp_canlog_parse(const char *line, uint64_t *t_us, char *iface, size_t iface_cap,
-                    vp_can_frame_t *f)
+/* "(seconds.micros)": micros of up to 6 digits ("(1.5)" is 1.500000 s); NULL if malformed */
+static const char *parse_stamp(const char *p, uint64_t *t_us)
 {
-    if (line == NULL || t_us == NULL || iface == NULL || iface_cap == 0u || f == NULL) {
-        return -1;
-    }
-    const char *p = line;
-
-    /* (seconds.micros) */
     if (*p++ != '(') {
-        return -1;
+        return NULL;
     }
     uint64_t sec = 0;
     unsigned nd = 0;
     while (*p >= '0' && *p <= '9') {
         if (++nd > 19u) {
-            return -1;
+            return NULL;
         }
         sec = sec * 10u + (uint64_t)(*p++ - '0');
     }
     if (nd == 0u || *p++ != '.') {
-        return -1;
+        return NULL;
     }
     uint64_t usec = 0;
     nd = 0;
     while (*p >= '0' && *p <= '9') {
         if (++nd > 6u) {
-            return -1;
+            return NULL;
         }
         usec = usec * 10u + (uint64_t)(*p++ - '0');
     }
     if (nd == 0u || *p++ != ')') {
-        return -1;
+        return NULL;
     }
-    for (; nd < 6u; nd++) { /* "(1.5)" means 1.500000 s */
+    for (; nd < 6u; nd++) {
         usec *= 10u;
     }
     if (sec > (UINT64_MAX - usec) / 1000000u) {
-        return -1;
+        return NULL;
     }
+    *t_us = sec * 1000000u + usec;
+    return p;
+}
 
-    /* interface */
+/* blanks, the interface name, blanks; NULL if malformed or longer than cap - 1 */
+static const char *parse_iface(const char *p, size_t cap, const char **ifs, size_t *iflen)
+{
     if (!is_blank(*p)) {
-        return -1;
+        return NULL;
     }
     while (is_blank(*p)) {
         p++;
     }
-    const char *ifs = p;
+    *ifs = p;
     while (!is_blank(*p) && !is_end(*p)) {
         p++;
     }
-    const size_t iflen = (size_t)(p - ifs);
-    if (iflen == 0u || iflen + 1u > iface_cap || !is_blank(*p)) {
-        return -1;
+    *iflen = (size_t)(p - *ifs);
+    if (*iflen == 0u || *iflen + 1u > cap || !is_blank(*p)) {
+        return NULL;
     }
     while (is_blank(*p)) {
         p++;
     }
+    return p;
+}
 
-    /* identifier */
-    vp_can_frame_t fr;
-    memset(&fr, 0, sizeof fr);
+/* "III#" (standard) or "XXXXXXXX#" (extended, or an error frame); NULL if malformed */
+static const char *parse_id(const char *p, vp_can_frame_t *fr)
+{
     uint32_t id = 0;
     unsigned ndig = 0;
     int h;
-    while ((h = hex_val(*p)) >= 0) {
+    while ((h = vp_hex_digit(*p)) >= 0) {
         if (++ndig > 8u) {
-            return -1;
+            return NULL;
         }
         id = (id << 4) | (uint32_t)h;
         p++;
     }
     if (*p++ != '#') {
-        return -1;
+        return NULL;
     }
     if (ndig == 3u) {
         if (id > CAN_SFF_MASK) {
-            return -1;
+            return NULL;
         }
-        fr.id = id;
-    } else if (ndig == 8u) {
-        if (id & CAN_ERR_FLAG) {
-            fr.flags = VP_CAN_F_ERR;
-        } else {
-            fr.flags = VP_CAN_F_EXT;
-        }
-        if (id & ~(CAN_EFF_MASK | CAN_ERR_FLAG)) {
-            return -1;
-        }
-        fr.id = id & CAN_EFF_MASK;
-    } else {
-        return -1;
+        fr->id = id;
+        return p;
     }
+    if (ndig != 8u || (id & ~(CAN_EFF_MASK | CAN_ERR_FLAG))) {
+        return NULL;
+    }
+    fr->flags = (id & CAN_ERR_FLAG) ? VP_CAN_F_ERR : VP_CAN_F_EXT;
+    fr->id = id & CAN_EFF_MASK;
+    return p;
+}
 
-    /* payload */
+/* "R[DLC]" or up to 8 bytes in hex pairs; NULL if malformed */
+static const char *parse_payload(const char *p, vp_can_frame_t *fr)
+{
     if (*p == 'R' || *p == 'r') {
-        if (fr.flags & VP_CAN_F_ERR) {
-            return -1;
+        if (fr->flags & VP_CAN_F_ERR) {
+            return NULL;
         }
-        fr.flags |= VP_CAN_F_RTR;
+        fr->flags |= VP_CAN_F_RTR;
         p++;
         if (*p >= '0' && *p <= '8') {
-            fr.dlc = (uint8_t)(*p++ - '0');
+            fr->dlc = (uint8_t)(*p++ - '0');
         }
-    } else {
-        while (hex_val(*p) >= 0) {
-            const int hi = hex_val(p[0]);
-            const int lo = hex_val(p[1]);
-            if (lo < 0 || fr.dlc >= 8u) {
-                return -1; /* odd digit count, or more than 8 bytes (CAN FD uses "##") */
-            }
-            fr.data[fr.dlc++] = (uint8_t)((hi << 4) | lo);
-            p += 2;
-        }
+        return p;
     }
+    while (vp_hex_digit(*p) >= 0) {
+        const int hi = vp_hex_digit(p[0]);
+        const int lo = vp_hex_digit(p[1]);
+        if (lo < 0 || fr->dlc >= 8u) {
+            return NULL; /* odd digit count, or more than 8 bytes (CAN FD uses "##") */
+        }
+        fr->data[fr->dlc++] = (uint8_t)((hi << 4) | lo);
+        p += 2;
+    }
+    return p;
+}
 
-    /* optional candump -x direction marker, trailing blanks, newline */
+/* an optional candump -x direction marker, trailing blanks, one line end: all that may follow */
+static bool tail_ok(const char *p)
+{
     while (is_blank(*p)) {
         p++;
     }
@@ -256,13 +246,30 @@ int vp_canlog_parse(const char *line, uint64_t *t_us, char *iface, size_t iface_
     if (*p == '\n') {
         p++;
     }
-    if (*p != '\0') {
+    return *p == '\0';
+}
+
+int vp_canlog_parse(const char *line, uint64_t *t_us, char *iface, size_t iface_cap,
+                    vp_can_frame_t *f)
+{
+    if (line == NULL || t_us == NULL || iface == NULL || iface_cap == 0u || f == NULL) {
         return -1;
     }
-
+    uint64_t t = 0;
+    const char *ifs = NULL;
+    size_t iflen = 0;
+    vp_can_frame_t fr;
+    memset(&fr, 0, sizeof fr);
+    const char *p = parse_stamp(line, &t);
+    p = p ? parse_iface(p, iface_cap, &ifs, &iflen) : NULL;
+    p = p ? parse_id(p, &fr) : NULL;
+    p = p ? parse_payload(p, &fr) : NULL;
+    if (p == NULL || !tail_ok(p)) {
+        return -1;
+    }
     memcpy(iface, ifs, iflen);
     iface[iflen] = '\0';
-    *t_us = sec * 1000000u + usec;
+    *t_us = t;
     *f = fr;
     return 0;
 }
