@@ -12,6 +12,7 @@
 #include "vp/fw.h"
 #include "vp/proto.h"
 #include "vp/vpmath.h"
+#include "vpctl_watch.h"
 
 #include <getopt.h>
 #include <math.h>
@@ -57,14 +58,14 @@ static void usage(FILE *o)
         "value\n");
 }
 
-static hal_can_t g_can;
-static double g_timeout = -1.0;
+hal_can_t g_can;
+double g_timeout = -1.0;
 static uint8_t g_counter;
 static const char *g_iface = "vcan0";
 static int g_open;
 
 /* the bus is opened on first use, after the command line has been checked */
-static int bus(void)
+int bus(void)
 {
     if (g_open) {
         return 0;
@@ -79,7 +80,7 @@ static int bus(void)
     return 0;
 }
 
-static double now_s(void)
+double now_s(void)
 {
     return (double)hal_clock_now_ns() * 1e-9;
 }
@@ -214,7 +215,7 @@ static int send_cmd(uint8_t code, int mode, int have_hz, float hz, int have_gamm
     return send_cmd_frame(&m);
 }
 
-static int parse_float(const char *s, float lo, float hi, float *out, const char *what)
+int parse_float(const char *s, float lo, float hi, float *out, const char *what)
 {
     char *end;
     float v = strtof(s, &end);
@@ -227,7 +228,7 @@ static int parse_float(const char *s, float lo, float hi, float *out, const char
     return 0;
 }
 
-static int parse_count(const char *s, long lo, long hi, int *out, const char *what)
+int parse_count(const char *s, long lo, long hi, int *out, const char *what)
 {
     long v;
     if (hal_cli_parse_long(s, lo, hi, &v) != 0) {
@@ -236,87 +237,6 @@ static int parse_count(const char *s, long lo, long hi, int *out, const char *wh
     }
     *out = (int)v;
     return 0;
-}
-
-typedef struct {
-    vp_status_t st;
-    vp_orbit_t orb;
-    vp_loop_t lp;
-    int have_st, have_orb, have_lp;
-} mon_t;
-
-/* receive one frame and update the monitor; returns 1 when a STATUS arrived */
-static int monitor_once(mon_t *m, double deadline)
-{
-    vp_can_frame_t f;
-    if (bus() != 0) {
-        return -2;
-    }
-    double left = deadline - now_s();
-    if (left <= 0) {
-        return -1;
-    }
-    int r = hal_can_recv(&g_can, &f, (int64_t)(left * 1e6));
-    if (r < 0) {
-        fprintf(stderr, "vpctl: receive: %s\n", g_can.err);
-        return -2;
-    }
-    if (r == 0) {
-        return -1;
-    }
-    if (f.id == VP_ID_STATUS && vp_decode_status(&f, &m->st) == VP_OK) {
-        m->have_st = 1;
-        return 1;
-    }
-    if (f.id == VP_ID_ORBIT && vp_decode_orbit(&f, &m->orb) == VP_OK) {
-        m->have_orb = 1;
-    }
-    if (f.id == VP_ID_LOOP && vp_decode_loop(&f, &m->lp) == VP_OK) {
-        m->have_lp = 1;
-    }
-    return 0;
-}
-
-static void print_status(const mon_t *m)
-{
-    printf("state=%s fault=%s drives=%s gamma=%.2f deg omega=%.2f rad/s (%.3f Hz)",
-           vp_state_str(m->st.state), vp_fault_str(m->st.fault),
-           (m->st.flags & VP_STATUS_F_ENABLED) ? "on" : "off", m->st.gamma_cdeg * 0.01,
-           m->st.omega_crads * 0.01, m->st.omega_crads * 0.01 / (2.0 * M_PI));
-    if (m->have_lp) {
-        printf(" gamma_ref=%.2f deg gamma_err=%.3f deg faults=0x%04X", m->lp.gamma_ref_cdeg * 0.01,
-               m->lp.gamma_err_mdeg * 0.001, (unsigned)m->lp.faults);
-    }
-    if (m->have_orb) {
-        printf(" X=%.3f mm Y=%.3f mm", m->orb.x_um * 1e-3, m->orb.y_um * 1e-3);
-        /* the phase between X and Y means nothing for a line along an axis (one amplitude in
-         * the noise): n/a below 1 % of the other, as vp-sim's summary does */
-        unsigned lo = m->orb.x_um < m->orb.y_um ? m->orb.x_um : m->orb.y_um;
-        unsigned hi = m->orb.x_um < m->orb.y_um ? m->orb.y_um : m->orb.x_um;
-        if ((m->orb.flags & VP_ORBIT_F_NODELTA) || 100u * lo < hi) {
-            printf(" delta=n/a");
-        } else {
-            printf(" delta=%.2f deg", m->orb.delta_cdeg * 0.01);
-        }
-        printf(" zeta=%.2f deg%s", atan2((double)m->orb.y_um, (double)m->orb.x_um) * 180.0 / M_PI,
-               (m->orb.flags & VP_ORBIT_F_VALID) ? "" : " (orbit not valid)");
-    }
-    if (m->have_lp && (m->lp.flags & VP_LOOP_F_ORBIT)) {
-        printf(" mode=orbit%s%s", (m->lp.flags & VP_LOOP_F_ORBIT_OK) ? " orbit=reached" : "",
-               (m->lp.flags & VP_LOOP_F_ORBIT_SAT) ? " orbit=trim-limit" : "");
-    }
-    printf("\n");
-    fflush(stdout);
-}
-
-static int parse_state(const char *s)
-{
-    for (int i = 0; i <= VP_ST_FAULT; i++) {
-        if (strcasecmp(s, vp_state_str((uint8_t)i)) == 0) {
-            return i;
-        }
-    }
-    return -1;
 }
 
 static int sdo(uint8_t cs, uint16_t index, uint32_t data, uint32_t *out)
@@ -362,261 +282,182 @@ static int sdo(uint8_t cs, uint16_t index, uint32_t data, uint32_t *out)
     }
 }
 
-int main(int argc, char **argv)
+/* start [HZ [GAMMA_DEG]] */
+static int cmd_start(int na, char **av)
 {
-    int c;
-    static const struct option lo[] = {{"iface", required_argument, 0, 'i'},
-                                       {"timeout", required_argument, 0, 't'},
-                                       {"help", no_argument, 0, 'h'},
-                                       {0, 0, 0, 0}};
-    opterr = 0; /* hal_cli_bad_option words the message */
-    while ((c = getopt_long(argc, argv, "+i:t:h", lo, NULL)) != -1) {
-        switch (c) {
-        case 'i':
-            g_iface = optarg;
-            break;
-        case 't':
-            if (hal_cli_parse_positive(optarg, 86400.0, &g_timeout) != 0) {
-                fprintf(stderr, "vpctl: -t '%s': positive seconds expected\n", optarg);
-                return 2;
+    float hz = 15.0f, gamma = 0.0f;
+    if (na > 2) {
+        fprintf(stderr, "vpctl: start [HZ [GAMMA_DEG]]\n");
+        return 2;
+    }
+    if (na >= 1 && parse_float(av[0], 0.0f, 60.0f, &hz, "frequency (Hz)") != 0) {
+        return 2;
+    }
+    if (na == 2 && parse_float(av[1], -180.0f, 180.0f, &gamma, "gamma (deg)") != 0) {
+        return 2;
+    }
+    return send_cmd(VP_CMD_START, na == 2 ? VP_MODE_PHASE : -1, 1, hz, na == 2, gamma);
+}
+
+static int cmd_stop(int na, char **av)
+{
+    (void)na;
+    (void)av;
+    return send_cmd(VP_CMD_STOP, -1, 0, 0, 0, 0);
+}
+
+static int cmd_reset(int na, char **av)
+{
+    (void)na;
+    (void)av;
+    return send_cmd(VP_CMD_RESET, -1, 0, 0, 0, 0);
+}
+
+/* orbit ZETA, gamma DEG, freq HZ: one value each */
+static int one_value(int na, char **av, const char *cmd, float lo, float hi, const char *what,
+                     float *v)
+{
+    if (na != 1) {
+        fprintf(stderr, "vpctl: %s needs one value: %s\n", cmd, what);
+        return 2;
+    }
+    return parse_float(av[0], lo, hi, v, what) != 0 ? 2 : 0;
+}
+
+static int cmd_orbit(int na, char **av)
+{
+    float zeta;
+    if (one_value(na, av, "orbit", 0.01f, 89.99f, "zeta (deg)", &zeta) != 0) {
+        return 2;
+    }
+    return send_cmd(VP_CMD_SET, VP_MODE_ORBIT, 0, 0, 1, zeta);
+}
+
+static int cmd_gamma(int na, char **av)
+{
+    float g;
+    if (one_value(na, av, "gamma", -180.0f, 180.0f, "gamma (deg)", &g) != 0) {
+        return 2;
+    }
+    return send_cmd(VP_CMD_SET, VP_MODE_PHASE, 0, 0, 1, g);
+}
+
+static int cmd_freq(int na, char **av)
+{
+    float hz;
+    if (one_value(na, av, "freq", 0.0f, 60.0f, "frequency (Hz)", &hz) != 0) {
+        return 2;
+    }
+    return send_cmd(VP_CMD_SET, -1, 1, hz, 0, 0);
+}
+
+/* every parameter and diagnostic, read over SDO */
+static int cmd_params(int na, char **av)
+{
+    (void)na;
+    (void)av;
+    if (g_timeout < 0) {
+        g_timeout = 2.0;
+    }
+    for (uint16_t base = VP_FW_OD_PARAM; base <= VP_FW_OD_DIAG; base = (uint16_t)(base + 0x100u)) {
+        for (uint16_t i = 0; i < 0x100u; i++) {
+            uint16_t idx = (uint16_t)(base + i);
+            const char *n = vp_fw_od_name(idx);
+            uint32_t u;
+            if (!n) {
+                continue;
             }
-            break;
-        case 'h':
-            usage(stdout);
-            return 0;
-        default:
-            return hal_cli_bad_option("vpctl", "+i:t:h", argc, argv);
+            if (sdo(VP_SDO_CCS_UPLOAD, idx, 0, &u) != 0) {
+                return 1;
+            }
+            printf("%-22s 0x%04X %14g  %s\n", n, (unsigned)idx, (double)vp_u2f(u),
+                   base == VP_FW_OD_PARAM ? "rw" : "ro");
         }
     }
-    if (optind >= argc) {
+    return 0;
+}
+
+/* get NAME, set NAME VALUE */
+static int get_set(int na, char **av, int setting)
+{
+    uint16_t idx;
+    if (na != (setting ? 2 : 1)) {
+        fprintf(stderr, "vpctl: %s NAME%s\n", setting ? "set" : "get", setting ? " VALUE" : "");
+        return 2;
+    }
+    if (fwhost_param_find(av[0], &idx) != 0) {
+        fprintf(stderr, "vpctl: unknown parameter '%s' (vpctl params lists them)\n", av[0]);
+        return 2;
+    }
+    if (g_timeout < 0) {
+        g_timeout = 2.0;
+    }
+    if (setting) {
+        float a;
+        if (parse_float(av[1], -1e9f, 1e9f, &a, av[0]) != 0) {
+            return 2;
+        }
+        return sdo(VP_SDO_CCS_DOWNLOAD, idx, vp_f2u(a), NULL) == 0 ? 0 : 1;
+    }
+    uint32_t u;
+    if (sdo(VP_SDO_CCS_UPLOAD, idx, 0, &u) != 0) {
+        return 1;
+    }
+    printf("%g\n", (double)vp_u2f(u));
+    return 0;
+}
+
+static int cmd_get(int na, char **av)
+{
+    return get_set(na, av, 0);
+}
+
+static int cmd_set(int na, char **av)
+{
+    return get_set(na, av, 1);
+}
+
+static const struct {
+    const char *name;
+    int (*run)(int na, char **av);
+} commands[] = {{"start", cmd_start},     {"stop", cmd_stop},    {"reset", cmd_reset},
+                {"orbit", cmd_orbit},     {"gamma", cmd_gamma},  {"freq", cmd_freq},
+                {"status", vpctl_status}, {"wait", vpctl_wait},  {"get", cmd_get},
+                {"set", cmd_set},         {"params", cmd_params}};
+
+/* the options before the command; 0 go on (the command at argv[*first]), 1 done (help), 2 bad */
+static int parse_options(int argc, char **argv, int *first)
+{
+    const hal_cli_opt_t t[] = {
+        {"iface", 'i', HAL_OPT_STR, &g_iface, 0, 0, NULL},
+        {"timeout", 't', HAL_OPT_POS, &g_timeout, 0, 86400.0, NULL},
+    };
+    int r = hal_cli_getopt("vpctl", t, sizeof t / sizeof t[0], HAL_CLI_OPERANDS | HAL_CLI_IN_ORDER,
+                           NULL, usage, argc, argv, first);
+    if (r == 0 && *first >= argc) {
         fprintf(stderr, "vpctl: no command given (see --help)\n");
         return 2;
     }
-    const char *cmd = argv[optind];
-    int na = argc - optind - 1;
-    char **av = argv + optind + 1;
-    g_counter = (uint8_t)((hal_clock_now_ns() / 1000000u) & 0x0Fu);
-    int rc = 0;
-    float a = 0, b = 0;
+    return r;
+}
 
-    if (strcmp(cmd, "start") == 0) {
-        float hz = 15.0f;
-        int hg = 0;
-        if (na >= 1 && parse_float(av[0], 0.0f, 60.0f, &hz, "frequency (Hz)") != 0) {
-            return 2;
+int main(int argc, char **argv)
+{
+    int first = 0;
+    int rc = parse_options(argc, argv, &first);
+    if (rc != 0) {
+        return rc == 1 ? 0 : rc;
+    }
+    const char *cmd = argv[first];
+    g_counter = (uint8_t)((hal_clock_now_ns() / 1000000u) & 0x0Fu);
+    rc = -1;
+    for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++) {
+        if (strcmp(cmd, commands[i].name) == 0) {
+            rc = commands[i].run(argc - first - 1, argv + first + 1);
+            break;
         }
-        if (na >= 2) {
-            if (parse_float(av[1], -180.0f, 180.0f, &b, "gamma (deg)") != 0) {
-                return 2;
-            }
-            hg = 1;
-        }
-        rc = send_cmd(VP_CMD_START, hg ? VP_MODE_PHASE : -1, 1, hz, hg, b);
-    } else if (strcmp(cmd, "stop") == 0) {
-        rc = send_cmd(VP_CMD_STOP, -1, 0, 0, 0, 0);
-    } else if (strcmp(cmd, "reset") == 0) {
-        rc = send_cmd(VP_CMD_RESET, -1, 0, 0, 0, 0);
-    } else if (strcmp(cmd, "orbit") == 0) {
-        if (na != 1) {
-            fprintf(stderr, "vpctl: orbit needs one value: the aspect angle zeta (deg)\n");
-            return 2;
-        }
-        if (parse_float(av[0], 0.01f, 89.99f, &a, "zeta (deg)") != 0) {
-            return 2;
-        }
-        rc = send_cmd(VP_CMD_SET, VP_MODE_ORBIT, 0, 0, 1, a);
-    } else if (strcmp(cmd, "gamma") == 0 || strcmp(cmd, "freq") == 0) {
-        if (na != 1) {
-            fprintf(stderr, "vpctl: %s needs one value\n", cmd);
-            return 2;
-        }
-        if (cmd[0] == 'g') {
-            if (parse_float(av[0], -180.0f, 180.0f, &a, "gamma (deg)") != 0) {
-                return 2;
-            }
-            rc = send_cmd(VP_CMD_SET, VP_MODE_PHASE, 0, 0, 1, a);
-        } else {
-            if (parse_float(av[0], 0.0f, 60.0f, &a, "frequency (Hz)") != 0) {
-                return 2;
-            }
-            rc = send_cmd(VP_CMD_SET, -1, 1, a, 0, 0);
-        }
-    } else if (strcmp(cmd, "status") == 0) {
-        int count = 1, watch = 0;
-        for (int i = 0; i < na; i++) {
-            if (strcmp(av[i], "-w") == 0) {
-                watch = 1;
-            } else if (strcmp(av[i], "-n") == 0 && i + 1 < na) {
-                if (parse_count(av[++i], 1, 1000000, &count, "status -n") != 0) {
-                    return 2;
-                }
-            } else {
-                fprintf(stderr, "vpctl: status: unknown argument '%s'\n", av[i]);
-                return 2;
-            }
-        }
-        if (g_timeout < 0) {
-            g_timeout = 2.0;
-        }
-        mon_t m;
-        memset(&m, 0, sizeof m);
-        int got = 0;
-        double deadline = now_s() + g_timeout;
-        while (watch || got < count) {
-            int r = monitor_once(&m, watch ? now_s() + g_timeout : deadline);
-            if (r == 1) {
-                print_status(&m);
-                got++;
-                deadline = now_s() + g_timeout;
-            } else if (r < 0) {
-                if (r == -1) {
-                    fprintf(stderr, "vpctl: no STATUS from the controller within %.1f s\n",
-                            g_timeout);
-                }
-                rc = 1;
-                break;
-            }
-        }
-    } else if (strcmp(cmd, "wait") == 0) {
-        if (na < 1 || na > 4) {
-            fprintf(stderr, "vpctl: wait STATE [TOL_DEG [GAMMA_DEG [HOLD_S]]]\n");
-            return 2;
-        }
-        const int orbit = strcasecmp(av[0], "orbit") == 0;
-        int want = orbit ? VP_ST_LOCKED : parse_state(av[0]);
-        if (want < 0) {
-            fprintf(stderr,
-                    "vpctl: unknown state '%s' (boot idle spinup locked stopping fault orbit)\n",
-                    av[0]);
-            return 2;
-        }
-        float tol = -1.0f, gtarget = 0.0f, hold = 0.0f;
-        int have_g = 0;
-        if (orbit) {
-            if (na > 2) {
-                fprintf(stderr, "vpctl: wait orbit [HOLD_S]\n");
-                return 2;
-            }
-            if (na == 2 && parse_float(av[1], 0.0f, 3600.0f, &hold, "hold time (s)") != 0) {
-                return 2;
-            }
-        } else if (na >= 2 && parse_float(av[1], 0.0f, 180.0f, &tol, "tolerance (deg)") != 0) {
-            return 2;
-        }
-        if (!orbit && na >= 3) {
-            if (parse_float(av[2], -180.0f, 180.0f, &gtarget, "gamma (deg)") != 0) {
-                return 2;
-            }
-            have_g = 1;
-        }
-        if (!orbit && na >= 4 && parse_float(av[3], 0.0f, 3600.0f, &hold, "hold time (s)") != 0) {
-            return 2;
-        }
-        if (g_timeout < 0) {
-            g_timeout = 30.0;
-        }
-        mon_t m;
-        memset(&m, 0, sizeof m);
-        double deadline = now_s() + g_timeout, hold_end = 0.0;
-        int reached = 0, excursions = 0;
-        rc = 1;
-        for (;;) {
-            int r = monitor_once(&m, reached ? hold_end : deadline);
-            if (r < 0) {
-                if (reached && r == -1) {
-                    rc = 0; /* held for the whole hold time */
-                }
-                break;
-            }
-            if (r != 1) {
-                continue;
-            }
-            int in = m.st.state == want;
-            if (in && orbit) {
-                in = m.have_lp && (m.lp.flags & VP_LOOP_F_ORBIT) &&
-                     (m.lp.flags & VP_LOOP_F_ORBIT_OK);
-            }
-            if (in && tol >= 0) {
-                double e = have_g ? fmod(m.st.gamma_cdeg * 0.01 - gtarget + 540.0, 360.0) - 180.0
-                                  : (m.have_lp ? m.lp.gamma_err_mdeg * 0.001 : 1e9);
-                in = fabs(e) <= tol;
-            }
-            if (!reached && in) {
-                print_status(&m);
-                reached = 1;
-                if (hold <= 0.0f) {
-                    rc = 0;
-                    break;
-                }
-                hold_end = now_s() + hold;
-            } else if (reached && !in) {
-                /* left the band before the hold time was over (an overshoot, a ripple
-                 * peak): the hold starts again when it is back, until the deadline */
-                reached = 0;
-                excursions++;
-            }
-        }
-        if (rc && excursions > 0) {
-            fprintf(stderr,
-                    "vpctl: '%s' reached %d times but never held %.1f s within %.1f s; last: ",
-                    av[0], excursions, (double)hold, g_timeout);
-            print_status(&m);
-        } else if (rc && !reached) {
-            fprintf(stderr, "vpctl: '%s' not reached within %.1f s; last: ", av[0], g_timeout);
-            if (m.have_st) {
-                print_status(&m);
-            } else {
-                fprintf(stderr, "no STATUS received\n");
-            }
-        }
-    } else if (strcmp(cmd, "get") == 0 || strcmp(cmd, "set") == 0 || strcmp(cmd, "params") == 0) {
-        if (g_timeout < 0) {
-            g_timeout = 2.0;
-        }
-        if (strcmp(cmd, "params") == 0) {
-            for (uint16_t base = VP_FW_OD_PARAM; base <= VP_FW_OD_DIAG && rc == 0;
-                 base = (uint16_t)(base + 0x100u)) {
-                for (uint16_t i = 0; i < 0x100u; i++) {
-                    uint16_t idx = (uint16_t)(base + i);
-                    const char *n = vp_fw_od_name(idx);
-                    uint32_t u;
-                    if (!n) {
-                        continue;
-                    }
-                    if (sdo(VP_SDO_CCS_UPLOAD, idx, 0, &u) != 0) {
-                        rc = 1;
-                        break;
-                    }
-                    printf("%-22s 0x%04X %14g  %s\n", n, (unsigned)idx, (double)vp_u2f(u),
-                           base == VP_FW_OD_PARAM ? "rw" : "ro");
-                }
-            }
-        } else {
-            int setting = cmd[0] == 's';
-            uint16_t idx;
-            if (na != (setting ? 2 : 1)) {
-                fprintf(stderr, "vpctl: %s NAME%s\n", cmd, setting ? " VALUE" : "");
-                return 2;
-            }
-            if (fwhost_param_find(av[0], &idx) != 0) {
-                fprintf(stderr, "vpctl: unknown parameter '%s' (vpctl params lists them)\n", av[0]);
-                return 2;
-            }
-            if (setting) {
-                if (parse_float(av[1], -1e9f, 1e9f, &a, av[0]) != 0) {
-                    return 2;
-                }
-                rc = sdo(VP_SDO_CCS_DOWNLOAD, idx, vp_f2u(a), NULL) == 0 ? 0 : 1;
-            } else {
-                uint32_t u;
-                int r = sdo(VP_SDO_CCS_UPLOAD, idx, 0, &u);
-                if (r == 0) {
-                    printf("%g\n", (double)vp_u2f(u));
-                }
-                rc = r == 0 ? 0 : 1;
-            }
-        }
-    } else {
+    }
+    if (rc < 0) {
         fprintf(stderr, "vpctl: unknown command '%s' (see --help)\n", cmd);
         rc = 2;
     }
