@@ -65,86 +65,41 @@ typedef struct {
     double wall_s;
 } loop_t;
 
-enum { O_AUTO = 256, O_LOGIF, O_SUM };
-#define OPTSTRING "n:c:p:s:f:l:qh"
-static int argc_g; /* for hal_cli_bad_option */
-static char **argv_g;
-
-/* one option; 0 taken, 1 --help printed, 2 bad */
-static int option(loop_opts_t *o, int c, const char *arg)
+static int opt_autostart(void *ctx, const char *arg)
 {
     char err[160];
-    switch (c) {
-    case 'n':
-        return hal_cli_parse_u64(arg, &o->ticks) == 0 && o->ticks > 0
-                   ? 0
-                   : hal_cli_opt_bad(PROG, "--ticks", arg, "is not a positive count");
-    case 'c':
-        o->config = arg;
-        return 0;
-    case 'p':
-        o->preset = arg;
-        return 0;
-    case 's':
-    case 'f':
-        return hal_cli_list_add(c == 's' ? &o->sets : &o->fwsets, arg) == 0
-                   ? 0
-                   : hal_cli_opt_too_many(PROG, c == 's' ? "--set" : "--fw-set");
-    case O_AUTO:
-        if (fwhost_parse_autostart(arg, &o->as_hz, &o->as_deg, err, sizeof err) != 0) {
-            fprintf(stderr, PROG ": %s\n", err);
-            return 2;
-        }
-        o->autostart = 1;
-        return 0;
-    case 'l':
-        o->logpath = arg;
-        return 0;
-    case O_LOGIF:
-        o->log_iface = arg;
-        return 0;
-    case O_SUM:
-        o->sumpath = arg;
-        return 0;
-    case 'q':
-        o->quiet = 1;
-        return 0;
-    case 'h':
-        usage(stdout);
-        return 1;
-    default:
-        return hal_cli_bad_option(PROG, OPTSTRING, argc_g, argv_g);
+    loop_opts_t *o = ctx;
+    if (fwhost_parse_autostart(arg, &o->as_hz, &o->as_deg, err, sizeof err) != 0) {
+        fprintf(stderr, PROG ": %s\n", err);
+        return 2;
     }
+    o->autostart = 1;
+    return 0;
 }
 
+/* 0 run, 1 done (help), 2 bad command line */
 static int parse_options(loop_opts_t *o, int argc, char **argv)
 {
-    static const struct option lo[] = {{"ticks", required_argument, 0, 'n'},
-                                       {"config", required_argument, 0, 'c'},
-                                       {"preset", required_argument, 0, 'p'},
-                                       {"set", required_argument, 0, 's'},
-                                       {"fw-set", required_argument, 0, 'f'},
-                                       {"autostart", required_argument, 0, O_AUTO},
-                                       {"log", required_argument, 0, 'l'},
-                                       {"log-iface", required_argument, 0, O_LOGIF},
-                                       {"summary", required_argument, 0, O_SUM},
-                                       {"quiet", no_argument, 0, 'q'},
-                                       {"help", no_argument, 0, 'h'},
-                                       {0, 0, 0, 0}};
     memset(o, 0, sizeof *o);
     o->ticks = 10000;
     o->log_iface = "vcan0";
-    int c;
-    argc_g = argc;
-    argv_g = argv;
-    opterr = 0; /* hal_cli_bad_option words the message */
-    while ((c = getopt_long(argc, argv, OPTSTRING, lo, NULL)) != -1) {
-        int r = option(o, c, optarg);
-        if (r != 0) {
-            return r;
-        }
+    const hal_cli_opt_t t[] = {
+        {"ticks", 'n', HAL_OPT_U64, &o->ticks, 0, 0, NULL},
+        {"config", 'c', HAL_OPT_STR, &o->config, 0, 0, NULL},
+        {"preset", 'p', HAL_OPT_STR, &o->preset, 0, 0, NULL},
+        {"set", 's', HAL_OPT_LIST, &o->sets, 0, 0, NULL},
+        {"fw-set", 'f', HAL_OPT_LIST, &o->fwsets, 0, 0, NULL},
+        {"autostart", 0, HAL_OPT_CALL, NULL, 0, 0, opt_autostart},
+        {"log", 'l', HAL_OPT_STR, &o->logpath, 0, 0, NULL},
+        {"log-iface", 0, HAL_OPT_STR, &o->log_iface, 0, 0, NULL},
+        {"summary", 0, HAL_OPT_STR, &o->sumpath, 0, 0, NULL},
+        {"quiet", 'q', HAL_OPT_FLAG, &o->quiet, 0, 0, NULL},
+    };
+    int r = hal_cli_getopt(PROG, t, sizeof t / sizeof t[0], 0, o, usage, argc, argv, NULL);
+    if (r == 0 && o->ticks == 0) {
+        return hal_cli_opt_bad(PROG, "--ticks", "0", "is not a positive count");
     }
-    return hal_cli_opt_no_operands(PROG, argc, argv, optind);
+    return r;
 }
 
 /* the plant node and the controller from the options; 0 ok, 2 bad parameter */
@@ -152,9 +107,8 @@ static int setup(loop_t *lp, const loop_opts_t *o)
 {
     char err[256];
     vp_params_t p;
-    vp_params_default(&p);
-    p.drive_mode = VP_DRIVE_TORQUE;
-    if (vp_params_build(&p, o->preset, o->config, o->sets.v, o->sets.n, err, sizeof err) != 0) {
+    if (vp_params_build_node(&p, o->preset, o->config, o->sets.v, o->sets.n, err, sizeof err) !=
+        0) {
         fprintf(stderr, PROG ": %s\n", err);
         return 2;
     }
@@ -177,18 +131,6 @@ static int setup(loop_t *lp, const loop_opts_t *o)
         return 2;
     }
     return 0;
-}
-
-static uint64_t clock_now(void *ctx)
-{
-    (void)ctx;
-    return hal_clock_now_ns();
-}
-
-static int64_t clock_sleep(void *ctx, uint64_t deadline)
-{
-    (void)ctx;
-    return hal_clock_sleep_until_ns(deadline);
 }
 
 static void record(void *ctx, uint64_t t_us, const vp_can_frame_t *f)
@@ -278,8 +220,12 @@ int main(int argc, char **argv)
         fprintf(stderr, PROG ": %s\n", err);
         return cleanup(&lp, 1);
     }
-    const vp_prun_env_t env = {
-        clock_now, clock_sleep, NULL, hal_canrec_on(&lp.rec) ? record : NULL, controller, &lp};
+    const vp_prun_env_t env = {hal_clock_now_ctx,
+                               hal_clock_sleep_until_ctx,
+                               NULL,
+                               hal_canrec_on(&lp.rec) ? record : NULL,
+                               controller,
+                               &lp};
     vp_prun_init(&lp.run, &lp.pn, &lp.pc, NULL, &env);
     vp_gstats_init(&lp.gs);
     if (vp_prun_run(&lp.run, o.ticks, after_tick, &lp) != 0) {

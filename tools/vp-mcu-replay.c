@@ -359,73 +359,60 @@ static void print_result(const stats_t *st, bool identical, bool within)
     }
 }
 
-int main(int argc, char **argv)
+typedef struct {
+    const char *linkpath, *outpath;
+    int quiet, autostart;
+    long timeout_ms, tol;
+    float hz, deg;
+} mr_opts_t;
+
+static int opt_autostart(void *ctx, const char *arg)
 {
-    const char *linkpath = NULL, *outpath = NULL;
-    int quiet = 0, autostart = 0;
-    long timeout_ms = 10000;
-    float hz = 0, deg = 0;
     char err[256];
-    long tol = 0;
-    enum { O_AUTO = 256, O_TOL };
-    static const struct option lo[] = {{"link", required_argument, 0, 'L'},
-                                       {"autostart", required_argument, 0, O_AUTO},
-                                       {"out", required_argument, 0, 'o'},
-                                       {"timeout-ms", required_argument, 0, 't'},
-                                       {"torque-lsb", required_argument, 0, O_TOL},
-                                       {"quiet", no_argument, 0, 'q'},
-                                       {"help", no_argument, 0, 'h'},
-                                       {0, 0, 0, 0}};
-    int c;
-    opterr = 0; /* hal_cli_bad_option words the message */
-    while ((c = getopt_long(argc, argv, "L:o:t:qh", lo, NULL)) != -1) {
-        switch (c) {
-        case 'L':
-            linkpath = optarg;
-            break;
-        case O_AUTO:
-            if (fwhost_parse_autostart(optarg, &hz, &deg, err, sizeof err) != 0) {
-                fprintf(stderr, "vp-mcu-replay: %s\n", err);
-                return 2;
-            }
-            autostart = 1;
-            break;
-        case 'o':
-            outpath = optarg;
-            break;
-        case 't': {
-            char *end;
-            timeout_ms = strtol(optarg, &end, 10);
-            if (*end || end == optarg || timeout_ms < 1 || timeout_ms > 600000) {
-                fprintf(stderr, "vp-mcu-replay: --timeout-ms: '%s' not in [1, 600000]\n", optarg);
-                return 2;
-            }
-            break;
-        }
-        case O_TOL: {
-            char *end;
-            tol = strtol(optarg, &end, 10);
-            if (*end || end == optarg || tol < 0 || tol > 100) {
-                fprintf(stderr, "vp-mcu-replay: --torque-lsb: '%s' not in [0, 100]\n", optarg);
-                return 2;
-            }
-            break;
-        }
-        case 'q':
-            quiet = 1;
-            break;
-        case 'h':
-            usage(stdout);
-            return 0;
-        default:
-            return hal_cli_bad_option("vp-mcu-replay", "L:o:t:qh", argc, argv);
-        }
+    mr_opts_t *o = ctx;
+    if (fwhost_parse_autostart(arg, &o->hz, &o->deg, err, sizeof err) != 0) {
+        fprintf(stderr, "vp-mcu-replay: %s\n", err);
+        return 2;
     }
-    if (!linkpath || optind + 1 != argc) {
+    o->autostart = 1;
+    return 0;
+}
+
+/* 0 go on (the log at argv[*first]), 1 done (help), 2 bad */
+static int parse_options(mr_opts_t *o, int argc, char **argv, int *first)
+{
+    *o = (mr_opts_t){.timeout_ms = 10000};
+    const hal_cli_opt_t t[] = {
+        {"link", 'L', HAL_OPT_STR, &o->linkpath, 0, 0, NULL},
+        {"autostart", 0, HAL_OPT_CALL, NULL, 0, 0, opt_autostart},
+        {"out", 'o', HAL_OPT_STR, &o->outpath, 0, 0, NULL},
+        {"timeout-ms", 't', HAL_OPT_LONG, &o->timeout_ms, 1, 600000, NULL},
+        {"torque-lsb", 0, HAL_OPT_LONG, &o->tol, 0, 100, NULL},
+        {"quiet", 'q', HAL_OPT_FLAG, &o->quiet, 0, 0, NULL},
+    };
+    int r = hal_cli_getopt("vp-mcu-replay", t, sizeof t / sizeof t[0], HAL_CLI_OPERANDS, o, usage,
+                           argc, argv, first);
+    if (r == 0 && (!o->linkpath || *first + 1 != argc)) {
         fprintf(stderr, "vp-mcu-replay: --link PATH and one LOG expected (see --help)\n");
         return 2;
     }
-    const char *logpath = argv[optind];
+    return r;
+}
+
+int main(int argc, char **argv)
+{
+    mr_opts_t o;
+    int first = 0;
+    char err[256];
+    int r = parse_options(&o, argc, argv, &first);
+    if (r != 0) {
+        return r == 1 ? 0 : 2;
+    }
+    const char *linkpath = o.linkpath, *outpath = o.outpath;
+    const int quiet = o.quiet, autostart = o.autostart;
+    const long timeout_ms = o.timeout_ms, tol = o.tol;
+    const float hz = o.hz, deg = o.deg;
+    const char *logpath = argv[first];
     vp_fw_params_t prm;
     vp_fw_params_default(&prm);
     static fwhost_t h;

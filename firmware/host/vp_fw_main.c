@@ -74,158 +74,91 @@ static void usage(FILE *o)
            "Stops on SIGINT/SIGTERM. Exit status: 0 ok, 1 CAN failure, 2 bad option/parameter.\n");
 }
 
-enum {
-    O_LIST = 256,
-    O_TIMER,
-    O_AUTO,
-    O_IDLE,
-    O_SUM,
-    O_PRINT,
-    O_BB,
-    O_PEER,
-    O_SCALE,
-    O_PPM,
-    O_PHASE,
-    O_MD
-};
-#define OPTSTRING "i:c:s:l:qh"
-static int argc_g; /* for hal_cli_bad_option */
-static char **argv_g;
+typedef struct {
+    fw_opts_t *o;
+    vp_fw_params_t *prm;
+} opt_ctx_t;
 
-/* the pacing options; 0 taken, 2 bad */
-static int pace_option(fw_opts_t *o, int c, const char *arg)
-{
-    char *end;
-    double v = strtod(arg, &end);
-    int ok = end != arg && !*end && isfinite(v);
-    switch (c) {
-    case O_IDLE:
-        return hal_cli_parse_long(arg, 1, 60000, &o->idle_ms) == 0
-                   ? 0
-                   : hal_cli_opt_bad(PROG, "--idle-ms", arg, "not in [1, 60000]");
-    case O_PEER:
-        return hal_cli_parse_long(arg, 100, 3600000, &o->peer_timeout_ms) == 0
-                   ? 0
-                   : hal_cli_opt_bad(PROG, "--peer-timeout", arg, "not in [100, 3600000]");
-    case O_SCALE:
-        o->time_scale = v;
-        return ok && v > 0.0 && v <= 10.0
-                   ? 0
-                   : hal_cli_opt_bad(PROG, "--time-scale", arg, "must be a number > 0 and <= 10");
-    case O_PPM:
-        o->clock_ppm = v;
-        return ok && fabs(v) <= 10000.0
-                   ? 0
-                   : hal_cli_opt_bad(PROG, "--clock-ppm", arg, "must be a number -10000..10000");
-    default: /* O_PHASE */
-        o->clock_phase = v;
-        return ok && v >= 0.0 && v < 1.0
-                   ? 0
-                   : hal_cli_opt_bad(PROG, "--clock-phase", arg, "must be a number 0 <= F < 1");
-    }
-}
-
-/* one option; 0 taken, 1 done (printed), 2 bad */
-static int option(fw_opts_t *o, vp_fw_params_t *prm, int c, const char *arg)
+/* --config FILE and --set NAME=VALUE, applied in command-line order */
+static int opt_config(void *ctx, const char *arg)
 {
     char err[256];
-    switch (c) {
-    case 'c':
-    case 's':
-        if ((c == 'c' ? fwhost_params_load_ini(prm, arg, err, sizeof err)
-                      : fwhost_param_set_kv(prm, arg, err, sizeof err)) != 0) {
-            fprintf(stderr, PROG ": %s\n", err);
-            return 2;
-        }
-        return 0;
-    case O_PRINT:
-        o->print_ini = 1;
-        return 0;
-    case 'i':
-        o->iface = arg;
-        return 0;
-    case O_LIST:
-        fwhost_params_list(stdout);
-        return 1;
-    case O_MD:
-        fwhost_params_print_md(stdout);
-        return 1;
-    case O_TIMER:
-        o->timer = 1;
-        return 0;
-    case O_AUTO:
-        if (fwhost_parse_autostart(arg, &o->as_hz, &o->as_deg, err, sizeof err) != 0) {
-            fprintf(stderr, PROG ": %s\n", err);
-            return 2;
-        }
-        o->autostart = 1;
-        return 0;
-    case O_IDLE:
-    case O_PEER:
-    case O_SCALE:
-    case O_PPM:
-    case O_PHASE:
-        return pace_option(o, c, arg);
-    case 'l':
-        o->logpath = arg;
-        return 0;
-    case O_BB:
-        o->bbpath = arg;
-        return 0;
-    case O_SUM:
-        o->sumpath = arg;
-        return 0;
-    case 'q':
-        o->quiet = 1;
-        return 0;
-    case 'h':
-        usage(stdout);
-        return 1;
-    default:
-        return hal_cli_bad_option(PROG, OPTSTRING, argc_g, argv_g);
+    if (fwhost_params_load_ini(((opt_ctx_t *)ctx)->prm, arg, err, sizeof err) != 0) {
+        fprintf(stderr, PROG ": %s\n", err);
+        return 2;
     }
+    return 0;
+}
+
+static int opt_set(void *ctx, const char *arg)
+{
+    char err[256];
+    if (fwhost_param_set_kv(((opt_ctx_t *)ctx)->prm, arg, err, sizeof err) != 0) {
+        fprintf(stderr, PROG ": %s\n", err);
+        return 2;
+    }
+    return 0;
+}
+
+static int opt_list(void *ctx, const char *arg)
+{
+    (void)ctx;
+    (void)arg;
+    fwhost_params_list(stdout);
+    return 1;
+}
+
+static int opt_md(void *ctx, const char *arg)
+{
+    (void)ctx;
+    (void)arg;
+    fwhost_params_print_md(stdout);
+    return 1;
+}
+
+static int opt_autostart(void *ctx, const char *arg)
+{
+    char err[256];
+    fw_opts_t *o = ((opt_ctx_t *)ctx)->o;
+    if (fwhost_parse_autostart(arg, &o->as_hz, &o->as_deg, err, sizeof err) != 0) {
+        fprintf(stderr, PROG ": %s\n", err);
+        return 2;
+    }
+    o->autostart = 1;
+    return 0;
 }
 
 /* 0 run, 1 done (printed), 2 bad command line */
 static int parse_options(fw_opts_t *o, vp_fw_params_t *prm, int argc, char **argv)
 {
-    static const struct option lo[] = {{"iface", required_argument, 0, 'i'},
-                                       {"config", required_argument, 0, 'c'},
-                                       {"print-ini", no_argument, 0, O_PRINT},
-                                       {"set", required_argument, 0, 's'},
-                                       {"list-params", no_argument, 0, O_LIST},
-                                       {"params-md", no_argument, 0, O_MD},
-                                       {"timer", no_argument, 0, O_TIMER},
-                                       {"time-scale", required_argument, 0, O_SCALE},
-                                       {"clock-ppm", required_argument, 0, O_PPM},
-                                       {"clock-phase", required_argument, 0, O_PHASE},
-                                       {"autostart", required_argument, 0, O_AUTO},
-                                       {"idle-ms", required_argument, 0, O_IDLE},
-                                       {"peer-timeout", required_argument, 0, O_PEER},
-                                       {"peer-timeout-ms", required_argument, 0, O_PEER},
-                                       {"log", required_argument, 0, 'l'},
-                                       {"blackbox", required_argument, 0, O_BB},
-                                       {"summary", required_argument, 0, O_SUM},
-                                       {"quiet", no_argument, 0, 'q'},
-                                       {"help", no_argument, 0, 'h'},
-                                       {0, 0, 0, 0}};
     memset(o, 0, sizeof *o);
     o->iface = "vcan0";
     o->idle_ms = 200;
     o->peer_timeout_ms = FWHOST_PEER_TIMEOUT_US / 1000;
     o->time_scale = 1.0;
     o->clock_phase = -1.0;
-    int c;
-    argc_g = argc;
-    argv_g = argv;
-    opterr = 0; /* hal_cli_bad_option words the message */
-    while ((c = getopt_long(argc, argv, OPTSTRING, lo, NULL)) != -1) {
-        int r = option(o, prm, c, optarg);
-        if (r != 0) {
-            return r;
-        }
-    }
-    int r = hal_cli_opt_no_operands(PROG, argc, argv, optind);
+    opt_ctx_t ctx = {o, prm};
+    const hal_cli_opt_t t[] = {
+        {"iface", 'i', HAL_OPT_STR, &o->iface, 0, 0, NULL},
+        {"config", 'c', HAL_OPT_CALL, NULL, 0, 0, opt_config},
+        {"print-ini", 0, HAL_OPT_FLAG, &o->print_ini, 0, 0, NULL},
+        {"set", 's', HAL_OPT_CALL, NULL, 0, 0, opt_set},
+        {"list-params", 0, HAL_OPT_CALL0, NULL, 0, 0, opt_list},
+        {"params-md", 0, HAL_OPT_CALL0, NULL, 0, 0, opt_md},
+        {"timer", 0, HAL_OPT_FLAG, &o->timer, 0, 0, NULL},
+        {"time-scale", 0, HAL_OPT_POS, &o->time_scale, 0, 10.0, NULL},
+        {"clock-ppm", 0, HAL_OPT_NUM, &o->clock_ppm, -10000.0, 10000.0, NULL},
+        {"clock-phase", 0, HAL_OPT_NUM, &o->clock_phase, 0.0, 0.999999, NULL},
+        {"autostart", 0, HAL_OPT_CALL, NULL, 0, 0, opt_autostart},
+        {"idle-ms", 0, HAL_OPT_LONG, &o->idle_ms, 1, 60000, NULL},
+        {"peer-timeout", 0, HAL_OPT_LONG, &o->peer_timeout_ms, 100, 3600000, NULL},
+        {"peer-timeout-ms", 0, HAL_OPT_LONG, &o->peer_timeout_ms, 100, 3600000, NULL},
+        {"log", 'l', HAL_OPT_STR, &o->logpath, 0, 0, NULL},
+        {"blackbox", 0, HAL_OPT_STR, &o->bbpath, 0, 0, NULL},
+        {"summary", 0, HAL_OPT_STR, &o->sumpath, 0, 0, NULL},
+        {"quiet", 'q', HAL_OPT_FLAG, &o->quiet, 0, 0, NULL},
+    };
+    int r = hal_cli_getopt(PROG, t, sizeof t / sizeof t[0], 0, &ctx, usage, argc, argv, NULL);
     if (r == 0 && o->print_ini) {
         fwhost_params_print_ini(prm, stdout);
         return 1;

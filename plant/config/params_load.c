@@ -180,3 +180,11 @@ int vp_params_build(vp_params_t *p, const char *preset, const char *config, cons
     }
     return 0;
 }
+
+int vp_params_build_node(vp_params_t *p, const char *preset, const char *config,
+                         const char *const *sets, int nsets, char *err, size_t errlen)
+{
+    vp_params_default(p);
+    p->drive_mode = VP_DRIVE_TORQUE;
+    return vp_params_build(p, preset, config, sets, nsets, err, errlen);
+}

@@ -70,153 +70,42 @@ static void usage(FILE *o)
         "Exit status: 0 ok, 1 runtime failure (CAN error), 2 bad option or parameter.\n");
 }
 
-#define OPTSTRING "i:c:p:s:n:d:l:qh"
-static int argc_g; /* for hal_cli_bad_option */
-static char **argv_g;
-
-enum { O_RT = 256, O_PEER, O_WDG, O_LOGIF, O_CSV, O_CSVE, O_SUM, O_WAIT, O_BB, O_LIST, O_SCALE };
-
-/* the integer options: name, smallest value, where it goes */
-static int int_option(plant_opts_t *o, int c, const char *arg)
-{
-    static const struct {
-        int c;
-        const char *name;
-        long min;
-    } tab[] = {{O_PEER, "--lockstep-timeout", 1},
-               {O_WDG, "--wdg-ms", 1},
-               {O_WAIT, "--wait-peer", 0},
-               {O_CSVE, "--csv-every", 1}};
-    for (size_t i = 0; i < sizeof tab / sizeof tab[0]; i++) {
-        long v;
-        if (tab[i].c != c) {
-            continue;
-        }
-        if (hal_cli_parse_long(arg, tab[i].min, 3600000, &v) != 0) {
-            return hal_cli_opt_bad(PROG, tab[i].name, arg,
-                                   tab[i].min ? "must be an integer 1..3600000"
-                                              : "must be an integer 0..3600000");
-        }
-        if (c == O_PEER) {
-            o->peer_timeout_ms = v;
-        } else if (c == O_WDG) {
-            o->wdg_ms = v;
-        } else if (c == O_WAIT) {
-            o->wait_peer_ms = v;
-        } else {
-            o->csv_every = (int)v;
-        }
-        return 0;
-    }
-    return 2;
-}
-
-/* one option; 0 taken, 1 --help printed (exit 0), 2 bad */
-static int option(plant_opts_t *o, int c, const char *arg)
-{
-    switch (c) {
-    case 'i':
-        o->iface = arg;
-        return 0;
-    case 'c':
-        o->config = arg;
-        return 0;
-    case 'p':
-        o->preset = arg;
-        return 0;
-    case 's':
-        return hal_cli_list_add(&o->sets, arg) == 0 ? 0 : hal_cli_opt_too_many(PROG, "--set");
-    case 'n':
-        return hal_cli_parse_u64(arg, &o->max_ticks) == 0
-                   ? 0
-                   : hal_cli_opt_bad(PROG, "--ticks", arg, "is not a tick count");
-    case 'd':
-        return hal_cli_parse_positive(arg, DBL_MAX, &o->duration) == 0
-                   ? 0
-                   : hal_cli_opt_bad(PROG, "--duration", arg, "is not a positive time in s");
-    case O_RT:
-        o->realtime = 1;
-        return 0;
-    case O_SCALE:
-        return hal_cli_parse_positive(arg, 10.0, &o->time_scale) == 0
-                   ? 0
-                   : hal_cli_opt_bad(PROG, "--time-scale", arg, "must be a number > 0 and <= 10");
-    case O_LIST:
-        o->list_params = 1;
-        return 0;
-    case 'l':
-        o->logpath = arg;
-        return 0;
-    case O_LOGIF:
-        o->log_iface = arg;
-        return 0;
-    case O_BB:
-        o->bbpath = arg;
-        return 0;
-    case O_CSV:
-        o->csvpath = arg;
-        return 0;
-    case O_SUM:
-        o->sumpath = arg;
-        return 0;
-    case 'q':
-        o->quiet = 1;
-        return 0;
-    case 'h':
-        usage(stdout);
-        return 1;
-    case O_PEER:
-    case O_WDG:
-    case O_WAIT:
-    case O_CSVE:
-        return int_option(o, c, arg);
-    default:
-        return hal_cli_bad_option(PROG, OPTSTRING, argc_g, argv_g);
-    }
-}
-
 /* 0 run, 1 done (help), 2 bad command line */
 static int parse_options(plant_opts_t *o, int argc, char **argv)
 {
-    static const struct option lo[] = {{"iface", required_argument, 0, 'i'},
-                                       {"config", required_argument, 0, 'c'},
-                                       {"preset", required_argument, 0, 'p'},
-                                       {"set", required_argument, 0, 's'},
-                                       {"list-params", no_argument, 0, O_LIST},
-                                       {"ticks", required_argument, 0, 'n'},
-                                       {"duration", required_argument, 0, 'd'},
-                                       {"realtime", no_argument, 0, O_RT},
-                                       {"peer-timeout-ms", required_argument, 0, O_PEER},
-                                       {"lockstep-timeout", required_argument, 0, O_PEER},
-                                       {"time-scale", required_argument, 0, O_SCALE},
-                                       {"wdg-ms", required_argument, 0, O_WDG},
-                                       {"log", required_argument, 0, 'l'},
-                                       {"blackbox", required_argument, 0, O_BB},
-                                       {"log-iface", required_argument, 0, O_LOGIF},
-                                       {"csv", required_argument, 0, O_CSV},
-                                       {"csv-every", required_argument, 0, O_CSVE},
-                                       {"summary", required_argument, 0, O_SUM},
-                                       {"wait-peer", required_argument, 0, O_WAIT},
-                                       {"quiet", no_argument, 0, 'q'},
-                                       {"help", no_argument, 0, 'h'},
-                                       {0, 0, 0, 0}};
     memset(o, 0, sizeof *o);
     o->iface = "vcan0";
     o->csv_every = 1;
     o->peer_timeout_ms = VP_PRUN_PEER_TIMEOUT_US / 1000;
     o->time_scale = 1.0;
     o->wdg_ms = 20;
-    int c;
-    argc_g = argc;
-    argv_g = argv;
-    opterr = 0; /* hal_cli_bad_option words the message */
-    while ((c = getopt_long(argc, argv, OPTSTRING, lo, NULL)) != -1) {
-        int r = option(o, c, optarg);
-        if (r != 0) {
-            return r;
-        }
-    }
-    return hal_cli_opt_no_operands(PROG, argc, argv, optind);
+    const hal_cli_opt_t t[] = {
+        /* the bus */
+        {"iface", 'i', HAL_OPT_STR, &o->iface, 0, 0, NULL},
+        {"wait-peer", 0, HAL_OPT_LONG, &o->wait_peer_ms, 0, 3600000, NULL},
+        {"log", 'l', HAL_OPT_STR, &o->logpath, 0, 0, NULL},
+        {"log-iface", 0, HAL_OPT_STR, &o->log_iface, 0, 0, NULL},
+        {"blackbox", 0, HAL_OPT_STR, &o->bbpath, 0, 0, NULL},
+        /* the parameters */
+        {"config", 'c', HAL_OPT_STR, &o->config, 0, 0, NULL},
+        {"preset", 'p', HAL_OPT_STR, &o->preset, 0, 0, NULL},
+        {"set", 's', HAL_OPT_LIST, &o->sets, 0, 0, NULL},
+        {"list-params", 0, HAL_OPT_FLAG, &o->list_params, 0, 0, NULL},
+        /* the run and its pacing */
+        {"ticks", 'n', HAL_OPT_U64, &o->max_ticks, 0, 0, NULL},
+        {"duration", 'd', HAL_OPT_POS, &o->duration, 0, DBL_MAX, NULL},
+        {"realtime", 0, HAL_OPT_FLAG, &o->realtime, 0, 0, NULL},
+        {"time-scale", 0, HAL_OPT_POS, &o->time_scale, 0, 10.0, NULL},
+        {"lockstep-timeout", 0, HAL_OPT_LONG, &o->peer_timeout_ms, 1, 3600000, NULL},
+        {"peer-timeout-ms", 0, HAL_OPT_LONG, &o->peer_timeout_ms, 1, 3600000, NULL},
+        {"wdg-ms", 0, HAL_OPT_LONG, &o->wdg_ms, 1, 3600000, NULL},
+        /* the outputs */
+        {"csv", 0, HAL_OPT_STR, &o->csvpath, 0, 0, NULL},
+        {"csv-every", 0, HAL_OPT_INT, &o->csv_every, 1, 3600000, NULL},
+        {"summary", 0, HAL_OPT_STR, &o->sumpath, 0, 0, NULL},
+        {"quiet", 'q', HAL_OPT_FLAG, &o->quiet, 0, 0, NULL},
+    };
+    return hal_cli_getopt(PROG, t, sizeof t / sizeof t[0], 0, NULL, usage, argc, argv, NULL);
 }
 
 /* parameters, node and runner from the options; 0 ok, 2 bad parameter */
@@ -224,9 +113,8 @@ static int setup(plant_prog_t *vp, const plant_opts_t *o)
 {
     char err[256];
     vp_params_t p;
-    vp_params_default(&p);
-    p.drive_mode = VP_DRIVE_TORQUE;
-    if (vp_params_build(&p, o->preset, o->config, o->sets.v, o->sets.n, err, sizeof err) != 0) {
+    if (vp_params_build_node(&p, o->preset, o->config, o->sets.v, o->sets.n, err, sizeof err) !=
+        0) {
         fprintf(stderr, PROG ": %s\n", err);
         return 2;
     }
@@ -245,18 +133,6 @@ static int setup(plant_prog_t *vp, const plant_opts_t *o)
     vp->o = o;
     vp_gstats_init(&vp->gs);
     return 0;
-}
-
-static uint64_t clock_now(void *ctx)
-{
-    (void)ctx;
-    return hal_clock_now_ns();
-}
-
-static int64_t clock_sleep(void *ctx, uint64_t deadline)
-{
-    (void)ctx;
-    return hal_clock_sleep_until_ns(deadline);
 }
 
 static int stop_requested(void *ctx)
@@ -299,8 +175,12 @@ static int open_io(plant_prog_t *vp)
     rc.pace = o->realtime ? VP_PACE_REALTIME : VP_PACE_LOCKSTEP;
     rc.peer_timeout_us = (uint32_t)o->peer_timeout_ms * 1000u;
     rc.time_scale = o->time_scale;
-    const vp_prun_env_t env = {
-        clock_now, clock_sleep, stop_requested, hal_canrec_on(&vp->rec) ? record : NULL, NULL, vp};
+    const vp_prun_env_t env = {hal_clock_now_ctx,
+                               hal_clock_sleep_until_ctx,
+                               stop_requested,
+                               hal_canrec_on(&vp->rec) ? record : NULL,
+                               NULL,
+                               vp};
     vp_prun_init(&vp->run, &vp->pn, &vp->can, &rc, &env);
     return 0;
 }

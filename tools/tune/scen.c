@@ -40,19 +40,27 @@ static int fail(ld_t *l, const char *fmt, const char *a, const char *b)
     return 0;
 }
 
+/* one number at p into v[*n] (at most max), blanks after it skipped; where it stopped, or NULL */
+static const char *one_number(const char *p, double *v, int *n, int max)
+{
+    char *end;
+    double d = strtod(p, &end);
+    if (end == p || !isfinite(d) || *n >= max) {
+        return NULL;
+    }
+    v[(*n)++] = d;
+    return end + strspn(end, " \t");
+}
+
 /* comma-separated numbers into v (at most max); count or -1 */
 static int numbers(const char *value, double *v, int max)
 {
     int n = 0;
     const char *p = value;
     while (*p) {
-        char *end;
-        double d = strtod(p, &end);
-        if (end == p || !isfinite(d) || n >= max) {
+        if (!(p = one_number(p, v, &n, max))) {
             return -1;
         }
-        v[n++] = d;
-        p = end + strspn(end, " \t");
         if (*p == ',') {
             p++;
         } else if (*p) {
@@ -68,13 +76,9 @@ static int colon_fields(const char *value, double *v, int max)
     int n = 0;
     const char *p = value;
     for (;;) {
-        char *end;
-        double d = strtod(p, &end);
-        if (end == p || !isfinite(d) || n >= max) {
+        if (!(p = one_number(p, v, &n, max))) {
             return -1;
         }
-        v[n++] = d;
-        p = end + strspn(end, " \t");
         if (*p != ':') {
             return *p ? -1 : n;
         }

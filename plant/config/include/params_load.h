@@ -34,6 +34,10 @@ int vp_params_set_kv(vp_params_t *p, const char *kv, char *err, size_t errlen);
 /* preset (may be NULL), then config file (may be NULL), then sets; validates. 0 ok, -1 */
 int vp_params_build(vp_params_t *p, const char *preset, const char *config, const char *const *sets,
                     int nsets, char *err, size_t errlen);
+/* a plant on the bus (vp-plant, vp-loop): the defaults with torque-driven crank drives (the
+ * controller commands the torques), then as vp_params_build */
+int vp_params_build_node(vp_params_t *p, const char *preset, const char *config,
+                         const char *const *sets, int nsets, char *err, size_t errlen);
 
 #ifdef __cplusplus
 }
