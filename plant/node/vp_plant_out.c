@@ -49,16 +49,17 @@ void vp_plant_summary(FILE *fp, void *plant)
             rs->lockstep_timeouts, rs->late_ticks, rs->overruns, (double)rs->max_late_ns * 1e-3,
             vp->can.cnt.rx_dropped, tr.dphi[VP_CH3], gamma_true_deg(&tr));
     const vp_gstats_t *g = &vp->gs;
-    fprintf(
-        fp,
-        "\"time_scale\":%.4f,\"ticks_degraded\":%" PRIu64 ",\"fw_state\":\"%s\","
-        "\"fw_fault\":\"%s\",\"locked_s\":%.3f,\"first_lock_s\":%.3f,\"lock_entries\":%" PRIu64
-        ",\"gamma_err_rms_deg\":%.5f,\"gamma_err_peak_deg\":%.5f,\"gamma_err_mean_deg\":%.5f}\n",
-        vp->run.cfg.time_scale, rs->ticks_degraded,
-        pn->have_status ? vp_state_str(pn->status.state) : "none",
-        pn->have_status ? vp_fault_str(pn->status.fault) : "none",
-        (double)g->ticks_locked * (double)pn->io_us * 1e-6, g->first_lock_s, g->lock_entries,
-        vp_gstats_rms(g), g->peak, vp_gstats_mean(g));
+    fprintf(fp,
+            "\"time_scale\":%.4f,\"ticks_degraded\":%" PRIu64 ",\"fw_state\":\"%s\","
+            "\"fw_fault\":\"%s\",\"locked_s\":%.3f,\"first_lock_s\":%.3f,\"lock_entries\":%" PRIu64
+            ",\"gamma_err_rms_deg\":%.5f,\"gamma_err_peak_deg\":%.5f,\"gamma_err_mean_deg\":%.5f,"
+            "\"drives_final\":\"%s\"}\n",
+            vp->run.cfg.time_scale, rs->ticks_degraded,
+            pn->have_status ? vp_state_str(pn->status.state) : "none",
+            pn->have_status ? vp_fault_str(pn->status.fault) : "none",
+            (double)g->ticks_locked * (double)pn->io_us * 1e-6, g->first_lock_s, g->lock_entries,
+            vp_gstats_rms(g), g->peak, vp_gstats_mean(g),
+            tr.tau_cmd[VP_CH2] == 0.0 && tr.tau_cmd[VP_CH3] == 0.0 ? "off" : "on");
 }
 
 void vp_plant_report(const plant_prog_t *vp)
