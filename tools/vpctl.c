@@ -34,6 +34,13 @@ static void usage(FILE *o)
         "  orbit ZETA_DEG           orbit mode: gamma is corrected from the measured orbit until\n"
         "                           its aspect angle atan2(Y, X) is ZETA (0 < ZETA < 90; 45:\n"
         "                           X = Y); 'gamma' returns to the phase mode\n"
+        "  line ANGLE_DEG           shape mode: a line at ANGLE from x1 (90 vertical, 0\n"
+        "                           horizontal); gamma from the controller's model, then\n"
+        "                           corrected from the measured orbit to the best reachable\n"
+        "  circle [ccw|cw|any]      shape mode: a circle (sense y1 up; default any)\n"
+        "  ellipse RATIO ANGLE_DEG [ccw|cw|any]\n"
+        "                           shape mode: minor/major RATIO (0 < RATIO < 1), major axis at\n"
+        "                           ANGLE; 'wait orbit' waits for it, 'gamma' leaves the mode\n"
         "  freq HZ                  set the crank frequency reference\n"
         "  status [-n N] [-w]       print STATUS/ORBIT/LOOP (N reports, or watch until ^C)\n"
         "  wait STATE [TOL_DEG [GAMMA_DEG [HOLD_S]]]\n"
@@ -43,6 +50,7 @@ static void usage(FILE *o)
         "                           break (an excursion restarts the hold); exit 0 when\n"
         "                           reached, 1 on timeout\n"
         "  wait orbit [HOLD_S]      wait until LOCKED in orbit mode with the orbit at its target\n"
+        "                           (shape mode: or settled at the best reachable orbit)\n"
         "  get NAME                 read a controller parameter (SDO upload)\n"
         "  set NAME VALUE           write a controller parameter (SDO download)\n"
         "  params                   read and print every parameter\n\n"
@@ -50,7 +58,8 @@ static void usage(FILE *o)
         "  -i IFACE    CAN interface (default vcan0)\n"
         "  -t SECONDS  timeout for answers / wait (default 2; wait: 30)\n"
         "  -h          this help\n\n"
-        "start, stop, reset, gamma, orbit and freq wait for the controller's acknowledgement\n"
+        "start, stop, reset, gamma, orbit, line, circle, ellipse and freq wait for the\n"
+        "controller's acknowledgement "
         "(ACK 0x1C2): exit 0 only when it acted on the command (or had nothing to do); a\n"
         "refusal names its reason (in FAULT, out of range, ...), no answer says what is missing\n"
         "(no plant SYNC, no controller heartbeat).\n\n"
@@ -333,6 +342,79 @@ static int cmd_orbit(int na, char **av)
     return send_cmd(VP_CMD_SET, VP_MODE_ORBIT, 0, 0, 1, zeta);
 }
 
+/* "ccw", "cw", "any" (or absent: any) -> 1, 2, 0; -1 otherwise */
+static int parse_sense(const char *s)
+{
+    if (s == NULL || strcmp(s, "any") == 0) {
+        return 0;
+    }
+    return strcmp(s, "ccw") == 0 ? 1 : strcmp(s, "cw") == 0 ? 2 : -1;
+}
+
+/* a shape target staged over SDO (shape_kind, shape_ratio, shape_angle_deg, shape_sense), then
+ * made active by CMD SET Mode SHAPE; what the protocol cannot express is refused here (exit 2)
+ * and, should it get there, by the controller (SDO abort, ACK REFUSED_RANGE) */
+static int shape_send(int kind, float ratio, float angle, int sense)
+{
+    if (g_timeout < 0) {
+        g_timeout = 2.0;
+    }
+    const float v[4] = {(float)kind, ratio, angle, (float)sense};
+    for (uint16_t i = 0; i < 4u; i++) {
+        if (sdo(VP_SDO_CCS_DOWNLOAD, (uint16_t)(VP_FW_OD_SHAPE_KIND + i), vp_f2u(v[i]), NULL) !=
+            0) {
+            return 1;
+        }
+    }
+    return send_cmd(VP_CMD_SET, VP_MODE_SHAPE, 0, 0, 0, 0);
+}
+
+static int cmd_line(int na, char **av)
+{
+    float angle;
+    if (na != 1) {
+        fprintf(stderr, "vpctl: line needs one value: the angle from x1 (deg, 90 vertical); a "
+                        "line has no sense of rotation\n");
+        return 2;
+    }
+    if (parse_float(av[0], -90.0f, 90.0f, &angle, "line angle (deg)") != 0) {
+        return 2;
+    }
+    return shape_send(VP_TGT_LINE, 0.5f, angle, 0);
+}
+
+static int cmd_circle(int na, char **av)
+{
+    int sense = na == 1 ? parse_sense(av[0]) : (na == 0 ? 0 : -1);
+    if (sense < 0) {
+        fprintf(stderr, "vpctl: circle [ccw|cw|any]\n");
+        return 2;
+    }
+    return shape_send(VP_TGT_CIRCLE, 0.5f, 0.0f, sense);
+}
+
+static int cmd_ellipse(int na, char **av)
+{
+    float ratio, angle;
+    int sense = (na == 2 || na == 3) ? parse_sense(na == 3 ? av[2] : NULL) : -1;
+    if (sense < 0) {
+        fprintf(stderr, "vpctl: ellipse RATIO ANGLE_DEG [ccw|cw|any]\n");
+        return 2;
+    }
+    if (parse_float(av[0], 0.0f, 1.0f, &ratio, "ellipse axis ratio minor/major") != 0 ||
+        parse_float(av[1], -90.0f, 90.0f, &angle, "ellipse major-axis angle (deg)") != 0) {
+        return 2;
+    }
+    if (!(ratio > 0.0f && ratio < 1.0f)) {
+        fprintf(stderr,
+                "vpctl: ellipse axis ratio '%s': 0 is a line, 1 a circle (use line or "
+                "circle)\n",
+                av[0]);
+        return 2;
+    }
+    return shape_send(VP_TGT_ELLIPSE, ratio, angle, sense);
+}
+
 static int cmd_gamma(int na, char **av)
 {
     float g;
@@ -420,9 +502,10 @@ static int cmd_set(int na, char **av)
 static const struct {
     const char *name;
     int (*run)(int na, char **av);
-} commands[] = {{"start", cmd_start},     {"stop", cmd_stop},    {"reset", cmd_reset},
-                {"orbit", cmd_orbit},     {"gamma", cmd_gamma},  {"freq", cmd_freq},
-                {"status", vpctl_status}, {"wait", vpctl_wait},  {"get", cmd_get},
+} commands[] = {{"start", cmd_start},     {"stop", cmd_stop},     {"reset", cmd_reset},
+                {"orbit", cmd_orbit},     {"gamma", cmd_gamma},   {"freq", cmd_freq},
+                {"line", cmd_line},       {"circle", cmd_circle}, {"ellipse", cmd_ellipse},
+                {"status", vpctl_status}, {"wait", vpctl_wait},   {"get", cmd_get},
                 {"set", cmd_set},         {"params", cmd_params}};
 
 /* the options before the command; 0 go on (the command at argv[*first]), 1 done (help), 2 bad */

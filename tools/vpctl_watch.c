@@ -16,7 +16,9 @@ typedef struct {
     vp_status_t st;
     vp_orbit_t orb;
     vp_loop_t lp;
-    int have_st, have_orb, have_lp;
+    vp_shape_t sh;
+    vp_shapeq_t sq;
+    int have_st, have_orb, have_lp, have_sh, have_sq;
 } mon_t;
 
 /* receive one frame and update the monitor; returns 1 when a STATUS arrived */
@@ -48,7 +50,37 @@ static int monitor_once(mon_t *m, double deadline)
     if (f.id == VP_ID_LOOP && vp_decode_loop(&f, &m->lp) == VP_OK) {
         m->have_lp = 1;
     }
+    if (f.id == VP_ID_SHAPE && vp_decode_shape(&f, &m->sh) == VP_OK) {
+        m->have_sh = 1;
+    }
+    if (f.id == VP_ID_SHAPEQ && vp_decode_shapeq(&f, &m->sq) == VP_OK) {
+        m->have_sq = 1;
+    }
     return 0;
+}
+
+/* the orbit as an ellipse (SHAPE, SHAPEQ), each figure only where it is defined */
+static void print_shape(const mon_t *m)
+{
+    static const char *const sense[] = {"none", "ccw", "cw"};
+    if (m->have_sh && (m->sh.flags & VP_SHAPE_F_VALID)) {
+        printf(" major=%.3f mm minor=%.3f mm", m->sh.major_um * 1e-3, m->sh.minor_um * 1e-3);
+        if (m->sh.flags & VP_SHAPE_F_ORIENT) {
+            printf(" orient=%.2f deg", m->sh.orient_cdeg * 0.01);
+        } else {
+            printf(" orient=n/a");
+        }
+    }
+    if (m->have_sq && (m->sq.flags & VP_SHAPEQ_F_RATIO)) {
+        printf(" ratio=%.4f sense=%s h2=%.4f", m->sq.ratio_e4 * 1e-4,
+               sense[m->sq.sense <= VP_SENSE_CW ? m->sq.sense : 0], m->sq.h2_e4 * 1e-4);
+    }
+}
+
+/* the shape mode: SHAPEQ names a shape target */
+static int shape_mode(const mon_t *m)
+{
+    return m->have_sq && m->sq.target >= VP_TGT_LINE;
 }
 
 static void print_status(const mon_t *m)
@@ -75,7 +107,13 @@ static void print_status(const mon_t *m)
         printf(" zeta=%.2f deg%s", atan2((double)m->orb.y_um, (double)m->orb.x_um) * 180.0 / M_PI,
                (m->orb.flags & VP_ORBIT_F_VALID) ? "" : " (orbit not valid)");
     }
-    if (m->have_lp && (m->lp.flags & VP_LOOP_F_ORBIT)) {
+    print_shape(m);
+    if (m->have_lp && (m->lp.flags & VP_LOOP_F_ORBIT) && shape_mode(m)) {
+        static const char *const tgt[] = {"none", "zeta", "line", "ellipse", "circle"};
+        printf(" mode=shape target=%s%s%s", tgt[m->sq.target <= VP_TGT_LAST ? m->sq.target : 0],
+               (m->lp.flags & VP_LOOP_F_ORBIT_OK) ? " orbit=reached" : "",
+               (m->lp.flags & VP_LOOP_F_ORBIT_SAT) ? " orbit=best-effort" : "");
+    } else if (m->have_lp && (m->lp.flags & VP_LOOP_F_ORBIT)) {
         printf(" mode=orbit%s%s", (m->lp.flags & VP_LOOP_F_ORBIT_OK) ? " orbit=reached" : "",
                (m->lp.flags & VP_LOOP_F_ORBIT_SAT) ? " orbit=trim-limit" : "");
     }
@@ -181,7 +219,10 @@ static int wait_met(const wait_goal_t *g, const mon_t *m)
 {
     int in = m->st.state == g->want;
     if (in && g->orbit) {
-        in = m->have_lp && (m->lp.flags & VP_LOOP_F_ORBIT) && (m->lp.flags & VP_LOOP_F_ORBIT_OK);
+        /* the shape mode: settled at the best reachable orbit counts too */
+        in = m->have_lp && (m->lp.flags & VP_LOOP_F_ORBIT) &&
+             ((m->lp.flags & VP_LOOP_F_ORBIT_OK) ||
+              (shape_mode(m) && (m->lp.flags & VP_LOOP_F_ORBIT_SAT)));
     }
     if (in && g->tol >= 0) {
         double e = g->have_g ? fmod(m->st.gamma_cdeg * 0.01 - g->gtarget + 540.0, 360.0) - 180.0

@@ -360,7 +360,7 @@ vp_rc_t vp_decode_cmd(const vp_can_frame_t *f, vp_cmd_t *m)
     t.mode = f->data[1];
     t.omega_crads = get_i16(&f->data[2]);
     t.gamma_cdeg = get_i16(&f->data[4]);
-    if (t.cmd > (uint8_t)VP_CMD_SET || t.mode > (uint8_t)VP_MODE_ORBIT || !gamma_ok(t.gamma_cdeg)) {
+    if (t.cmd > (uint8_t)VP_CMD_SET || t.mode > (uint8_t)VP_MODE_SHAPE || !gamma_ok(t.gamma_cdeg)) {
         return VP_E_RANGE;
     }
     *m = t;

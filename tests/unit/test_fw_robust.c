@@ -107,7 +107,7 @@ static void test_cmd_outside_protocol_answered(void **s)
         int16_t gamma;
         uint8_t ack_cmd;
     } cases[] = {{7, 0, 0, VP_CMD_NOP},
-                 {VP_CMD_START, 2, 0, VP_CMD_START},
+                 {VP_CMD_START, 3, 0, VP_CMD_START}, /* modes: 0 PHASE, 1 ORBIT, 2 SHAPE */
                  {VP_CMD_SET, 0, 18001, VP_CMD_SET}};
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
         vp_cmd_t c = {cases[i].cmd,   cases[i].mode,     5000,

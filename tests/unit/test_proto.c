@@ -517,7 +517,7 @@ static void test_bad_frames_range(void **st)
     expect_reject(dec_loop, &f, VP_E_RANGE, &stats);
     vp_encode_cmd(&(vp_cmd_t){.cmd = 5}, &f);
     expect_reject(dec_cmd, &f, VP_E_RANGE, &stats);
-    vp_encode_cmd(&(vp_cmd_t){.cmd = 0, .mode = 2}, &f);
+    vp_encode_cmd(&(vp_cmd_t){.cmd = 0, .mode = 3}, &f);
     expect_reject(dec_cmd, &f, VP_E_RANGE, &stats);
     vp_encode_cmd(&(vp_cmd_t){.cmd = 4, .gamma_cdeg = -18001}, &f);
     expect_reject(dec_cmd, &f, VP_E_RANGE, &stats);

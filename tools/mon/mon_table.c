@@ -26,7 +26,7 @@ static const mon_enum_t k_cmd[] = {{0, "NOP"},   {1, "START"}, {2, "STOP"},
 static const mon_enum_t k_result[] = {{0, "APPLIED"},   {1, "NO_CHANGE"},     {2, "REFUSED_STATE"},
                                       {3, "NOT_READY"}, {4, "REFUSED_RANGE"}, {5, "AMBIGUOUS"},
                                       {0, NULL}};
-static const mon_enum_t k_mode[] = {{0, "PHASE"}, {1, "ORBIT"}, {0, NULL}};
+static const mon_enum_t k_mode[] = {{0, "PHASE"}, {1, "ORBIT"}, {2, "SHAPE"}, {0, NULL}};
 static const mon_enum_t k_sense[] = {{0, "NONE"}, {1, "CCW"}, {2, "CW"}, {0, NULL}};
 static const mon_enum_t k_target[] = {{0, "NONE"},    {1, "ZETA"},   {2, "LINE"},
                                       {3, "ELLIPSE"}, {4, "CIRCLE"}, {0, NULL}};

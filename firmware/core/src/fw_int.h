@@ -212,7 +212,9 @@ void vp_fw_orbit_sample(vp_fw_t *fw); /* the tick's ACC sample into the lock-in 
 void vp_fw_orbit_loop(vp_fw_t *fw);   /* orbit mode: step, settle, measure, correct */
 /* orbit mode: gamma target minus the gamma the zeta target was set at, deg (0 in phase mode) */
 float vp_fw_orbit_trim_deg(const vp_fw_t *fw);
-uint8_t vp_fw_target_kind(const vp_fw_t *fw);      /* vp_target_t of the present mode */
+uint8_t vp_fw_target_kind(const vp_fw_t *fw); /* vp_target_t of the present mode */
+void vp_fw_shape_correct(vp_fw_t *fw);     /* shape mode: a measured orbit into the model, step */
+void vp_fw_shape_model_reset(vp_fw_t *fw); /* the compact model (ffm_*) was written */
 uint8_t vp_fw_shape_loop_flags(const vp_fw_t *fw); /* SHAPEQ F_Reached, F_Best */
 
 #endif

@@ -84,14 +84,17 @@ uint32_t vp_fw_od_write(vp_fw_t *fw, uint16_t index, uint8_t sub, float value)
     if ((d->flags & VP_FW_OBJ_RUNLOCK) && vp_fw_running(fw)) {
         return VP_SDO_ABORT_STATE;
     }
-    if ((d->flags & VP_FW_OBJ_ORBITLOCK) && fw->mode == VP_MODE_ORBIT) {
-        return VP_SDO_ABORT_STATE; /* in the orbit mode gamma belongs to the orbit loop */
+    if ((d->flags & VP_FW_OBJ_ORBITLOCK) && fw->mode != VP_MODE_PHASE) {
+        return VP_SDO_ABORT_STATE; /* in the orbit and shape modes gamma belongs to the loop */
     }
     vp_fw_params_t np = fw->p;
     if (vp_fw_pdesc_set(&np, d, value) != 0 || vp_fw_params_check(&np, NULL) != 0) {
         return VP_SDO_ABORT_RANGE;
     }
     vp_fw_apply_params(fw, &np);
+    if (index >= VP_FW_OD_FFM_FIRST && index <= VP_FW_OD_FFM_LAST) {
+        vp_fw_shape_model_reset(fw); /* a new compact model (ffm_*) */
+    }
     return 0;
 }
 

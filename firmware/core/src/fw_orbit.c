@@ -4,7 +4,8 @@
  * Estimate: a lock-in of the accelerometer at the master crank angle over orbit_revs whole
  * revolutions: X = |A_x|/w^2, Y = |A_y|/w^2, Delta = arg A_y - arg A_x.
  * Loop (orbit mode, while LOCKED): step -> settle -> measure -> correct gamma until the aspect
- * angle zeta = atan2(Y, X) of the fundamental orbit reaches its target.
+ * angle zeta = atan2(Y, X) of the fundamental orbit reaches its target. The shape mode uses the
+ * same step -> settle -> measure cycle with its own correction (fw_shape.c).
  */
 #include "fw_int.h"
 
@@ -41,13 +42,19 @@ float vp_fw_orbit_trim_deg(const vp_fw_t *fw)
 
 uint8_t vp_fw_target_kind(const vp_fw_t *fw)
 {
+    if (fw->mode == VP_MODE_SHAPE) {
+        return fw->shape.kind;
+    }
     return fw->mode == VP_MODE_ORBIT ? (uint8_t)VP_TGT_ZETA : (uint8_t)VP_TGT_NONE;
 }
 
 uint8_t vp_fw_shape_loop_flags(const vp_fw_t *fw)
 {
-    (void)fw;
-    return 0u;
+    if (fw->mode != VP_MODE_SHAPE) {
+        return 0u;
+    }
+    return (uint8_t)((fw->orbit_reached ? VP_SHAPEQ_F_REACHED : 0u) |
+                     (fw->orbit_sat ? VP_SHAPEQ_F_BEST : 0u));
 }
 
 /* ---- estimate: lock-in at the master crank angle over whole revolutions -------------------- */
@@ -291,7 +298,7 @@ static void orbit_correct(vp_fw_t *fw)
  * the trim from the gamma the target was set at is held within orbit_trim_max_deg. */
 void vp_fw_orbit_loop(vp_fw_t *fw)
 {
-    if (fw->mode != VP_MODE_ORBIT || fw->state != VP_ST_LOCKED) {
+    if (fw->mode == VP_MODE_PHASE || fw->state != VP_ST_LOCKED) {
         fw->orbit_phase = VP_FW_ORB_WAIT;
         fw->orbit_reached = false; /* speed change, stop, fault: the orbit is not the one seen */
         return;
@@ -311,7 +318,12 @@ void vp_fw_orbit_loop(vp_fw_t *fw)
         return; /* block not complete yet */
     }
     fw->orbit_seq = fw->orbit.seq;
-    if (fw->orbit.valid) {
-        orbit_correct(fw); /* else no usable estimate (too slow, clipped, no motion): held */
+    if (!fw->orbit.valid) {
+        return; /* no usable estimate (too slow, clipped, no motion): held */
+    }
+    if (fw->mode == VP_MODE_SHAPE) {
+        vp_fw_shape_correct(fw);
+    } else {
+        orbit_correct(fw);
     }
 }

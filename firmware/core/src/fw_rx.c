@@ -96,8 +96,12 @@ static bool cmd_in_range(const vp_fw_t *fw, const vp_cmd_t *c)
         }
         return fw->mode == VP_MODE_ORBIT;
     }
-    /* GammaRef without a mode in the same frame is ambiguous in the orbit mode */
-    if (fw->mode == VP_MODE_ORBIT && (c->flags & VP_CMD_F_GAMMA) && !(c->flags & VP_CMD_F_MODE)) {
+    /* Mode SHAPE: the staged target, no GammaRef (it would mean nothing) */
+    if ((c->flags & VP_CMD_F_MODE) && c->mode == VP_MODE_SHAPE) {
+        return !(c->flags & VP_CMD_F_GAMMA);
+    }
+    /* GammaRef without a mode in the same frame is ambiguous in the orbit and shape modes */
+    if (fw->mode != VP_MODE_PHASE && (c->flags & VP_CMD_F_GAMMA) && !(c->flags & VP_CMD_F_MODE)) {
         return false;
     }
     return !((c->flags & VP_CMD_F_GAMMA) && (gamma <= -180.0f || gamma > 180.0f));
@@ -119,6 +123,10 @@ static uint8_t handle_cmd(vp_fw_t *fw, const vp_cmd_t *c)
             return VP_ACK_REFUSED_RANGE;
         }
         flags &= (uint8_t)~VP_CMD_F_GAMMA; /* not a gamma target */
+    } else if ((flags & VP_CMD_F_MODE) && c->mode == VP_MODE_SHAPE) {
+        if (vp_fw_set_shape_target(fw) != 0) {
+            return VP_ACK_REFUSED_RANGE; /* no target staged, or one the protocol cannot express */
+        }
     } else if (flags & VP_CMD_F_MODE) {
         vp_fw_set_phase_mode(fw);
     }
@@ -129,7 +137,7 @@ static uint8_t handle_cmd(vp_fw_t *fw, const vp_cmd_t *c)
 /* the one out-of-range case that has its own answer: GammaRef without Mode in the orbit mode */
 static bool cmd_ambiguous(const vp_fw_t *fw, const vp_cmd_t *c)
 {
-    return fw->mode == VP_MODE_ORBIT && (c->flags & VP_CMD_F_GAMMA) && !(c->flags & VP_CMD_F_MODE);
+    return fw->mode != VP_MODE_PHASE && (c->flags & VP_CMD_F_GAMMA) && !(c->flags & VP_CMD_F_MODE);
 }
 
 /* CMD is an event frame from any number of tools: the counter cannot form one sequence, so only

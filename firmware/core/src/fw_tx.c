@@ -160,7 +160,7 @@ static void tx_loop(vp_fw_t *fw, vp_fw_txq_t *q)
     lp.faults = fw->faults;
     lp.counter = next_counter(&fw->ctr_loop);
     lp.flags = 0u;
-    if (fw->mode == VP_MODE_ORBIT) {
+    if (fw->mode != VP_MODE_PHASE) {
         lp.flags = (uint8_t)(VP_LOOP_F_ORBIT | (fw->orbit_reached ? VP_LOOP_F_ORBIT_OK : 0u) |
                              (fw->orbit_sat ? VP_LOOP_F_ORBIT_SAT : 0u));
     }

@@ -312,7 +312,9 @@ typedef enum {
 #define VP_CMD_F_OMEGA 0x10u /* omega_ref field valid */
 #define VP_CMD_F_GAMMA 0x20u /* gamma_ref field valid */
 #define VP_CMD_F_MODE 0x40u  /* mode field valid */
-typedef enum { VP_MODE_PHASE = 0, VP_MODE_ORBIT = 1 } vp_mode_t;
+/* PHASE: GammaRef is gamma; ORBIT: GammaRef is the zeta target; SHAPE: the shape target staged
+ * over SDO (shape_kind, shape_ratio, shape_angle_deg, shape_sense) becomes active, no GammaRef */
+typedef enum { VP_MODE_PHASE = 0, VP_MODE_ORBIT = 1, VP_MODE_SHAPE = 2 } vp_mode_t;
 typedef struct {
     uint8_t cmd;
     uint8_t mode;

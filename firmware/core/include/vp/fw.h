@@ -108,6 +108,18 @@ typedef struct {
     uint32_t tlim_gap_us;
     uint32_t tlim_fault_us;
     uint32_t afc_slow_tc_us;
+    /* shape targets (VP_MODE_SHAPE): staged here, made active by CMD Mode SHAPE */
+    uint32_t shape_kind;   /* vp_target_t: 2 LINE, 3 ELLIPSE, 4 CIRCLE (0: none staged) */
+    float shape_ratio;     /* ellipse minor / major */
+    float shape_angle_deg; /* line angle, ellipse major-axis angle */
+    uint32_t shape_sense;  /* 0 either, 1 counter-clockwise, 2 clockwise */
+    /* compact model of the orbit family: P(gamma) = A e^{j gamma} + B (um, vp-orbit --fw) */
+    float ffm_ax_re, ffm_ax_im, ffm_ay_re, ffm_ay_im;
+    float ffm_bx_re, ffm_bx_im, ffm_by_re, ffm_by_im;
+    float shape_deadband_deg; /* model's gamma step at or below this: settled */
+    float shape_forget;       /* forgetting factor of the on-line model (per update) */
+    float shape_prior;        /* prior covariance: the compact model weighs as 1/this updates */
+    float shape_probe_deg;    /* short of the target: probe gamma +- this for a local model */
 } vp_fw_params_t;
 
 void vp_fw_params_default(vp_fw_params_t *p);
@@ -200,6 +212,23 @@ typedef struct {
     float err_deg; /* largest |gamma error| while the episode was active, deg */
     bool speed;    /* the speed lacked (not only gamma): the master's speed torque given up */
 } vp_fw_tlim_t;
+/* shape mode (VP_MODE_SHAPE): the active target and the on-line model of the orbit family,
+ * P(gamma) = A e^{j gamma} + B per axis, identified by recursive least squares from the orbit
+ * estimates (firmware/README.md, "Shape targets") */
+typedef struct {
+    uint8_t kind, sense; /* active target: vp_target_t; 0 either, 1 ccw, 2 cw */
+    float ratio, angle;  /* ellipse ratio; angle rad */
+    float t[3];          /* the target on the Poincare sphere */
+    float a_re[2], a_im[2], b_re[2], b_im[2]; /* model per axis (x1, y1), um */
+    float p00, p11, p01_re, p01_im;           /* RLS covariance, shared by both axes */
+    float omega;          /* speed the model's measurements are from (0: prior only) */
+    float gamma_best_deg; /* the model's best gamma */
+    float cost_deg;       /* last measured orbit's shape distance to the target */
+    uint32_t updates;     /* measurements taken into the model */
+    float center_deg;     /* probing: the gamma probed around */
+    uint8_t probe;        /* 0 none, 1 at center + shape_probe_deg, 2 at center - shape_probe_deg */
+    bool model_ok;
+} vp_fw_shape_loop_t;
 
 /* orbit loop phases */
 #define VP_FW_ORB_WAIT 0u    /* gamma reference moving or settling */
@@ -296,7 +325,9 @@ struct vp_fw {
     uint32_t orbit_updates; /* corrections computed */
     uint8_t orbit_phase;    /* VP_FW_ORB_* */
     bool orbit_reached;     /* last estimate within orbit_tol_deg of the target */
-    bool orbit_sat;         /* gamma held at the trim limit or the absolute range */
+    bool orbit_sat;         /* gamma held at the trim limit or the absolute range; shape mode:
+                             * settled at the best reachable orbit, short of the target */
+    vp_fw_shape_loop_t shape;
 };
 typedef struct vp_fw vp_fw_t;
 
@@ -344,6 +375,12 @@ const vp_fw_obj_info_t *vp_fw_obj_info(size_t i);
 /* the object at index, NULL if none */
 const vp_fw_obj_info_t *vp_fw_obj_find(uint16_t index);
 
+/* parameter indices of the shape mode (fw_params.def): the staged target (kind, ratio, angle,
+ * sense in this order) and the compact model's eight ffm_* values */
+#define VP_FW_OD_SHAPE_KIND (VP_FW_OD_PARAM + 0x3Eu)
+#define VP_FW_OD_FFM_FIRST (VP_FW_OD_PARAM + 0x42u)
+#define VP_FW_OD_FFM_LAST (VP_FW_OD_PARAM + 0x49u)
+
 /* commands without going through a CMD frame (tests, host tools) */
 void vp_fw_command(vp_fw_t *fw, uint8_t cmd, uint8_t flags, float omega, float gamma_deg);
 
@@ -354,6 +391,11 @@ void vp_fw_command(vp_fw_t *fw, uint8_t cmd, uint8_t flags, float omega, float g
  * mode with the present gamma target. */
 int vp_fw_set_orbit_target(vp_fw_t *fw, float zeta_deg);
 void vp_fw_set_phase_mode(vp_fw_t *fw);
+/* shape mode: the target staged in shape_kind, shape_ratio, shape_angle_deg, shape_sense becomes
+ * active; gamma goes to the model's best at once (feedforward) and, while LOCKED, is corrected
+ * from the measured orbit towards the best reachable one. -1 when the staged target is none or
+ * not expressible (an ellipse of ratio 0 or 1, a line with a sense): nothing changed. */
+int vp_fw_set_shape_target(vp_fw_t *fw);
 
 /* convenience read-outs */
 float vp_fw_gamma_deg(const vp_fw_t *fw);     /* measured gamma */
