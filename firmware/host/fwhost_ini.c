@@ -19,6 +19,8 @@ typedef struct {
     FILE *f;
     int line;      /* the line being read, 1-based */
     bool at_start; /* the next read starts a new line */
+    int long_line; /* the first line longer than inih's buffer, 0: none */
+    int max_len;   /* that buffer's length */
 } reader_t;
 
 static char *read_line(char *str, int num, void *stream)
@@ -28,7 +30,18 @@ static char *read_line(char *str, int num, void *stream)
         r->line++;
     }
     char *s = fgets(str, num, r->f);
-    r->at_start = s == NULL || strchr(s, '\n') != NULL;
+    r->at_start = s == NULL || strchr(s, '\n') != NULL || feof(r->f);
+    if (!r->at_start) {
+        /* longer than the buffer: inih would take the rest as a line of its own */
+        if (r->long_line == 0) {
+            r->long_line = r->line;
+            r->max_len = num - 2;
+        }
+        int c;
+        while ((c = fgetc(r->f)) != EOF && c != '\n') {
+        }
+        r->at_start = true;
+    }
     return s;
 }
 
@@ -128,13 +141,18 @@ int fwhost_params_load_ini(vp_fw_params_t *p, const char *path, char *err, size_
         snprintf(err, errlen, "%s: is a directory, not an INI file", path);
         return -1;
     }
-    reader_t rd = {f, 0, true};
+    reader_t rd = {f, 0, true, 0, 0};
     l.rd = &rd;
     int rc = ini_parse_stream(read_line, &rd, on_key, &l);
     const int rd_err = ferror(f);
     fclose(f);
     if (rd_err) {
         snprintf(err, errlen, "%s: read error", path);
+        return -1;
+    }
+    if (rd.long_line != 0 && (rc == 0 || rd.long_line <= rc)) {
+        snprintf(err, errlen, "%s:%d: line longer than %d characters (the INI reader's limit)",
+                 path, rd.long_line, rd.max_len);
         return -1;
     }
     if (rc != 0) {
@@ -179,6 +197,36 @@ int fwhost_params_load_ini(vp_fw_params_t *p, const char *path, char *err, size_
     return 0;
 }
 
+/* text, then tail (not broken), as '; ' comment lines of at most 100 columns, broken at spaces
+ * (an INI reader has a line limit: inih's is 200) */
+static void print_comment(FILE *f, const char *text, const char *tail)
+{
+    const size_t width = 98; /* after "; " */
+    const size_t tl = strlen(tail);
+    const char *s = text;
+    for (;;) {
+        size_t n = strlen(s);
+        if (n + 1 + tl <= width) {
+            fprintf(f, "; %s%s%s\n", s, n ? " " : "", tail);
+            return;
+        }
+        if (n > width) {
+            n = width;
+            while (n > 0 && s[n] != ' ') {
+                n--;
+            }
+            if (n == 0) {
+                n = width; /* one word longer than a line */
+            }
+        }
+        fprintf(f, "; %.*s\n", (int)n, s);
+        s += n;
+        while (*s == ' ') {
+            s++;
+        }
+    }
+}
+
 void fwhost_params_print_ini(const vp_fw_params_t *p, FILE *f)
 {
     fprintf(f,
@@ -196,10 +244,11 @@ void fwhost_params_print_ini(const vp_fw_params_t *p, FILE *f)
         if ((o->flags & VP_FW_OBJ_RO) || vp_fw_param_get(p, o->index, &v) != 0) {
             continue;
         }
-        char d[FWHOST_NUM_MAX], lo[FWHOST_NUM_MAX], hi[FWHOST_NUM_MAX];
-        fprintf(f, "; %s [%s%s%s .. %s, default %s, %s]\n", o->help, o->unit,
-                o->unit[0] ? ", " : "", fwhost_num_str(o->min, lo), fwhost_num_str(o->max, hi),
-                fwhost_num_str(o->def, d), fwhost_obj_access_str(o));
+        char d[FWHOST_NUM_MAX], lo[FWHOST_NUM_MAX], hi[FWHOST_NUM_MAX], c[160];
+        snprintf(c, sizeof c, "[%s%s%s .. %s, default %s, %s]", o->unit, o->unit[0] ? ", " : "",
+                 fwhost_num_str(o->min, lo), fwhost_num_str(o->max, hi), fwhost_num_str(o->def, d),
+                 fwhost_obj_access_str(o));
+        print_comment(f, o->help, c);
         fprintf(f, "%-20s = %.9g\n", o->name, (double)v);
     }
 }

@@ -16,7 +16,8 @@ cmp "$W/a.ini" "$W/b.ini" || fail "--print-ini does not round-trip"
 grep -Eq '^phase_kp +0x2010 REAL32 +rw +960 +0 +10000000  N m/rad ' "$W/l.txt" || fail "--list-params: $(grep phase_kp "$W/l.txt")"
 grep -Eq '^counts_per_rev +0x2000 UNSIGNED32 +rw, not running ' "$W/l.txt" || fail "--list-params: no access"
 grep -Eq '^slip_reseeds +0x2120 UNSIGNED32 +ro ' "$W/l.txt" || fail "--list-params: no diagnostics"
-grep -q '^; phase loop proportional gain .*\[N m/rad, 0 .. 10000000, default 960, rw\]$' "$W/a.ini" || fail "--print-ini: no help for phase_kp"
+grep -B2 '^phase_kp ' "$W/a.ini" | grep -q '^; phase loop proportional gain' || fail "--print-ini: no help for phase_kp"
+grep -B1 '^phase_kp ' "$W/a.ini" | grep -q '^; .*\[N m/rad, 0 .. 10000000, default 960, rw\]$' || fail "--print-ini: no range for phase_kp"
 # lock_tol_deg 6 alone is refused (must stay below lock_lost_deg 5): together with 10 it loads
 printf '[fw]\nlock_tol_deg = 6   ; deg\nlock_lost_deg = 10\nphase_kp = 900\n' >"$W/c.ini"
 "$FW" -c "$W/c.ini" --set phase_kp=800 --print-ini >"$W/d.ini"
@@ -49,6 +50,13 @@ expect2 '[fw]\nphase_kp 900\n' "bad\\.ini:2: not '\\[section\\]' nor 'NAME = VAL
 expect2 '[fw]\nphase_kp = 900\n\nturbo = 1\n' 'bad\.ini:4: unknown controller parameter .turbo.'
 # binary bytes are quoted in messages, never echoed raw
 expect2 '[fw]\nphase_kp = 9\033[2J\n' 'bad\.ini:2: phase_kp: .9\\x1B\[2J. is not a number'
+# a line longer than the INI reader's buffer is named as such on its own line (it was split,
+# and its tail reported as a bad key on the next line); --print-ini's comments stay below it
+long=$(printf 'x%.0s' $(seq 1 300))
+expect2 "[fw]\n; $long\nphase_kp = 900\n" "bad\\.ini:2: line longer than [0-9]+ characters"
+expect2 "[fw]\nphase_kp = 900 ; $long\n" "bad\\.ini:2: line longer than"
+"$FW" --print-ini | awk -v f="$W/wide" 'length > 100 { print > f }'
+[ ! -s "$W/wide" ] || fail "--print-ini lines over 100 columns: $(head -c 300 "$W/wide")"
 # a directory is not an INI file (it was accepted silently, as an empty file)
 expect_exit 2 "$W: is a directory, not an INI file" "$FW" --config "$W" --print-ini
 set +e; msg=$("$FW" --config "$W/none.ini" 2>&1); rc=$?; set -e

@@ -45,6 +45,7 @@ void vp_fw_apply_params(vp_fw_t *fw, const vp_fw_params_t *np)
     for (int ch = 0; ch < 2; ch++) {
         fw->afc[ch].g_omega = -1.0f; /* recompute the compensation */
     }
+    fw->comp.busy = 0; /* a rebuild under way used the old parameters */
 }
 
 int vp_fw_init(vp_fw_t *fw, const vp_fw_params_t *p)

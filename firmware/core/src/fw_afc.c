@@ -7,8 +7,15 @@
  * applied is not the one wanted (gamma priority: aw = applied - wanted, fw_share.c) that part
  * of w is known exactly, at the plant input: it is taken out as it is, without 1/T
  * (vp_fw_afc_backcalc), so that the channel learns its load and not the torque it was not
- * given. mu = afc_mu, times afc_mu_boost until LOCKED (decaying after). */
+ * given. mu = afc_mu, times afc_mu_boost until LOCKED (decaying after).
+ *
+ * The compensation 1/T(e^{jk w dt}) follows the speed: rebuilt when |w| moved by 2 %. With
+ * afc_comp_spread (default) one channel at a time over 5 ticks, the loop's polynomials first,
+ * then a harmonic a tick, the old values in use until the new ones are complete: ~3 500 M4
+ * instructions per channel in one tick are the largest single item of the budget. */
 #include "fw_int.h"
+
+#include <string.h>
 
 /* cos(k phi), sin(k phi) for k = 1..VP_FW_NH by the angle-sum recurrence */
 static void harmonics(float ph, float *ck, float *sk)
@@ -60,16 +67,69 @@ static float afc_mu(const vp_fw_t *fw)
     return fw->p.afc_mu * (1.0f + (fw->p.afc_mu_boost - 1.0f) * fw->mu_boost);
 }
 
+/* 1/T, its gain bounded where the loop barely passes the harmonic */
+static vp_cpx_t comp_gain(vp_cpx_t T)
+{
+    vp_cpx_t one = {1.0f, 0.0f};
+    vp_cpx_t g = vp_cpx_div(one, T);
+    float m = sqrtf(g.re * g.re + g.im * g.im);
+    if (m > 10.0f) {
+        g.re *= 10.0f / m;
+        g.im *= 10.0f / m;
+    }
+    return g;
+}
+
+static bool comp_stale(const vp_fw_afc_t *a, float wabs)
+{
+    return fabsf(wabs - a->g_omega) > 0.02f * wabs;
+}
+
+/* one tick of the spread rebuild: start one for a stale channel (master first), or advance the
+ * one under way by a harmonic, installing it when complete */
+static void comp_job_step(vp_fw_t *fw, float wabs)
+{
+    vp_fw_comp_job_t *j = &fw->comp;
+    if (!j->busy) {
+        const int order[2] = {VP_FW_CH3, VP_FW_CH2};
+        for (int i = 0; i < 2; i++) {
+            if (comp_stale(&fw->afc[order[i]], wabs)) {
+                j->busy = 1;
+                j->ch = (uint8_t)order[i];
+                j->k = 0;
+                j->omega = wabs;
+                vp_fw_loop_polys(&fw->p, order[i], j->q);
+                return;
+            }
+        }
+        return;
+    }
+    vp_cpx_t g = comp_gain(vp_fw_loop_T_polys(&fw->p, j->q, (float)(j->k + 1) * j->omega));
+    j->g_re[j->k] = g.re;
+    j->g_im[j->k] = g.im;
+    if (++j->k == VP_FW_NH) {
+        vp_fw_afc_t *a = &fw->afc[j->ch];
+        memcpy(a->g_re, j->g_re, sizeof a->g_re);
+        memcpy(a->g_im, j->g_im, sizeof a->g_im);
+        a->g_omega = j->omega;
+        j->busy = 0;
+    }
+}
+
 void vp_fw_afc_run(vp_fw_t *fw, bool adapt, vp_fw_harm_t *h)
 {
     const vp_fw_params_t *p = &fw->p;
     float wabs = fabsf(fw->omega[VP_FW_CH3]);
     float mu = afc_mu(fw);
+    const bool spread = p->afc_comp_spread != 0u;
+    if (adapt && spread) {
+        comp_job_step(fw, wabs);
+    }
     for (int ch = 0; ch < 2; ch++) {
         float *ck = h->c[ch], *sk = h->s[ch];
         harmonics(vp_fw_phase(fw, ch), ck, sk);
         vp_fw_afc_t *a = &fw->afc[ch];
-        if (adapt && fabsf(wabs - a->g_omega) > 0.02f * wabs) {
+        if (adapt && !spread && comp_stale(a, wabs)) {
             vp_fw_afc_update_comp(a, p, ch, wabs); /* the speed moved by 2 % */
         }
         if (adapt) {
@@ -110,14 +170,7 @@ void vp_fw_afc_update_comp(vp_fw_afc_t *a, const vp_fw_params_t *p, int ch, floa
     vp_cpx_t T[VP_FW_NH];
     vp_fw_loop_T_harmonics(p, ch, omega, VP_FW_NH, T);
     for (int k = 0; k < VP_FW_NH; k++) {
-        vp_cpx_t one = {1.0f, 0.0f};
-        vp_cpx_t g = vp_cpx_div(one, T[k]);
-        /* bound the gain where the loop barely passes the harmonic */
-        float m = sqrtf(g.re * g.re + g.im * g.im);
-        if (m > 10.0f) {
-            g.re *= 10.0f / m;
-            g.im *= 10.0f / m;
-        }
+        vp_cpx_t g = comp_gain(T[k]);
         a->g_re[k] = g.re;
         a->g_im[k] = g.im;
     }

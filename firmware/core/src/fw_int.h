@@ -206,6 +206,10 @@ vp_cpx_t vp_fw_loop_T(const vp_fw_params_t *p, int ch, float w);
 /* T[k] = vp_fw_loop_T(p, ch, (k + 1) omega) for k < nh, the loop's polynomials computed once
  * (the AFC compensation's 4 harmonics: 3 500 instead of 9 700 M4 instructions) */
 void vp_fw_loop_T_harmonics(const vp_fw_params_t *p, int ch, float omega, int nh, vp_cpx_t *T);
+/* the same in parts, for a rebuild spread over ticks: the polynomials of channel ch's loop
+ * (Np, Dp, Nc, Dc), then T at w from them (bit for bit vp_fw_loop_T's) */
+void vp_fw_loop_polys(const vp_fw_params_t *p, int ch, vp_fw_poly_t q[4]);
+vp_cpx_t vp_fw_loop_T_polys(const vp_fw_params_t *p, const vp_fw_poly_t q[4], float w);
 
 /* ---- fw_orbit.c --------------------------------------------------------------------------- */
 void vp_fw_orbit_sample(vp_fw_t *fw); /* the tick's ACC sample into the lock-in */

@@ -6,11 +6,8 @@
 #include <string.h>
 
 /* ---- polynomials (coefficient i multiplies z^i) ---------------------------- */
-#define PMAX 8
-typedef struct {
-    float c[PMAX];
-    int n; /* degree */
-} poly_t;
+#define PMAX VP_FW_POLY_MAX
+typedef vp_fw_poly_t poly_t;
 
 static poly_t pmul(const poly_t *a, const poly_t *b)
 {
@@ -177,6 +174,17 @@ vp_cpx_t vp_fw_loop_T(const vp_fw_params_t *p, int ch, float w)
     plant_poly(p, &np, &dp);
     ctl_poly(p, ch, &nc, &dc);
     return loop_T_at(&np, &dp, &nc, &dc, w, dt);
+}
+
+void vp_fw_loop_polys(const vp_fw_params_t *p, int ch, vp_fw_poly_t q[4])
+{
+    plant_poly(p, &q[0], &q[1]);
+    ctl_poly(p, ch, &q[2], &q[3]);
+}
+
+vp_cpx_t vp_fw_loop_T_polys(const vp_fw_params_t *p, const vp_fw_poly_t q[4], float w)
+{
+    return loop_T_at(&q[0], &q[1], &q[2], &q[3], w, (float)p->io_period_us * 1e-6f);
 }
 
 void vp_fw_loop_T_harmonics(const vp_fw_params_t *p, int ch, float omega, int nh, vp_cpx_t *T)

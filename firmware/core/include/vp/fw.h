@@ -120,6 +120,7 @@ typedef struct {
     float shape_forget;       /* forgetting factor of the on-line model (per update) */
     float shape_prior;        /* prior covariance: the compact model weighs as 1/this updates */
     float shape_probe_deg;    /* short of the target: probe gamma +- this for a local model */
+    uint32_t afc_comp_spread;
 } vp_fw_params_t;
 
 void vp_fw_params_default(vp_fw_params_t *p);
@@ -156,6 +157,24 @@ typedef struct {
     float g_re[VP_FW_NH], g_im[VP_FW_NH]; /* 1/T(e^{j k w dt}) compensation */
     float g_omega;                        /* speed the compensation was computed at */
 } vp_fw_afc_t;
+
+/* a polynomial of the loop model, coefficient i multiplies z^i */
+#define VP_FW_POLY_MAX 8
+typedef struct {
+    float c[VP_FW_POLY_MAX];
+    int n; /* degree */
+} vp_fw_poly_t;
+
+/* one channel's AFC compensation rebuilt over ticks (afc_comp_spread): the loop's polynomials
+ * in the first tick, then one harmonic a tick; the result replaces the channel's g at the end */
+typedef struct {
+    vp_fw_poly_t q[4]; /* Np, Dp (plant), Nc, Dc (controller) */
+    float g_re[VP_FW_NH], g_im[VP_FW_NH];
+    float omega;  /* rad/s, the speed it is built for */
+    uint8_t busy; /* 0: none under way */
+    uint8_t ch;
+    uint8_t k; /* harmonics done */
+} vp_fw_comp_job_t;
 
 /* the fundamental orbit as an ellipse, from one orbit estimate (firmware/README.md, "Orbit
  * shape"): x1 + j y1 = P+ e^{j phi3} + P- e^{-j phi3} */
@@ -298,6 +317,7 @@ struct vp_fw {
     bool enabled;
     bool loop_init;
     vp_fw_afc_t afc[2];
+    vp_fw_comp_job_t comp; /* the compensation rebuild under way */
     float aw[2];     /* N m, applied - wanted of the last tick, for the adaptation (back-calc.) */
     float mu_boost;  /* adaptation gain boost left, 1 before LOCKED, decaying to 0 once LOCKED */
     float omega_avg; /* rad/s, master speed low-passed over lock_omega_tc_us (lock criterion) */
