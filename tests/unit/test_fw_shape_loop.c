@@ -258,12 +258,67 @@ static void test_mismatched_others(void **s)
     mismatched("c2 +50 %, kx -20 %, vertical line", &p, VP_TGT_LINE, 0u);
 }
 
+/* the Fig. 2 curves that need another geometry: the firmware gets that machine's compact model
+ * (vp-orbit --fw: ffm_*) and reaches the inclined line and the inclined ellipse */
+static void inclined(const char *preset, unsigned kind, float ratio, float angle)
+{
+    vp_params_t p;
+    fx_default_plant(&p);
+    size_t np = 0;
+    const vp_preset_t *ps = vp_params_presets(&np);
+    size_t k = 0;
+    while (k < np && strcmp(ps[k].name, preset) != 0) {
+        k++;
+    }
+    assert_true(k < np);
+    vp_params_apply_preset(&p, &ps[k]);
+    vp_syn_lin_t m;
+    assert_int_equal(vp_syn_linearise(&p, 0.0, &m), 0);
+    vp_fw_params_t fp;
+    vp_fw_params_default(&fp);
+    fp.ffm_ax_re = (float)(m.ax_re * 1e6);
+    fp.ffm_ax_im = (float)(m.ax_im * 1e6);
+    fp.ffm_ay_re = (float)(m.ay_re * 1e6);
+    fp.ffm_ay_im = (float)(m.ay_im * 1e6);
+    fp.ffm_bx_re = (float)(m.bx_re * 1e6);
+    fp.ffm_bx_im = (float)(m.bx_im * 1e6);
+    fp.ffm_by_re = (float)(m.by_re * 1e6);
+    fp.ffm_by_im = (float)(m.by_im * 1e6);
+    assert_int_equal(fx_init(&fx, &p, &fp), 0);
+    fx_run(&fx, 0.05);
+    fx_cmd(&fx, VP_CMD_START, VP_CMD_F_OMEGA | VP_CMD_F_GAMMA, 94.2478f, (float)ps[k].gamma_deg);
+    for (int i = 0; i < 15000 && fx.fw.state != VP_ST_LOCKED; i++) {
+        fx_tick(&fx);
+    }
+    assert_int_equal(fx.fw.state, VP_ST_LOCKED);
+    assert_int_equal(target(kind, ratio, angle, kind == VP_TGT_LINE ? 0u : 1u), VP_ACK_APPLIED);
+    double ts = until_settled(30.0);
+    fx_shape_t t;
+    truth(&t);
+    printf("%s: settled in %.2f s, gamma %.3f deg, true ratio %.5f orient %.3f (reached %d)\n",
+           preset, ts, fx.fw.p.gamma_ref_deg, t.ratio, t.orient_deg, fx.fw.orbit_reached);
+    assert_true(ts > 0.0 && ts < 3.0);
+    assert_true(fx.fw.orbit_reached);
+    if (kind == VP_TGT_LINE) {
+        assert_true(t.ratio <= 0.02);
+    } else {
+        assert_true(fabs(t.ratio / ratio - 1.0) <= 0.02);
+    }
+    assert_true(angle_err(t.orient_deg, angle) <= 1.0);
+}
+
+static void test_inclined(void **s)
+{
+    (void)s;
+    inclined("inclined-line", VP_TGT_LINE, 0.0f, -63.435f);
+    inclined("inclined-ellipse", VP_TGT_ELLIPSE, 0.26795f, -65.0f);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_refusals),
-        cmocka_unit_test(test_fig2_targets),
-        cmocka_unit_test(test_mismatched_others),
+        cmocka_unit_test(test_refusals),         cmocka_unit_test(test_fig2_targets),
+        cmocka_unit_test(test_inclined),         cmocka_unit_test(test_mismatched_others),
         cmocka_unit_test(test_mismatched_k2_m1),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
