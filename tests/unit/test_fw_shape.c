@@ -41,6 +41,7 @@ static void compare(int n, shape_err_t *e)
     fx_truth_start(&fx, 4.0 * n + 8.0);
     uint32_t seq = fx.fw.orbit.seq;
     vp_fw_shape_t est[64];
+    memset(est, 0, sizeof est);
     int got = 0;
     while (!fx.truth.done) {
         fx_tick(&fx);
@@ -51,7 +52,7 @@ static void compare(int n, shape_err_t *e)
             }
         }
     }
-    assert_true(got >= n);
+    assert_true(got >= n && got > 0);
     fx_truth_shape(&fx, &e->truth);
     const fx_shape_t *t = &e->truth;
     for (int i = 0; i < got; i++) {
