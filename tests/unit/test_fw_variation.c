@@ -113,36 +113,60 @@ static void add_event(vp_params_t *pp, double t, const char *key, double value)
 }
 
 /* Plant events while LOCKED on the default plant: m1 + 20 % at t = 10 s, k2 - 15 % at
- * t = 15 s (plant time), which ends on the hard cell. The lock holds throughout and the
- * adaptation follows each change. Measured: m1 step peak 0.14 deg; the k2 step (crank 2's
- * branch, m2 on k2, moves to 92 rad/s, next to the 94 rad/s drive speed) peaks at 0.6 deg
- * within the first 0.1 s, before any adaptation can act: the phase loop passes 1 and 2 times
- * the crank frequency almost unattenuated (|S| 0.44 and 0.78 at 80 rad/s), see
- * firmware/README.md. Guarded: the m1 step within 0.15 deg, the k2 step within 0.8 deg and
- * back under 0.05 deg RMS within 1.5 s. */
-static void test_plant_events(void **s)
+ * t = 15 s (plant time), which ends on the hard cell. The k2 step moves crank 2's branch (m2 on
+ * k2) to 92 rad/s, next to the 94 rad/s drive speed: the load changes within 0.1 s, before the
+ * adaptation can follow, and the normal phase loop passes 1 and 2 times the crank frequency
+ * almost unattenuated. The event is caught (fw_stiff.c: the triple pole x2.5 until the
+ * adaptation has learnt the new load). Measured: m1 step peak 0.122 deg, k2 step 0.128 deg;
+ * without the stiff loop (stiff_factor 1) 0.137 and 0.67 deg. */
+static void plant_events(const vp_fw_params_t *fp, stat_t st[4])
 {
-    (void)s;
     vp_params_t pp;
     fx_default_plant(&pp);
     add_event(&pp, 10.0, "m1", pp.m1 * 1.2);
     add_event(&pp, 15.0, "k2", pp.k[VP_CH2] * 0.85);
-    assert_true(start(&pp, 3.0) > 0.0);
-    stat_t before = {0}, after_m1 = {0}, after_k2 = {0}, settled = {0};
-    hold_until(10.0, &before);
-    hold_until(15.0, &after_m1);
-    hold_until(16.5, &after_k2);
-    hold_until(18.0, &settled);
+    assert_int_equal(fx_init(&fx, &pp, fp), 0);
+    fx_run(&fx, 0.05);
+    fx_cmd(&fx, VP_CMD_START, VP_CMD_F_OMEGA | VP_CMD_F_GAMMA, 94.2477796f, 0.0f);
+    double t0 = fx_time(&fx);
+    while (fx.fw.state != VP_ST_LOCKED && fx_time(&fx) - t0 < 3.0) {
+        fx_tick(&fx);
+    }
+    assert_int_equal(fx.fw.state, VP_ST_LOCKED);
+    memset(st, 0, 4 * sizeof st[0]);
+    hold_until(10.0, &st[0]);
+    hold_until(15.0, &st[1]);
+    hold_until(16.5, &st[2]);
+    hold_until(18.0, &st[3]);
+    assert_true(fabs(pp.m1 - fx.pn.plant.p.m1) > 1.0); /* the events were applied */
+    assert_int_equal(fx.fw.faults, 0);
+}
+
+static void test_plant_events(void **s)
+{
+    (void)s;
+    stat_t st[4];
+    plant_events(NULL, st);
     printf("plant events while LOCKED: before (lock..10 s) peak %.4f deg; m1 + 20 %% at 10 s: "
            "peak %.4f deg; k2 - 15 %% at 15 s: peak %.4f deg, then 16.5..18 s RMS %.4f peak "
-           "%.4f deg\n",
-           before.peak, after_m1.peak, after_k2.peak, stat_rms(&settled), settled.peak);
-    assert_true(fabs(pp.m1 - fx.pn.plant.p.m1) > 1.0); /* the events were applied */
-    assert_true(after_m1.peak <= 0.15);
-    assert_true(after_k2.peak <= 0.8);
-    assert_true(stat_rms(&settled) <= 0.05);
-    assert_true(settled.peak <= 0.15);
-    assert_int_equal(fx.fw.faults, 0);
+           "%.4f deg; events caught: %u\n",
+           st[0].peak, st[1].peak, st[2].peak, stat_rms(&st[3]), st[3].peak,
+           (unsigned)fx.fw.stiff_events);
+    assert_true(st[1].peak <= 0.15);
+    assert_true(st[2].peak <= 0.15);
+    assert_true(stat_rms(&st[3]) <= 0.05);
+    assert_true(st[3].peak <= 0.15);
+    assert_true(fx.fw.stiff_events >= 2u);
+    assert_false(fx.fw.stiff_off);
+    /* the normal loop alone does not hold the k2 step (the reason for the stiff one) */
+    vp_fw_params_t fp;
+    vp_fw_params_default(&fp);
+    fp.stiff_factor = 1.0f;
+    plant_events(&fp, st);
+    printf("the same with stiff_factor 1: m1 step peak %.4f deg, k2 step peak %.4f deg\n",
+           st[1].peak, st[2].peak);
+    assert_true(st[2].peak > 0.3);
+    assert_int_equal(fx.fw.stiff_events, 0);
 }
 
 /* A slowly varying material load: m1 50 -> 60 -> 40 -> 50 kg (+-20 %) over 10 s, while LOCKED;

@@ -44,6 +44,7 @@ void vp_fw_apply_params(vp_fw_t *fw, const vp_fw_params_t *np)
     }
     for (int ch = 0; ch < 2; ch++) {
         fw->afc[ch].g_omega = -1.0f; /* recompute the compensation */
+        fw->stiff_g_omega = -1.0f;
     }
     fw->comp.busy = 0; /* a rebuild under way used the old parameters */
 }
@@ -59,6 +60,7 @@ int vp_fw_init(vp_fw_t *fw, const vp_fw_params_t *p)
     fw->state = VP_ST_BOOT;
     fw->mode = VP_MODE_PHASE;
     fw->zeta_ref_deg = 45.0f;
+    fw->stiff = 1.0f;
     vp_seq_reset(&fw->seq_sync);
     vp_seq_reset(&fw->seq_enc);
     vp_seq_reset(&fw->seq_acc);

@@ -39,15 +39,15 @@ static void afc_clamp(vp_fw_afc_t *a, uint32_t k, float lim)
     }
 }
 
-/* C += mu U / T with U = 2 u_fb e^{-jk phi} */
+/* C += mu U / T with U = 2 u_fb e^{-jk phi}; g = 1/T */
 static void afc_adapt(vp_fw_afc_t *a, const vp_fw_params_t *p, float mu, float u, const float *ck,
-                      const float *sk)
+                      const float *sk, const float *g_re, const float *g_im)
 {
     float mu2 = 2.0f * mu * u;
     for (uint32_t k = 0; k < p->afc_nh; k++) {
         float ure = mu2 * ck[k], uim = -mu2 * sk[k];
-        a->c_re[k] += ure * a->g_re[k] - uim * a->g_im[k];
-        a->c_im[k] += ure * a->g_im[k] + uim * a->g_re[k];
+        a->c_re[k] += ure * g_re[k] - uim * g_im[k];
+        a->c_im[k] += ure * g_im[k] + uim * g_re[k];
         afc_clamp(a, k, p->afc_max);
     }
 }
@@ -132,8 +132,11 @@ void vp_fw_afc_run(vp_fw_t *fw, bool adapt, vp_fw_harm_t *h)
         if (adapt && !spread && comp_stale(a, wabs)) {
             vp_fw_afc_update_comp(a, p, ch, wabs); /* the speed moved by 2 % */
         }
-        if (adapt) {
-            afc_adapt(a, p, mu, fw->u_fb[ch], ck, sk);
+        if (adapt && ch == VP_FW_CH2 && fw->stiff > 1.0f) {
+            vp_fw_stiff_comp(fw, wabs); /* the loop is the stiff one (fw_stiff.c) */
+            afc_adapt(a, p, mu, fw->u_fb[ch], ck, sk, fw->stiff_g_re, fw->stiff_g_im);
+        } else if (adapt) {
+            afc_adapt(a, p, mu, fw->u_fb[ch], ck, sk, a->g_re, a->g_im);
         }
         fw->u_ff[ch] = afc_ff(a, p->afc_nh, ck, sk);
     }

@@ -41,6 +41,7 @@ void vp_fw_ctl_start(vp_fw_t *fw)
     fw->share_ticks = 0u;
     fw->given_up = 0.0f;
     fw->lack_gamma = 0.0f;
+    vp_fw_stiff_reset(fw);
 }
 
 /* ---- references ----------------------------------------------------------------------------- */
@@ -197,6 +198,12 @@ static void control_phase(vp_fw_t *fw, const float e[2], const float de[2], floa
     const vp_fw_params_t *p = &fw->p;
     float tmax = p->tau_max;
     vp_fw_pid_cfg_t cm = master_pid(p), cs = phase_pid(p);
+    vp_fw_stiff_update(fw, el);
+    if (fw->stiff > 1.0f) { /* a plant event caught (fw_stiff.c): the triple pole x stiff */
+        cs.kd *= fw->stiff;
+        cs.kp *= fw->stiff * fw->stiff;
+        cs.ki *= fw->stiff * fw->stiff * fw->stiff;
+    }
     fw->u_fb[VP_FW_CH3] = vp_fw_pid_out(&cm, &fw->pid[VP_FW_CH3], e[VP_FW_CH3], de[VP_FW_CH3]);
     fw->u_fb[VP_FW_CH2] = vp_fw_pid_out(&cs, &fw->pid[VP_FW_CH2], e[VP_FW_CH2], de[VP_FW_CH2]);
     bool adapt = p->afc_mu > 0.0f && fabsf(fw->omega[VP_FW_CH3]) >= p->afc_min_omega &&

@@ -184,6 +184,13 @@ void vp_fw_share(vp_fw_t *fw, float ki, float ilim, float eg, float t2, float t3
 /* the tick's torque lack into the episode record (after the torques are set) */
 void vp_fw_lack(vp_fw_t *fw, float t2, float t3, float el);
 
+/* ---- fw_stiff.c: the event-triggered stiff phase loop --------------------------------------- */
+void vp_fw_stiff_reset(vp_fw_t *fw);
+/* the present factor fw->stiff of the phase loop's triple pole, once per control tick */
+void vp_fw_stiff_update(vp_fw_t *fw, float el);
+/* the slave's AFC compensation for the stiff loop at speed omega into fw->stiff_g_* */
+void vp_fw_stiff_comp(vp_fw_t *fw, float omega);
+
 /* ---- fw_afc.c ----------------------------------------------------------------------------- */
 /* cos, sin of k phi, k = 1..VP_FW_NH, of each channel's crank angle this tick */
 typedef struct {

@@ -121,6 +121,14 @@ typedef struct {
     float shape_prior;        /* prior covariance: the compact model weighs as 1/this updates */
     float shape_probe_deg;    /* short of the target: probe gamma +- this for a local model */
     uint32_t afc_comp_spread;
+    /* event-triggered stiff phase loop */
+    float stiff_factor;
+    float stiff_on_deg;
+    float stiff_ratio;
+    uint32_t stiff_arm_us;
+    uint32_t stiff_hold_us;
+    uint32_t stiff_tc_us;
+    uint32_t stiff_max_us;
 } vp_fw_params_t;
 
 void vp_fw_params_default(vp_fw_params_t *p);
@@ -318,8 +326,20 @@ struct vp_fw {
     bool loop_init;
     vp_fw_afc_t afc[2];
     vp_fw_comp_job_t comp; /* the compensation rebuild under way */
-    float aw[2];     /* N m, applied - wanted of the last tick, for the adaptation (back-calc.) */
-    float mu_boost;  /* adaptation gain boost left, 1 before LOCKED, decaying to 0 once LOCKED */
+    float aw[2];    /* N m, applied - wanted of the last tick, for the adaptation (back-calc.) */
+    float mu_boost; /* adaptation gain boost left, 1 before LOCKED, decaying to 0 once LOCKED */
+    /* event-triggered stiff phase loop (fw_stiff.c) */
+    float stiff;                /* present factor of the triple pole, 1: the normal loop */
+    float stiff_e2;             /* deg^2, gamma error squared over the last second */
+    float stiff_e0;             /* deg, |gamma error| when the episode began */
+    uint32_t stiff_t0;          /* us, the episode's start */
+    uint32_t stiff_t_hi;        /* us, last tick with |gamma error| > stiff_on_deg */
+    uint32_t stiff_t_arm;       /* us, LOCKED with the reference still since */
+    bool stiff_off;             /* off until the next START (rang or lasted too long) */
+    uint32_t stiff_events;      /* episodes since START */
+    float stiff_g_re[VP_FW_NH]; /* the slave's AFC compensation for the stiff loop */
+    float stiff_g_im[VP_FW_NH];
+    float stiff_g_omega, stiff_g_f; /* speed and factor it was computed at */
     float omega_avg; /* rad/s, master speed low-passed over lock_omega_tc_us (lock criterion) */
     /* torque saturation: sharing and lack (no split held gamma) */
     bool shared_seen, lack_seen; /* since the last STATUS (its flags) */
