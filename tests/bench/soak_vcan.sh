@@ -6,7 +6,23 @@
 # processes at the start and at the end.
 #   tools/vcan-run -i vcan0 -t SECONDS -- tests/bench/soak_vcan.sh BIN_DIR [HOURS]
 set -euo pipefail
+case "${1:-}" in
+  -h|--help)
+    cat <<'TXT'
+Usage: tools/vcan-run -i vcan0 -t SECONDS -- tests/bench/soak_vcan.sh BIN_DIR [HOURS]
+
+The closed loop over vcan0 (vp-fw + vp-plant in lockstep, locked at 15 Hz, gamma 0)
+for HOURS simulated hours (default 1): the true gamma every simulated minute
+(EVERY ticks, default 60000), both nodes' frame counters and the resident memory of
+both processes at the start and at the end. Runs inside tools/vcan-run.
+Exit status: 0 done, 2 bad argument.
+TXT
+    exit 0 ;;
+  -*|"") echo "soak_vcan.sh: unknown option or no BIN_DIR '${1:-}' (see --help)" >&2; exit 2 ;;
+esac
 BIN=$1 HOURS=${2:-1}
+[ -x "$BIN/vp-fw" ] && [ -x "$BIN/vp-plant" ] || { echo "soak_vcan.sh: no vp-fw/vp-plant in '$BIN'" >&2; exit 2; }
+[[ $HOURS =~ ^[0-9]+(\.[0-9]+)?$ ]] || { echo "soak_vcan.sh: HOURS '$HOURS' is not a number" >&2; exit 2; }
 TICKS=$(awk -v h="$HOURS" 'BEGIN { printf "%d", h * 3600000 }')
 W=$(mktemp -d /tmp/vp-soak-vcan.XXXXXX)
 trap 'kill $FW $PL 2>/dev/null || true; rm -rf "$W"' EXIT
