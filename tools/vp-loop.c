@@ -107,9 +107,7 @@ static int setup(loop_t *lp, const loop_opts_t *o)
 {
     char err[256];
     vp_params_t p;
-    if (vp_params_build_node(&p, o->preset, o->config, o->sets.v, o->sets.n, err, sizeof err) !=
-        0) {
-        fprintf(stderr, PROG ": %s\n", err);
+    if (vp_params_build_node(&p, PROG, o->preset, o->config, o->sets.v, o->sets.n) != 0) {
         return 2;
     }
     vp_pnode_cfg_t cfg;
@@ -156,23 +154,19 @@ static void summary(FILE *fp, void *ctx)
     const loop_t *lp = ctx;
     const vp_pnode_t *pn = &lp->pn;
     const vp_fw_t *fw = &lp->fh.fw;
-    vp_truth_t tr;
-    vp_plant_truth(&pn->plant, &tr);
     fprintf(fp,
             "{\"node\":\"loop\",\"ticks\":%" PRIu64 ",\"wall_s\":%.6f,\"ticks_per_s\":%.1f,"
             "\"plant_tx\":%" PRIu64 ",\"plant_rx\":%" PRIu64 ",\"torque_ok\":%u,"
             "\"plant_rejected\":%u,\"lockstep_misses\":%" PRIu64 ",\"fw_rx_ok\":%u,"
             "\"fw_rejected\":%u,\"fw_state\":\"%s\",\"fw_fault\":\"%s\","
-            "\"membus_dropped\":%" PRIu64 ",\"w3_rad_s\":%.4f,\"gamma_true_deg\":%.4f,"
-            "\"locked_s\":%.3f,\"gamma_err_rms_deg\":%.5f,\"gamma_err_peak_deg\":%.5f}\n",
+            "\"membus_dropped\":%" PRIu64 ",",
             pn->tick, lp->wall_s, (double)pn->tick / lp->wall_s, lp->run.st.tx_frames,
             lp->run.st.rx_frames, pn->rx.ok, vp_rx_stats_rejected(&pn->rx),
             pn->ticks_without_torque, fw->rx.ok, vp_rx_stats_rejected(&fw->rx),
             vp_state_str(fw->state), vp_fault_str(fw->fault),
-            lp->pc.cnt.rx_dropped + lp->fc.cnt.rx_dropped, tr.dphi[VP_CH3],
-            vp_wrap180((tr.phi[VP_CH2] - tr.phi[VP_CH3]) * 180.0 / VP_PI),
-            (double)lp->gs.ticks_locked * (double)pn->io_us * 1e-6, vp_gstats_rms(&lp->gs),
-            lp->gs.peak);
+            lp->pc.cnt.rx_dropped + lp->fc.cnt.rx_dropped);
+    vp_gstats_json(fp, &lp->gs, pn);
+    fprintf(fp, "}\n");
 }
 
 static void after_tick(void *ctx, unsigned ev)

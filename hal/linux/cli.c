@@ -180,3 +180,14 @@ int hal_cli_write_file(const char *path, void (*fn)(FILE *fp, void *ctx), void *
     }
     return 0;
 }
+
+char *hal_cli_ini_read_line(char *str, int num, void *stream)
+{
+    hal_cli_ini_reader_t *r = stream;
+    if (r->at_start) {
+        r->line++;
+    }
+    char *s = fgets(str, num, r->f);
+    r->at_start = s == NULL || strchr(s, '\n') != NULL;
+    return s;
+}

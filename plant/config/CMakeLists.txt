@@ -9,5 +9,5 @@ target_compile_options(vp_params_text PRIVATE ${VP_WARNINGS})
 
 add_library(vp_params_load STATIC params_load.c)
 target_include_directories(vp_params_load PUBLIC include)
-target_link_libraries(vp_params_load PUBLIC vp_params_text vp_model PkgConfig::INIH)
+target_link_libraries(vp_params_load PUBLIC vp_params_text vp_model vp_hal_cli PkgConfig::INIH)
 target_compile_options(vp_params_load PRIVATE ${VP_WARNINGS})

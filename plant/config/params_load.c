@@ -1,5 +1,6 @@
 #define _POSIX_C_SOURCE 200809L
 #include "params_load.h"
+#include "hal/cli.h"
 #include "params_text.h"
 
 #include <errno.h>
@@ -26,31 +27,13 @@ void vp_params_msg_printable(char *msg, size_t cap)
     snprintf(msg, cap, "%s", out);
 }
 
-/* inih's line reader, counting lines (Debian's inih passes no line number to the handler) */
-typedef struct {
-    FILE *f;
-    int line;
-    bool at_start;
-} reader_t;
-
-static char *read_line(char *str, int num, void *stream)
-{
-    reader_t *r = stream;
-    if (r->at_start) {
-        r->line++;
-    }
-    char *s = fgets(str, num, r->f);
-    r->at_start = s == NULL || strchr(s, '\n') != NULL;
-    return s;
-}
-
 typedef struct {
     vp_params_t *p;
     char e[256];     /* first error (without file and line) */
     const char *own; /* a program's own section, or NULL */
     vp_ini_section_fn fn;
     void *user;
-    const reader_t *rd;
+    const hal_cli_ini_reader_t *rd;
     int e_line; /* the line of the first error */
 } ini_ctx_t;
 
@@ -119,9 +102,9 @@ int vp_params_load_ini_ex(vp_params_t *p, const char *path, const char *section,
         vp_params_msg_printable(err, errlen);
         return -1;
     }
-    reader_t rd = {f, 0, true};
+    hal_cli_ini_reader_t rd = {f, 0, 1};
     c.rd = &rd;
-    int r = ini_parse_stream(read_line, &rd, on_kv, &c);
+    int r = ini_parse_stream(hal_cli_ini_read_line, &rd, on_kv, &c);
     const int rd_err = ferror(f);
     fclose(f);
     if (rd_err) {
@@ -181,10 +164,15 @@ int vp_params_build(vp_params_t *p, const char *preset, const char *config, cons
     return 0;
 }
 
-int vp_params_build_node(vp_params_t *p, const char *preset, const char *config,
-                         const char *const *sets, int nsets, char *err, size_t errlen)
+int vp_params_build_node(vp_params_t *p, const char *prog, const char *preset, const char *config,
+                         const char *const *sets, int nsets)
 {
+    char err[256];
     vp_params_default(p);
     p->drive_mode = VP_DRIVE_TORQUE;
-    return vp_params_build(p, preset, config, sets, nsets, err, errlen);
+    if (vp_params_build(p, preset, config, sets, nsets, err, sizeof err) != 0) {
+        fprintf(stderr, "%s: %s\n", prog, err);
+        return -1;
+    }
+    return 0;
 }

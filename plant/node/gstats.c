@@ -51,3 +51,15 @@ double vp_gstats_mean(const vp_gstats_t *g)
 {
     return g->ticks_locked ? g->sum / (double)g->ticks_locked : 0.0;
 }
+
+void vp_gstats_json(FILE *fp, const vp_gstats_t *g, const vp_pnode_t *pn)
+{
+    vp_truth_t t;
+    vp_plant_truth(&pn->plant, &t);
+    fprintf(
+        fp,
+        "\"w3_rad_s\":%.4f,\"gamma_true_deg\":%.4f,\"locked_s\":%.3f,\"gamma_err_rms_deg\":%.5f,"
+        "\"gamma_err_peak_deg\":%.5f",
+        t.dphi[VP_CH3], vp_gstats_gamma_true_deg(pn),
+        (double)g->ticks_locked * (double)pn->io_us * 1e-6, vp_gstats_rms(g), g->peak);
+}

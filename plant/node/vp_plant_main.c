@@ -113,9 +113,7 @@ static int setup(plant_prog_t *vp, const plant_opts_t *o)
 {
     char err[256];
     vp_params_t p;
-    if (vp_params_build_node(&p, o->preset, o->config, o->sets.v, o->sets.n, err, sizeof err) !=
-        0) {
-        fprintf(stderr, PROG ": %s\n", err);
+    if (vp_params_build_node(&p, PROG, o->preset, o->config, o->sets.v, o->sets.n) != 0) {
         return 2;
     }
     if (o->list_params) {

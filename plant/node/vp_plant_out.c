@@ -40,25 +40,23 @@ void vp_plant_summary(FILE *fp, void *plant)
             "\"rx_bad_id\":%u,\"rx_stale\":%u,\"rx_repeated\":%u,\"rx_bad_crc\":%u,"
             "\"rx_bad_dlc\":%u,\"ignored\":%" PRIu64 ",\"ticks_without_torque\":%" PRIu64
             ",\"wdg_trips\":%" PRIu64 ",\"lockstep_timeouts\":%" PRIu64 ",\"late_ticks\":%" PRIu64
-            ",\"overruns\":%" PRIu64 ",\"max_late_us\":%.1f,\"rx_dropped\":%" PRIu64
-            ",\"w3_rad_s\":%.4f,\"gamma_true_deg\":%.4f,",
+            ",\"overruns\":%" PRIu64 ",\"max_late_us\":%.1f,\"rx_dropped\":%" PRIu64 ",",
             vp->o->realtime ? "realtime" : "lockstep", pn->tick, (double)pn->t_us * 1e-6,
             vp->wall_s, rs->tx_frames, rs->tx_fail, rs->rx_frames, pn->rx.ok,
             vp_rx_stats_rejected(&pn->rx), pn->rx.bad_id, pn->rx.stale, pn->rx.repeated,
             pn->rx.bad_crc, pn->rx.bad_dlc, pn->ignored, pn->ticks_without_torque, pn->wdg_trips,
             rs->lockstep_timeouts, rs->late_ticks, rs->overruns, (double)rs->max_late_ns * 1e-3,
-            vp->can.cnt.rx_dropped, tr.dphi[VP_CH3], gamma_true_deg(&tr));
+            vp->can.cnt.rx_dropped);
     const vp_gstats_t *g = &vp->gs;
+    vp_gstats_json(fp, g, pn);
     fprintf(fp,
-            "\"time_scale\":%.4f,\"ticks_degraded\":%" PRIu64 ",\"fw_state\":\"%s\","
-            "\"fw_fault\":\"%s\",\"locked_s\":%.3f,\"first_lock_s\":%.3f,\"lock_entries\":%" PRIu64
-            ",\"gamma_err_rms_deg\":%.5f,\"gamma_err_peak_deg\":%.5f,\"gamma_err_mean_deg\":%.5f,"
-            "\"drives_final\":\"%s\"}\n",
+            ",\"time_scale\":%.4f,\"ticks_degraded\":%" PRIu64 ",\"fw_state\":\"%s\","
+            "\"fw_fault\":\"%s\",\"first_lock_s\":%.3f,\"lock_entries\":%" PRIu64
+            ",\"gamma_err_mean_deg\":%.5f,\"drives_final\":\"%s\"}\n",
             vp->run.cfg.time_scale, rs->ticks_degraded,
             pn->have_status ? vp_state_str(pn->status.state) : "none",
-            pn->have_status ? vp_fault_str(pn->status.fault) : "none",
-            (double)g->ticks_locked * (double)pn->io_us * 1e-6, g->first_lock_s, g->lock_entries,
-            vp_gstats_rms(g), g->peak, vp_gstats_mean(g),
+            pn->have_status ? vp_fault_str(pn->status.fault) : "none", g->first_lock_s,
+            g->lock_entries, vp_gstats_mean(g),
             tr.tau_cmd[VP_CH2] == 0.0 && tr.tau_cmd[VP_CH3] == 0.0 ? "off" : "on");
 }
 

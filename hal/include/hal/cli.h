@@ -67,6 +67,16 @@ int hal_cli_opt_too_many(const char *prog, const char *opt);
  * 0, or -1 with errno set (open or write failed) */
 int hal_cli_write_file(const char *path, void (*fn)(FILE *fp, void *ctx), void *ctx);
 
+/* A line-counting reader for inih's ini_parse_stream (Debian's inih passes no line number to
+ * the handler): hal_cli_ini_reader_t rd = {fp, 0, 1}; ini_parse_stream(hal_cli_ini_read_line,
+ * &rd, handler, user); while a key is handled, rd.line is its line (1-based). */
+typedef struct {
+    FILE *f;
+    int line;     /* the line being read */
+    int at_start; /* the next read starts a new line */
+} hal_cli_ini_reader_t;
+char *hal_cli_ini_read_line(char *str, int num, void *stream);
+
 /* ---- a program's options as one table (hal_cli_getopt) ----
  * Each entry names a long option (and a short letter, or 0), what its value is and where it
  * goes; hal_cli_getopt builds getopt_long's tables from it, stores and checks every value,

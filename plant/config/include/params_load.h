@@ -35,9 +35,10 @@ int vp_params_set_kv(vp_params_t *p, const char *kv, char *err, size_t errlen);
 int vp_params_build(vp_params_t *p, const char *preset, const char *config, const char *const *sets,
                     int nsets, char *err, size_t errlen);
 /* a plant on the bus (vp-plant, vp-loop): the defaults with torque-driven crank drives (the
- * controller commands the torques), then as vp_params_build */
-int vp_params_build_node(vp_params_t *p, const char *preset, const char *config,
-                         const char *const *sets, int nsets, char *err, size_t errlen);
+ * controller commands the torques), then as vp_params_build; a failure is printed as
+ * "PROG: message" on stderr. 0 ok, -1 */
+int vp_params_build_node(vp_params_t *p, const char *prog, const char *preset, const char *config,
+                         const char *const *sets, int nsets);
 
 #ifdef __cplusplus
 }

@@ -9,6 +9,8 @@
 
 #include "vp/pnode.h"
 
+#include <stdio.h>
+
 #include <stdint.h>
 
 #ifdef __cplusplus
@@ -31,6 +33,9 @@ double vp_gstats_rms(const vp_gstats_t *g);
 double vp_gstats_mean(const vp_gstats_t *g);
 /* the true gamma of the plant now, deg in (-180, 180] */
 double vp_gstats_gamma_true_deg(const vp_pnode_t *pn);
+/* the summaries' common fields, JSON without braces: "w3_rad_s", "gamma_true_deg" (the plant
+ * now), "locked_s", "gamma_err_rms_deg", "gamma_err_peak_deg" (while locked) */
+void vp_gstats_json(FILE *fp, const vp_gstats_t *g, const vp_pnode_t *pn);
 
 #ifdef __cplusplus
 }
