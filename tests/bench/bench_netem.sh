@@ -7,7 +7,7 @@
 # controller's final state and fault, and whether the drives ended safe. A delay is of wall time:
 # it is given here in bus time and divided by the time factor for netem. Not a test.
 # Usage: tests/bench/bench_netem.sh BIN_DIR [OUT_DIR]   (on the host; it calls tools/vcan-run)
-#   env: SCALE (0.2), PPM (100), DUR (8 simulated s), ONLY (a scenario name: run just that one)
+#   env: SCALE (0.2), PPM (100), DUR (8 simulated s), ONLY ("NAME ...": just these scenarios)
 set -euo pipefail
 if [ "${1:-}" = -h ] || [ "${1:-}" = --help ]; then sed -n '2,11p' "$0" | sed 's/^# \{0,1\}//'; exit 0; fi
 [ $# -ge 1 ] || { echo "bench_netem.sh: BIN_DIR missing (see --help)" >&2; exit 2; }
@@ -38,7 +38,7 @@ printf '%-16s %-9s %-9s %-8s %-7s %-22s %-22s %s\n' scenario "g_rms" "g_peak" lo
   "fw rej/crc/skip/stale/rep" "plant rej/crc" "final (safe?)"
 for sc in "${scenarios[@]}"; do
   name=${sc%%|*} args=${sc#*|}
-  [ -z "${ONLY:-}" ] || [ "$ONLY" = "$name" ] || continue
+  [ -z "${ONLY:-}" ] || [[ " $ONLY " == *" $name "* ]] || continue
   netem=()
   [ -z "$args" ] || netem=(--netem "$args")
   dir="$OUT/${name//[^A-Za-z0-9_.]/_}"
