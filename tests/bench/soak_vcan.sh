@@ -27,7 +27,7 @@ TICKS=$(awk -v h="$HOURS" 'BEGIN { printf "%d", h * 3600000 }')
 W=$(mktemp -d /tmp/vp-soak-vcan.XXXXXX)
 trap 'kill $FW $PL 2>/dev/null || true; rm -rf "$W"' EXIT
 rss() { awk '/^VmRSS/ { print $2 }' "/proc/$1/status" 2>/dev/null || echo -1; }
-"$BIN/vp-fw" -i vcan0 --autostart 15,0 --seed 1 --summary "$W/fw.json" -q 2>"$W/fw.err" & FW=$!
+"$BIN/vp-fw" -i vcan0 --autostart 15,0 --summary "$W/fw.json" -q 2>"$W/fw.err" & FW=$!
 sleep 1
 "$BIN/vp-plant" -i vcan0 -n "$TICKS" --csv "$W/truth.csv" --csv-every "${EVERY:-60000}" \
   --summary "$W/plant.json" -q 2>"$W/plant.err" & PL=$!
