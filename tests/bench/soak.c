@@ -13,6 +13,7 @@
 #define _POSIX_C_SOURCE 200809L
 #include "fx.h"
 
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -26,10 +27,18 @@ static fx_t fx;
 static long rss_kb(void)
 {
     FILE *f = fopen("/proc/self/statm", "r");
-    long size = 0, res = -1;
+    long res = -1;
+    char line[128];
     if (f) {
-        if (fscanf(f, "%ld %ld", &size, &res) != 2) {
-            res = -1;
+        if (fgets(line, sizeof line, f) != NULL) {
+            char *end = NULL;
+            errno = 0;
+            (void)strtol(line, &end, 10); /* size */
+            if (errno == 0 && end != line) {
+                char *p = end;
+                long v = strtol(p, &end, 10);
+                res = (errno == 0 && end != p) ? v : -1;
+            }
         }
         fclose(f);
     }

@@ -286,8 +286,8 @@ struct vp_fw {
     vp_enc_t enc;
     vp_acc_t acc;
     bool have_sync, have_enc, have_hb;
-    uint32_t t_sync, t_enc, t_acc, t_hb, t_now;
     bool acc_expected;
+    uint32_t t_sync, t_enc, t_acc, t_hb, t_now;
     uint32_t t_e2e_window;
     uint32_t rej_at_window;
     uint32_t sdo_requests;
@@ -324,6 +324,7 @@ struct vp_fw {
     float tau[2];       /* commanded torque, N m */
     bool enabled;
     bool loop_init;
+    bool stiff_off; /* off until the next START (rang or lasted too long) */
     vp_fw_afc_t afc[2];
     vp_fw_comp_job_t comp; /* the compensation rebuild under way */
     float aw[2];    /* N m, applied - wanted of the last tick, for the adaptation (back-calc.) */
@@ -335,7 +336,6 @@ struct vp_fw {
     uint32_t stiff_t0;          /* us, the episode's start */
     uint32_t stiff_t_hi;        /* us, last tick with |gamma error| > stiff_on_deg */
     uint32_t stiff_t_arm;       /* us, LOCKED with the reference still since */
-    bool stiff_off;             /* off until the next START (rang or lasted too long) */
     uint32_t stiff_events;      /* episodes since START */
     float stiff_g_re[VP_FW_NH]; /* the slave's AFC compensation for the stiff loop */
     float stiff_g_im[VP_FW_NH];
@@ -343,15 +343,15 @@ struct vp_fw {
     float omega_avg; /* rad/s, master speed low-passed over lock_omega_tc_us (lock criterion) */
     /* torque saturation: sharing and lack (no split held gamma) */
     bool shared_seen, lack_seen; /* since the last STATUS (its flags) */
-    uint32_t share_ticks;        /* ticks the master gave up speed torque for gamma */
-    float given_up;              /* N m, master torque applied - wanted, low-passed */
-    float lack_gamma;            /* N m, |t2 - t3| beyond 2 tau_max, low-passed (5 ms) */
-    vp_fw_tlim_t tlim;           /* the last (or the present) lack episode */
+    bool in_tol, out_tol;
+    uint32_t share_ticks; /* ticks the master gave up speed torque for gamma */
+    float given_up;       /* N m, master torque applied - wanted, low-passed */
+    float lack_gamma;     /* N m, |t2 - t3| beyond 2 tau_max, low-passed (5 ms) */
+    vp_fw_tlim_t tlim;    /* the last (or the present) lack episode */
     /* supervision timers */
     uint32_t t_in_tol;  /* time the lock conditions have held */
     uint32_t t_spinup;  /* SPINUP entered (or its speed target changed) */
     uint32_t t_out_tol; /* time |gamma err| exceeded lock_lost */
-    bool in_tol, out_tol;
     /* periodic tx */
     uint32_t t_status, t_orbit, t_hb_tx;
     uint8_t ctr_status, ctr_orbit, ctr_loop, ctr_ack, ctr_shape, ctr_shapeq;
