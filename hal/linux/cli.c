@@ -140,10 +140,10 @@ int hal_cli_list_add(hal_cli_list_t *l, const char *v)
     return 0;
 }
 
-int hal_cli_opt_no_operands(const char *prog, int argc, char *const argv[], int optind)
+int hal_cli_opt_no_operands(const char *prog, int argc, char *const argv[], int first)
 {
-    if (optind < argc) {
-        fprintf(stderr, "%s: unexpected argument '%s'\n", prog, argv[optind]);
+    if (first < argc) {
+        fprintf(stderr, "%s: unexpected argument '%s'\n", prog, argv[first]);
         return 2;
     }
     return 0;

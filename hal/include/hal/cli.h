@@ -57,7 +57,7 @@ int hal_cli_list_add(hal_cli_list_t *l, const char *v);
 
 /* The ends of a getopt loop. After it: 0 when no operand is left, else 2 with
  * "PROG: unexpected argument 'X'" on stderr. */
-int hal_cli_opt_no_operands(const char *prog, int argc, char *const argv[], int optind);
+int hal_cli_opt_no_operands(const char *prog, int argc, char *const argv[], int first);
 /* "PROG: OPT: 'VALUE' WHAT" on stderr (e.g. WHAT = "must be an integer 1..3600000"); returns 2 */
 int hal_cli_opt_bad(const char *prog, const char *opt, const char *value, const char *what);
 /* a repeatable option that is full: "PROG: too many OPT (at most 128)" on stderr; returns 2 */
