@@ -169,6 +169,47 @@ static void test_plant_events(void **s)
     assert_int_equal(fx.fw.stiff_events, 0);
 }
 
+/* The stiff loop's AFC compensation is rebuilt like the channels' (afc_comp_spread, M4 budget):
+ * never in one tick. Over the two plant events, every change of it is the install of a spread
+ * rebuild (the job had been under way for VP_FW_NH ticks), and each episode starts on the one
+ * prepared for stiff_factor at the present speed. */
+static void test_stiff_comp_spread(void **s)
+{
+    (void)s;
+    vp_params_t pp;
+    fx_default_plant(&pp);
+    add_event(&pp, 10.0, "m1", pp.m1 * 1.2);
+    add_event(&pp, 15.0, "k2", pp.k[VP_CH2] * 0.85);
+    assert_int_equal(fx_init(&fx, &pp, NULL), 0);
+    fx_run(&fx, 0.05);
+    fx_cmd(&fx, VP_CMD_START, VP_CMD_F_OMEGA | VP_CMD_F_GAMMA, 94.2477796f, 0.0f);
+    float g_prev = fx.fw.stiff_g_re[0], f_prev = fx.fw.stiff;
+    unsigned job_ticks = 0u, installs = 0u, starts_ready = 0u, starts = 0u;
+    while (fx_time(&fx) < 18.0) {
+        fx_tick(&fx);
+        if (fx.fw.stiff > 1.0f && !(f_prev > 1.0f)) {
+            starts++;
+            starts_ready +=
+                fx.fw.stiff_g_omega > 0.0f && fabsf(fx.fw.stiff_g_f - fx.fw.p.stiff_factor) < 1e-6f;
+        }
+        f_prev = fx.fw.stiff;
+        if (fx.fw.stiff_g_re[0] != g_prev) { /* installed this tick: the job just ended */
+            assert_int_equal(fx.fw.comp.busy, 0);
+            assert_int_equal(job_ticks, VP_FW_NH);
+            installs++;
+        }
+        g_prev = fx.fw.stiff_g_re[0];
+        bool stiff_job = fx.fw.comp.busy && fx.fw.comp.ch == VP_FW_COMP_STIFF;
+        job_ticks = stiff_job ? job_ticks + 1u : 0u;
+    }
+    printf("stiff compensation: %u spread rebuilds installed, %u of %u episodes started on the "
+           "prepared one\n",
+           installs, starts_ready, starts);
+    assert_int_equal(fx.fw.state, VP_ST_LOCKED);
+    assert_true(starts >= 2u && starts_ready == starts);
+    assert_true(installs >= 3u);
+}
+
 /* A slowly varying material load: m1 50 -> 60 -> 40 -> 50 kg (+-20 %) over 10 s, while LOCKED;
  * the adaptation follows it */
 static void test_material_load(void **s)
@@ -263,9 +304,9 @@ static void test_weak_drives(void **s)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_hard_cell),     cmocka_unit_test(test_plant_events),
-        cmocka_unit_test(test_material_load), cmocka_unit_test(test_drive_mismatch),
-        cmocka_unit_test(test_weak_drives),
+        cmocka_unit_test(test_hard_cell),         cmocka_unit_test(test_plant_events),
+        cmocka_unit_test(test_stiff_comp_spread), cmocka_unit_test(test_material_load),
+        cmocka_unit_test(test_drive_mismatch),    cmocka_unit_test(test_weak_drives),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -12,7 +12,9 @@
  * The compensation 1/T(e^{jk w dt}) follows the speed: rebuilt when |w| moved by 2 %. With
  * afc_comp_spread (default) one channel at a time over 5 ticks, the loop's polynomials first,
  * then a harmonic a tick, the old values in use until the new ones are complete: ~3 500 M4
- * instructions per channel in one tick are the largest single item of the budget. */
+ * instructions per channel in one tick are the largest single item of the budget. The stiff
+ * loop's compensation of the slave (fw_stiff.c) is built the same way: for stiff_factor ahead of
+ * an episode (while LOCKED), and for the decaying factor during one, before the channels'. */
 #include "fw_int.h"
 
 #include <string.h>
@@ -85,12 +87,58 @@ static bool comp_stale(const vp_fw_afc_t *a, float wabs)
     return fabsf(wabs - a->g_omega) > 0.02f * wabs;
 }
 
-/* one tick of the spread rebuild: start one for a stale channel (master first), or advance the
- * one under way by a harmonic, installing it when complete */
+/* a rebuild of the stiff loop's compensation begun, when one is due (fw_stiff.c): during an
+ * episode for its present factor, before one (LOCKED, the stiff loop armed) for the factor an
+ * episode begins with, so that it is there from the episode's first tick; 1 begun */
+static int comp_job_stiff(vp_fw_t *fw, float wabs)
+{
+    const vp_fw_params_t *p = &fw->p;
+    float f = fw->stiff;
+    if (!(f > 1.0f)) {
+        bool armed = fw->state == VP_ST_LOCKED && p->stiff_factor > 1.0f && !fw->stiff_off;
+        f = armed ? p->stiff_factor : 0.0f;
+    }
+    if (!(f > 1.0f) || !vp_fw_stiff_comp_stale(fw, wabs, f)) {
+        return 0;
+    }
+    vp_fw_comp_job_t *j = &fw->comp;
+    vp_fw_params_t q;
+    vp_fw_stiff_params(p, f, &q);
+    j->busy = 1;
+    j->ch = VP_FW_COMP_STIFF;
+    j->k = 0;
+    j->omega = wabs;
+    j->f = f;
+    vp_fw_loop_polys(&q, VP_FW_CH2, j->q);
+    return 1;
+}
+
+/* the completed rebuild in place of the old compensation */
+static void comp_job_install(vp_fw_t *fw, const vp_fw_comp_job_t *j)
+{
+    if (j->ch == VP_FW_COMP_STIFF) {
+        memcpy(fw->stiff_g_re, j->g_re, sizeof fw->stiff_g_re);
+        memcpy(fw->stiff_g_im, j->g_im, sizeof fw->stiff_g_im);
+        fw->stiff_g_omega = j->omega;
+        fw->stiff_g_f = j->f;
+        return;
+    }
+    vp_fw_afc_t *a = &fw->afc[j->ch];
+    memcpy(a->g_re, j->g_re, sizeof a->g_re);
+    memcpy(a->g_im, j->g_im, sizeof a->g_im);
+    a->g_omega = j->omega;
+}
+
+/* one tick of the spread rebuild: start one where due (the stiff loop's during an episode,
+ * then the master's, then the slave's), or advance the one under way by a harmonic, installing
+ * it when complete */
 static void comp_job_step(vp_fw_t *fw, float wabs)
 {
     vp_fw_comp_job_t *j = &fw->comp;
     if (!j->busy) {
+        if (comp_job_stiff(fw, wabs)) {
+            return;
+        }
         const int order[2] = {VP_FW_CH3, VP_FW_CH2};
         for (int i = 0; i < 2; i++) {
             if (comp_stale(&fw->afc[order[i]], wabs)) {
@@ -108,10 +156,7 @@ static void comp_job_step(vp_fw_t *fw, float wabs)
     j->g_re[j->k] = g.re;
     j->g_im[j->k] = g.im;
     if (++j->k == VP_FW_NH) {
-        vp_fw_afc_t *a = &fw->afc[j->ch];
-        memcpy(a->g_re, j->g_re, sizeof a->g_re);
-        memcpy(a->g_im, j->g_im, sizeof a->g_im);
-        a->g_omega = j->omega;
+        comp_job_install(fw, j);
         j->busy = 0;
     }
 }
@@ -132,8 +177,12 @@ void vp_fw_afc_run(vp_fw_t *fw, bool adapt, vp_fw_harm_t *h)
         if (adapt && !spread && comp_stale(a, wabs)) {
             vp_fw_afc_update_comp(a, p, ch, wabs); /* the speed moved by 2 % */
         }
-        if (adapt && ch == VP_FW_CH2 && fw->stiff > 1.0f) {
+        if (adapt && ch == VP_FW_CH2 && fw->stiff > 1.0f && !spread) {
             vp_fw_stiff_comp(fw, wabs); /* the loop is the stiff one (fw_stiff.c) */
+            afc_adapt(a, p, mu, fw->u_fb[ch], ck, sk, fw->stiff_g_re, fw->stiff_g_im);
+        } else if (adapt && ch == VP_FW_CH2 && fw->stiff > 1.0f && fw->stiff_g_omega > 0.0f) {
+            /* spread: the stiff compensation prepared before the episode, or the last complete
+             * one while a rebuild for the decaying factor is under way */
             afc_adapt(a, p, mu, fw->u_fb[ch], ck, sk, fw->stiff_g_re, fw->stiff_g_im);
         } else if (adapt) {
             afc_adapt(a, p, mu, fw->u_fb[ch], ck, sk, a->g_re, a->g_im);

@@ -188,7 +188,12 @@ void vp_fw_lack(vp_fw_t *fw, float t2, float t3, float el);
 void vp_fw_stiff_reset(vp_fw_t *fw);
 /* the present factor fw->stiff of the phase loop's triple pole, once per control tick */
 void vp_fw_stiff_update(vp_fw_t *fw, float el);
-/* the slave's AFC compensation for the stiff loop at speed omega into fw->stiff_g_* */
+/* the parameter set of the stiff loop with factor f (the phase gains scaled) */
+void vp_fw_stiff_params(const vp_fw_params_t *p, float f, vp_fw_params_t *q);
+/* the stiff loop's compensation fw->stiff_g_* does not fit speed omega and factor f (2 %) */
+bool vp_fw_stiff_comp_stale(const vp_fw_t *fw, float omega, float f);
+/* the slave's AFC compensation for the stiff loop at speed omega into fw->stiff_g_*, in one
+ * tick when stale (afc_comp_spread 0; else spread by fw_afc.c's rebuild job) */
 void vp_fw_stiff_comp(vp_fw_t *fw, float omega);
 
 /* ---- fw_afc.c ----------------------------------------------------------------------------- */

@@ -80,17 +80,28 @@ void vp_fw_stiff_update(vp_fw_t *fw, float el)
     }
 }
 
+void vp_fw_stiff_params(const vp_fw_params_t *p, float f, vp_fw_params_t *q)
+{
+    *q = *p;
+    q->phase_kd *= f;
+    q->phase_kp *= f * f;
+    q->phase_ki *= f * f * f;
+}
+
+bool vp_fw_stiff_comp_stale(const vp_fw_t *fw, float omega, float f)
+{
+    return !(fabsf(omega - fw->stiff_g_omega) <= 0.02f * omega &&
+             fabsf(f - fw->stiff_g_f) <= 0.02f * f);
+}
+
 void vp_fw_stiff_comp(vp_fw_t *fw, float omega)
 {
     float f = fw->stiff;
-    if (fabsf(omega - fw->stiff_g_omega) <= 0.02f * omega &&
-        fabsf(f - fw->stiff_g_f) <= 0.02f * f) {
+    if (!vp_fw_stiff_comp_stale(fw, omega, f)) {
         return;
     }
-    vp_fw_params_t q = fw->p;
-    q.phase_kd *= f;
-    q.phase_kp *= f * f;
-    q.phase_ki *= f * f * f;
+    vp_fw_params_t q;
+    vp_fw_stiff_params(&fw->p, f, &q);
     vp_fw_afc_t t;
     vp_fw_afc_update_comp(&t, &q, VP_FW_CH2, omega);
     for (int k = 0; k < VP_FW_NH; k++) {

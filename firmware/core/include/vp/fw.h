@@ -173,15 +173,18 @@ typedef struct {
     int n; /* degree */
 } vp_fw_poly_t;
 
-/* one channel's AFC compensation rebuilt over ticks (afc_comp_spread): the loop's polynomials
- * in the first tick, then one harmonic a tick; the result replaces the channel's g at the end */
+/* one AFC compensation rebuilt over ticks (afc_comp_spread): the loop's polynomials in the first
+ * tick, then one harmonic a tick; the result replaces the channel's g (or the stiff loop's,
+ * ch VP_FW_COMP_STIFF) at the end */
+#define VP_FW_COMP_STIFF 2u /* comp job: the slave's compensation for the stiff loop */
 typedef struct {
     vp_fw_poly_t q[4]; /* Np, Dp (plant), Nc, Dc (controller) */
     float g_re[VP_FW_NH], g_im[VP_FW_NH];
     float omega;  /* rad/s, the speed it is built for */
+    float f;      /* VP_FW_COMP_STIFF: the stiff factor it is built for */
     uint8_t busy; /* 0: none under way */
-    uint8_t ch;
-    uint8_t k; /* harmonics done */
+    uint8_t ch;   /* VP_FW_CH2, VP_FW_CH3 or VP_FW_COMP_STIFF */
+    uint8_t k;    /* harmonics done */
 } vp_fw_comp_job_t;
 
 /* the fundamental orbit as an ellipse, from one orbit estimate (firmware/README.md, "Orbit
