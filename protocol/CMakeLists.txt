@@ -3,6 +3,7 @@
 add_library(vp_proto STATIC
   src/e2e.c
   src/codec.c
+  src/fresh.c
   src/canlog.c
   src/busload.c)
 target_include_directories(vp_proto PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

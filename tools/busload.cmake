@@ -11,7 +11,7 @@ set_tests_properties(tools.busload PROPERTIES LABELS "unit"
 # 100 us I/O period overloads the bus (exit status 1, message)
 add_test(NAME tools.busload.overload COMMAND vp-busload -p 100)
 set_tests_properties(tools.busload.overload PROPERTIES LABELS "unit"
-  PASS_REGULAR_EXPRESSION "bus overloaded \\(383\\.9 %\\)")
+  PASS_REGULAR_EXPRESSION "bus overloaded \\(384\\.2 %\\)")
 # bad option: exit status 2 with a message
 add_test(NAME tools.busload.badopt COMMAND vp-busload -x)
 set_tests_properties(tools.busload.badopt PROPERTIES LABELS "unit"

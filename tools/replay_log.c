@@ -25,6 +25,7 @@ static bool sent_by_fw(const vp_can_frame_t *f)
     case VP_ID_EMCY(VP_NODE_FW):
     case VP_ID_SDO_TX(VP_NODE_FW):
     case VP_ID_ACK:
+    case VP_ID_FRESH(VP_NODE_FW):
         return true;
     default:
         return false;
@@ -75,8 +76,15 @@ static void queue_replayed(pending_t *pq, replay_stats_t *st, const replay_opts_
     }
 }
 
-static void note_diff(replay_stats_t *st, const vp_can_frame_t *rec, const vp_can_frame_t *rep,
-                      uint64_t t_us)
+/* a TORQUE answer of the controller, sealed for its boot and the plant's epoch (or plainly) */
+static vp_rc_t decode_torque(const vp_fw_t *fw, const vp_can_frame_t *f, vp_torque_t *t)
+{
+    return fw->legacy ? vp_decode_torque(f, t)
+                      : vp_decode_torque_fv(f, fw->fv.token, fw->plant_token, t);
+}
+
+static void note_diff(const vp_fw_t *fw, replay_stats_t *st, const vp_can_frame_t *rec,
+                      const vp_can_frame_t *rep, uint64_t t_us)
 {
     if (st->first_diff_line == 0) {
         st->first_diff_line = st->lines;
@@ -89,7 +97,7 @@ static void note_diff(replay_stats_t *st, const vp_can_frame_t *rec, const vp_ca
     }
     vp_torque_t a, b;
     if (rep && rec->id == VP_ID_TORQUE && rep->id == VP_ID_TORQUE &&
-        vp_decode_torque(rec, &a) == VP_OK && vp_decode_torque(rep, &b) == VP_OK) {
+        decode_torque(fw, rec, &a) == VP_OK && decode_torque(fw, rep, &b) == VP_OK) {
         st->torque_diff++;
         for (int i = 0; i < 2; i++) {
             double d = fabs((double)(a.cnm[i] - b.cnm[i])) * 0.01;
@@ -119,14 +127,14 @@ static void recorded_frame(fwhost_t *h, pending_t *pq, replay_stats_t *st, const
         queue_replayed(pq, st, o, tx, n, t_us);
     }
     if (pq->n == 0) {
-        note_diff(st, f, NULL, t_us);
+        note_diff(&h->fw, st, f, NULL, t_us);
         return;
     }
     const vp_can_frame_t *r = &pq->f[pq->head];
     if (same(f, r)) {
         st->matched++;
     } else {
-        note_diff(st, f, r, t_us);
+        note_diff(&h->fw, st, f, r, t_us);
     }
     pq->head = (pq->head + 1u) % REPLAY_PEND_MAX;
     pq->n--;
@@ -189,6 +197,29 @@ int replay_run(FILE *in, const char *name, fwhost_t *h, const replay_opts_t *o, 
     if (rc == 0 && ferror(in)) {
         snprintf(err, errlen, "%s: read error: %s", name, strerror(errno));
         rc = -1;
+    }
+    return rc;
+}
+
+int replay_find_token(FILE *in, uint32_t *token)
+{
+    char *line = NULL, ifc[32];
+    size_t cap = 0;
+    int rc = -1;
+    while (rc != 0 && getline(&line, &cap, in) >= 0) {
+        uint64_t t;
+        vp_can_frame_t f;
+        vp_fresh_t m;
+        if (vp_canlog_parse(line, &t, ifc, sizeof ifc, &f) == 0 &&
+            vp_decode_fresh(&f, &m) == VP_OK && m.node == VP_NODE_FW) {
+            *token = m.token;
+            rc = 0;
+        }
+    }
+    free(line);
+    clearerr(in);
+    if (fseek(in, 0, SEEK_SET) != 0) {
+        return -2;
     }
     return rc;
 }

@@ -39,6 +39,9 @@ typedef struct {
  * offending text quoted printable: vp_canlog_quote). st is filled in either case. */
 int replay_run(FILE *in, const char *name, fwhost_t *h, const replay_opts_t *o, replay_stats_t *st,
                char *err, size_t errlen);
+/* the boot token of the recorded controller: its first FRESH 0x2C2 in the log, which is
+ * rewound. 0 found, -1 none (a recording from before freshness), -2 not rewindable */
+int replay_find_token(FILE *in, uint32_t *token);
 /* the run reproduced the recording exactly */
 bool replay_identical(const replay_stats_t *st);
 

@@ -161,7 +161,7 @@ static void summary(FILE *fp, void *ctx)
             "\"fw_rejected\":%u,\"fw_state\":\"%s\",\"fw_fault\":\"%s\","
             "\"membus_dropped\":%" PRIu64 ",",
             pn->tick, lp->wall_s, (double)pn->tick / lp->wall_s, lp->run.st.tx_frames,
-            lp->run.st.rx_frames, pn->rx.ok, vp_rx_stats_rejected(&pn->rx),
+            lp->run.st.rx_frames, (unsigned)pn->torque_ok, vp_rx_stats_rejected(&pn->rx),
             pn->ticks_without_torque, fw->rx.ok, vp_rx_stats_rejected(&fw->rx),
             vp_state_str(fw->state), vp_fault_str(fw->fault),
             lp->pc.cnt.rx_dropped + lp->fc.cnt.rx_dropped);

@@ -154,9 +154,11 @@ static int link_frame(link_t *l, vp_can_frame_t *f)
 
 typedef struct {
     uint64_t lines, fed, host_answers, image_answers, same, recorded, rec_same;
-    uint64_t torque_near; /* TORQUE answers within the tolerance, not identical */
-    uint64_t other_diff;  /* other answers that differ */
-    int torque_max_lsb;   /* largest torque difference of a differing TORQUE answer */
+    uint64_t resealed;         /* recorded commands re-sealed with the freshness value */
+    uint32_t t_token, p_token; /* what the host build seals TORQUE with (boot, plant epoch) */
+    uint64_t torque_near;      /* TORQUE answers within the tolerance, not identical */
+    uint64_t other_diff;       /* other answers that differ */
+    int torque_max_lsb;        /* largest torque difference of a differing TORQUE answer */
     int tol_lsb;
     uint64_t first_line;
     char first_host[VP_CANLOG_LINE_MAX], first_image[VP_CANLOG_LINE_MAX];
@@ -173,6 +175,7 @@ static bool sent_by_fw(const vp_can_frame_t *f)
     }
     switch (f->id) {
     case VP_ID_ACK:
+    case VP_ID_FRESH(VP_NODE_FW):
     case VP_ID_TORQUE:
     case VP_ID_STATUS:
     case VP_ID_ORBIT:
@@ -196,11 +199,13 @@ static bool same(const vp_can_frame_t *a, const vp_can_frame_t *b)
 
 /* two TORQUE answers with the same counter and flags: the larger torque difference of the
  * two channels in LSB (0.01 N m); -1 for anything else */
-static int torque_lsb(const vp_can_frame_t *a, const vp_can_frame_t *b)
+static int torque_lsb(const stats_t *st, const vp_can_frame_t *a, const vp_can_frame_t *b)
 {
     vp_torque_t x, y;
-    if (a->id != VP_ID_TORQUE || b->id != VP_ID_TORQUE || vp_decode_torque(a, &x) != VP_OK ||
-        vp_decode_torque(b, &y) != VP_OK || x.counter != y.counter || x.flags != y.flags) {
+    if (a->id != VP_ID_TORQUE || b->id != VP_ID_TORQUE ||
+        vp_decode_torque_fv(a, st->t_token, st->p_token, &x) != VP_OK ||
+        vp_decode_torque_fv(b, st->t_token, st->p_token, &y) != VP_OK || x.counter != y.counter ||
+        x.flags != y.flags) {
         return -1;
     }
     int m = 0;
@@ -233,7 +238,7 @@ static void compare(stats_t *st, link_t *l, const vp_can_frame_t *tx, size_t n, 
             st->same++;
             continue;
         }
-        const int d = torque_lsb(&g, &tx[k]);
+        const int d = torque_lsb(st, &g, &tx[k]);
         if (d < 0) {
             st->other_diff++;
         } else {
@@ -294,7 +299,7 @@ static int run(FILE *in, const char *logpath, fwhost_t *h, link_t *l, hal_canlog
             vp_can_frame_t c;
             vp_cmd_t cmd = h->autostart_cmd;
             cmd.counter = 0;
-            vp_encode_cmd(&cmd, &c);
+            vp_encode_cmd_fv(&cmd, &h->fw.fv, &c); /* sealed as fwhost seals it */
             if (link_send(l, &c) != 0) {
                 fprintf(stderr, "vp-mcu-replay: link write failed\n");
                 return 2;
@@ -302,6 +307,14 @@ static int run(FILE *in, const char *logpath, fwhost_t *h, link_t *l, hal_canlog
             if (out) {
                 hal_canlog_write(out, t_us, &c);
             }
+        }
+        /* a recording from before command freshness: its CMD and SDO writes re-sealed with the
+         * controller's freshness value (image and host build share the default token), so
+         * that both act on them as the recorded controller did */
+        vp_can_frame_t g;
+        if (vp_fv_reseal(&f, &h->fw.fv, &g) == 1) {
+            f = g;
+            st->resealed++;
         }
         st->fed++;
         if (link_send(l, &f) != 0) {
@@ -313,6 +326,8 @@ static int run(FILE *in, const char *logpath, fwhost_t *h, link_t *l, hal_canlog
         }
         vp_can_frame_t tx[FWHOST_TX_MAX];
         const size_t n = fwhost_on_frame(h, &f, tx, FWHOST_TX_MAX);
+        st->t_token = h->fw.fv.token;
+        st->p_token = h->fw.plant_token;
         compare(st, l, tx, n, t_us, out);
     }
     return ferror(in) ? 2 : 0;

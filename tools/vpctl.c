@@ -1,9 +1,12 @@
 /*
  * vpctl: command and monitor the vibrophase controller over CAN.
  * One job per subcommand, can-utils style; talks only through frames of the
- * protocol (CMD 0x202, SDO 0x602/0x582, STATUS/ORBIT/LOOP 0x282/0x382/0x482).
+ * protocol (CMD 0x202, SDO 0x602/0x582, STATUS/ORBIT/LOOP 0x282/0x382/0x482). Commands and
+ * parameter writes are sealed with the controller's freshness value, learned from its FRESH
+ * 0x2C2 and ACK frames (vpctl_bus.c; protocol/README.md, "Freshness").
  */
 #define _GNU_SOURCE
+#include "vpctl.h"
 #include "fwhost.h"
 #include "hal/can.h"
 #include "hal/cli.h"
@@ -14,8 +17,9 @@
 #include "vp/vpmath.h"
 #include "vpctl_watch.h"
 
-#include <getopt.h>
+#include <errno.h>
 #include <math.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -67,163 +71,6 @@ static void usage(FILE *o)
         "value\n");
 }
 
-hal_can_t g_can;
-double g_timeout = -1.0;
-static uint8_t g_counter;
-static const char *g_iface = "vcan0";
-static int g_open;
-
-/* the bus is opened on first use, after the command line has been checked */
-int bus(void)
-{
-    if (g_open) {
-        return 0;
-    }
-    char err[256];
-    hal_socketcan_opts_t so = {0};
-    if (hal_socketcan_open(&g_can, g_iface, &so, err, sizeof err) != 0) {
-        fprintf(stderr, "vpctl: %s\n", err);
-        return -1;
-    }
-    g_open = 1;
-    return 0;
-}
-
-double now_s(void)
-{
-    return (double)hal_clock_now_ns() * 1e-9;
-}
-
-static const char *cmd_name(uint8_t code)
-{
-    static const char *const names[] = {"nop", "start", "stop", "reset", "set"};
-    return code <= VP_CMD_SET ? names[code] : "?";
-}
-
-/* what was heard while waiting for an answer, to say why none came */
-typedef struct {
-    int sync, fw_alive;
-} heard_t;
-
-static void no_answer(const char *what, const heard_t *h)
-{
-    if (!h->sync && !h->fw_alive) {
-        fprintf(stderr,
-                "vpctl: %s: no answer within %.1f s: no SYNC from the plant and nothing from the "
-                "controller on %s (the controller steps on the plant's SYNC: is the plant "
-                "running?)\n",
-                what, g_timeout, g_iface);
-    } else if (!h->sync) {
-        fprintf(stderr,
-                "vpctl: %s: no answer within %.1f s: the plant is not running (no SYNC on %s); "
-                "the controller steps on the plant's SYNC\n",
-                what, g_timeout, g_iface);
-    } else if (!h->fw_alive) {
-        fprintf(stderr,
-                "vpctl: %s: no answer within %.1f s: no controller on %s (SYNC seen, no "
-                "heartbeat 0x%03X)\n",
-                what, g_timeout, g_iface, VP_ID_HB(VP_NODE_FW));
-    } else {
-        fprintf(stderr,
-                "vpctl: %s: the controller is running but did not acknowledge within %.1f s "
-                "(ACK 0x%03X lost, or a firmware without ACK)\n",
-                what, g_timeout, VP_ID_ACK);
-    }
-}
-
-/* CMD out, then its ACK (same code and counter). 0 applied or no change, 1 refused or no
- * answer (with the reason on stderr). NOT_READY (the controller has no encoder position
- * yet) is sent again until the timeout. */
-static int send_cmd_frame(vp_cmd_t *m)
-{
-    if (bus() != 0) {
-        return 1;
-    }
-    const double deadline = now_s() + g_timeout;
-    heard_t h = {0, 0};
-    for (;;) {
-        vp_can_frame_t f;
-        vp_encode_cmd(m, &f);
-        if (hal_can_send(&g_can, &f) < 0) {
-            fprintf(stderr, "vpctl: send: %s\n", g_can.err);
-            return 1;
-        }
-        int again = 0;
-        while (!again) {
-            double left = deadline - now_s();
-            if (left <= 0) {
-                no_answer(cmd_name(m->cmd), &h);
-                return 1;
-            }
-            int r = hal_can_recv(&g_can, &f, (int64_t)(left * 1e6));
-            if (r < 0) {
-                fprintf(stderr, "vpctl: receive: %s\n", g_can.err);
-                return 1;
-            }
-            if (r == HAL_RECV_NONE) {
-                continue;
-            }
-            if (f.id == VP_ID_SYNC) {
-                h.sync = 1;
-            } else if (f.id == VP_ID_HB(VP_NODE_FW) || f.id == VP_ID_STATUS) {
-                h.fw_alive = 1;
-            }
-            vp_ack_t a;
-            if (f.id != VP_ID_ACK || vp_decode_ack(&f, &a) != VP_OK || a.cmd != m->cmd ||
-                a.cmd_counter != (m->counter & 0x0Fu)) {
-                continue;
-            }
-            switch (a.result) {
-            case VP_ACK_APPLIED:
-            case VP_ACK_NO_CHANGE:
-                printf("vpctl: %s: %s (state %s)\n", cmd_name(m->cmd), vp_ack_result_str(a.result),
-                       vp_state_str(a.state));
-                return 0;
-            case VP_ACK_NOT_READY: /* no encoder position yet: again, a little later */
-                (void)hal_clock_sleep_until_ns(hal_clock_now_ns() + 20000000u);
-                m->counter = (uint8_t)((m->counter + 1u) & 0x0Fu);
-                again = 1;
-                break;
-            case VP_ACK_REFUSED_STATE:
-                fprintf(stderr, "vpctl: %s: refused in state %s%s%s%s\n", cmd_name(m->cmd),
-                        vp_state_str(a.state), a.fault ? " (fault " : "",
-                        a.fault ? vp_fault_str(a.fault) : "",
-                        a.state == VP_ST_FAULT ? "): send 'vpctl reset' first" : "");
-                return 1;
-            default:
-                fprintf(stderr, "vpctl: %s: refused: %s (state %s)\n", cmd_name(m->cmd),
-                        vp_ack_result_str(a.result), vp_state_str(a.state));
-                return 1;
-            }
-        }
-    }
-}
-
-/* mode: VP_MODE_* with F_MODE set, or -1 to leave the controller's mode as it is */
-static int send_cmd(uint8_t code, int mode, int have_hz, float hz, int have_gamma, float gamma)
-{
-    vp_cmd_t m;
-    memset(&m, 0, sizeof m);
-    m.cmd = code;
-    if (mode >= 0) {
-        m.mode = (uint8_t)mode;
-        m.flags |= VP_CMD_F_MODE;
-    }
-    if (have_hz) {
-        m.omega_crads = vp_sat_i16(2.0f * (float)M_PI * hz * 100.0f);
-        m.flags |= VP_CMD_F_OMEGA;
-    }
-    if (have_gamma) {
-        m.gamma_cdeg = vp_sat_i16(gamma * 100.0f);
-        m.flags |= VP_CMD_F_GAMMA;
-    }
-    m.counter = g_counter;
-    if (g_timeout < 0) {
-        g_timeout = 2.0;
-    }
-    return send_cmd_frame(&m);
-}
-
 int parse_float(const char *s, float lo, float hi, float *out, const char *what)
 {
     char *end;
@@ -248,47 +95,51 @@ int parse_count(const char *s, long lo, long hi, int *out, const char *what)
     return 0;
 }
 
-static int sdo(uint8_t cs, uint16_t index, uint32_t data, uint32_t *out)
+/* an object's SDO data as text, by its type (vp_fw_obj_find): integers exact, REAL32 %g */
+static void value_text(uint16_t idx, uint32_t u, char *buf, size_t len)
 {
-    vp_sdo_t q = {VP_NODE_FW, cs, index, 0, data}, a;
-    vp_can_frame_t f;
-    vp_encode_sdo(&q, true, &f);
-    if (bus() != 0) {
-        return -1;
+    const vp_fw_obj_info_t *o = vp_fw_obj_find(idx);
+    const uint16_t type = o ? o->type : VP_FW_TYPE_REAL32;
+    if (type == VP_FW_TYPE_UNSIGNED32) {
+        snprintf(buf, len, "%lu", (unsigned long)u);
+    } else if (type == VP_FW_TYPE_INTEGER32) {
+        int32_t i;
+        memcpy(&i, &u, sizeof i);
+        snprintf(buf, len, "%ld", (long)i);
+    } else {
+        snprintf(buf, len, "%g", (double)vp_u2f(u));
     }
-    if (hal_can_send(&g_can, &f) < 0) {
-        fprintf(stderr, "vpctl: send: %s\n", g_can.err);
-        return -1;
-    }
-    double deadline = now_s() + g_timeout;
-    for (;;) {
-        double left = deadline - now_s();
-        if (left <= 0) {
-            fprintf(stderr, "vpctl: no SDO answer from node %u within %.1f s\n", VP_NODE_FW,
-                    g_timeout);
-            return -1;
+}
+
+/* VALUE for object idx as its SDO data: an integer for the integer types; 0 ok, 2 bad */
+static int value_parse(uint16_t idx, const char *s, const char *name, uint32_t *u)
+{
+    const vp_fw_obj_info_t *o = vp_fw_obj_find(idx);
+    const uint16_t type = o ? o->type : VP_FW_TYPE_REAL32;
+    if (type == VP_FW_TYPE_REAL32) {
+        float a;
+        if (parse_float(s, -1e9f, 1e9f, &a, name) != 0) {
+            return 2;
         }
-        int r = hal_can_recv(&g_can, &f, (int64_t)(left * 1e6));
-        if (r < 0) {
-            fprintf(stderr, "vpctl: receive: %s\n", g_can.err);
-            return -1;
-        }
-        if (r == 0 || f.id != VP_ID_SDO_TX(VP_NODE_FW)) {
-            continue;
-        }
-        if (vp_decode_sdo(&f, false, &a) != VP_OK || a.index != index) {
-            continue;
-        }
-        if (a.cs == VP_SDO_ABORT) {
-            fprintf(stderr, "vpctl: SDO abort 0x%08X (%s)\n", (unsigned)a.data,
-                    fwhost_sdo_abort_str(a.data));
-            return -2;
-        }
-        if (out) {
-            *out = a.data;
-        }
+        *u = vp_f2u(a);
         return 0;
     }
+    char *end;
+    errno = 0;
+    const long long v = strtoll(s, &end, 10);
+    const long long lo = type == VP_FW_TYPE_INTEGER32 ? INT32_MIN : 0;
+    const long long hi = type == VP_FW_TYPE_INTEGER32 ? INT32_MAX : (long long)UINT32_MAX;
+    if (errno || end == s || *end || v < lo || v > hi) {
+        fprintf(stderr, "vpctl: %s: '%s' is not an integer in [%lld, %lld]\n", name, s, lo, hi);
+        return 2;
+    }
+    if (type == VP_FW_TYPE_INTEGER32) {
+        const int32_t i = (int32_t)v;
+        memcpy(u, &i, sizeof *u);
+    } else {
+        *u = (uint32_t)v;
+    }
+    return 0;
 }
 
 /* start [HZ [GAMMA_DEG]] */
@@ -359,10 +210,10 @@ static int shape_send(int kind, float ratio, float angle, int sense)
     if (g_timeout < 0) {
         g_timeout = 2.0;
     }
-    const float v[4] = {(float)kind, ratio, angle, (float)sense};
+    /* shape_kind and shape_sense are UNSIGNED32 objects, ratio and angle REAL32 */
+    const uint32_t v[4] = {(uint32_t)kind, vp_f2u(ratio), vp_f2u(angle), (uint32_t)sense};
     for (uint16_t i = 0; i < 4u; i++) {
-        if (sdo(VP_SDO_CCS_DOWNLOAD, (uint16_t)(VP_FW_OD_SHAPE_KIND + i), vp_f2u(v[i]), NULL) !=
-            0) {
+        if (sdo(VP_SDO_CCS_DOWNLOAD, (uint16_t)(VP_FW_OD_SHAPE_KIND + i), v[i], NULL) != 0) {
             return 1;
         }
     }
@@ -452,7 +303,9 @@ static int cmd_params(int na, char **av)
             if (sdo(VP_SDO_CCS_UPLOAD, idx, 0, &u) != 0) {
                 return 1;
             }
-            printf("%-22s 0x%04X %14g  %s\n", n, (unsigned)idx, (double)vp_u2f(u),
+            char v[32];
+            value_text(idx, u, v, sizeof v);
+            printf("%-22s 0x%04X %14s  %s\n", n, (unsigned)idx, v,
                    base == VP_FW_OD_PARAM ? "rw" : "ro");
         }
     }
@@ -475,17 +328,19 @@ static int get_set(int na, char **av, int setting)
         g_timeout = 2.0;
     }
     if (setting) {
-        float a;
-        if (parse_float(av[1], -1e9f, 1e9f, &a, av[0]) != 0) {
+        uint32_t u;
+        if (value_parse(idx, av[1], av[0], &u) != 0) {
             return 2;
         }
-        return sdo(VP_SDO_CCS_DOWNLOAD, idx, vp_f2u(a), NULL) == 0 ? 0 : 1;
+        return sdo(VP_SDO_CCS_DOWNLOAD, idx, u, NULL) == 0 ? 0 : 1;
     }
     uint32_t u;
     if (sdo(VP_SDO_CCS_UPLOAD, idx, 0, &u) != 0) {
         return 1;
     }
-    printf("%g\n", (double)vp_u2f(u));
+    char v[32];
+    value_text(idx, u, v, sizeof v);
+    printf("%s\n", v);
     return 0;
 }
 
@@ -532,7 +387,6 @@ int main(int argc, char **argv)
         return rc == 1 ? 0 : rc;
     }
     const char *cmd = argv[first];
-    g_counter = (uint8_t)((hal_clock_now_ns() / 1000000u) & 0x0Fu);
     rc = -1;
     for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++) {
         if (strcmp(cmd, commands[i].name) == 0) {

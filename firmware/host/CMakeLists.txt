@@ -7,7 +7,7 @@ target_compile_options(vp_fwhost PRIVATE ${VP_WARNINGS})
 
 # parameters from/to INI files (inih, reads files: host only)
 pkg_check_modules(INIH REQUIRED IMPORTED_TARGET inih)
-add_library(vp_fwhost_ini STATIC fwhost_ini.c)
+add_library(vp_fwhost_ini STATIC fwhost_ini.c fwhost_os.c fwhost_eds.c)
 target_include_directories(vp_fwhost_ini PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(vp_fwhost_ini PUBLIC vp_fwhost PkgConfig::INIH)
 target_compile_options(vp_fwhost_ini PRIVATE ${VP_WARNINGS})

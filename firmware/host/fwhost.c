@@ -239,6 +239,21 @@ size_t fwhost_gather(fwhost_t *h, vp_can_frame_t *b, size_t cap, size_t n,
     return fwhost_drop_stale(h, b, n);
 }
 
+/* the autostart's START into the frames kept for the step, sealed as a tool seals it (this
+ * boot's freshness value; plain under the old protocol) */
+static void autostart_cmd(fwhost_t *h)
+{
+    vp_can_frame_t c;
+    h->autostart_cmd.counter = 0;
+    if (h->fw.legacy) {
+        vp_encode_cmd(&h->autostart_cmd, &c);
+    } else {
+        vp_encode_cmd_fv(&h->autostart_cmd, &h->fw.fv, &c);
+    }
+    append(h, &c);
+    h->autostart = false;
+}
+
 size_t fwhost_on_frame(fwhost_t *h, const vp_can_frame_t *f, vp_can_frame_t *tx, size_t cap)
 {
     size_t n = 0;
@@ -254,11 +269,7 @@ size_t fwhost_on_frame(fwhost_t *h, const vp_can_frame_t *f, vp_can_frame_t *tx,
         }
         if (h->autostart && h->fw.state == VP_ST_IDLE) {
             /* the first SYNC once the controller is up and idle */
-            vp_can_frame_t c;
-            h->autostart_cmd.counter = 0;
-            vp_encode_cmd(&h->autostart_cmd, &c);
-            append(h, &c);
-            h->autostart = false;
+            autostart_cmd(h);
         }
         count_sync(h, f);
         h->tick_open = true;
@@ -376,11 +387,7 @@ void fwhost_timer_rx(fwhost_t *h, const vp_can_frame_t *f)
         compact_kept(h);
     }
     if (is_sync(f) && h->autostart && h->fw.state == VP_ST_IDLE) {
-        vp_can_frame_t c;
-        h->autostart_cmd.counter = 0;
-        vp_encode_cmd(&h->autostart_cmd, &c);
-        append(h, &c);
-        h->autostart = false;
+        autostart_cmd(h);
     }
     if (is_sync(f)) {
         h->seen_sync = true;

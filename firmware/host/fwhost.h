@@ -151,5 +151,7 @@ const char *fwhost_obj_access_str(const vp_fw_obj_info_t *o);
 void fwhost_params_list(FILE *f);
 /* vp-fw --params-md: the same as the Markdown tables of firmware/README.md */
 void fwhost_params_print_md(FILE *f);
+/* the object dictionary as a CiA 306 EDS (protocol/vibrophase_fw.eds) */
+void fwhost_params_print_eds(FILE *f);
 
 #endif

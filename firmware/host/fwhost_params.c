@@ -161,9 +161,11 @@ void fwhost_params_list(FILE *f)
                 ro ? "-" : fwhost_num_str(o->def, d), ro ? "-" : fwhost_num_str(o->min, lo),
                 ro ? "-" : fwhost_num_str(o->max, hi), o->unit, o->help);
     }
-    fprintf(f, "\nEvery object is sub-index 0 and travels over SDO 0x602/0x582 as a REAL32 "
-               "(integral for the integer types);\nwrites out of range or inconsistent with the "
-               "other parameters are refused.\n");
+    fprintf(f, "\nEvery object is sub-index 0 and travels over SDO 0x602/0x582 in its own type "
+               "(UNSIGNED32, INTEGER32\nas integers, exact; REAL32); writes must be sealed "
+               "with the controller's freshness value\n(protocol/README.md) and are refused "
+               "out of range or inconsistent with the other parameters.\nThe EDS: "
+               "protocol/vibrophase_fw.eds (vp-fw --eds).\n");
 }
 
 /* s as a Markdown table cell: '|' escaped */

@@ -11,8 +11,9 @@
 
 typedef struct {
     const char *iface, *logpath, *sumpath, *bbpath;
-    int timer, quiet, autostart, print_ini;
+    int timer, quiet, autostart, print_ini, have_seed;
     long idle_ms, peer_timeout_ms;
+    uint64_t seed; /* --seed: the boot token from it (have_seed) instead of getrandom */
     float as_hz, as_deg;
     double time_scale, clock_ppm, clock_phase; /* own timer; phase < 0: random */
 } fw_opts_t;

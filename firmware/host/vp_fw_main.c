@@ -6,6 +6,7 @@
  */
 #define _GNU_SOURCE
 #include "fwhost_ini.h"
+#include "fwhost_os.h"
 #include "hal/cli.h"
 #include "hal/clock.h"
 #include "hal/socketcan.h"
@@ -39,6 +40,8 @@ static void usage(FILE *o)
            "      --list-params     print the object dictionary (parameters with type, access,\n"
            "                        default, range, unit and meaning; diagnostics) and exit\n"
            "      --params-md       the same as Markdown tables (firmware/README.md) and exit\n"
+           "      --eds             the object dictionary as a CiA 306 EDS\n"
+           "                        (protocol/vibrophase_fw.eds) and exit\n"
            "      --timer           step on the controller's own timer (CLOCK_MONOTONIC) instead\n"
            "                        of SYNC, as an MCU does: real time on its own clock\n"
            "      --time-scale F    own timer: run at F of wall speed, 0 < F <= 10 (default 1;\n"
@@ -50,6 +53,9 @@ static void usage(FILE *o)
            "                        (default random)\n"
            "      --autostart HZ,DEG  START at the first tick with that crank frequency and gamma\n"
            "                        (same path as a vpctl start; for scripted lockstep runs)\n"
+           "      --seed N          the boot token from seed N (0..2^64-1) instead of getrandom:\n"
+           "                        lockstep logs byte-identical run to run (tests); never on a\n"
+           "                        machine (a recording of one boot would replay in the next)\n"
            "      --idle-ms MS      outside lockstep: bus silence after which time is advanced\n"
            "                        by the wall clock so the supervision sees the loss; in\n"
            "                        lockstep: how often the silence is counted (default 200)\n"
@@ -116,6 +122,26 @@ static int opt_md(void *ctx, const char *arg)
     return 1;
 }
 
+static int opt_eds(void *ctx, const char *arg)
+{
+    (void)ctx;
+    (void)arg;
+    fwhost_params_print_eds(stdout);
+    return 1;
+}
+
+static int opt_seed(void *ctx, const char *arg)
+{
+    char err[256];
+    fw_opts_t *o = ((opt_ctx_t *)ctx)->o;
+    if (fwhost_parse_seed(arg, &o->seed, err, sizeof err) != 0) {
+        fprintf(stderr, PROG ": --seed: %s\n", err);
+        return 2;
+    }
+    o->have_seed = 1;
+    return 0;
+}
+
 static int opt_autostart(void *ctx, const char *arg)
 {
     char err[256];
@@ -145,11 +171,13 @@ static int parse_options(fw_opts_t *o, vp_fw_params_t *prm, int argc, char **arg
         {"set", 's', HAL_OPT_CALL, NULL, 0, 0, opt_set},
         {"list-params", 0, HAL_OPT_CALL0, NULL, 0, 0, opt_list},
         {"params-md", 0, HAL_OPT_CALL0, NULL, 0, 0, opt_md},
+        {"eds", 0, HAL_OPT_CALL0, NULL, 0, 0, opt_eds},
         {"timer", 0, HAL_OPT_FLAG, &o->timer, 0, 0, NULL},
         {"time-scale", 0, HAL_OPT_POS, &o->time_scale, 0, 10.0, NULL},
         {"clock-ppm", 0, HAL_OPT_NUM, &o->clock_ppm, -10000.0, 10000.0, NULL},
         {"clock-phase", 0, HAL_OPT_NUM, &o->clock_phase, 0.0, 0.999999, NULL},
         {"autostart", 0, HAL_OPT_CALL, NULL, 0, 0, opt_autostart},
+        {"seed", 0, HAL_OPT_CALL, NULL, 0, 0, opt_seed},
         {"idle-ms", 0, HAL_OPT_LONG, &o->idle_ms, 1, 60000, NULL},
         {"peer-timeout", 0, HAL_OPT_LONG, &o->peer_timeout_ms, 100, 3600000, NULL},
         {"peer-timeout-ms", 0, HAL_OPT_LONG, &o->peer_timeout_ms, 100, 3600000, NULL},
@@ -237,14 +265,24 @@ int main(int argc, char **argv)
         return 2;
     }
     p.h.peer_timeout_us = (uint64_t)o.peer_timeout_ms * 1000u;
+    /* this boot's token: drawn now, so that no recording of an earlier boot is fresh */
+    uint32_t token;
+    if (o.have_seed) {
+        token = vp_fv_token(o.seed, VP_NODE_FW);
+    } else if (fwhost_random_token(&token, err, sizeof err) != 0) {
+        fprintf(stderr, PROG ": %s\n", err);
+        return 1;
+    }
+    vp_fw_set_boot_token(&p.h.fw, token);
     if (open_io(&p) != 0) {
         p.rc = 1;
         return cleanup(&p);
     }
     hal_cli_catch_stop_signals();
     /* readiness line: scripts start the plant once the controller listens */
-    fprintf(stderr, PROG ": listening on %s (%s)\n", o.iface,
-            o.timer ? "own timer" : "stepping on SYNC");
+    fprintf(stderr, PROG ": listening on %s (%s, boot token 0x%08X%s)\n", o.iface,
+            o.timer ? "own timer" : "stepping on SYNC", (unsigned)token,
+            o.have_seed ? " from --seed" : "");
     if (o.timer) {
         fwhost_timer_init(&p.timer, hal_clock_now_ns(), p.h.io_us, o.time_scale, o.clock_ppm,
                           timer_phase(&o));

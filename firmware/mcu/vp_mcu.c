@@ -168,7 +168,11 @@ void mcu_fault_hook(const mcu_fault_record_t *r)
     memset(&t, 0, sizeof t);
     t.counter = (uint8_t)((host.fw.sync_counter + 1u) & 0x0Fu);
     vp_can_frame_t f;
-    vp_encode_torque(&t, &f);
+    if (host.fw.legacy) {
+        vp_encode_torque(&t, &f);
+    } else { /* sealed for this boot and the plant's epoch, or the plant would not take it */
+        vp_encode_torque_fv(&t, host.fw.fv.token, host.fw.plant_token, &f);
+    }
     if (bus) {
         (void)hal_can_send(bus, &f);
     }

@@ -40,7 +40,39 @@ int vp_pnode_init(vp_pnode_t *pn, const vp_params_t *p, const vp_pnode_cfg_t *cf
     }
     pn->io_us = (uint32_t)(io_us + 0.5);
     vp_seq_reset(&pn->torque_seq);
+    vp_pnode_set_token(pn, vp_fv_token(p->seed, VP_NODE_PLANT));
     return 0;
+}
+
+void vp_pnode_set_token(vp_pnode_t *pn, uint32_t token)
+{
+    pn->p_token = token != 0u ? token : vp_fv_token(0u, VP_NODE_PLANT);
+    pn->epochs = 1;
+    pn->fresh_pending = pn->fresh_boot = true;
+}
+
+/* a new epoch: every TORQUE sealed for the old one (a recording, a controller that missed the
+ * cut) is refused from now on; derived from the last, so lockstep runs stay deterministic */
+static void new_epoch(vp_pnode_t *pn)
+{
+    pn->p_token = vp_fv_token(pn->p_token, (uint32_t)pn->epochs);
+    pn->epochs++;
+    pn->fresh_pending = pn->fresh_boot = true;
+}
+
+/* the drives cut at once (watchdog semantics: torque again from the next valid TORQUE of the
+ * bound controller boot in the new epoch), an EMCY naming why */
+static void cut_drives(vp_pnode_t *pn, uint8_t fault)
+{
+    if (!pn->wdg_tripped) {
+        pn->wdg_tripped = true;
+        pn->wdg_trips++;
+    }
+    pn->emcy_pending = true;
+    pn->emcy_fault = fault;
+    pn->tau_cmd[0] = pn->tau_cmd[1] = 0.0;
+    pn->enable_flags = 0;
+    new_epoch(pn);
 }
 
 static size_t push(vp_can_frame_t *tx, size_t n, size_t cap, const vp_can_frame_t *f)
@@ -69,6 +101,15 @@ size_t vp_pnode_begin_tick(vp_pnode_t *pn, vp_can_frame_t *tx, size_t cap)
         const vp_hb_t hb = {VP_NODE_PLANT, VP_NMT_OPERATIONAL};
         vp_encode_hb(&hb, &f);
         n = push(tx, n, cap, &f);
+    }
+    if (!pn->legacy &&
+        (pn->fresh_pending || (pn->booted && pn->t_us % pn->cfg.hb_period_us == 0u))) {
+        const vp_fresh_t fr = {VP_NODE_PLANT, pn->p_token, (uint16_t)(pn->bound_token & 0xFFFFu),
+                               pn->fresh_ctr, pn->fresh_boot ? VP_FRESH_F_BOOT : 0u};
+        pn->fresh_ctr = (uint8_t)((pn->fresh_ctr + 1u) & 0x0Fu);
+        vp_encode_fresh(&fr, &f);
+        n = push(tx, n, cap, &f);
+        pn->fresh_pending = pn->fresh_boot = false;
     }
     if (pn->emcy_pending) {
         vp_emcy_t e;
@@ -127,6 +168,49 @@ size_t vp_pnode_begin_tick(vp_pnode_t *pn, vp_can_frame_t *tx, size_t cap)
     return n > cap ? cap : n;
 }
 
+/* the ids this node sends: another sender of one is a second plant node (or a recording) */
+static bool is_own(uint32_t id)
+{
+    switch (id) {
+    case VP_ID_SYNC:
+    case VP_ID_ENC:
+    case VP_ID_ACC:
+    case VP_ID_DISP:
+    case VP_ID_HB(VP_NODE_PLANT):
+    case VP_ID_EMCY(VP_NODE_PLANT):
+    case VP_ID_FRESH(VP_NODE_PLANT):
+    case VP_ID_SDO_TX(VP_NODE_PLANT):
+        return true;
+    default:
+        return false;
+    }
+}
+
+/* the controller's FRESH: the boot TORQUE is taken from. A new boot is taken once the bound one
+ * has fallen silent (drives already cut by the watchdog: a restarted controller); while the
+ * bound one still commands torque, a second boot means two controllers (or a recording played
+ * onto the bus): the drives are cut and the next announcement binds again */
+static vp_rc_t rx_fresh(vp_pnode_t *pn, const vp_can_frame_t *f)
+{
+    vp_fresh_t m;
+    vp_rc_t rc = vp_decode_fresh(f, &m);
+    if (rc != VP_OK || pn->legacy) {
+        return rc;
+    }
+    if (pn->bound_token == 0u || m.token == pn->bound_token) {
+        pn->bound_token = m.token;
+    } else if (pn->wdg_tripped || !pn->have_torque) {
+        pn->bound_token = m.token;
+        pn->rebinds++;
+        pn->fresh_pending = true;
+    } else {
+        pn->dup_ctl++;
+        pn->bound_token = 0u;
+        cut_drives(pn, VP_FLT_DUP_NODE);
+    }
+    return VP_OK;
+}
+
 static bool is_known_foreign(uint32_t id)
 {
     /* frames of the protocol meant for other nodes; the plant's own (SYNC, ENC, ACC, DISP)
@@ -137,11 +221,42 @@ static bool is_known_foreign(uint32_t id)
     return vp_id_known(id) != 0;
 }
 
+/* a TORQUE not sealed for the bound controller boot and the present epoch, with the alive
+ * counter of this tick's SYNC: refused (no torque, the drives stay off), but the tick is
+ * answered, so that lockstep ticks on. A controller that missed the cut (silent through it, or
+ * its TORQUE crossed our FRESH) or a second controller (DUP_NODE, drives cut) answers so */
+static bool answers_tick(const vp_pnode_t *pn, const vp_can_frame_t *f)
+{
+    return f->dlc == VP_DLC_TORQUE && !pn->torque_this_tick &&
+           (f->data[VP_DLC_TORQUE - 2u] & 0x0Fu) == (pn->sync_counter & 0x0Fu);
+}
+
 int vp_pnode_rx(vp_pnode_t *pn, const vp_can_frame_t *f)
 {
+    const bool std = !(f->flags & (VP_CAN_F_EXT | VP_CAN_F_ERR | VP_CAN_F_RTR));
+    if (std && is_own(f->id)) {
+        vp_rx_stats_count(&pn->rx, VP_E_ID);
+        pn->dup_frames++;
+        cut_drives(pn, VP_FLT_DUP_NODE);
+        return 0;
+    }
+    if (std && f->id == VP_ID_FRESH(VP_NODE_FW)) {
+        vp_rx_stats_count(&pn->rx, rx_fresh(pn, f));
+        return 0;
+    }
+    if (std && f->id == VP_ID_HB(VP_NODE_FW) && f->dlc == 1u && f->data[0] == VP_NMT_BOOTUP) {
+        pn->fresh_pending = true; /* a controller booted: it needs our epoch token now */
+    }
     if (f->id == VP_ID_TORQUE && !(f->flags & (VP_CAN_F_EXT | VP_CAN_F_ERR))) {
         vp_torque_t m;
-        vp_rc_t rc = vp_decode_torque(f, &m);
+        vp_rc_t rc = pn->legacy ? vp_decode_torque(f, &m)
+                                : vp_decode_torque_fv(f, pn->bound_token, pn->p_token, &m);
+        if (rc == VP_E_AUTH) {
+            pn->torque_unauth++;
+            pn->fresh_pending = true; /* our epoch token again, in the next burst */
+            vp_rx_stats_count(&pn->rx, rc);
+            return answers_tick(pn, f) ? 1 : 0;
+        }
         if (rc == VP_OK) {
             /* the torque sequence follows the plant's own SYNC sequence: a frame
              * that does not answer the current SYNC is stale (it answers an older
@@ -162,6 +277,7 @@ int vp_pnode_rx(vp_pnode_t *pn, const vp_can_frame_t *f)
         pn->tau_cmd[1] = (m.flags & VP_TQ_F_EN3) ? (double)m.cnm[1] * 0.01 : 0.0;
         pn->enable_flags = m.flags & (VP_TQ_F_EN2 | VP_TQ_F_EN3);
         pn->torque_this_tick = true;
+        pn->torque_ok++;
         pn->have_torque = true;
         pn->last_torque_us = pn->t_us;
         if (pn->wdg_tripped) {
@@ -188,19 +304,10 @@ int vp_pnode_rx(vp_pnode_t *pn, const vp_can_frame_t *f)
     return 0;
 }
 
-static void trip(vp_pnode_t *pn)
-{
-    pn->wdg_tripped = true;
-    pn->wdg_trips++;
-    pn->emcy_pending = true;
-    pn->emcy_fault = VP_FLT_DRIVE_WDG;
-}
-
 void vp_pnode_cut_drives(vp_pnode_t *pn)
 {
     if (pn->have_torque && !pn->wdg_tripped && pn->enable_flags != 0u) {
-        trip(pn);
-        pn->enable_flags = 0;
+        cut_drives(pn, VP_FLT_DRIVE_WDG);
     }
 }
 
@@ -213,7 +320,7 @@ void vp_pnode_end_tick(vp_pnode_t *pn)
      * disabled have none to lose) */
     if (pn->have_torque && !pn->wdg_tripped && pn->enable_flags != 0u &&
         pn->t_us + pn->io_us - pn->last_torque_us > (uint64_t)pn->cfg.wdg_timeout_us) {
-        trip(pn);
+        cut_drives(pn, VP_FLT_DRIVE_WDG);
     }
     double tau[2] = {pn->tau_cmd[0], pn->tau_cmd[1]};
     if (pn->wdg_tripped || !pn->have_torque) {

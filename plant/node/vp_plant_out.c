@@ -42,7 +42,7 @@ void vp_plant_summary(FILE *fp, void *plant)
             ",\"wdg_trips\":%" PRIu64 ",\"lockstep_timeouts\":%" PRIu64 ",\"late_ticks\":%" PRIu64
             ",\"overruns\":%" PRIu64 ",\"max_late_us\":%.1f,\"rx_dropped\":%" PRIu64 ",",
             vp->o->realtime ? "realtime" : "lockstep", pn->tick, (double)pn->t_us * 1e-6,
-            vp->wall_s, rs->tx_frames, rs->tx_fail, rs->rx_frames, pn->rx.ok,
+            vp->wall_s, rs->tx_frames, rs->tx_fail, rs->rx_frames, (unsigned)pn->torque_ok,
             vp_rx_stats_rejected(&pn->rx), pn->rx.bad_id, pn->rx.stale, pn->rx.repeated,
             pn->rx.bad_crc, pn->rx.bad_dlc, pn->ignored, pn->ticks_without_torque, pn->wdg_trips,
             rs->lockstep_timeouts, rs->late_ticks, rs->overruns, (double)rs->max_late_ns * 1e-3,
@@ -52,12 +52,15 @@ void vp_plant_summary(FILE *fp, void *plant)
     fprintf(fp,
             ",\"time_scale\":%.4f,\"ticks_degraded\":%" PRIu64 ",\"fw_state\":\"%s\","
             "\"fw_fault\":\"%s\",\"first_lock_s\":%.3f,\"lock_entries\":%" PRIu64
-            ",\"gamma_err_mean_deg\":%.5f,\"drives_final\":\"%s\"}\n",
+            ",\"gamma_err_mean_deg\":%.5f,\"drives_final\":\"%s\",\"epochs\":%" PRIu64
+            ",\"rebinds\":%" PRIu64 ",\"dup_frames\":%" PRIu64 ",\"dup_ctl\":%" PRIu64
+            ",\"torque_unauth\":%" PRIu64 ",\"bound_token\":%u}\n",
             vp->run.cfg.time_scale, rs->ticks_degraded,
             pn->have_status ? vp_state_str(pn->status.state) : "none",
             pn->have_status ? vp_fault_str(pn->status.fault) : "none", g->first_lock_s,
             g->lock_entries, vp_gstats_mean(g),
-            tr.tau_cmd[VP_CH2] == 0.0 && tr.tau_cmd[VP_CH3] == 0.0 ? "off" : "on");
+            tr.tau_cmd[VP_CH2] == 0.0 && tr.tau_cmd[VP_CH3] == 0.0 ? "off" : "on", pn->epochs,
+            pn->rebinds, pn->dup_frames, pn->dup_ctl, pn->torque_unauth, (unsigned)pn->bound_token);
 }
 
 void vp_plant_report(const plant_prog_t *vp)

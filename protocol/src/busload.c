@@ -26,6 +26,8 @@ size_t vp_frame_set_default(uint32_t io_period_us, vp_frame_desc_t *out, size_t 
         {"HB_PLANT", VP_ID_HB(VP_NODE_PLANT), VP_DLC_HB, VP_PERIOD_HB_US},
         {"HB_FW", VP_ID_HB(VP_NODE_FW), VP_DLC_HB, VP_PERIOD_HB_US},
         {"HB_TOOL", VP_ID_HB(VP_NODE_TOOL), VP_DLC_HB, VP_PERIOD_HB_US},
+        {"FRESH_PLANT", VP_ID_FRESH(VP_NODE_PLANT), VP_DLC_FRESH, VP_PERIOD_HB_US},
+        {"FRESH_FW", VP_ID_FRESH(VP_NODE_FW), VP_DLC_FRESH, VP_PERIOD_HB_US},
         /* sporadic: listed, not part of the cyclic load */
         {"CMD", VP_ID_CMD, VP_DLC_CMD, 0u},
         {"ACK", VP_ID_ACK, VP_DLC_ACK, 0u},

@@ -4,8 +4,7 @@
 
 #include <string.h>
 
-#define VP_FLT_LAST VP_FLT_TORQUE_LIMIT
-#define VP_LOOP_FAULTS_MASK ((uint16_t)((1u << VP_FLT_LAST) - 1u)) /* bits 0..9 */
+#define VP_LOOP_FAULTS_MASK ((uint16_t)((1u << VP_FLT_LAST) - 1u)) /* bit (code - 1) */
 
 /* ---- little-endian helpers ----------------------------------------------- */
 
@@ -377,7 +376,7 @@ void vp_encode_ack(const vp_ack_t *m, vp_can_frame_t *f)
     f->data[2] = m->result;
     f->data[3] = m->state;
     f->data[4] = m->fault;
-    f->data[5] = 0u;
+    f->data[5] = m->fv_next;
     vp_e2e_seal(f, m->counter, m->flags);
 }
 
@@ -393,9 +392,10 @@ vp_rc_t vp_decode_ack(const vp_can_frame_t *f, vp_ack_t *m)
     t.result = f->data[2];
     t.state = f->data[3];
     t.fault = f->data[4];
+    t.fv_next = f->data[5];
     if (t.cmd > (uint8_t)VP_CMD_SET || t.cmd_counter > 15u ||
         t.result > (uint8_t)VP_ACK_RESULT_LAST || t.state > (uint8_t)VP_ST_FAULT ||
-        t.fault > (uint8_t)VP_FLT_LAST || f->data[5] != 0u) {
+        t.fault > (uint8_t)VP_FLT_LAST) {
         return VP_E_RANGE;
     }
     *m = t;
@@ -404,8 +404,13 @@ vp_rc_t vp_decode_ack(const vp_can_frame_t *f, vp_ack_t *m)
 
 const char *vp_ack_result_str(uint8_t result)
 {
-    static const char *const names[] = {"applied",   "no change",    "refused in this state",
-                                        "not ready", "out of range", "ambiguous in orbit mode"};
+    static const char *const names[] = {"applied",
+                                        "no change",
+                                        "refused in this state",
+                                        "not ready",
+                                        "out of range",
+                                        "ambiguous in orbit mode",
+                                        "not fresh (seal with the boot token and counter)"};
     return result <= (uint8_t)VP_ACK_RESULT_LAST ? names[result] : "?";
 }
 

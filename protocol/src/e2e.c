@@ -127,6 +127,9 @@ void vp_rx_stats_count(vp_rx_stats_t *st, vp_rc_t rc)
     case VP_E_RANGE:
         st->bad_range++;
         break;
+    case VP_E_AUTH:
+        st->bad_auth++;
+        break;
     case VP_E_FORMAT:
     default: /* an unknown code is still a rejection: never drop it silently */
         st->bad_format++;
@@ -137,7 +140,7 @@ void vp_rx_stats_count(vp_rx_stats_t *st, vp_rc_t rc)
 uint32_t vp_rx_stats_rejected(const vp_rx_stats_t *st)
 {
     return st->bad_id + st->bad_dlc + st->bad_crc + st->repeated + st->skipped + st->stale +
-           st->bad_range + st->bad_format;
+           st->bad_range + st->bad_format + st->bad_auth;
 }
 
 const char *vp_rc_str(vp_rc_t rc)
@@ -161,6 +164,8 @@ const char *vp_rc_str(vp_rc_t rc)
         return "range";
     case VP_E_FORMAT:
         return "format";
+    case VP_E_AUTH:
+        return "not fresh";
     default:
         return "?";
     }
@@ -176,6 +181,6 @@ const char *vp_fault_str(uint8_t code)
 {
     static const char *const names[] = {"NONE",      "SYNC_TIMEOUT", "SENSOR_TIMEOUT", "E2E_RATE",
                                         "OVERSPEED", "LOCK_LOST",    "PLANT_HB",       "ENCODER",
-                                        "PARAM",     "DRIVE_WDG",    "TORQUE_LIMIT"};
+                                        "PARAM",     "DRIVE_WDG",    "TORQUE_LIMIT",   "DUP_NODE"};
     return (code < sizeof names / sizeof names[0]) ? names[code] : "?";
 }

@@ -46,12 +46,15 @@ if(TARGET vp_params_load)
 endif()
 add_custom_target(fuzz_all DEPENDS ${VP_FUZZ_HARNESSES})
 
-# the core's defects found by fuzzing, as readable unit tests on the same small plant
+# the core's defects found by fuzzing and its freshness rules, as readable unit tests on the
+# same small plant
 pkg_check_modules(CMOCKA_FZ IMPORTED_TARGET cmocka)
 if(CMOCKA_FZ_FOUND AND TARGET vp_fuzz_loop AND NOT VP_FUZZ)
-  add_executable(test_fw_robust ${CMAKE_SOURCE_DIR}/tests/unit/test_fw_robust.c)
-  target_link_libraries(test_fw_robust PRIVATE vp_fuzz_loop PkgConfig::CMOCKA_FZ)
-  target_compile_options(test_fw_robust PRIVATE ${VP_WARNINGS})
-  add_test(NAME fw.robust COMMAND test_fw_robust)
-  set_tests_properties(fw.robust PROPERTIES LABELS "unit" TIMEOUT 120)
+  foreach(t robust fresh)
+    add_executable(test_fw_${t} ${CMAKE_SOURCE_DIR}/tests/unit/test_fw_${t}.c)
+    target_link_libraries(test_fw_${t} PRIVATE vp_fuzz_loop PkgConfig::CMOCKA_FZ)
+    target_compile_options(test_fw_${t} PRIVATE ${VP_WARNINGS})
+    add_test(NAME fw.${t} COMMAND test_fw_${t})
+    set_tests_properties(fw.${t} PROPERTIES LABELS "unit" TIMEOUT 120)
+  endforeach()
 endif()

@@ -4,6 +4,7 @@
  *   (op & 0x7F) % 12:
  *             0-3  run 1 + next byte ticks (x8 when op bit 7)
  *             4    CMD: cmd, flags, mode, omega (i16), gamma (i16), sealed as a tool seals it
+ *                  (mode bit 7: sealed for another boot or a used counter, as a recording is)
  *             5    START at 40..165 rad/s with a gamma: the common way into the running states
  *             6    SDO write of a parameter (index byte, value float), 7 SDO read (any index)
  *             8    a raw frame (id, dlc, format flags, 8 bytes) before or after the plant's
@@ -89,7 +90,15 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         case 4: {
             const uint8_t cmd = fz_u8(&in), fl = fz_u8(&in), mode = fz_u8(&in);
             const int16_t om = (int16_t)fz_u16(&in), ga = (int16_t)fz_u16(&in);
-            fz_loop_cmd(&L, (uint8_t)(cmd % 6u), fl, (uint8_t)(mode % 3u), om, ga);
+            if (mode & 0x80u) { /* a recorded one: another boot's token or a used counter */
+                const vp_fv_t fresh = L.tool_fv;
+                L.tool_fv.token ^= (mode & 0x40u) ? 0x00010000u : 0u;
+                L.tool_fv.counter = (uint16_t)(L.tool_fv.counter - 1u - (mode & 0x0Fu));
+                fz_loop_cmd(&L, (uint8_t)(cmd % 6u), fl, (uint8_t)(mode % 3u), om, ga);
+                L.tool_fv = fresh;
+            } else {
+                fz_loop_cmd(&L, (uint8_t)(cmd % 6u), fl, (uint8_t)(mode % 3u), om, ga);
+            }
             break;
         }
         case 5: {

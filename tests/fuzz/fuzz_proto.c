@@ -58,6 +58,23 @@ static void decoders(const vp_can_frame_t *f)
     ROUND_TRIP("emcy", vp_emcy_t, vp_decode_emcy(f, &m), vp_encode_emcy(&m, &g));
     ROUND_TRIP("sdo request", vp_sdo_t, vp_decode_sdo(f, true, &m), vp_encode_sdo(&m, true, &g));
     ROUND_TRIP("sdo response", vp_sdo_t, vp_decode_sdo(f, false, &m), vp_encode_sdo(&m, false, &g));
+    ROUND_TRIP("fresh", vp_fresh_t, vp_decode_fresh(f, &m), vp_encode_fresh(&m, &g));
+}
+
+/* the decoders of sealed frames, with a freshness value taken from the input */
+static void fv_decoders(const vp_can_frame_t *f, const vp_fv_t *fv, uint32_t p_token)
+{
+    ROUND_TRIP("cmd fv", vp_cmd_t, vp_decode_cmd_fv(f, fv, &m), vp_encode_cmd_fv(&m, fv, &g));
+    ROUND_TRIP("torque fv", vp_torque_t, vp_decode_torque_fv(f, fv->token, p_token, &m),
+               vp_encode_torque_fv(&m, fv->token, p_token, &g));
+    vp_can_frame_t r;
+    const int rc = vp_fv_reseal(f, fv, &r);
+    if (rc == 1 && f->id == VP_ID_CMD) {
+        vp_cmd_t c;
+        FZ_CHECK(vp_decode_cmd_fv(&r, fv, &c) == VP_OK, "a re-sealed CMD is not fresh");
+    } else if (rc == 0) {
+        FZ_CHECK(fz_same_bytes(&r, f, sizeof r), "reseal changed a frame it left alone");
+    }
 }
 
 /* the candump line of a frame parses back to the same frame */
@@ -101,13 +118,21 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             f.data[k] = fz_u8(&in);
         }
         f.flags = fl & 0x07u;
+        const vp_fv_t fv = {0x5EC0C0DEu ^ f.data[1], (uint16_t)(f.data[0] | (f.data[2] << 8))};
+        const uint32_t p_token = 0xA5A5A5A5u ^ f.data[3];
         if (fl & 0x80u) {
             f.flags = 0u;
             f.dlc = (uint8_t)(f.dlc % 9u);
             vp_e2e_seal(&f, f.data[f.dlc >= 2u ? f.dlc - 2u : 0u],
                         f.data[f.dlc >= 2u ? f.dlc - 2u : 0u]);
         }
+        if ((fl & 0x40u) && f.dlc == 8u && f.id == VP_ID_CMD) { /* sealed for fv */
+            f.flags = 0u;
+            f.data[6] = (uint8_t)((f.data[6] & 0xF0u) | (fv.counter & 0x0Fu));
+            f.data[7] = vp_crc8_fv(f.id, f.data, 7u, fv.token, 0u, fv.counter);
+        }
         decoders(&f);
+        fv_decoders(&f, &fv, p_token);
         uint8_t ctr, flg;
         const vp_rc_t rc = vp_e2e_open(&f, f.dlc, &ctr, &flg);
         vp_rx_stats_count(&st, rc);

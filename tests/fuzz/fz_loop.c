@@ -25,6 +25,7 @@ int fz_loop_init(fz_loop_t *L, const vp_fw_params_t *p)
     L->enc0[1] = 0xFFFF00u; /* wraps the 24-bit counter soon */
     L->phi[0] = 0.3;
     L->acc_gain[0] = L->acc_gain[1] = 1.0;
+    L->p_token = vp_fv_token(7u, VP_NODE_PLANT);
     L->trace = getenv("FZ_TRACE") != NULL; /* one line per tick on stderr */
     return 0;
 }
@@ -42,7 +43,7 @@ void fz_loop_cmd(fz_loop_t *L, uint8_t cmd, uint8_t flags, uint8_t mode, int16_t
     vp_cmd_t c = {cmd, mode, omega_crads, gamma_cdeg, L->cmd_ctr, flags};
     L->cmd_ctr = (uint8_t)((L->cmd_ctr + 1u) & 0x0Fu);
     vp_can_frame_t f;
-    vp_encode_cmd(&c, &f);
+    vp_encode_cmd_fv(&c, &L->tool_fv, &f);
     fz_loop_add(L, &f);
 }
 
@@ -50,7 +51,11 @@ void fz_loop_sdo(fz_loop_t *L, uint8_t cs, uint16_t index, uint8_t sub, uint32_t
 {
     vp_sdo_t s = {VP_NODE_FW, cs, index, sub, data};
     vp_can_frame_t f;
-    vp_encode_sdo(&s, true, &f);
+    if ((cs & 0xE0u) == 0x20u && sub == 0u) {
+        vp_encode_sdo_fv(&s, &L->tool_fv, &f);
+    } else {
+        vp_encode_sdo(&s, true, &f);
+    }
     fz_loop_add(L, &f);
 }
 
@@ -71,8 +76,11 @@ static size_t plant_frames(fz_loop_t *L, vp_can_frame_t *rx)
         }
     }
     if (L->tick % 100u == 0u) {
-        vp_hb_t hb = {VP_NODE_PLANT, VP_NMT_OPERATIONAL};
+        vp_hb_t hb = {VP_NODE_PLANT, L->tick == 0u ? VP_NMT_BOOTUP : VP_NMT_OPERATIONAL};
         vp_encode_hb(&hb, &rx[n++]);
+        vp_fresh_t fr = {VP_NODE_PLANT, L->p_token, (uint16_t)L->bound_token, 0u,
+                         L->tick == 0u ? VP_FRESH_F_BOOT : 0u};
+        vp_encode_fresh(&fr, &rx[n++]);
     }
     const bool acc = (L->tick & 1u) == 0u;
     vp_sync_t s = {L->sync_ctr, (uint8_t)(VP_SYNC_F_LOCKSTEP | (acc ? VP_SYNC_F_ACC : 0u))};
@@ -105,15 +113,35 @@ static size_t plant_frames(fz_loop_t *L, vp_can_frame_t *rx)
     return n;
 }
 
+/* what the plant and a tool learn from the controller's frames: its boot token (FRESH), the
+ * next command counter (FRESH, ACK) */
+static void learn(fz_loop_t *L, const vp_can_frame_t *f)
+{
+    vp_fresh_t fr;
+    vp_ack_t a;
+    if (vp_decode_fresh(f, &fr) == VP_OK && fr.node == VP_NODE_FW) {
+        FZ_CHECK(L->bound_token == 0u || L->bound_token == fr.token,
+                 "the controller changed its boot token %08X -> %08X", L->bound_token, fr.token);
+        L->bound_token = fr.token;
+        L->tool_fv.token = fr.token;
+        L->tool_fv.counter = fr.value;
+        L->tool_knows_fv = true;
+    } else if (vp_decode_ack(f, &a) == VP_OK && L->tool_knows_fv) {
+        /* the low byte of the next counter: the tool's counter follows it */
+        L->tool_fv.counter = vp_fv_counter_next(L->tool_fv.counter, a.fv_next);
+    }
+}
+
 static bool running(uint8_t st)
 {
     return st == VP_ST_SPINUP || st == VP_ST_LOCKED || st == VP_ST_STOPPING;
 }
 
 /* every frame the core sends passes its own decoder */
-static void check_decodes(const vp_can_frame_t *f)
+static void check_decodes(const fz_loop_t *L, const vp_can_frame_t *f)
 {
     union {
+        vp_fresh_t fr;
         vp_torque_t t;
         vp_status_t s;
         vp_orbit_t o;
@@ -127,8 +155,12 @@ static void check_decodes(const vp_can_frame_t *f)
     } u;
     vp_rc_t rc;
     switch (f->id) {
-    case VP_ID_TORQUE:
-        rc = vp_decode_torque(f, &u.t);
+    case VP_ID_TORQUE: /* sealed for the plant epoch the core believes in */
+        rc = L->fw.legacy ? vp_decode_torque(f, &u.t)
+                          : vp_decode_torque_fv(f, L->bound_token, L->fw.plant_token, &u.t);
+        break;
+    case VP_ID_FRESH(VP_NODE_FW):
+        rc = vp_decode_fresh(f, &u.fr);
         break;
     case VP_ID_STATUS:
         rc = vp_decode_status(f, &u.s);
@@ -168,7 +200,13 @@ static void check_torque(fz_loop_t *L, const vp_can_frame_t *f)
 {
     const vp_fw_t *fw = &L->fw;
     vp_torque_t t;
-    (void)vp_decode_torque(f, &t);
+    bool authentic;
+    if (L->fw.legacy) {
+        authentic = vp_decode_torque(f, &t) == VP_OK;
+    } else {
+        authentic = vp_decode_torque_fv(f, L->bound_token, L->p_token, &t) == VP_OK;
+        (void)vp_decode_torque_fv(f, L->bound_token, L->fw.plant_token, &t);
+    }
     const float lim = fw->p.tau_max * 100.0f + 0.5f;
     for (int i = 0; i < 2; i++) {
         FZ_CHECK(fabsf((float)t.cnm[i]) <= lim,
@@ -180,7 +218,7 @@ static void check_torque(fz_loop_t *L, const vp_can_frame_t *f)
                  "TORQUE %d/%d cNm flags %02X in state %s", t.cnm[0], t.cnm[1], t.flags,
                  vp_state_str(fw->state));
     }
-    if (t.counter == L->sync_ctr) { /* the plant's rule: this tick's answer */
+    if (authentic && t.counter == L->sync_ctr) { /* the plant's rule: this tick's answer */
         L->enable_flags = t.flags;
         L->tau_cmd[0] = (t.flags & VP_TQ_F_EN2) ? t.cnm[0] * 0.01 : 0.0;
         L->tau_cmd[1] = (t.flags & VP_TQ_F_EN3) ? t.cnm[1] * 0.01 : 0.0;
@@ -249,7 +287,8 @@ void fz_loop_tick(fz_loop_t *L)
     L->ntx = n;
     size_t ntq = 0;
     for (size_t i = 0; i < n; i++) {
-        check_decodes(&tx[i]);
+        learn(L, &tx[i]);
+        check_decodes(L, &tx[i]);
         if (tx[i].id == VP_ID_TORQUE) {
             ntq++;
             FZ_CHECK(i == n - 1u, "TORQUE is frame %zu of %zu, not the last", i + 1u, n);

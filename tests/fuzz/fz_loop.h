@@ -33,6 +33,11 @@ typedef struct {
     uint32_t now_us;
     uint8_t sync_ctr;
     uint8_t cmd_ctr;
+    /* freshness: the plant's epoch token and the controller boot it is bound to; the tool's
+     * view of the controller's freshness value, learned from its FRESH and ACK frames */
+    uint32_t p_token, bound_token;
+    vp_fv_t tool_fv;
+    bool tool_knows_fv;
     uint8_t enable_flags;
     uint32_t last_torque_tick;
     /* wire faults for the next tick */
@@ -57,10 +62,10 @@ void fz_loop_add(fz_loop_t *L, const vp_can_frame_t *f);
 /* one I/O period: plant frames and the queued ones to the core, its answer checked, the plant
  * advanced */
 void fz_loop_tick(fz_loop_t *L);
-/* a CMD sealed as a tool seals it */
+/* a CMD sealed as a tool seals it (with the freshness value learned from the bus) */
 void fz_loop_cmd(fz_loop_t *L, uint8_t cmd, uint8_t flags, uint8_t mode, int16_t omega_crads,
                  int16_t gamma_cdeg);
-/* an expedited SDO request to the controller */
+/* an expedited SDO request to the controller (a download sealed as a tool seals it) */
 void fz_loop_sdo(fz_loop_t *L, uint8_t cs, uint16_t index, uint8_t sub, uint32_t data);
 
 #endif

@@ -19,7 +19,8 @@ else
   trap 'rm -rf "$W"' EXIT
 fi
 
-start_fw "$W" -i vcan0 --autostart 15,0 -l "$W/fw.log" --summary "$W/fw.json"
+# --seed 0: the boot token vp-loop's controller has, so that the logs can be byte-identical
+start_fw "$W" -i vcan0 --autostart 15,0 -l "$W/fw.log" --summary "$W/fw.json" --seed 0
 t0=$(date +%s.%N)
 "$BIN/vp-plant" -i vcan0 -n "$TICKS" -l "$W/vcan.log" --summary "$W/plant.json" -q &
 PL_PID=$!

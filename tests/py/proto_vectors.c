@@ -202,10 +202,12 @@ static void vectors(void)
         emit("SHAPEQ", &f, s, sizeof s / sizeof s[0]);
     }
 
+    /* within the ranges the controller accepts (the DBC's): omega [0, 149.99], gamma
+     * (-180, 180]; the codec itself carries the whole i16 (test_proto) */
     const vp_cmd_t cmd[] = {{VP_CMD_NOP, VP_MODE_PHASE, 0, 0, 0, 0},
                             {VP_CMD_START, VP_MODE_ORBIT, 6283, -9000, 1, 0x70},
-                            {VP_CMD_SET, VP_MODE_PHASE, INT16_MIN, 18000, 15, VP_CMD_F_GAMMA},
-                            {VP_CMD_RESET, VP_MODE_PHASE, INT16_MAX, -18000, 2, VP_CMD_F_MODE}};
+                            {VP_CMD_SET, VP_MODE_PHASE, 0, 18000, 15, VP_CMD_F_GAMMA},
+                            {VP_CMD_RESET, VP_MODE_PHASE, 14999, -17999, 2, VP_CMD_F_MODE}};
     for (size_t i = 0; i < sizeof cmd / sizeof cmd[0]; i++) {
         const vp_cmd_t *m = &cmd[i];
         vp_encode_cmd(m, &f);
@@ -220,9 +222,10 @@ static void vectors(void)
     }
 
     const vp_ack_t ack[] = {
-        {VP_CMD_START, 0, VP_ACK_APPLIED, VP_ST_SPINUP, VP_FLT_NONE, 0, 0},
-        {VP_CMD_SET, 15, VP_ACK_AMBIGUOUS, VP_ST_LOCKED, VP_FLT_NONE, 9, 0},
-        {VP_CMD_START, 7, VP_ACK_REFUSED_STATE, VP_ST_FAULT, VP_FLT_DRIVE_WDG, 15, 0}};
+        {VP_CMD_START, 0, VP_ACK_APPLIED, VP_ST_SPINUP, VP_FLT_NONE, 0x12, 0, 0},
+        {VP_CMD_SET, 15, VP_ACK_AMBIGUOUS, VP_ST_LOCKED, VP_FLT_NONE, 0xFF, 9, 0},
+        {VP_CMD_START, 7, VP_ACK_REFUSED_STATE, VP_ST_FAULT, VP_FLT_DUP_NODE, 0, 15, 0},
+        {VP_CMD_NOP, 3, VP_ACK_NOT_FRESH, VP_ST_IDLE, VP_FLT_DRIVE_WDG, 0x80, 1, 0}};
     for (size_t i = 0; i < sizeof ack / sizeof ack[0]; i++) {
         const vp_ack_t *m = &ack[i];
         vp_encode_ack(m, &f);
@@ -231,9 +234,23 @@ static void vectors(void)
                            {"Result", m->result},
                            {"State", m->state},
                            {"Fault", m->fault},
+                           {"FvNext", m->fv_next},
                            {"Counter", (double)(m->counter & 15u)},
                            {"CRC", (double)f.data[f.dlc - 1u]}};
         emit("ACK", &f, s, sizeof s / sizeof s[0]);
+    }
+
+    const vp_fresh_t fresh[] = {{VP_NODE_FW, 0x12345678u, 0x1234u, 0, VP_FRESH_F_BOOT},
+                                {VP_NODE_FW, 0xFFFFFFFFu, 0xFFFFu, 15, 0},
+                                {VP_NODE_PLANT, 1u, 0u, 3, VP_FRESH_F_BOOT},
+                                {VP_NODE_PLANT, 0x80000001u, 0x5678u, 9, 0}};
+    for (size_t i = 0; i < sizeof fresh / sizeof fresh[0]; i++) {
+        const vp_fresh_t *m = &fresh[i];
+        vp_encode_fresh(m, &f);
+        const sig_t s[] = {{"Token", m->token},
+                           {m->node == VP_NODE_FW ? "CmdCounterNext" : "BoundToken", m->value},
+                           E2E(f, m->counter, m->flags, BIT("F_Boot", m->flags, VP_FRESH_F_BOOT))};
+        emit(m->node == VP_NODE_FW ? "FRESH_FW" : "FRESH_PLANT", &f, s, sizeof s / sizeof s[0]);
     }
 
     static const char *const node_names[] = {"", "PLANT", "FW", "TOOL"};

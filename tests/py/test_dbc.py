@@ -20,7 +20,8 @@ import canmatrix  # noqa: E402
 import canmatrix.formats  # noqa: E402
 
 ARGS = None
-E2E_FRAMES = {"SYNC", "ENC", "ACC", "DISP", "TORQUE", "STATUS", "ORBIT", "LOOP", "SHAPE", "SHAPEQ", "CMD", "ACK"}
+E2E_FRAMES = {"SYNC", "ENC", "ACC", "DISP", "TORQUE", "STATUS", "ORBIT", "LOOP", "SHAPE", "SHAPEQ",
+              "CMD", "ACK", "FRESH_PLANT", "FRESH_FW"}
 
 
 def parse_candump(line):
@@ -80,7 +81,7 @@ class DbcTest(unittest.TestCase):
             self.assertIn(fr.name, names, "no C vector for DBC frame %s" % fr.name)
 
     def test_default_set_in_dbc(self):
-        self.assertEqual(len(self.frame_set), 20)
+        self.assertEqual(len(self.frame_set), 22)
         for d in self.frame_set:
             fr = self.frame(d["id"])
             self.assertEqual(fr.name, d["name"])
@@ -118,6 +119,31 @@ class DbcTest(unittest.TestCase):
         for hb in ("HB_PLANT", "HB_FW", "HB_TOOL"):
             self.assertEqual(self.db.frame_by_name(hb).signal_by_name("NMT_State").values.get(127),
                              "PRE_OPERATIONAL")
+        # fault 10 (gamma priority) and 11 (freshness) apart, in every table that lists faults
+        for fr, sig in (("STATUS", "Fault"), ("ACK", "Fault"), ("EMCY_FW", "VpFault"),
+                        ("EMCY_PLANT", "VpFault")):
+            vals = self.db.frame_by_name(fr).signal_by_name(sig).values
+            self.assertEqual((vals.get(10), vals.get(11)), ("TORQUE_LIMIT", "DUP_NODE"), fr)
+        self.assertEqual(self.db.frame_by_name("CMD").signal_by_name("Mode").values.get(2), "SHAPE")
+        self.assertEqual(self.db.frame_by_name("ACK").signal_by_name("Result").values.get(6),
+                         "NOT_FRESH")
+
+    def test_value_tables_within_ranges(self):
+        # a value table entry outside its signal's range is a value a tool would refuse
+        for fr in self.db.frames:
+            for sig in fr.signals:
+                for v in sig.values:
+                    self.assertTrue(float(sig.min) <= float(v) <= float(sig.max),
+                                    "%s.%s: %s (%s) outside [%s, %s]"
+                                    % (fr.name, sig.name, v, sig.values[v], sig.min, sig.max))
+
+    def test_cmd_ranges_as_accepted(self):
+        # what the controller accepts (fw_rx.c cmd_in_range, the default overspeed 150 rad/s):
+        # omega 0 <= w < 150, gamma -180 < g <= 180 (-180 is refused: it is +180)
+        cmd = self.db.frame_by_name("CMD")
+        w, g = cmd.signal_by_name("OmegaRef"), cmd.signal_by_name("GammaRef")
+        self.assertEqual((float(w.min), float(w.max)), (0.0, 149.99))
+        self.assertEqual((float(g.min), float(g.max)), (-179.99, 180.0))
 
 
 if __name__ == "__main__":

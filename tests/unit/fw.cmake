@@ -51,4 +51,7 @@ if(TARGET vp-fw)
   add_test(NAME fw.params_doc COMMAND ${CMAKE_CURRENT_LIST_DIR}/test_fw_params_doc.sh
            $<TARGET_FILE:vp-fw> ${CMAKE_SOURCE_DIR}/firmware/README.md)
   set_tests_properties(fw.params_doc PROPERTIES LABELS "unit" TIMEOUT 60)
+  add_test(NAME fw.eds COMMAND ${CMAKE_CURRENT_LIST_DIR}/test_fw_eds.sh
+           $<TARGET_FILE:vp-fw> ${CMAKE_SOURCE_DIR}/protocol/vibrophase_fw.eds)
+  set_tests_properties(fw.eds PROPERTIES LABELS "unit" TIMEOUT 60)
 endif()

@@ -1,6 +1,6 @@
 # unit tests of the protocol library (vp_proto); included by tests/unit/CMakeLists.txt
 pkg_check_modules(CMOCKA REQUIRED IMPORTED_TARGET cmocka)
-foreach(_t test_proto test_proto_canlog)
+foreach(_t test_proto test_proto_canlog test_proto_fresh)
   add_executable(${_t} ${CMAKE_CURRENT_LIST_DIR}/${_t}.c)
   target_link_libraries(${_t} PRIVATE vp_proto PkgConfig::CMOCKA m)
   target_compile_options(${_t} PRIVATE ${VP_WARNINGS})

@@ -129,13 +129,16 @@ static void test_filters_protocol_ids(void **state)
     assert_int_equal(hal_can_set_filters(&drv.can, vp_mcu_rx_filters, VP_MCU_RX_FILTERS), 0);
     assert_int_equal(model.ignored_writes, 0);
     assert_int_equal(model.regs.FA1R, (1u << VP_MCU_RX_FILTERS) - 1u);
-    assert_int_equal(model.regs.FS1R & 0x7Fu, 0x7Fu); /* 32-bit scale */
-    assert_int_equal(model.regs.FM1R, 0u);            /* mask mode */
-    assert_int_equal(model.regs.FFA1R, 0u);           /* FIFO 0 */
+    const uint32_t all = (1u << VP_MCU_RX_FILTERS) - 1u;
+    assert_int_equal(model.regs.FS1R & all, all); /* 32-bit scale */
+    assert_int_equal(model.regs.FM1R, 0u);        /* mask mode */
+    assert_int_equal(model.regs.FFA1R, 0u);       /* FIFO 0 */
     assert_int_equal(model.regs.FB[1].FR1, 0x181u << 21);
-    assert_int_equal(model.regs.FB[1].FR2, (0x7FFu << 21) | CAN_IR_IDE);
-    const uint32_t take[] = {0x080, 0x081, 0x181, 0x281, 0x381, 0x202, 0x602, 0x701, 0x703, 0x77F};
-    const uint32_t drop[] = {0x182, 0x282, 0x382, 0x482, 0x082, 0x582, 0x601, 0x603, 0x000, 0x7FF};
+    assert_int_equal(model.regs.FB[1].FR2, (0x7FCu << 21) | CAN_IR_IDE);
+    /* the consumed ids, and the controller's own (another sender of one: DUP_NODE) */
+    const uint32_t take[] = {0x080, 0x081, 0x181, 0x281, 0x381, 0x202, 0x602, 0x701, 0x703, 0x77F,
+                             0x2C1, 0x182, 0x282, 0x382, 0x482, 0x082, 0x582, 0x1C2, 0x2C2};
+    const uint32_t drop[] = {0x184, 0x284, 0x483, 0x601, 0x603, 0x000, 0x7FF, 0x2C4, 0x1C1};
     for (size_t i = 0; i < sizeof take / sizeof take[0]; i++) {
         vp_can_frame_t f = frame(take[i], 8, (uint8_t)i), g;
         assert_true(bxcan_model_receive(&model, &f));

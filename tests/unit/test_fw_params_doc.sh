@@ -28,3 +28,10 @@ if ! diff -u "$W/doc.md" "$W/gen.md" >"$W/diff"; then
   fail "$DOC: parameter tables differ from vp-fw --params-md; regenerate with: $0 $FW $DOC --update"
 fi
 echo "ok: $DOC tables match vp-fw --params-md ($(wc -l <"$W/gen.md") lines)"
+# the orbit figures the prose quotes are the bench's (its output block in the same README):
+# the prose said X 8048 um, Y 8073 um where the code gives 8060/8061 (issue 11)
+bench=$(sed -nE 's/^orbit estimate at gamma=0 \(phase design\): X ([0-9]+) um, Y ([0-9]+) um, Delta (-?[0-9.]+) deg$/\1 \2 \3/p' "$DOC")
+prose=$(tr '\n' ' ' <"$DOC" | sed -nE 's/.*At γ = 0 on the default plant it reads X ([0-9]+) µm, Y ([0-9]+) µm, Δ −([0-9.]+)°.*/\1 \2 -\3/p')
+[ -n "$bench" ] && [ -n "$prose" ] || fail "$DOC: orbit figures not found (bench '$bench', prose '$prose')"
+[ "$bench" = "$prose" ] || fail "$DOC: the prose quotes X Y Delta = $prose, the bench output $bench"
+echo "ok: $DOC orbit figures at gamma 0 agree ($prose)"

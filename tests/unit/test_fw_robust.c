@@ -66,7 +66,7 @@ static void test_tau_max_lowered_without_enc(void **s)
         const vp_can_frame_t *f = sent(VP_ID_TORQUE);
         assert_non_null(f);
         vp_torque_t t;
-        assert_int_equal(vp_decode_torque(f, &t), VP_OK);
+        assert_int_equal(vp_decode_torque_fv(f, L.bound_token, L.p_token, &t), VP_OK);
         assert_true(t.cnm[0] >= -500 && t.cnm[0] <= 500);
         assert_true(t.cnm[1] >= -500 && t.cnm[1] <= 500);
         assert_true(L.fw.tau[0] >= -5.0f && L.fw.tau[0] <= 5.0f);
@@ -81,7 +81,7 @@ static void test_cpr_write_keeps_status_in_range(void **s)
     init_default();
     L.phi[0] = 2.5; /* gamma about 143 deg: many counts */
     ticks(2);
-    sdo_write(0x2000, 16.0f);
+    fz_loop_sdo(&L, VP_SDO_CCS_DOWNLOAD, 0x2000, 0, 16u); /* an UNSIGNED32 object */
     for (int k = 0; k < 40; k++) {
         L.drop_enc = true;
         ticks(1);
@@ -113,7 +113,7 @@ static void test_cmd_outside_protocol_answered(void **s)
         vp_cmd_t c = {cases[i].cmd,   cases[i].mode,     5000,
                       cases[i].gamma, (uint8_t)(i + 3u), VP_CMD_F_OMEGA | VP_CMD_F_GAMMA};
         vp_can_frame_t f;
-        vp_encode_cmd(&c, &f);
+        vp_encode_cmd_fv(&c, &L.tool_fv, &f);
         fz_loop_add(&L, &f);
         const uint32_t range0 = L.fw.rx.bad_range;
         ticks(1);
@@ -123,7 +123,7 @@ static void test_cmd_outside_protocol_answered(void **s)
         assert_int_equal(vp_decode_ack(a, &ack), VP_OK);
         assert_int_equal(ack.result, VP_ACK_REFUSED_RANGE);
         assert_int_equal(ack.cmd, cases[i].ack_cmd);
-        assert_int_equal(ack.cmd_counter, i + 3u);
+        assert_int_equal(ack.cmd_counter, (L.tool_fv.counter - 1u) & 15u); /* N, used */
         assert_int_equal(L.fw.rx.bad_range, range0 + 1u);
         assert_int_equal(L.fw.state, VP_ST_IDLE);
     }

@@ -30,10 +30,14 @@ static void start_locked(const vp_params_t *plant, double gamma_deg)
     assert_int_equal(fx.fw.state, VP_ST_LOCKED);
 }
 
+/* v in the object's own SDO type: an integer for UNSIGNED32 (shape_kind, shape_sense) */
 static void sdo_write(uint16_t index, float v)
 {
     unsigned n = fx.n_sdo;
-    fx_sdo(&fx, VP_SDO_CCS_DOWNLOAD, index, 0, vp_f2u(v));
+    const vp_fw_obj_info_t *o = vp_fw_obj_find(index);
+    assert_non_null(o);
+    const uint32_t raw = o->type == VP_FW_TYPE_UNSIGNED32 ? (uint32_t)v : vp_f2u(v);
+    fx_sdo(&fx, VP_SDO_CCS_DOWNLOAD, index, 0, raw);
     fx_tick(&fx);
     assert_int_equal(fx.n_sdo, n + 1u);
     assert_int_equal(fx.sdo.cs, VP_SDO_SCS_DOWNLOAD_OK);
@@ -161,7 +165,7 @@ static void test_refusals(void **s)
                      VP_ACK_REFUSED_RANGE);
     /* a kind beyond the table: SDO abort */
     unsigned n = fx.n_sdo;
-    fx_sdo(&fx, VP_SDO_CCS_DOWNLOAD, VP_FW_OD_SHAPE_KIND, 0, vp_f2u(5.0f));
+    fx_sdo(&fx, VP_SDO_CCS_DOWNLOAD, VP_FW_OD_SHAPE_KIND, 0, 5u);
     fx_tick(&fx);
     assert_int_equal(fx.n_sdo, n + 1u);
     assert_int_equal(fx.sdo.cs, VP_SDO_ABORT);

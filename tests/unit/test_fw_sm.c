@@ -20,10 +20,11 @@
 typedef struct {
     vp_fw_t fw;
     uint32_t t_us;
-    uint8_t ctr; /* SYNC counter */
-    uint8_t cmd_ctr;
-    double pos[2]; /* counts */
-    double vel;    /* counts per tick, both channels */
+    uint8_t ctr;      /* SYNC counter */
+    uint8_t cmd_ctr;  /* the counter nibble of the last CMD sealed */
+    unsigned pending; /* commands sealed since the last step (each takes the next counter) */
+    double pos[2];    /* counts */
+    double vel;       /* counts per tick, both channels */
     bool send_enc, send_sync, send_hb, acc, acc_drop;
     uint8_t enc_flags;
     vp_can_frame_t extra[8];
@@ -63,6 +64,24 @@ static void add(const vp_can_frame_t *f)
     S.extra[S.nextra++] = *f;
 }
 
+/* the freshness value the next command must carry: the tool side of these tests reads the
+ * controller's (a tool learns it from FRESH and ACK), counting what it sealed but not sent */
+static vp_fv_t next_fv(void)
+{
+    vp_fv_t fv = S.fw.fv;
+    fv.counter = (uint16_t)(fv.counter + S.pending++);
+    return fv;
+}
+
+static void add_cmd(const vp_cmd_t *m)
+{
+    vp_can_frame_t f;
+    const vp_fv_t fv = next_fv();
+    vp_encode_cmd_fv(m, &fv, &f);
+    S.cmd_ctr = (uint8_t)(fv.counter & 0x0Fu);
+    add(&f);
+}
+
 static void tick(void)
 {
     vp_can_frame_t rx[16];
@@ -94,13 +113,14 @@ static void tick(void)
         rx[n++] = S.extra[i];
     }
     S.nextra = 0;
+    S.pending = 0;
     S.ntx = vp_fw_step(&S.fw, S.t_us, rx, n, S.tx, VP_FW_TX_MAX);
     S.tq_seen = false;
     S.sdo_seen = false;
     for (size_t i = 0; i < S.ntx; i++) {
         const vp_can_frame_t *o = &S.tx[i];
         if (o->id == VP_ID_TORQUE) {
-            assert_int_equal(vp_decode_torque(o, &S.tq), VP_OK);
+            assert_int_equal(vp_decode_torque_fv(o, S.fw.fv.token, S.fw.plant_token, &S.tq), VP_OK);
             assert_int_equal(i, S.ntx - 1u); /* TORQUE last */
             assert_int_equal(S.tq.counter, S.ctr);
             S.tq_seen = true;
@@ -134,11 +154,8 @@ static void ticks(int n)
 
 static void cmd(uint8_t c, uint8_t flags, float omega, float gamma)
 {
-    vp_cmd_t m = {c, 0u, vp_sat_i16(omega * 100.0f), vp_sat_i16(gamma * 100.0f), S.cmd_ctr, flags};
-    S.cmd_ctr = (uint8_t)((S.cmd_ctr + 1u) & 0x0Fu);
-    vp_can_frame_t f;
-    vp_encode_cmd(&m, &f);
-    add(&f);
+    vp_cmd_t m = {c, 0u, vp_sat_i16(omega * 100.0f), vp_sat_i16(gamma * 100.0f), 0u, flags};
+    add_cmd(&m);
 }
 
 static void test_boot_and_transitions(void **s)
@@ -279,15 +296,13 @@ static void test_fault_e2e_rate(void **s)
     for (int i = 0; i < 5; i++) {
         for (int k = 0; k < 5; k++) {
             vp_cmd_t m = {VP_CMD_STOP, 0u, 0, 0, (uint8_t)k, 0u};
-            vp_can_frame_t f;
-            vp_encode_cmd(&m, &f);
-            f.data[7] ^= 0xFFu;
-            add(&f);
+            add_cmd(&m);
+            S.extra[S.nextra - 1u].data[7] ^= 0xFFu;
         }
         tick();
         assert_int_equal(S.fw.state, VP_ST_SPINUP); /* never acted upon */
     }
-    assert_true(S.fw.rx.bad_crc >= 25u);
+    assert_true(S.fw.rx.bad_auth >= 25u); /* a CMD's CRC is its freshness check */
     ticks(110);
     expect_fault(VP_FLT_E2E_RATE, VP_EMCY_PROTOCOL);
 }
@@ -481,12 +496,17 @@ static void sdo(uint8_t cs, uint16_t idx, uint8_t sub, uint32_t data)
 {
     vp_sdo_t m = {VP_NODE_FW, cs, idx, sub, data};
     vp_can_frame_t f;
-    vp_encode_sdo(&m, true, &f);
+    if ((cs & 0xE0u) == 0x20u && sub == 0u) { /* a download: sealed (the sub-index byte) */
+        const vp_fv_t fv = next_fv();
+        vp_encode_sdo_fv(&m, &fv, &f);
+    } else {
+        vp_encode_sdo(&m, true, &f);
+    }
     add(&f);
     tick();
     assert_true(S.sdo_seen);
     assert_int_equal(S.sdo.index, idx);
-    assert_int_equal(S.sdo.sub, sub);
+    assert_int_equal(S.sdo.sub, f.data[3]);
 }
 
 static uint16_t idx_of(const char *name)
@@ -514,15 +534,30 @@ static void test_sdo(void **s)
     assert_int_equal(S.sdo.cs, VP_SDO_SCS_DOWNLOAD_OK);
     sdo(VP_SDO_CCS_UPLOAD, idx_of("gamma_ref_deg"), 0, 0);
     assert_true(vp_u2f(S.sdo.data) == 45.0f);
-    /* integer parameter written as REAL32 */
-    sdo(VP_SDO_CCS_DOWNLOAD, idx_of("orbit_revs"), 0, vp_f2u(8.0f));
+    /* integer parameters travel as integers (UNSIGNED32): exact beyond 2^24, where a REAL32
+     * loses single counts; the bits of a REAL32 are a huge integer, out of range */
+    sdo(VP_SDO_CCS_DOWNLOAD, idx_of("orbit_revs"), 0, 8u);
     assert_int_equal(S.sdo.cs, VP_SDO_SCS_DOWNLOAD_OK);
     assert_int_equal(S.fw.p.orbit_revs, 8u);
-    sdo(VP_SDO_CCS_DOWNLOAD, idx_of("orbit_revs"), 0, vp_f2u(2.5f));
+    sdo(VP_SDO_CCS_DOWNLOAD, idx_of("orbit_revs"), 0, vp_f2u(8.0f));
     assert_int_equal(S.sdo.cs, VP_SDO_ABORT);
     assert_int_equal(S.sdo.data, VP_SDO_ABORT_RANGE);
+    sdo(VP_SDO_CCS_DOWNLOAD, idx_of("spinup_timeout_us"), 0, 20000001u);
+    assert_int_equal(S.sdo.cs, VP_SDO_SCS_DOWNLOAD_OK);
+    assert_int_equal(S.fw.p.spinup_timeout_us, 20000001u);
+    sdo(VP_SDO_CCS_UPLOAD, idx_of("spinup_timeout_us"), 0, 0);
+    assert_int_equal(S.sdo.data, 20000001u);
+    sdo(VP_SDO_CCS_DOWNLOAD, idx_of("spinup_timeout_us"), 0, 600000001u); /* max 6e8 */
+    assert_int_equal(S.sdo.data, VP_SDO_ABORT_RANGE);
+    /* INTEGER32: negative offsets as two's complement */
+    sdo(VP_SDO_CCS_DOWNLOAD, idx_of("enc_offset[0]"), 0, (uint32_t)-16777215);
+    assert_int_equal(S.sdo.cs, VP_SDO_SCS_DOWNLOAD_OK);
+    assert_int_equal(S.fw.p.enc_offset[0], -16777215);
+    sdo(VP_SDO_CCS_DOWNLOAD, idx_of("enc_offset[0]"), 0, (uint32_t)-16777217);
+    assert_int_equal(S.sdo.data, VP_SDO_ABORT_RANGE);
+    sdo(VP_SDO_CCS_DOWNLOAD, idx_of("enc_offset[0]"), 0, 0u);
     /* out of range, NaN, and a stability violation */
-    sdo(VP_SDO_CCS_DOWNLOAD, idx_of("count_bits"), 0, vp_f2u(40.0f));
+    sdo(VP_SDO_CCS_DOWNLOAD, idx_of("count_bits"), 0, 40u);
     assert_int_equal(S.sdo.data, VP_SDO_ABORT_RANGE);
     sdo(VP_SDO_CCS_DOWNLOAD, idx_of("tau_max"), 0, vp_f2u(NAN));
     assert_int_equal(S.sdo.data, VP_SDO_ABORT_RANGE);
@@ -533,10 +568,10 @@ static void test_sdo(void **s)
     /* diagnostics: readable, read-only */
     sdo(VP_SDO_CCS_UPLOAD, VP_FW_OD_DIAG + 0u, 0, 0);
     assert_int_equal(S.sdo.cs, VP_SDO_SCS_UPLOAD_4);
-    assert_true(vp_u2f(S.sdo.data) == (float)VP_ST_IDLE);
+    assert_int_equal(S.sdo.data, VP_ST_IDLE);         /* a counter or state: an integer */
     sdo(VP_SDO_CCS_UPLOAD, VP_FW_OD_DIAG + 3u, 0, 0); /* rx_ok */
-    assert_true(vp_u2f(S.sdo.data) > 5.0f);
-    sdo(VP_SDO_CCS_DOWNLOAD, VP_FW_OD_DIAG + 0u, 0, vp_f2u(3.0f));
+    assert_true(S.sdo.data > 5u && S.sdo.data <= S.fw.rx.ok);
+    sdo(VP_SDO_CCS_DOWNLOAD, VP_FW_OD_DIAG + 0u, 0, 3u);
     assert_int_equal(S.sdo.data, VP_SDO_ABORT_READONLY);
     /* unknown objects and subindices */
     sdo(VP_SDO_CCS_UPLOAD, 0x3000u, 0, 0);
@@ -554,7 +589,7 @@ static void test_sdo(void **s)
     cmd(VP_CMD_START, 0u, 0.0f, 0.0f);
     tick();
     assert_int_equal(S.fw.state, VP_ST_SPINUP);
-    sdo(VP_SDO_CCS_DOWNLOAD, idx_of("count_bits"), 0, vp_f2u(32.0f));
+    sdo(VP_SDO_CCS_DOWNLOAD, idx_of("count_bits"), 0, 32u);
     assert_int_equal(S.sdo.data, VP_SDO_ABORT_STATE);
     sdo(VP_SDO_CCS_DOWNLOAD, idx_of("phase_kp"), 0, vp_f2u(900.0f));
     assert_int_equal(S.sdo.cs, VP_SDO_SCS_DOWNLOAD_OK);
@@ -587,7 +622,7 @@ static void test_cmd_ack(void **s)
     S.send_enc = false;
     cmd(VP_CMD_START, VP_CMD_F_OMEGA, 94.25f, 0.0f);
     tick();
-    expect_ack(VP_CMD_START, 0, VP_ACK_NOT_READY, VP_ST_BOOT);
+    expect_ack(VP_CMD_START, S.cmd_ctr, VP_ACK_NOT_READY, VP_ST_BOOT);
     assert_int_equal(S.fw.state, VP_ST_BOOT);
     S.send_enc = true;
     ticks(5);
@@ -595,36 +630,35 @@ static void test_cmd_ack(void **s)
     /* STOP when idle: nothing to do; START: applied, SPINUP */
     cmd(VP_CMD_STOP, 0u, 0.0f, 0.0f);
     tick();
-    expect_ack(VP_CMD_STOP, 1, VP_ACK_NO_CHANGE, VP_ST_IDLE);
+    expect_ack(VP_CMD_STOP, S.cmd_ctr, VP_ACK_NO_CHANGE, VP_ST_IDLE);
     cmd(VP_CMD_START, VP_CMD_F_OMEGA, 94.25f, 0.0f);
     tick();
-    expect_ack(VP_CMD_START, 2, VP_ACK_APPLIED, VP_ST_SPINUP);
+    expect_ack(VP_CMD_START, S.cmd_ctr, VP_ACK_APPLIED, VP_ST_SPINUP);
     /* the same frame again within 100 ms: a repeat, not applied twice, answered again */
     vp_cmd_t m = {VP_CMD_SET, 0u, 0, 1000, 9u, VP_CMD_F_GAMMA};
-    vp_can_frame_t f;
-    vp_encode_cmd(&m, &f);
-    add(&f);
+    add_cmd(&m);
+    const vp_can_frame_t f = S.extra[S.nextra - 1u];
     tick();
-    expect_ack(VP_CMD_SET, 9, VP_ACK_APPLIED, VP_ST_SPINUP);
+    const uint8_t c9 = S.cmd_ctr;
+    expect_ack(VP_CMD_SET, c9, VP_ACK_APPLIED, VP_ST_SPINUP);
     uint32_t rep = S.fw.rx.repeated;
     add(&f);
     tick();
-    expect_ack(VP_CMD_SET, 9, VP_ACK_APPLIED, VP_ST_SPINUP);
+    expect_ack(VP_CMD_SET, c9, VP_ACK_APPLIED, VP_ST_SPINUP);
     assert_int_equal(S.fw.rx.repeated, rep + 1u);
     /* out of range: refused, with its reason */
     cmd(VP_CMD_SET, VP_CMD_F_OMEGA, 300.0f, 0.0f);
     tick();
-    expect_ack(VP_CMD_SET, 3, VP_ACK_REFUSED_RANGE, VP_ST_SPINUP);
+    expect_ack(VP_CMD_SET, S.cmd_ctr, VP_ACK_REFUSED_RANGE, VP_ST_SPINUP);
     assert_true(S.fw.p.omega_ref < 100.0f);
     /* orbit mode, then a GammaRef without Mode: ambiguous */
     vp_cmd_t o = {VP_CMD_SET, VP_MODE_ORBIT, 0, 3000, 10u, VP_CMD_F_GAMMA | VP_CMD_F_MODE};
-    vp_encode_cmd(&o, &f);
-    add(&f);
+    add_cmd(&o);
     tick();
-    expect_ack(VP_CMD_SET, 10, VP_ACK_APPLIED, VP_ST_SPINUP);
+    expect_ack(VP_CMD_SET, S.cmd_ctr, VP_ACK_APPLIED, VP_ST_SPINUP);
     cmd(VP_CMD_SET, VP_CMD_F_GAMMA, 0.0f, 20.0f);
     tick();
-    expect_ack(VP_CMD_SET, 4, VP_ACK_AMBIGUOUS, VP_ST_SPINUP);
+    expect_ack(VP_CMD_SET, S.cmd_ctr, VP_ACK_AMBIGUOUS, VP_ST_SPINUP);
     /* a damaged CMD gets no answer (it is not known what it said) */
     cmd(VP_CMD_STOP, 0u, 0.0f, 0.0f);
     S.extra[S.nextra - 1].data[7] ^= 0xFFu;
@@ -637,12 +671,12 @@ static void test_cmd_ack(void **s)
     assert_int_equal(S.fw.state, VP_ST_FAULT);
     cmd(VP_CMD_START, 0u, 0.0f, 0.0f);
     tick();
-    expect_ack(VP_CMD_START, 6, VP_ACK_REFUSED_STATE, VP_ST_FAULT);
+    expect_ack(VP_CMD_START, S.cmd_ctr, VP_ACK_REFUSED_STATE, VP_ST_FAULT);
     assert_int_equal(S.ack.fault, VP_FLT_ENCODER);
     assert_int_equal(S.fw.state, VP_ST_FAULT);
     cmd(VP_CMD_RESET, 0u, 0.0f, 0.0f);
     tick();
-    expect_ack(VP_CMD_RESET, 7, VP_ACK_APPLIED, VP_ST_IDLE);
+    expect_ack(VP_CMD_RESET, S.cmd_ctr, VP_ACK_APPLIED, VP_ST_IDLE);
 }
 
 static void test_tx_capacity(void **s)

@@ -52,7 +52,7 @@ static vp_can_frame_t cmd_frame(uint8_t cmd, uint8_t counter)
     c.omega_crads = 9425;
     c.counter = counter;
     vp_can_frame_t f;
-    vp_encode_cmd(&c, &f);
+    vp_encode_cmd_fv(&c, &h.fw.fv, &f); /* sealed with the controller's freshness value */
     return f;
 }
 
@@ -69,7 +69,7 @@ static int feed(vp_can_frame_t *b, size_t n, unsigned *steps)
         }
         for (size_t k = 0; k < m; k++) {
             vp_torque_t t;
-            if (vp_decode_torque(&tx[k], &t) == VP_OK) {
+            if (vp_decode_torque_fv(&tx[k], h.fw.fv.token, h.fw.plant_token, &t) == VP_OK) {
                 tq = t.counter;
             }
         }
@@ -185,7 +185,7 @@ static void test_damaged_frames_not_dropped(void **s)
         size_t m = fwhost_on_frame(&h, &b[i], tx, FWHOST_TX_MAX);
         for (size_t j = 0; j < m; j++) {
             vp_torque_t t;
-            if (vp_decode_torque(&tx[j], &t) == VP_OK) {
+            if (vp_decode_torque_fv(&tx[j], h.fw.fv.token, h.fw.plant_token, &t) == VP_OK) {
                 tq = t.counter;
             }
         }
@@ -267,7 +267,7 @@ static void test_gather_long_backlog(void **s)
         steps += m > 0;
         for (size_t j = 0; j < m; j++) {
             vp_torque_t t;
-            if (vp_decode_torque(&tx[j], &t) == VP_OK) {
+            if (vp_decode_torque_fv(&tx[j], h.fw.fv.token, h.fw.plant_token, &t) == VP_OK) {
                 tq = t.counter;
             }
         }
@@ -545,7 +545,7 @@ static int torque_counter(const vp_can_frame_t *tx, size_t n)
     int tq = -1;
     for (size_t k = 0; k < n; k++) {
         vp_torque_t t;
-        if (vp_decode_torque(&tx[k], &t) == VP_OK) {
+        if (vp_decode_torque_fv(&tx[k], h.fw.fv.token, h.fw.plant_token, &t) == VP_OK) {
             tq = t.counter;
         }
     }

@@ -364,7 +364,7 @@ static void test_roundtrip_canopen(void **st)
     vp_encode_emcy(&et, &f);
     assert_int_equal(vp_decode_emcy(&f, &eo), VP_OK);
     assert_int_equal(eo.vp_fault, VP_FLT_TORQUE_LIMIT);
-    f.data[3] = VP_FLT_TORQUE_LIMIT + 1;
+    f.data[3] = VP_FLT_LAST + 1; /* beyond the last fault code (DUP_NODE) */
     assert_int_equal(vp_decode_emcy(&f, &eo), VP_E_RANGE);
 
     const vp_sdo_t s = {.node = VP_NODE_FW,
@@ -503,7 +503,7 @@ static void test_bad_frames_range(void **st)
     /* the encoders do not validate; a sealed but out-of-range frame has a valid CRC */
     vp_encode_status(&(vp_status_t){.state = 6}, &f);
     expect_reject(dec_status, &f, VP_E_RANGE, &stats);
-    vp_encode_status(&(vp_status_t){.state = 0, .fault = 11}, &f);
+    vp_encode_status(&(vp_status_t){.state = 0, .fault = 12}, &f);
     expect_reject(dec_status, &f, VP_E_RANGE, &stats);
     vp_encode_status(&(vp_status_t){.gamma_cdeg = 18001}, &f);
     expect_reject(dec_status, &f, VP_E_RANGE, &stats);
@@ -513,7 +513,7 @@ static void test_bad_frames_range(void **st)
     expect_reject(dec_orbit, &f, VP_E_RANGE, &stats);
     vp_encode_loop(&(vp_loop_t){.gamma_ref_cdeg = 18001}, &f);
     expect_reject(dec_loop, &f, VP_E_RANGE, &stats);
-    vp_encode_loop(&(vp_loop_t){.faults = 0x0400}, &f); /* no fault code 11 */
+    vp_encode_loop(&(vp_loop_t){.faults = 0x0800}, &f); /* no fault code 12 */
     expect_reject(dec_loop, &f, VP_E_RANGE, &stats);
     vp_encode_cmd(&(vp_cmd_t){.cmd = 5}, &f);
     expect_reject(dec_cmd, &f, VP_E_RANGE, &stats);
@@ -525,7 +525,7 @@ static void test_bad_frames_range(void **st)
     expect_reject(dec_hb, &f, VP_E_RANGE, &stats);
     vp_encode_hb(&(vp_hb_t){.node = 1, .state = 0x80}, &f);
     expect_reject(dec_hb, &f, VP_E_RANGE, &stats);
-    vp_encode_emcy(&(vp_emcy_t){.node = 2, .vp_fault = 11}, &f);
+    vp_encode_emcy(&(vp_emcy_t){.node = 2, .vp_fault = 12}, &f);
     expect_reject(dec_emcy, &f, VP_E_RANGE, &stats);
     assert_int_equal(stats.bad_range, 13);
     assert_int_equal(vp_rx_stats_rejected(&stats), 13);
@@ -725,7 +725,9 @@ static void test_names(void **st)
     assert_string_equal(vp_fault_str(VP_FLT_SYNC_TIMEOUT), "SYNC_TIMEOUT");
     assert_string_equal(vp_fault_str(VP_FLT_DRIVE_WDG), "DRIVE_WDG");
     assert_string_equal(vp_fault_str(VP_FLT_TORQUE_LIMIT), "TORQUE_LIMIT");
-    assert_string_equal(vp_fault_str(11), "?");
+    assert_string_equal(vp_fault_str(VP_FLT_DUP_NODE), "DUP_NODE");
+    assert_string_equal(vp_fault_str(12), "?");
+    assert_string_equal(vp_rc_str(VP_E_AUTH), "not fresh");
 }
 
 /* ---- unit helpers ----------------------------------------------------------------------- */
@@ -780,11 +782,11 @@ static void test_frame_set_default(void **st)
     vp_frame_desc_t set[VP_FRAME_SET_MAX];
     const size_t n = vp_frame_set_default(VP_PERIOD_IO_US, set, VP_FRAME_SET_MAX);
     assert_true(n <= VP_FRAME_SET_MAX);
-    assert_int_equal(n, 20);
+    assert_int_equal(n, 22);
     assert_int_equal(vp_frame_set_default(VP_PERIOD_IO_US, NULL, 0), n);
     const double pct = vp_bus_load_pct(set, n, 1000000u);
     assert_true(pct <= 40.0);
-    assert_true(pct > 39.65 && pct < 39.67); /* 396600 bit/s */
+    assert_true(pct > 39.92 && pct < 39.94); /* 399300 bit/s: SHAPE, SHAPEQ, FRESH of both nodes */
 
     const struct {
         uint32_t id;
@@ -802,6 +804,8 @@ static void test_frame_set_default(void **st)
                {0x701, 1, 100000},
                {0x702, 1, 100000},
                {0x703, 1, 100000},
+               {0x2C1, 8, 100000},
+               {0x2C2, 8, 100000},
                {VP_ID_CMD, 8, 0},
                {VP_ID_ACK, 8, 0},
                {0x081, 8, 0},
@@ -839,7 +843,7 @@ static void test_frame_set_default(void **st)
     vp_frame_set_default(500, set, VP_FRAME_SET_MAX);
     assert_int_equal(find(set, n, VP_ID_ACC)->period_us, 1000);
     const double pct2 = vp_bus_load_pct(set, n, 1000000u);
-    assert_true(pct2 > 77.90 && pct2 < 77.92); /* 2*382500 + 14100 bit/s */
+    assert_true(pct2 > 78.17 && pct2 < 78.19); /* 2*382500 + 14100 + 2700 (FRESH) bit/s */
     assert_true(vp_bus_load_pct(set, n, 0u) == 0.0);
     assert_true(vp_bus_load_pct(set, 0, 1000000u) == 0.0);
 }

@@ -34,6 +34,7 @@ static struct {
     int rx_error;        /* the next receive fails */
     uint64_t stop_at;    /* stop requested once the plant began this tick (0: never) */
     unsigned n_rec, n_torque_rec, n_emcy;
+    unsigned n_fresh_fw_rec; /* FRESH 0x2C2: the plant takes it too */
     uint64_t last_rec_us;
     uint64_t waited_us;  /* receive timeouts spent waiting */
     uint64_t fw_wake_ns; /* > 0: the controller is stalled until then */
@@ -78,6 +79,7 @@ static void t_record(void *ctx, uint64_t t_us, const vp_can_frame_t *f)
     }
     T.n_torque_rec += f->id == VP_ID_TORQUE;
     T.n_emcy += f->id == VP_ID_EMCY(VP_NODE_PLANT);
+    T.n_fresh_fw_rec += f->id == VP_ID_FRESH(VP_NODE_FW);
 }
 
 /* the controller in process: everything that reached its port, answered at once */
@@ -182,7 +184,8 @@ static void test_lockstep_every_tick_answered(void **s)
     setup_run(VP_PACE_LOCKSTEP);
     assert_int_equal(vp_prun_run(&run, 3000, NULL, NULL), 0);
     assert_int_equal(pn.tick, 3000);
-    assert_int_equal(pn.rx.ok, 3000);
+    assert_int_equal(pn.rx.ok, 3000 + T.n_fresh_fw_rec); /* every TORQUE, every FRESH */
+    assert_true(T.n_fresh_fw_rec >= 30u);                /* one per 100 ms and at boot */
     assert_int_equal(pn.ticks_without_torque, 0);
     assert_int_equal(run.st.lockstep_timeouts, 0);
     assert_int_equal(T.n_torque_rec, 3000);
@@ -254,7 +257,10 @@ static void test_dead_peer_and_back(void **s)
             assert_int_equal(ev_seen[k], 0);
         }
     }
-    assert_int_equal(pn.ticks_without_torque, 10);
+    /* and tick 310's: sealed for the epoch before the cut (the controller missed the plant's
+     * FRESH while down), answers the tick but is refused; the FRESH again, torque from 311 */
+    assert_int_equal(pn.ticks_without_torque, 11);
+    assert_int_equal(pn.torque_unauth, 1);
     assert_int_equal(T.waited_us, 3000000u + 9u * 1000u);
     assert_false(run.degraded);
     assert_int_equal(pn.wdg_trips, 1);
@@ -308,7 +314,7 @@ static void test_watchdog_only_while_driving(void **s)
     char err[128];
     assert_int_equal(fwhost_start(&fh, &fp, false, 0.0f, 0.0f, err, sizeof err), 0);
     assert_int_equal(vp_prun_run(&run, 500, NULL, NULL), 0);
-    assert_int_equal(pn.rx.ok, 500);
+    assert_int_equal(pn.torque_ok, 500);
     T.fw_silent = 1;
     assert_int_equal(vp_prun_run(&run, 600, NULL, NULL), 0);
     assert_int_equal(pn.wdg_trips, 0);
@@ -333,7 +339,8 @@ static void test_realtime_deadlines(void **s)
     assert_int_equal(run.st.lockstep_timeouts, 0);
     /* the deadlines are absolute: the late ticks caught up, the run took its 50 periods */
     assert_int_equal(T.now_ns, 5000000u + 50u * 1000000u);
-    assert_int_equal(pn.rx.ok, 50); /* the in-process controller answers within the period */
+    /* the in-process controller answers within the period (and announces its FRESH) */
+    assert_int_equal(pn.rx.ok, 50 + T.n_fresh_fw_rec);
     teardown_run();
     setup_run(VP_PACE_REALTIME);
     run.cfg.time_scale = 0.2;

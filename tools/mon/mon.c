@@ -13,6 +13,7 @@
 void mon_init(mon_t *m)
 {
     memset(m, 0, sizeof *m);
+    mon_fv_reset();
 }
 
 void mon_reset(mon_t *m)
@@ -31,6 +32,7 @@ static void count_rc(mon_stat_t *s, vp_rc_t rc)
         s->ok++;
         break;
     case VP_E_CRC:
+    case VP_E_AUTH: /* the CRC of CMD and TORQUE is their freshness check too */
         s->bad_crc++;
         break;
     case VP_E_DLC:
@@ -140,6 +142,7 @@ void mon_feed(mon_t *m, uint64_t t_us, const vp_can_frame_t *f)
     s->last = *f;
     int64_t raw[MON_SIG_MAX];
     vp_rc_t rc = judge(m, d, s, raw, (vp_rc_t)d->decode(f, raw));
+    mon_fv_hear(f); /* after its own decode: a CMD is checked with the value before it */
     s->ring[s->ring_head] = t_us;
     s->ring_tick[s->ring_head] = m->ticks;
     s->ring_head = (s->ring_head + 1u) % MON_RING;
@@ -336,7 +339,7 @@ static void fw_alarms(const mon_t *m, mon_alarms_t *a)
     }
     if (m->st[lp].have && m->st[lp].raw[2] != 0) {
         int len = snprintf(t, sizeof t, "FW latched faults:");
-        for (uint8_t c = 1; c <= VP_FLT_TORQUE_LIMIT && len < (int)sizeof t; c++) {
+        for (uint8_t c = 1; c <= VP_FLT_LAST && len < (int)sizeof t; c++) {
             if (m->st[lp].raw[2] & (1 << (c - 1))) {
                 len += snprintf(t + len, sizeof t - (size_t)len, " %s", vp_fault_str(c));
             }

@@ -65,6 +65,10 @@ const mon_msg_t *mon_msgs(size_t *n);
 int mon_msg_index(uint32_t id);
 /* by DBC name (case-insensitive) or id ("0x282", "282"); -1 when unknown */
 int mon_msg_lookup(const char *name_or_id);
+/* the freshness value the monitor decodes TORQUE and CMD with: every frame goes through
+ * mon_fv_hear (FRESH of both nodes, ACK) before it is decoded; mon_fv_reset forgets it */
+void mon_fv_hear(const vp_can_frame_t *f);
+void mon_fv_reset(void);
 /* the value's text in the signal's value table, NULL when none */
 const char *mon_enum_str(const mon_sig_t *s, int64_t raw);
 /* physical value of a raw signal value */

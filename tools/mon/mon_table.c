@@ -20,12 +20,13 @@ static const mon_enum_t k_state[] = {{0, "BOOT"},     {1, "IDLE"},  {2, "SPINUP"
 static const mon_enum_t k_fault[] = {{0, "NONE"},      {1, "SYNC_TIMEOUT"},  {2, "SENSOR_TIMEOUT"},
                                      {3, "E2E_RATE"},  {4, "OVERSPEED"},     {5, "LOCK_LOST"},
                                      {6, "PLANT_HB"},  {7, "ENCODER"},       {8, "PARAM"},
-                                     {9, "DRIVE_WDG"}, {10, "TORQUE_LIMIT"}, {0, NULL}};
+                                     {9, "DRIVE_WDG"}, {10, "TORQUE_LIMIT"}, {11, "DUP_NODE"},
+                                     {0, NULL}};
 static const mon_enum_t k_cmd[] = {{0, "NOP"},   {1, "START"}, {2, "STOP"},
                                    {3, "RESET"}, {4, "SET"},   {0, NULL}};
-static const mon_enum_t k_result[] = {{0, "APPLIED"},   {1, "NO_CHANGE"},     {2, "REFUSED_STATE"},
-                                      {3, "NOT_READY"}, {4, "REFUSED_RANGE"}, {5, "AMBIGUOUS"},
-                                      {0, NULL}};
+static const mon_enum_t k_result[] = {
+    {0, "APPLIED"},       {1, "NO_CHANGE"}, {2, "REFUSED_STATE"}, {3, "NOT_READY"},
+    {4, "REFUSED_RANGE"}, {5, "AMBIGUOUS"}, {6, "NOT_FRESH"},     {0, NULL}};
 static const mon_enum_t k_mode[] = {{0, "PHASE"}, {1, "ORBIT"}, {2, "SHAPE"}, {0, NULL}};
 static const mon_enum_t k_sense[] = {{0, "NONE"}, {1, "CCW"}, {2, "CW"}, {0, NULL}};
 static const mon_enum_t k_target[] = {{0, "NONE"},    {1, "ZETA"},   {2, "LINE"},
@@ -34,11 +35,17 @@ static const mon_enum_t k_nmt[] = {
     {0, "BOOTUP"}, {4, "STOPPED"}, {5, "OPERATIONAL"}, {127, "PRE_OPERATIONAL"}, {0, NULL}};
 static const mon_enum_t k_emcy[] = {{0x0000, "NO_ERROR"}, {0x8100, "COMM"},   {0x8130, "HEARTBEAT"},
                                     {0x8200, "PROTOCOL"}, {0xFF00, "DEVICE"}, {0, NULL}};
-static const mon_enum_t k_sdo_req[] = {{0x23, "DOWNLOAD_4"}, {0x2B, "DOWNLOAD_2"},
-                                       {0x2F, "DOWNLOAD_1"}, {0x40, "UPLOAD"},
-                                       {0x80, "ABORT"},      {0, NULL}};
+static const mon_enum_t k_emcy_reg[] = {{0, "NONE"}, {0x11, "GENERIC_COMMUNICATION"}, {0, NULL}};
+static const mon_enum_t k_sdo_abort[] = {
+    {0x05040001, "ABORT_CS"},       {0x06070010, "ABORT_TYPE"},
+    {0x06010002, "ABORT_READONLY"}, {0x06020000, "ABORT_NO_OBJECT"},
+    {0x06090030, "ABORT_RANGE"},    {0x08000020, "ABORT_NOT_FRESH"},
+    {0x08000022, "ABORT_STATE"},    {0, NULL}};
+static const mon_enum_t k_sdo_req[] = {
+    {0x22, "DOWNLOAD_NOSIZE"}, {0x27, "DOWNLOAD_3"}, {0x23, "DOWNLOAD_4"}, {0x2B, "DOWNLOAD_2"},
+    {0x2F, "DOWNLOAD_1"},      {0x40, "UPLOAD"},     {0x80, "ABORT"},      {0, NULL}};
 static const mon_enum_t k_sdo_rsp[] = {
-    {0x43, "UPLOAD_4"}, {0x60, "DOWNLOAD_OK"}, {0x80, "ABORT"}, {0, NULL}};
+    {0x43, "UPLOAD_4"}, {0x4F, "UPLOAD_1"}, {0x60, "DOWNLOAD_OK"}, {0x80, "ABORT"}, {0, NULL}};
 
 /* ---- signals (DBC SG_, in the DBC's order) ----------------------------------- */
 
@@ -107,8 +114,13 @@ static const mon_sig_t s_ack[] = {E("Cmd", k_cmd),
                                   E("Result", k_result),
                                   E("State", k_state),
                                   E("Fault", k_fault),
+                                  V("FvNext", "", 1),
                                   CNT,
                                   CRC};
+static const mon_sig_t s_fresh_p[] = {V("Token", "", 1), V("BoundToken", "", 1), CNT,
+                                      V("F_Boot", "", 1), CRC};
+static const mon_sig_t s_fresh_f[] = {V("Token", "", 1), V("CmdCounterNext", "", 1), CNT,
+                                      V("F_Boot", "", 1), CRC};
 static const mon_sig_t s_cmd[] = {E("Cmd", k_cmd),
                                   E("Mode", k_mode),
                                   V("OmegaRef", "rad/s", 0.01),
@@ -119,12 +131,42 @@ static const mon_sig_t s_cmd[] = {E("Cmd", k_cmd),
                                   V("F_Mode", "", 1),
                                   CRC};
 static const mon_sig_t s_hb[] = {E("NMT_State", k_nmt)};
-static const mon_sig_t s_emcy[] = {E("ErrorCode", k_emcy), V("ErrorRegister", "", 1),
+static const mon_sig_t s_emcy[] = {E("ErrorCode", k_emcy), E("ErrorRegister", k_emcy_reg),
                                    E("VpFault", k_fault), V("Info", "", 1)};
 static const mon_sig_t s_sdo_req[] = {E("CS", k_sdo_req), V("Index", "", 1), V("SubIndex", "", 1),
                                       V("Data", "", 1)};
 static const mon_sig_t s_sdo_rsp[] = {E("CS", k_sdo_rsp), V("Index", "", 1), V("SubIndex", "", 1),
-                                      V("Data", "", 1)};
+                                      E("Data", k_sdo_abort)};
+
+/* ---- the freshness value, as the bus announces it (FRESH 0x2C1/0x2C2, ACK) ---------- */
+
+/* TORQUE is sealed for the controller's boot and the plant's epoch, CMD for the controller's
+ * boot and command counter (vp/proto.h "freshness"): the monitor decodes them with what it
+ * heard last. One monitor per process. */
+static vp_fv_t g_fv;
+static uint32_t g_plant_token;
+
+void mon_fv_hear(const vp_can_frame_t *f)
+{
+    vp_fresh_t fr;
+    vp_ack_t a;
+    if (vp_decode_fresh(f, &fr) == VP_OK) {
+        if (fr.node == VP_NODE_FW) {
+            g_fv.token = fr.token;
+            g_fv.counter = fr.value;
+        } else if (fr.node == VP_NODE_PLANT) {
+            g_plant_token = fr.token;
+        }
+    } else if (f->id == VP_ID_ACK && vp_decode_ack(f, &a) == VP_OK) {
+        g_fv.counter = vp_fv_counter_next(g_fv.counter, a.fv_next);
+    }
+}
+
+void mon_fv_reset(void)
+{
+    memset(&g_fv, 0, sizeof g_fv);
+    g_plant_token = 0;
+}
 
 /* ---- decoders: the codec's struct to the raw signal values ----------------------- */
 
@@ -198,7 +240,16 @@ static int dec_disp(const vp_can_frame_t *f, int64_t r[MON_SIG_MAX])
 static int dec_torque(const vp_can_frame_t *f, int64_t r[MON_SIG_MAX])
 {
     vp_torque_t m;
-    vp_rc_t rc = vp_decode_torque(f, &m);
+    vp_rc_t rc = vp_decode_torque_fv(f, g_fv.token, g_plant_token, &m);
+    if (rc == VP_E_AUTH && vp_decode_torque(f, &m) == VP_OK) {
+        rc = VP_OK; /* a controller of the protocol before freshness (a recording of one) */
+    } else if (rc == VP_E_AUTH && (g_fv.token == 0u || g_plant_token == 0u)) {
+        /* a monitor that joined the bus has not heard both FRESH frames yet (they come every
+         * 100 ms): the CRC cannot be checked; decoded unchecked rather than counted as damage */
+        vp_can_frame_t g = *f;
+        g.data[f->dlc - 1u] = vp_crc8(f->id, f->data, f->dlc - 1u);
+        rc = vp_decode_torque(&g, &m);
+    }
     if (rc == VP_OK) {
         r[0] = m.cnm[0];
         r[1] = m.cnm[1];
@@ -299,7 +350,12 @@ static int dec_loop(const vp_can_frame_t *f, int64_t r[MON_SIG_MAX])
 static int dec_cmd(const vp_can_frame_t *f, int64_t r[MON_SIG_MAX])
 {
     vp_cmd_t m;
-    vp_rc_t rc = vp_decode_cmd(f, &m);
+    vp_rc_t rc = vp_decode_cmd_fv(f, &g_fv, &m);
+    if (rc == VP_E_AUTH && vp_decode_cmd(f, &m) == VP_OK) {
+        /* sealed the old way (plain E2E CRC intact): the protocol before freshness, or a tool
+         * of it, which the controller answers ACK NOT_FRESH; shown as what it asks */
+        rc = VP_OK;
+    }
     if (rc == VP_OK) {
         r[0] = m.cmd;
         r[1] = m.mode;
@@ -324,8 +380,23 @@ static int dec_ack(const vp_can_frame_t *f, int64_t r[MON_SIG_MAX])
         r[2] = m.result;
         r[3] = m.state;
         r[4] = m.fault;
-        r[5] = m.counter;
-        r[6] = crc_of(f);
+        r[5] = m.fv_next;
+        r[6] = m.counter;
+        r[7] = crc_of(f);
+    }
+    return rc;
+}
+
+static int dec_fresh(const vp_can_frame_t *f, int64_t r[MON_SIG_MAX])
+{
+    vp_fresh_t m;
+    vp_rc_t rc = vp_decode_fresh(f, &m);
+    if (rc == VP_OK) {
+        r[0] = m.token;
+        r[1] = m.value;
+        r[2] = m.counter;
+        r[3] = bit(m.flags, VP_FRESH_F_BOOT);
+        r[4] = crc_of(f);
     }
     return rc;
 }
@@ -395,6 +466,10 @@ static const mon_msg_t k_msgs[] = {
     {VP_ID_SHAPEQ, "SHAPEQ", VP_DLC_SHAPEQ, F, 100, MON_E2E_SEQ, N(s_shapeq), s_shapeq, dec_shapeq},
     {VP_ID_LOOP, "LOOP", VP_DLC_LOOP, F, 100, MON_E2E_SEQ, N(s_loop), s_loop, dec_loop},
     {VP_ID_ACK, "ACK", VP_DLC_ACK, F, 0, MON_E2E_SEQ, N(s_ack), s_ack, dec_ack},
+    {VP_ID_FRESH(P), "FRESH_PLANT", VP_DLC_FRESH, P, 100, MON_E2E_SEQ, N(s_fresh_p), s_fresh_p,
+     dec_fresh},
+    {VP_ID_FRESH(F), "FRESH_FW", VP_DLC_FRESH, F, 100, MON_E2E_SEQ, N(s_fresh_f), s_fresh_f,
+     dec_fresh},
     {VP_ID_CMD, "CMD", VP_DLC_CMD, T, 0, MON_E2E_CRC, N(s_cmd), s_cmd, dec_cmd},
     {VP_ID_HB(P), "HB_PLANT", VP_DLC_HB, P, 100, MON_E2E_NONE, N(s_hb), s_hb, dec_hb},
     {VP_ID_HB(F), "HB_FW", VP_DLC_HB, F, 100, MON_E2E_NONE, N(s_hb), s_hb, dec_hb},

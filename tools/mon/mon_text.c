@@ -61,7 +61,7 @@ static void latched(int64_t bits, char *buf, size_t cap)
 {
     size_t len = 0;
     buf[0] = '\0';
-    for (uint8_t c = 1; c <= VP_FLT_TORQUE_LIMIT && len + 1 < cap; c++) {
+    for (uint8_t c = 1; c <= VP_FLT_LAST && len + 1 < cap; c++) {
         if (bits & (1 << (c - 1))) {
             int w = snprintf(buf + len, cap - len, "%s%s", len ? "," : "", vp_fault_str(c));
             len += w > 0 ? (size_t)w : 0;

@@ -93,7 +93,7 @@ static void apply_cmd(const tune_cmd_t *c, fwhost_t *fh, vp_pnode_t *pn, uint8_t
     m.counter = *ctr;
     *ctr = (uint8_t)((*ctr + 1u) & 0x0Fu);
     vp_can_frame_t f, tx[FWHOST_TX_MAX];
-    vp_encode_cmd(&m, &f);
+    vp_encode_cmd_fv(&m, &fh->fw.fv, &f); /* sealed as a tool seals it (this boot's value) */
     size_t n = fwhost_on_frame(fh, &f, tx, FWHOST_TX_MAX);
     for (size_t k = 0; k < n; k++) {
         vp_pnode_rx(pn, &tx[k]);

@@ -61,6 +61,7 @@ int vp_fw_init(vp_fw_t *fw, const vp_fw_params_t *p)
     fw->mode = VP_MODE_PHASE;
     fw->zeta_ref_deg = 45.0f;
     fw->stiff = 1.0f;
+    vp_fw_set_boot_token(fw, 0u);
     vp_seq_reset(&fw->seq_sync);
     vp_seq_reset(&fw->seq_enc);
     vp_seq_reset(&fw->seq_acc);
@@ -104,15 +105,15 @@ size_t vp_fw_step(vp_fw_t *fw, uint32_t now_us, const vp_can_frame_t *rx, size_t
 {
     vp_fw_txq_t q = {tx, cap, 0u, 0u};
     fw->t_now = now_us;
-    if (!fw->booted) {
-        vp_fw_tx_boot(fw, &q);
-        vp_fw_reset_supervision_clocks(fw);
-    }
     /* one slot is kept for TORQUE as soon as a SYNC is among the frames */
     for (size_t i = 0; i < nrx; i++) {
         if (rx[i].id == VP_ID_SYNC) {
             q.reserve = 1u;
         }
+    }
+    if (!fw->booted) {
+        vp_fw_tx_boot(fw, &q);
+        vp_fw_reset_supervision_clocks(fw);
     }
     for (size_t i = 0; i < nrx; i++) {
         vp_fw_rx_frame(fw, &rx[i], &q);

@@ -125,6 +125,19 @@ void vp_fw_tx_periodic(vp_fw_t *fw, vp_fw_txq_t *q); /* EMCY on fault entry, HB,
 void vp_fw_tx_torque(vp_fw_t *fw, vp_fw_txq_t *q);   /* the SYNC's answer, last */
 void vp_fw_tx_ack(vp_fw_t *fw, vp_fw_txq_t *q, const vp_cmd_t *c, uint8_t result);
 
+/* ---- fw_fresh.c: freshness of commands, duplicate node ------------------------------------ */
+bool vp_fw_own_id(uint32_t id);
+void vp_fw_rx_own(vp_fw_t *fw, const vp_can_frame_t *f);   /* our id from another sender */
+void vp_fw_rx_fresh(vp_fw_t *fw, const vp_can_frame_t *f); /* the plant's FRESH */
+/* a CMD through the freshness check: VP_OK or VP_E_RANGE when authentic (counter used),
+ * VP_E_AUTH when not (*plain: intact under the old protocol, m filled), else the decode error */
+vp_rc_t vp_fw_cmd_open(vp_fw_t *fw, const vp_can_frame_t *f, vp_cmd_t *m, bool *plain);
+/* an SDO request through the freshness check: 0 go on (a download authentic: counter used,
+ * m->sub 0), -1 refused */
+int vp_fw_sdo_open(vp_fw_t *fw, vp_sdo_t *m);
+void vp_fw_encode_torque(const vp_fw_t *fw, const vp_torque_t *t, vp_can_frame_t *f);
+void vp_fw_tx_fresh(vp_fw_t *fw, vp_fw_txq_t *q, bool boot);
+
 /* ---- fw_rx.c ------------------------------------------------------------------------------ */
 void vp_fw_rx_frame(vp_fw_t *fw, const vp_can_frame_t *f, vp_fw_txq_t *q);
 
@@ -154,11 +167,18 @@ extern const uint16_t vp_fw_n_diags;
 float vp_fw_pdesc_get(const vp_fw_params_t *p, const vp_fw_pdesc_t *d);
 /* 0 ok, -1 not representable in the field's type (non-integral, NaN, beyond the type) */
 int vp_fw_pdesc_set(vp_fw_params_t *p, const vp_fw_pdesc_t *d, float v);
+/* the field's 32 bits as they go over SDO (its own type) */
+uint32_t vp_fw_pdesc_raw(const vp_fw_params_t *p, const vp_fw_pdesc_t *d);
+/* the field from its SDO value, range checked in its own type (integers exactly); 0 ok, -1 */
+int vp_fw_pdesc_set_raw(vp_fw_params_t *p, const vp_fw_pdesc_t *d, uint32_t raw);
 /* the descriptor of object index, NULL when index is no parameter */
 const vp_fw_pdesc_t *vp_fw_pdesc_of(uint16_t index);
 
 /* ---- fw_od.c ------------------------------------------------------------------------------ */
-void vp_fw_sdo_serve(vp_fw_t *fw, const vp_sdo_t *rq, vp_fw_txq_t *q);
+/* the answer to request rq (sub-index 0 for the dictionary); the response carries echo_sub */
+void vp_fw_sdo_serve(vp_fw_t *fw, const vp_sdo_t *rq, uint8_t echo_sub, vp_fw_txq_t *q);
+/* an abort answer to rq without serving it */
+void vp_fw_sdo_refuse(vp_fw_t *fw, const vp_sdo_t *rq, uint32_t abort, vp_fw_txq_t *q);
 
 /* ---- fw_est.c ----------------------------------------------------------------------------- */
 /* the tick's ENC sample into both estimators (lost ticks bridged by prediction) and the PLL

@@ -93,6 +93,37 @@ int vp_fw_pdesc_set(vp_fw_params_t *p, const vp_fw_pdesc_t *d, float v)
     return 0;
 }
 
+uint32_t vp_fw_pdesc_raw(const vp_fw_params_t *p, const vp_fw_pdesc_t *d)
+{
+    uint32_t raw;
+    memcpy(&raw, (const unsigned char *)p + d->off, sizeof raw);
+    return raw;
+}
+
+int vp_fw_pdesc_set_raw(vp_fw_params_t *p, const vp_fw_pdesc_t *d, uint32_t raw)
+{
+    unsigned char *b = (unsigned char *)p + d->off;
+    if (d->type == T_R32) {
+        const float v = vp_u2f(raw);
+        if (!isfinite(v) || v < d->min || v > d->max) {
+            return -1;
+        }
+    } else if (d->type == T_U32) {
+        /* the table's limits are integers a float holds exactly: compared as integers */
+        if (raw < (uint32_t)d->min || raw > (uint32_t)d->max) {
+            return -1;
+        }
+    } else {
+        int32_t i;
+        memcpy(&i, &raw, sizeof i);
+        if (i < (int32_t)d->min || i > (int32_t)d->max) {
+            return -1;
+        }
+    }
+    memcpy(b, &raw, sizeof raw);
+    return 0;
+}
+
 void vp_fw_params_default(vp_fw_params_t *p)
 {
     memset(p, 0, sizeof *p);

@@ -140,54 +140,84 @@ static bool cmd_ambiguous(const vp_fw_t *fw, const vp_cmd_t *c)
     return fw->mode != VP_MODE_PHASE && (c->flags & VP_CMD_F_GAMMA) && !(c->flags & VP_CMD_F_MODE);
 }
 
-/* CMD is an event frame from any number of tools: the counter cannot form one sequence, so only
- * a duplicate (same counter and payload within VP_FW_CMD_REPEAT_US) is rejected as a repeat.
- * Every CMD received intact is answered by an ACK; a duplicate gets the first one's answer
- * again (that ACK may have been lost). */
+/* the fields of an intact CMD whatever its CRC or ranges (a decoder leaves its output alone on
+ * error): the code received (NOP when it is no command) and the counter, for its ACK */
+static void cmd_fields(const vp_can_frame_t *f, vp_cmd_t *m)
+{
+    memset(m, 0, sizeof *m);
+    m->cmd = f->data[0] <= (uint8_t)VP_CMD_SET ? f->data[0] : (uint8_t)VP_CMD_NOP;
+    m->mode = f->data[1];
+    m->counter = (uint8_t)(f->data[VP_DLC_CMD - 2u] & 0x0Fu);
+    m->flags = (uint8_t)(f->data[VP_DLC_CMD - 2u] & 0xF0u);
+}
+
+/* a resend of the last authentic CMD within VP_FW_CMD_REPEAT_US: its ACK may have been lost */
+static bool cmd_repeat(const vp_fw_t *fw, const vp_can_frame_t *f)
+{
+    return fw->cmd_seen && fw->t_now - fw->t_cmd < VP_FW_CMD_REPEAT_US && f->dlc == VP_DLC_CMD &&
+           (f->flags & (VP_CAN_F_EXT | VP_CAN_F_RTR | VP_CAN_F_ERR)) == 0u &&
+           memcmp(fw->cmd_last, f->data, sizeof fw->cmd_last) == 0;
+}
+
+/* CMD, from any number of tools: fresh when sealed with this boot's token and the next command
+ * counter (vp_fw_cmd_open; a resend of the last one is a repeat, answered again). Every CMD
+ * received intact is answered by an ACK: the result, or NOT_FRESH for one sealed the old way;
+ * a recorded one (another boot's token, a used counter) is refused and counted, unanswered. */
 static void rx_cmd(vp_fw_t *fw, const vp_can_frame_t *f, vp_fw_txq_t *q)
 {
     vp_cmd_t m;
-    vp_rc_t rc = vp_decode_cmd(f, &m);
+    if (cmd_repeat(fw, f)) {
+        count(fw, VP_E_REPEAT);
+        cmd_fields(f, &m);
+        vp_fw_tx_ack(fw, q, &m, fw->ack_last);
+        return;
+    }
+    bool plain;
+    vp_rc_t rc = vp_fw_cmd_open(fw, f, &m, &plain);
+    if (rc == VP_E_AUTH) {
+        count(fw, rc);
+        if (plain) {
+            cmd_fields(f, &m);
+            vp_fw_tx_ack(fw, q, &m, VP_ACK_NOT_FRESH);
+        }
+        return;
+    }
+    uint8_t result = VP_ACK_REFUSED_RANGE;
     if (rc == VP_E_RANGE) {
-        /* intact, but a field outside the protocol (Cmd > SET, Mode > ORBIT, GammaRef beyond
-         * +-180): the decoder leaves m alone, the ACK answers the code received (NOP when it is
-         * no command) and its counter */
-        memset(&m, 0, sizeof m);
-        m.cmd = f->data[0] <= (uint8_t)VP_CMD_SET ? f->data[0] : (uint8_t)VP_CMD_NOP;
-        m.counter = (uint8_t)(f->data[VP_DLC_CMD - 2u] & 0x0Fu);
-    }
-    bool repeat = rc == VP_OK && fw->cmd_seen && fw->t_now - fw->t_cmd < VP_FW_CMD_REPEAT_US &&
-                  memcmp(fw->cmd_last, f->data, sizeof fw->cmd_last) == 0;
-    if (repeat) {
-        rc = VP_E_REPEAT;
-    }
-    uint8_t result = rc == VP_E_RANGE ? VP_ACK_REFUSED_RANGE : VP_ACK_APPLIED;
-    if (rc == VP_OK && !cmd_in_range(fw, &m)) {
+        cmd_fields(f, &m); /* intact, a field outside the protocol */
+    } else if (rc == VP_OK && !cmd_in_range(fw, &m)) {
         rc = VP_E_RANGE;
         result = cmd_ambiguous(fw, &m) ? VP_ACK_AMBIGUOUS : VP_ACK_REFUSED_RANGE;
     }
     count(fw, rc);
+    if (rc != VP_OK && rc != VP_E_RANGE) {
+        return;
+    }
+    memcpy(fw->cmd_last, f->data, sizeof fw->cmd_last);
+    fw->t_cmd = fw->t_now;
+    fw->cmd_seen = true;
     if (rc == VP_OK) {
-        memcpy(fw->cmd_last, f->data, sizeof fw->cmd_last);
-        fw->t_cmd = fw->t_now;
-        fw->cmd_seen = true;
         result = handle_cmd(fw, &m);
-        fw->ack_last = result;
-    } else if (repeat) {
-        result = fw->ack_last;
     }
-    if (rc == VP_OK || rc == VP_E_RANGE || repeat) {
-        vp_fw_tx_ack(fw, q, &m, result);
-    }
+    fw->ack_last = result;
+    vp_fw_tx_ack(fw, q, &m, result);
 }
 
+/* SDO requests to us: a download (write) must be sealed (vp_fw_sdo_open), else it is refused
+ * with an abort and counted */
 static void rx_sdo(vp_fw_t *fw, const vp_can_frame_t *f, vp_fw_txq_t *q)
 {
     vp_sdo_t m;
     vp_rc_t rc = vp_decode_sdo(f, true, &m);
+    const uint8_t sub = m.sub;
+    if (rc == VP_OK && vp_fw_sdo_open(fw, &m) != 0) {
+        rc = VP_E_AUTH;
+    }
     count(fw, rc);
     if (rc == VP_OK) {
-        vp_fw_sdo_serve(fw, &m, q);
+        vp_fw_sdo_serve(fw, &m, sub, q);
+    } else if (rc == VP_E_AUTH) {
+        vp_fw_sdo_refuse(fw, &m, VP_SDO_ABORT_AUTH, q);
     }
 }
 
@@ -202,7 +232,8 @@ static void rx_emcy(vp_fw_t *fw, const vp_can_frame_t *f)
     }
 }
 
-/* heartbeats of any node are counted; the plant's feeds its supervision */
+/* heartbeats of any node are counted; the plant's feeds its supervision, and its boot-up asks
+ * for our FRESH at once (the plant binds to this boot's token) */
 static void rx_hb(vp_fw_t *fw, const vp_can_frame_t *f)
 {
     vp_hb_t m;
@@ -211,11 +242,18 @@ static void rx_hb(vp_fw_t *fw, const vp_can_frame_t *f)
     if (rc == VP_OK && m.node == VP_NODE_PLANT) {
         fw->have_hb = true;
         fw->t_hb = fw->t_now;
+        if (m.state == VP_NMT_BOOTUP) {
+            fw->fresh_pending = true;
+        }
     }
 }
 
 void vp_fw_rx_frame(vp_fw_t *fw, const vp_can_frame_t *f, vp_fw_txq_t *q)
 {
+    if (vp_fw_own_id(f->id) && (f->flags & (VP_CAN_F_EXT | VP_CAN_F_RTR | VP_CAN_F_ERR)) == 0u) {
+        vp_fw_rx_own(fw, f);
+        return;
+    }
     switch (f->id) {
     case VP_ID_SYNC:
         rx_sync(fw, f);
@@ -234,6 +272,9 @@ void vp_fw_rx_frame(vp_fw_t *fw, const vp_can_frame_t *f, vp_fw_txq_t *q)
         return;
     case VP_ID_EMCY(VP_NODE_PLANT):
         rx_emcy(fw, f);
+        return;
+    case VP_ID_FRESH(VP_NODE_PLANT):
+        vp_fw_rx_fresh(fw, f);
         return;
     default:
         break;

@@ -48,6 +48,7 @@ static void tx_hb(vp_fw_t *fw, vp_fw_txq_t *q, uint8_t nmt)
 void vp_fw_tx_boot(vp_fw_t *fw, vp_fw_txq_t *q)
 {
     tx_hb(fw, q, VP_NMT_BOOTUP);
+    vp_fw_tx_fresh(fw, q, true);
     fw->booted = true;
     fw->t_hb_tx = fw->t_now + VP_PERIOD_HB_US;
     fw->t_status = fw->t_now;
@@ -73,8 +74,14 @@ static void tx_emcy(vp_fw_t *fw, vp_fw_txq_t *q)
 /* the answer to a CMD: the command and counter answered, the result, state and fault after it */
 void vp_fw_tx_ack(vp_fw_t *fw, vp_fw_txq_t *q, const vp_cmd_t *c, uint8_t result)
 {
-    vp_ack_t a = {c->cmd,    (uint8_t)(c->counter & 0x0Fu), result, fw->state,
-                  fw->fault, next_counter(&fw->ctr_ack),    0u};
+    vp_ack_t a = {c->cmd,
+                  (uint8_t)(c->counter & 0x0Fu),
+                  result,
+                  fw->state,
+                  fw->fault,
+                  fw->legacy ? 0u : (uint8_t)(fw->fv.counter & 0xFFu),
+                  next_counter(&fw->ctr_ack),
+                  0u};
     vp_can_frame_t f;
     vp_encode_ack(&a, &f);
     vp_fw_tx_push(fw, q, &f);
@@ -178,6 +185,10 @@ void vp_fw_tx_periodic(vp_fw_t *fw, vp_fw_txq_t *q)
     }
     if (due(now, &fw->t_hb_tx, VP_PERIOD_HB_US)) {
         tx_hb(fw, q, VP_NMT_OPERATIONAL);
+        fw->fresh_pending = true;
+    }
+    if (fw->fresh_pending) {
+        vp_fw_tx_fresh(fw, q, false);
     }
     if (due(now, &fw->t_status, VP_PERIOD_STATUS_US)) {
         tx_status(fw, q);
@@ -201,7 +212,7 @@ void vp_fw_tx_torque(vp_fw_t *fw, vp_fw_txq_t *q)
     t.counter = fw->sync_counter;
     t.flags = en ? (uint8_t)(VP_TQ_F_EN2 | VP_TQ_F_EN3) : 0u;
     vp_can_frame_t f;
-    vp_encode_torque(&t, &f);
+    vp_fw_encode_torque(fw, &t, &f);
     q->reserve = 0u;
     vp_fw_tx_push(fw, q, &f);
     fw->sync_pending = false;

@@ -71,6 +71,8 @@ typedef struct {
 #define VP_ID_SDO_TX(node) (0x580u + (node)) /* server -> client */
 #define VP_ID_SDO_RX(node) (0x600u + (node)) /* client -> server */
 #define VP_ID_HB(node) (0x700u + (node))
+/* freshness announcement of a node's boot (0x280 + 0x40 + node): 0x2C1 plant, 0x2C2 controller */
+#define VP_ID_FRESH(node) (0x2C0u + (node))
 
 /* payload lengths */
 #define VP_DLC_SYNC 2u
@@ -85,6 +87,7 @@ typedef struct {
 #define VP_DLC_SHAPEQ 8u
 #define VP_DLC_CMD 8u
 #define VP_DLC_ACK 8u
+#define VP_DLC_FRESH 8u
 #define VP_DLC_HB 1u
 #define VP_DLC_EMCY 8u
 #define VP_DLC_SDO 8u
@@ -107,7 +110,9 @@ typedef enum {
     VP_E_SEQ = -5,    /* alive counter skipped (out of sequence) */
     VP_E_STALE = -6,  /* sampled at an older SYNC than the current one */
     VP_E_RANGE = -7,  /* field value out of its defined range */
-    VP_E_FORMAT = -8  /* RTR / extended / error frame where a data frame is expected */
+    VP_E_FORMAT = -8, /* RTR / extended / error frame where a data frame is expected */
+    VP_E_AUTH = -9    /* not fresh: not sealed with the receiver's freshness value (a command
+                       * recorded at another boot or counter, or sealed by no one) */
 } vp_rc_t;
 
 const char *vp_rc_str(vp_rc_t rc);
@@ -146,6 +151,7 @@ typedef struct {
     uint32_t stale;
     uint32_t bad_range;
     uint32_t bad_format;
+    uint32_t bad_auth; /* VP_E_AUTH */
 } vp_rx_stats_t;
 void vp_rx_stats_count(vp_rx_stats_t *st, vp_rc_t rc);
 uint32_t vp_rx_stats_rejected(const vp_rx_stats_t *st);
@@ -218,10 +224,14 @@ typedef enum {
     VP_FLT_PLANT_HB = 6,
     VP_FLT_ENCODER = 7,
     VP_FLT_PARAM = 8,
-    VP_FLT_DRIVE_WDG = 9,    /* plant side: drive watchdog tripped */
-    VP_FLT_TORQUE_LIMIT = 10 /* no split of the two drives' torque holds gamma: the drive named
-                              * in the EMCY info lacked the torque given there (VP_TLIM_*) */
+    VP_FLT_DRIVE_WDG = 9,     /* plant side: drive watchdog tripped */
+    VP_FLT_TORQUE_LIMIT = 10, /* no split of the two drives' torque holds gamma: the drive named
+                               * in the EMCY info lacked the torque given there (VP_TLIM_*) */
+    VP_FLT_DUP_NODE = 11      /* a frame with one of this node's own ids from another sender:
+                               * a second node with the same id, or a recording played onto
+                               * the bus; plant side (EMCY): a second controller boot */
 } vp_fault_t;
+#define VP_FLT_LAST VP_FLT_DUP_NODE
 const char *vp_fault_str(uint8_t code);
 
 #define VP_STATUS_F_ENABLED 0x10u /* drives enabled */
@@ -333,7 +343,9 @@ typedef enum {
     VP_ACK_NOT_READY = 3,     /* not yet: no valid encoder position (BOOT); send again */
     VP_ACK_REFUSED_RANGE = 4, /* a field out of range (omega >= overspeed, zeta outside 0..90) */
     VP_ACK_AMBIGUOUS = 5,     /* GammaRef without Mode while in the orbit mode */
-    VP_ACK_RESULT_LAST = 5
+    VP_ACK_NOT_FRESH = 6,     /* intact but sealed without the freshness value (vp_fv_t): learn
+                               * the token and counter from FRESH 0x2C2 (or this ACK) and seal */
+    VP_ACK_RESULT_LAST = 6
 } vp_ack_result_t;
 const char *vp_ack_result_str(uint8_t result);
 typedef struct {
@@ -342,6 +354,7 @@ typedef struct {
     uint8_t result;      /* vp_ack_result_t */
     uint8_t state;       /* controller state after the command */
     uint8_t fault;       /* first active fault after the command */
+    uint8_t fv_next;     /* low byte of the controller's next command counter (after this one) */
     uint8_t counter;
     uint8_t flags;
 } vp_ack_t;
@@ -395,13 +408,16 @@ void vp_tlim_info_unpack(uint32_t info, vp_tlim_info_t *t);
 #define VP_SDO_CCS_UPLOAD 0x40u          /* read */
 #define VP_SDO_SCS_DOWNLOAD_OK 0x60u
 #define VP_SDO_SCS_UPLOAD_4 0x43u
+#define VP_SDO_SCS_UPLOAD_1 0x4Fu /* expedited upload of 1 byte (UNSIGNED8 objects) */
 #define VP_SDO_ABORT 0x80u
 #define VP_SDO_ABORT_NO_OBJECT 0x06020000u
 #define VP_SDO_ABORT_RANGE 0x06090030u
 #define VP_SDO_ABORT_READONLY 0x06010002u
 #define VP_SDO_ABORT_CS 0x05040001u
 #define VP_SDO_ABORT_STATE 0x08000022u /* not writable in the present device state */
-#define VP_SDO_ABORT_TYPE 0x06070010u  /* data type / length does not match */
+/* a download not sealed with the freshness value (sub-index byte, vp_sdo_seal_fv) */
+#define VP_SDO_ABORT_AUTH 0x08000020u
+#define VP_SDO_ABORT_TYPE 0x06070010u /* data type / length does not match */
 typedef struct {
     uint8_t node;
     uint8_t cs;
@@ -445,6 +461,65 @@ vp_rc_t vp_decode_emcy(const vp_can_frame_t *f, vp_emcy_t *m); /* any 0x081..0x0
 /* SDO: `to_server` selects 0x600+node (request) or 0x580+node (response) */
 void vp_encode_sdo(const vp_sdo_t *m, bool to_server, vp_can_frame_t *f);
 vp_rc_t vp_decode_sdo(const vp_can_frame_t *f, bool to_server, vp_sdo_t *m);
+
+/* ---- freshness: commands a replay cannot fake (issue 11; protocol/README.md) ------------------
+ * Every boot of the controller draws a boot token T (32 bit, never 0) and keeps a command
+ * counter N (16 bit, starting at T >> 16, +1 for every command it accepts as fresh: CMD and SDO
+ * downloads, whatever their result). Both are announced in FRESH 0x2C2 (every 100 ms, at boot,
+ * when the plant boots) and the low byte of N in every ACK. The plant draws an epoch token P
+ * (at boot and again whenever its drive watchdog trips or a second controller shows up),
+ * announced in FRESH 0x2C1 with the controller token it is bound to. Folded into the CRC-8
+ * (AUTOSAR SecOC's freshness value, without a MAC: no payload byte is spent):
+ *   CMD     byte 6 low nibble = N & 15; CRC over id, bytes 0..6, T, 0, N
+ *   SDO     an expedited download's sub-index byte = CRC over id, cs, index, data, T, 0, N
+ *           (never 0; uploads are not sealed: sub-index 0)
+ *   TORQUE  CRC over id, bytes 0..4, T, P, 0: the plant takes TORQUE only from the controller
+ *           boot it is bound to, in its present epoch
+ * (the freshness bytes little-endian after the frame's own bytes: T as 4 bytes, P as 4 bytes,
+ * N as 2 bytes). A recorded command meets another T or an N already used; it is refused and
+ * counted (VP_E_AUTH). A party on the live bus reads T, N and P: this stops replays, not an
+ * attacker; a truncated MAC (CMAC, >= 32 bit) needs payload room: CAN FD or a second frame. */
+typedef struct {
+    uint32_t token;   /* T, the controller's boot token */
+    uint16_t counter; /* N, the next command counter */
+} vp_fv_t;
+
+#define VP_FRESH_F_BOOT 0x10u /* the first announcement of this token (a new boot or epoch) */
+typedef struct {
+    uint8_t node;    /* 1 plant, 2 controller */
+    uint32_t token;  /* controller: T; plant: its epoch token P; never 0 */
+    uint16_t value;  /* controller: N; plant: low 16 bits of the bound T (0: unbound) */
+    uint8_t counter; /* E2E alive counter */
+    uint8_t flags;   /* VP_FRESH_F_* */
+} vp_fresh_t;
+void vp_encode_fresh(const vp_fresh_t *m, vp_can_frame_t *f);
+vp_rc_t vp_decode_fresh(const vp_can_frame_t *f, vp_fresh_t *m); /* any 0x2C1..0x2FF */
+
+/* a tool's command counter after an ACK: the known counter with its low byte replaced by the
+ * ACK's fv_next, carried forward (at most 255 commands between two answers) */
+uint16_t vp_fv_counter_next(uint16_t known, uint8_t ack_low);
+/* a token from a seed (lockstep runs: deterministic), never 0; salt tells uses apart */
+uint32_t vp_fv_token(uint64_t seed, uint32_t salt);
+/* CRC-8 SAE J1850 over id, data[0..n), then a, b (4 bytes each) and c (2 bytes), LE */
+uint8_t vp_crc8_fv(uint32_t id, const uint8_t *data, size_t n, uint32_t a, uint32_t b, uint16_t c);
+/* CMD sealed with the freshness value (m->counter is replaced by fv->counter & 15) */
+void vp_encode_cmd_fv(const vp_cmd_t *m, const vp_fv_t *fv, vp_can_frame_t *f);
+/* as vp_decode_cmd, with VP_E_AUTH when the frame is not sealed with fv */
+vp_rc_t vp_decode_cmd_fv(const vp_can_frame_t *f, const vp_fv_t *fv, vp_cmd_t *m);
+/* the sub-index byte of a sealed expedited download (1..255) */
+uint8_t vp_sdo_auth(const vp_sdo_t *m, const vp_fv_t *fv);
+/* an SDO download request sealed with fv: m->sub is replaced by vp_sdo_auth */
+void vp_encode_sdo_fv(const vp_sdo_t *m, const vp_fv_t *fv, vp_can_frame_t *f);
+/* TORQUE sealed for the plant epoch p_token of the controller boot t_token */
+void vp_encode_torque_fv(const vp_torque_t *m, uint32_t t_token, uint32_t p_token,
+                         vp_can_frame_t *f);
+/* as vp_decode_torque, with VP_E_AUTH when not sealed for (t_token, p_token) */
+vp_rc_t vp_decode_torque_fv(const vp_can_frame_t *f, uint32_t t_token, uint32_t p_token,
+                            vp_torque_t *m);
+/* a frame of the old protocol, sealed without freshness, re-sealed with it (CMD: counter and
+ * CRC; SDO download request: sub-index): what a tool replaying a pre-freshness recording on
+ * purpose does. Other frames are copied. 1 when re-sealed, 0 copied, -1 not intact. */
+int vp_fv_reseal(const vp_can_frame_t *in, const vp_fv_t *fv, vp_can_frame_t *out);
 
 /* ---- unit helpers ---------------------------------------------------------- */
 int16_t vp_sat_i16(float v); /* round to nearest, saturate */

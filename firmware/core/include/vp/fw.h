@@ -359,6 +359,14 @@ struct vp_fw {
     uint32_t t_status, t_orbit, t_hb_tx;
     uint8_t ctr_status, ctr_orbit, ctr_loop, ctr_ack, ctr_shape, ctr_shapeq;
     uint8_t ack_last; /* result of the last accepted CMD, answered again to its duplicates */
+    /* freshness (vp/proto.h): this boot's token and command counter, the plant's epoch */
+    vp_fv_t fv;
+    uint32_t plant_token; /* the plant's epoch token P (FRESH 0x2C1), 0 until one came */
+    bool legacy;          /* the protocol before freshness (vp_fw_set_legacy) */
+    bool fresh_pending;   /* announce FRESH in this step (boot, the plant booted) */
+    uint8_t ctr_fresh;    /* FRESH alive counter */
+    uint32_t cmd_refused; /* CMD and SDO downloads refused as not fresh */
+    uint32_t dup_frames;  /* frames with one of our own ids from another sender */
     vp_fw_orbit_t orbit;
     /* orbit loop (VP_MODE_ORBIT) */
     float zeta_ref_deg;     /* target aspect angle atan2(Y, X), (0, 90) deg */
@@ -379,16 +387,24 @@ size_t vp_fw_step(vp_fw_t *fw, uint32_t now_us, const vp_can_frame_t *rx, size_t
                   vp_can_frame_t *tx, size_t cap);
 
 /* parameter service (also reachable over SDO 0x602/0x582) */
-#define VP_FW_OD_PARAM 0x2000u /* 0x2000 + i, sub 0: parameter i, REAL32, read/write */
-#define VP_FW_OD_DIAG 0x2100u  /* 0x2100 + i, sub 0: diagnostic i, REAL32, read-only */
+/* CiA 301 objects of the controller: 0x1000 device type (0), 0x1001 error register, 0x1018
+ * identity (vendor 0, this product code and revision, serial 0), all read-only */
+#define VP_FW_PRODUCT_CODE 0x76704657u /* "vpFW" */
+#define VP_FW_REVISION 0x00010000u
+#define VP_FW_OD_PARAM 0x2000u /* 0x2000 + i, sub 0: parameter i, its own type, read/write */
+#define VP_FW_OD_DIAG 0x2100u  /* 0x2100 + i, sub 0: diagnostic i, its own type, read-only */
 #define VP_FW_SDO_ABORT_TYPE VP_SDO_ABORT_TYPE /* data type / length does not match */
 /* 0 ok, else an SDO abort code (VP_SDO_ABORT_*) */
 uint32_t vp_fw_od_read(const vp_fw_t *fw, uint16_t index, uint8_t sub, float *value);
 uint32_t vp_fw_od_write(vp_fw_t *fw, uint16_t index, uint8_t sub, float value);
+/* the same as the SDO server sees them: the 32-bit data in the object's own type (UNSIGNED32 and
+ * INTEGER32 as integers, exact beyond 2^24; REAL32 as IEEE 754 bits) */
+uint32_t vp_fw_od_read_raw(const vp_fw_t *fw, uint16_t index, uint8_t sub, uint32_t *raw);
+uint32_t vp_fw_od_write_raw(vp_fw_t *fw, uint16_t index, uint8_t sub, uint32_t raw);
 /* one parameter into a parameter set with its type and range check only (no consistency check
  * with the others: vp_fw_params_check() on the whole set afterwards); 0 or an SDO abort code */
 uint32_t vp_fw_param_set(vp_fw_params_t *p, uint16_t index, float value);
-/* one parameter of a parameter set as its REAL32 value; 0 or an SDO abort code */
+/* one parameter of a parameter set as a float; 0 or an SDO abort code */
 uint32_t vp_fw_param_get(const vp_fw_params_t *p, uint16_t index, float *value);
 /* name of object index (NULL if none), for tools and documentation */
 const char *vp_fw_od_name(uint16_t index);
@@ -404,8 +420,8 @@ const char *vp_fw_od_name(uint16_t index);
 typedef struct {
     const char *name;
     uint16_t index;   /* object index, sub-index 0 */
-    uint16_t type;    /* VP_FW_TYPE_*: the value's own type. Over SDO every object is transferred
-                       * as REAL32 (integral values for the integer types). */
+    uint16_t type;    /* VP_FW_TYPE_*: the value's own type, and its type over SDO (the integer
+                       * types as integers: exact counters, EDS DataType) */
     uint8_t flags;    /* VP_FW_OBJ_* */
     float def;        /* default (parameters; 0 for diagnostics) */
     float min, max;   /* closed range (parameters; 0, 0 for diagnostics) */
@@ -423,6 +439,17 @@ const vp_fw_obj_info_t *vp_fw_obj_find(uint16_t index);
 #define VP_FW_OD_SHAPE_KIND (VP_FW_OD_PARAM + 0x3Eu)
 #define VP_FW_OD_FFM_FIRST (VP_FW_OD_PARAM + 0x42u)
 #define VP_FW_OD_FFM_LAST (VP_FW_OD_PARAM + 0x49u)
+
+/* Freshness (vp/proto.h, protocol/README.md). vp_fw_init leaves a fixed token (the same in every
+ * boot: in-process runs and tests); a controller on a real bus must be given one drawn at boot
+ * (getrandom, a hardware RNG), or one from a seed (vp_fv_token) where lockstep logs must be
+ * byte-identical run to run. Before the first step; 0 is replaced by a fixed non-zero token.
+ * The command counter starts at token >> 16. */
+void vp_fw_set_boot_token(vp_fw_t *fw, uint32_t token);
+/* the protocol before freshness, for replays of recordings made before it (vp-replay
+ * --legacy): CMD and SDO downloads as plain E2E / CANopen, TORQUE with its plain CRC, no FRESH
+ * frames, ACK byte 5 zero. Never on a live bus. */
+void vp_fw_set_legacy(vp_fw_t *fw, bool on);
 
 /* commands without going through a CMD frame (tests, host tools) */
 void vp_fw_command(vp_fw_t *fw, uint8_t cmd, uint8_t flags, float omega, float gamma_deg);

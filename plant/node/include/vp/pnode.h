@@ -5,7 +5,7 @@
  *
  * One tick:
  *   n = vp_pnode_begin_tick(pn, tx, cap);   frames to send now, in order:
- *                                           [HB] [EMCY] SYNC [ACC] ENC
+ *                                           [HB] [FRESH] [EMCY] SYNC [ACC] ENC
  *   for each frame received: vp_pnode_rx(pn, &f);  returns 1 once this
  *                                           tick's TORQUE has been accepted
  *   vp_pnode_end_tick(pn);                  drive watchdog, then the model
@@ -60,6 +60,22 @@ typedef struct {
     bool have_status, have_loop;
     vp_status_t status;
     vp_loop_t loop;
+    /* freshness (vp/proto.h): TORQUE is taken only when sealed for the controller boot the
+     * plant is bound to (its FRESH 0x2C2) and the plant's present epoch token (FRESH 0x2C1); a
+     * new epoch whenever the drives were cut (watchdog, a second controller, a frame with one
+     * of the plant's own ids from another sender) */
+    uint32_t p_token;       /* the epoch token P */
+    uint32_t bound_token;   /* the controller boot T, 0: none yet */
+    uint64_t epochs;        /* epoch tokens drawn */
+    uint64_t rebinds;       /* a new controller boot taken after the bound one fell silent */
+    uint64_t dup_frames;    /* frames with one of our own ids from another sender */
+    uint64_t dup_ctl;       /* a second controller boot announced while the bound one ran */
+    uint64_t torque_unauth; /* TORQUE not sealed for (T, P): another boot, epoch, a replay */
+    uint64_t torque_ok;     /* TORQUE accepted (rx.ok counts the controller's FRESH too) */
+    bool fresh_pending;     /* announce FRESH in the next burst */
+    bool fresh_boot;        /* ... with VP_FRESH_F_BOOT (a new epoch) */
+    uint8_t fresh_ctr;
+    bool legacy; /* the protocol before freshness: plain TORQUE, no FRESH (old recordings) */
 } vp_pnode_t;
 
 void vp_pnode_cfg_default(vp_pnode_cfg_t *cfg);
@@ -67,12 +83,16 @@ void vp_pnode_cfg_default(vp_pnode_cfg_t *cfg);
 int vp_pnode_init(vp_pnode_t *pn, const vp_params_t *p, const vp_pnode_cfg_t *cfg, char *err,
                   size_t errlen);
 size_t vp_pnode_begin_tick(vp_pnode_t *pn, vp_can_frame_t *tx, size_t cap);
-/* returns 1 when f was this tick's TORQUE (accepted), 0 otherwise (counted in pn->rx) */
+/* returns 1 when f was this tick's answer: its TORQUE accepted, or a TORQUE with this tick's
+ * counter not sealed for the bound controller boot and present epoch (refused, no torque: the
+ * epoch token is announced again); 0 otherwise (counted in pn->rx) */
 int vp_pnode_rx(vp_pnode_t *pn, const vp_can_frame_t *f);
 void vp_pnode_end_tick(vp_pnode_t *pn);
 /* the controller is known dead (its silence, see vp/prun.h): the drive watchdog trips now
  * instead of after its timeout, if the drives were enabled (EMCY DRIVE_WDG at the next tick) */
 void vp_pnode_cut_drives(vp_pnode_t *pn);
+/* the first epoch token (vp_pnode_init draws it from the plant's seed: deterministic) */
+void vp_pnode_set_token(vp_pnode_t *pn, uint32_t token);
 
 #ifdef __cplusplus
 }
