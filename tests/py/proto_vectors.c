@@ -61,7 +61,8 @@ static void emit(const char *name, const vp_can_frame_t *f, const sig_t *s, size
         name, ((flags) & (mask)) ? 1.0 : 0.0                                                       \
     }
 
-static void vectors(void)
+/* the plant's cyclic frames and the controller's TORQUE */
+static void vectors_io(void)
 {
     vp_can_frame_t f;
 
@@ -117,6 +118,12 @@ static void vectors(void)
                                 BIT("F_En3", t.flags, VP_TQ_F_EN3))};
         emit("TORQUE", &f, st, sizeof st / sizeof st[0]);
     }
+}
+
+/* the controller's cyclic frames, STATUS to SHAPEQ */
+static void vectors_fw_cyclic(void)
+{
+    vp_can_frame_t f;
 
     const vp_status_t status[] = {
         {VP_ST_BOOT, VP_FLT_NONE, 0, 0, 0, 0},
@@ -201,6 +208,12 @@ static void vectors(void)
                                BIT("F_Best", m->flags, VP_SHAPEQ_F_BEST))};
         emit("SHAPEQ", &f, s, sizeof s / sizeof s[0]);
     }
+}
+
+/* the sporadic frames (CMD, ACK, FRESH, HB, EMCY, SDO), then the default frame set */
+static void vectors_sporadic(void)
+{
+    vp_can_frame_t f;
 
     /* within the ranges the controller accepts (the DBC's): omega [0, 149.99], gamma
      * (-180, 180]; the codec itself carries the whole i16 (test_proto) */
@@ -363,7 +376,9 @@ static int write_log(const char *path)
 int main(int argc, char **argv)
 {
     if (argc == 2 && strcmp(argv[1], "dbc") == 0) {
-        vectors();
+        vectors_io();
+        vectors_fw_cyclic();
+        vectors_sporadic();
         return 0;
     }
     if (argc == 3 && strcmp(argv[1], "log") == 0) {
