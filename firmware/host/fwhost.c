@@ -325,6 +325,28 @@ uint64_t fwhost_timer_deadline_ns(const fwhost_timer_t *t)
     return t->t0_ns + (uint64_t)((double)t->k * t->period_ns);
 }
 
+void fwhost_timer_sync(fwhost_timer_t *t, uint64_t now_ns)
+{
+    if (!t->align) {
+        return;
+    }
+    const double per = t->period_ns;
+    /* the next step's due time against the wanted one, wrapped into [-P/2, P/2) */
+    double err = (double)(int64_t)(fwhost_timer_deadline_ns(t) - now_ns) - 0.5 * per;
+    err -= per * floor(err / per + 0.5);
+    t->last_err_ns = err;
+    if (++t->syncs > 100u && fabs(err) > t->max_err_ns) {
+        t->max_err_ns = fabs(err);
+    }
+    /* a tenth of the error per SYNC (the arrival jitter averages out over ten ticks), at
+     * most a 50th of a period: no step is skipped or doubled by a correction */
+    double d = 0.1 * err;
+    const double lim = per / 50.0;
+    d = d > lim ? lim : (d < -lim ? -lim : d);
+    t->t0_ns = (uint64_t)((double)t->t0_ns - d);
+    t->trim_ns -= d;
+}
+
 uint64_t fwhost_timer_fire(fwhost_timer_t *t, uint64_t now_ns)
 {
     const uint64_t due = fwhost_timer_deadline_ns(t);
@@ -396,9 +418,47 @@ void fwhost_timer_rx(fwhost_t *h, const vp_can_frame_t *f)
     append(h, f);
 }
 
+/* own timer: the index of the newest intact SYNC if no ENC of its tick has come behind it yet
+ * (the step fell between them), else nrx */
+static size_t open_sync(const fwhost_t *h)
+{
+    for (size_t i = h->nrx; i-- > 0;) {
+        vp_sync_t sy;
+        if (!is_sync(&h->rx[i]) || vp_decode_sync(&h->rx[i], &sy) != VP_OK) {
+            continue;
+        }
+        for (size_t k = i + 1u; k < h->nrx; k++) {
+            vp_enc_t e;
+            if (is_data(&h->rx[k]) && h->rx[k].id == VP_ID_ENC &&
+                vp_decode_enc(&h->rx[k], &e) == VP_OK && e.counter == sy.counter) {
+                return h->nrx;
+            }
+        }
+        return i;
+    }
+    return h->nrx;
+}
+
 size_t fwhost_on_timer(fwhost_t *h, uint64_t now_us, vp_can_frame_t *tx, size_t cap)
 {
     h->now_us = now_us;
+    /* a SYNC whose ENC is not in yet is held for one step, with what came after it (as a CAN
+     * driver hands over complete sample sets): its tick is answered a step late, not without
+     * its data, and the ENC is not thrown away as stale. Held once only: then it goes alone. */
+    const size_t i = h->held ? h->nrx : open_sync(h);
+    h->held = false;
+    if (i < h->nrx) {
+        vp_can_frame_t keep[FWHOST_RX_MAX];
+        const size_t nk = h->nrx - i;
+        memcpy(keep, &h->rx[i], nk * sizeof keep[0]);
+        h->nrx = i;
+        size_t n = step(h, tx, cap);
+        memcpy(h->rx, keep, nk * sizeof keep[0]);
+        h->nrx = nk;
+        h->held = true;
+        h->held_syncs++;
+        return n;
+    }
     return step(h, tx, cap);
 }
 

@@ -17,7 +17,13 @@
  *
  * Own timer (real time on the controller's clock, as on an MCU): fwhost_timer_* pace the steps
  * on the host's clock scaled by a time factor and off the plant's by a rate offset (ppm) with a
- * random phase; fwhost_on_timer steps with every frame that arrived since the last step.
+ * random phase; fwhost_on_timer steps with every frame that arrived since the last step. With
+ * SYNC alignment (fwhost_timer_sync, as a CiA 402 drive trims its cycle to SYNC) the timer's
+ * phase is slewed, a bounded step per SYNC, until each step falls half a period after a SYNC's
+ * arrival: the tick's sensor frames are in, and the answer is out before the next SYNC,
+ * whatever the clocks' rate offset and initial phase. Without it (free running) the steps slide
+ * through the plant's ticks at the rate offset, and where a step falls between a SYNC and its
+ * ENC the tick is answered without fresh data and its ENC comes too late (counted stale).
  *
  * Stale ticks: a host that fell behind its receive queue (a stalled process, a
  * restart while the plant ran on) must not work through old ticks: its answers
@@ -53,8 +59,10 @@ typedef struct {
     uint64_t rx_overflow; /* frames that did not fit before a step: counted, not silently lost */
     bool seen_sync;
     bool tick_open;
+    bool held;     /* own timer: the kept frames begin with a SYNC held for its ENC */
     bool lockstep; /* the plant announced lockstep in its last SYNC */
     uint8_t last_sync_counter;
+    uint64_t held_syncs; /* own timer: SYNCs held a step for their ENC */
     uint64_t now_us;
     uint64_t steps;
     uint64_t idle_steps;
@@ -80,6 +88,11 @@ typedef struct {
     uint64_t k;                    /* the next step */
     uint64_t steps, late, overruns, skipped;
     int64_t max_late_ns;
+    bool align;         /* SYNC alignment on (fwhost_timer_sync) */
+    uint64_t syncs;     /* SYNC arrivals seen by the alignment */
+    double trim_ns;     /* sum of the phase corrections applied */
+    double last_err_ns; /* the last SYNC's phase error (step due - wanted) */
+    double max_err_ns;  /* its largest magnitude after the first 100 SYNCs (locked) */
 } fwhost_timer_t;
 
 int fwhost_init(fwhost_t *h, const vp_fw_params_t *p);
@@ -118,6 +131,10 @@ size_t fwhost_on_idle(fwhost_t *h, uint64_t elapsed_us, vp_can_frame_t *tx, size
 void fwhost_timer_init(fwhost_timer_t *t, uint64_t now_ns, uint32_t io_us, double time_scale,
                        double ppm, double phase);
 uint64_t fwhost_timer_deadline_ns(const fwhost_timer_t *t);
+/* own timer, SYNC alignment: a SYNC arrived at now_ns (taken as it was received, not from a
+ * queue worked later); slews the phase by at most 1/50 of a period toward "the next step half a
+ * period after it". No effect unless t->align. */
+void fwhost_timer_sync(fwhost_timer_t *t, uint64_t now_ns);
 /* the timer fired at now_ns: returns the step's number (its controller time is that times the
  * io period). Woken over a fifth of a period late: a late step; a whole period or more: an
  * overrun, and the steps missed are skipped (as a timer interrupt that was blocked fires once) */

@@ -11,7 +11,7 @@
 
 typedef struct {
     const char *iface, *logpath, *sumpath, *bbpath;
-    int timer, quiet, autostart, print_ini, have_seed;
+    int timer, timer_free, quiet, autostart, print_ini, have_seed;
     long idle_ms, peer_timeout_ms;
     uint64_t seed; /* --seed: the boot token from it (have_seed) instead of getrandom */
     float as_hz, as_deg;

@@ -123,7 +123,8 @@ void vp_fw_run_sync(fw_prog_t *p)
 
 /* Stepping on the controller's own timer, as an MCU does: every period (scaled, off the plant's
  * clock by the rate offset, random phase) with whatever arrived; the frames in between are only
- * collected. Controller time is the step number times the io period. */
+ * collected, a SYNC's arrival trims the timer's phase (unless --timer-free). Controller time is
+ * the step number times the io period. */
 void vp_fw_run_timer(fw_prog_t *p)
 {
     fwhost_t *h = &p->h;
@@ -137,6 +138,10 @@ void vp_fw_run_timer(fw_prog_t *p)
                 return;
             }
             if (r == HAL_RECV_FRAME) {
+                if (f.id == VP_ID_SYNC &&
+                    !(f.flags & (VP_CAN_F_EXT | VP_CAN_F_RTR | VP_CAN_F_ERR))) {
+                    fwhost_timer_sync(t, hal_clock_now_ns()); /* as received: its arrival time */
+                }
                 rx_record(p, &f);
                 fwhost_timer_rx(h, &f);
             }
@@ -178,9 +183,12 @@ void vp_fw_summary(FILE *fp, void *prog)
             fp,
             ",\"time_scale\":%.4f,\"clock_ppm\":%.1f,\"clock_phase\":%.4f,\"timer_steps\":%" PRIu64
             ",\"late_steps\":%" PRIu64 ",\"overruns\":%" PRIu64 ",\"skipped_steps\":%" PRIu64
-            ",\"max_late_us\":%.1f",
+            ",\"max_late_us\":%.1f,\"sync_align\":%s,\"sync_trim_ppm\":%.1f,\"sync_err_max_us\":%."
+            "1f,\"held_syncs\":%" PRIu64,
             t->time_scale, t->ppm, t->phase, t->steps, t->late, t->overruns, t->skipped,
-            (double)t->max_late_ns * 1e-3);
+            (double)t->max_late_ns * 1e-3, t->align ? "true" : "false",
+            t->k ? -t->trim_ns / ((double)t->k * t->period_ns) * 1e6 : 0.0, t->max_err_ns * 1e-3,
+            h->held_syncs);
     }
     fprintf(fp, "}\n");
 }

@@ -51,6 +51,11 @@ static void usage(FILE *o)
            "                        (a real MCU's crystal: +-200)\n"
            "      --clock-phase F   own timer: phase of its steps, 0 <= F < 1 of a period\n"
            "                        (default random)\n"
+           "      --timer-free      own timer: no SYNC alignment (by default each SYNC's arrival\n"
+           "                        slews the timer's phase, at most 1/50 period per SYNC, so\n"
+           "                        that the steps fall half a period after the SYNCs, as a\n"
+           "                        CiA 402 drive trims its cycle; free, the steps slide through\n"
+           "                        the plant's ticks at the rate offset)\n"
            "      --autostart HZ,DEG  START at the first tick with that crank frequency and gamma\n"
            "                        (same path as a vpctl start; for scripted lockstep runs)\n"
            "      --seed N          the boot token from seed N (0..2^64-1) instead of getrandom:\n"
@@ -176,6 +181,7 @@ static int parse_options(fw_opts_t *o, vp_fw_params_t *prm, int argc, char **arg
         {"time-scale", 0, HAL_OPT_POS, &o->time_scale, 0, 10.0, NULL},
         {"clock-ppm", 0, HAL_OPT_NUM, &o->clock_ppm, -10000.0, 10000.0, NULL},
         {"clock-phase", 0, HAL_OPT_NUM, &o->clock_phase, 0.0, 0.999999, NULL},
+        {"timer-free", 0, HAL_OPT_FLAG, &o->timer_free, 0, 0, NULL},
         {"autostart", 0, HAL_OPT_CALL, NULL, 0, 0, opt_autostart},
         {"seed", 0, HAL_OPT_CALL, NULL, 0, 0, opt_seed},
         {"idle-ms", 0, HAL_OPT_LONG, &o->idle_ms, 1, 60000, NULL},
@@ -286,6 +292,7 @@ int main(int argc, char **argv)
     if (o.timer) {
         fwhost_timer_init(&p.timer, hal_clock_now_ns(), p.h.io_us, o.time_scale, o.clock_ppm,
                           timer_phase(&o));
+        p.timer.align = !o.timer_free;
         vp_fw_run_timer(&p);
     } else {
         vp_fw_run_sync(&p);

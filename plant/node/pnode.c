@@ -90,6 +90,7 @@ size_t vp_pnode_begin_tick(vp_pnode_t *pn, vp_can_frame_t *tx, size_t cap)
     vp_sensors_t s;
 
     pn->torque_this_tick = false;
+    pn->torque_any_this_tick = false;
     pn->sync_counter = (uint8_t)(pn->tick & 0x0Fu);
 
     if (!pn->booted) {
@@ -231,6 +232,33 @@ static bool answers_tick(const vp_pnode_t *pn, const vp_can_frame_t *f)
            (f->data[VP_DLC_TORQUE - 2u] & 0x0Fu) == (pn->sync_counter & 0x0Fu);
 }
 
+/* a TORQUE the drives take: its command, the watchdog fed, a tripped watchdog reset */
+static void apply_torque(vp_pnode_t *pn, const vp_torque_t *m)
+{
+    pn->torque_seq.last = m->counter;
+    pn->torque_seq.valid = true;
+    pn->tau_cmd[0] = (m->flags & VP_TQ_F_EN2) ? (double)m->cnm[0] * 0.01 : 0.0;
+    pn->tau_cmd[1] = (m->flags & VP_TQ_F_EN3) ? (double)m->cnm[1] * 0.01 : 0.0;
+    pn->enable_flags = m->flags & (VP_TQ_F_EN2 | VP_TQ_F_EN3);
+    pn->torque_any_this_tick = true;
+    pn->have_torque = true;
+    pn->last_torque_us = pn->t_us;
+    if (pn->wdg_tripped) {
+        pn->wdg_tripped = false;
+        pn->emcy_pending = true; /* error reset */
+        pn->emcy_fault = VP_FLT_NONE;
+    }
+}
+
+/* real time only: m answers the tick before this one, was not applied, and this tick's own
+ * answer has not come (lockstep never has late answers: each tick waits for its own) */
+static bool late_answer(const vp_pnode_t *pn, const vp_torque_t *m)
+{
+    return !pn->cfg.lockstep && !pn->torque_this_tick && pn->torque_seq.valid &&
+           (m->counter & 0x0Fu) == ((pn->sync_counter - 1u) & 0x0Fu) &&
+           (m->counter & 0x0Fu) != (pn->torque_seq.last & 0x0Fu);
+}
+
 int vp_pnode_rx(vp_pnode_t *pn, const vp_can_frame_t *f)
 {
     const bool std = !(f->flags & (VP_CAN_F_EXT | VP_CAN_F_ERR | VP_CAN_F_RTR));
@@ -266,25 +294,22 @@ int vp_pnode_rx(vp_pnode_t *pn, const vp_can_frame_t *f)
             if (rc == VP_OK && pn->torque_this_tick) {
                 rc = VP_E_REPEAT;
             }
+            if (rc == VP_E_STALE && late_answer(pn, &m)) {
+                /* real time: the previous tick's answer, arrived after that tick's deadline and
+                 * never applied, no newer one yet -- a drive applies the newest command it has
+                 * (counted: torque_late); not the tick's own answer */
+                pn->torque_late++;
+                apply_torque(pn, &m);
+                return 0;
+            }
         }
         vp_rx_stats_count(&pn->rx, rc);
         if (rc != VP_OK) {
             return 0;
         }
-        pn->torque_seq.last = m.counter;
-        pn->torque_seq.valid = true;
-        pn->tau_cmd[0] = (m.flags & VP_TQ_F_EN2) ? (double)m.cnm[0] * 0.01 : 0.0;
-        pn->tau_cmd[1] = (m.flags & VP_TQ_F_EN3) ? (double)m.cnm[1] * 0.01 : 0.0;
-        pn->enable_flags = m.flags & (VP_TQ_F_EN2 | VP_TQ_F_EN3);
+        apply_torque(pn, &m);
         pn->torque_this_tick = true;
         pn->torque_ok++;
-        pn->have_torque = true;
-        pn->last_torque_us = pn->t_us;
-        if (pn->wdg_tripped) {
-            pn->wdg_tripped = false;
-            pn->emcy_pending = true; /* error reset */
-            pn->emcy_fault = VP_FLT_NONE;
-        }
         return 1;
     }
     if (f->flags & VP_CAN_F_ERR) {
@@ -313,7 +338,7 @@ void vp_pnode_cut_drives(vp_pnode_t *pn)
 
 void vp_pnode_end_tick(vp_pnode_t *pn)
 {
-    if (!pn->torque_this_tick) {
+    if (!pn->torque_any_this_tick) {
         pn->ticks_without_torque++;
     }
     /* drive watchdog: torque only while the controller keeps commanding it (drives it

@@ -7,14 +7,15 @@
 # controller's final state and fault, and whether the drives ended safe. A delay is of wall time:
 # it is given here in bus time and divided by the time factor for netem. Not a test.
 # Usage: tests/bench/bench_netem.sh BIN_DIR [OUT_DIR]   (on the host; it calls tools/vcan-run)
-#   env: SCALE (0.2), PPM (100), DUR (8 simulated s), ONLY ("NAME ...": just these scenarios)
+#   env: SCALE (0.2), PPM (100), DUR (8 simulated s), ONLY ("NAME ...": just these scenarios),
+#        RT (50: vcan-run --rt, SCHED_FIFO priority; "" for normal scheduling)
 set -euo pipefail
 if [ "${1:-}" = -h ] || [ "${1:-}" = --help ]; then sed -n '2,11p' "$0" | sed 's/^# \{0,1\}//'; exit 0; fi
 [ $# -ge 1 ] || { echo "bench_netem.sh: BIN_DIR missing (see --help)" >&2; exit 2; }
 [ "${1#-}" = "$1" ] || { echo "bench_netem.sh: unknown option '$1' (see --help)" >&2; exit 2; }
 BIN=$(cd "$1" && pwd) OUT=${2:-$(mktemp -d /tmp/vp-bench-netem.XXXXXX)}
 HERE=$(cd "$(dirname "$0")" && pwd) ROOT=$(cd "$(dirname "$0")/../.." && pwd)
-SCALE=${SCALE:-0.2} PPM=${PPM:-100} DUR=${DUR:-8}
+SCALE=${SCALE:-0.2} PPM=${PPM:-100} DUR=${DUR:-8} RT=${RT-50}
 # wall time of a bus-time delay in ms
 wall_ms() { awk -v d="$1" -v f="$SCALE" 'BEGIN { printf "%.3fms", d / f }'; }
 # name | netem arguments ("" = none)
@@ -33,7 +34,7 @@ scenarios=(
 )
 mkdir -p "$OUT"; : >"$OUT/netem.jsonl"
 json() { sed -n "s/.*\"$2\":\"\{0,1\}\([^,\"}]*\).*/\1/p" <<<"$1"; }
-echo "real time at x$SCALE of wall speed, controller clock $PPM ppm off, $DUR simulated s per scenario"
+echo "real time at x$SCALE of wall speed, controller clock $PPM ppm off (SYNC-aligned), $DUR simulated s per scenario${RT:+, SCHED_FIFO $RT}"
 printf '%-16s %-9s %-9s %-8s %-7s %-22s %-22s %s\n' scenario "g_rms" "g_peak" locked_s no_ans \
   "fw rej/crc/skip/stale/rep" "plant rej/crc" "final (safe?)"
 for sc in "${scenarios[@]}"; do
@@ -41,6 +42,7 @@ for sc in "${scenarios[@]}"; do
   [ -z "${ONLY:-}" ] || [[ " $ONLY " == *" $name "* ]] || continue
   netem=()
   [ -z "$args" ] || netem=(--netem "$args")
+  [ -z "$RT" ] || netem+=(--rt "$RT")
   dir="$OUT/${name//[^A-Za-z0-9_.]/_}"
   line=$("$ROOT/tools/vcan-run" -t 600 "${netem[@]}" -- "$HERE/rt_run.sh" "$BIN" --scale "$SCALE" \
     --ppm "$PPM" --duration "$DUR" --out "$dir" 2>"$dir.err" | tail -1) || true

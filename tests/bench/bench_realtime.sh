@@ -4,7 +4,7 @@
 # with a random phase; per run: time factor, clock offset, overruns per 10^4 ticks (plant,
 # controller), ticks without an answer, gamma RMS/peak while locked (the plant's true crank
 # angles), final state/fault. The JSON lines go to OUT/realtime.jsonl. Not a test.
-# Usage: tools/vcan-run -t 1800 -- tests/bench/bench_realtime.sh BIN_DIR [OUT_DIR]
+# Usage: tools/vcan-run -t 1800 --rt 50 -- tests/bench/bench_realtime.sh BIN_DIR [OUT_DIR]
 #   env: SCALES ("1.0 0.5 0.2 0.1"), PPMS ("-200 200"), DUR (6 simulated s per run)
 set -euo pipefail
 case "${1:-}" in

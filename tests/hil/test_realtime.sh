@@ -3,9 +3,8 @@
 # deadlines and vp-fw steps on its OWN timer (--timer, not on SYNC), its clock off the plant's
 # by a rate offset (+150 ppm) with a random phase, like an MCU's crystal. Both run at a time
 # scale (0.2 of wall speed: 5 ms of wall time per 1 ms tick) so that this machine, and User-Mode
-# Linux on it, can keep the deadlines. Checked: the loop locks (or, where even the scaled
-# deadlines are missed -- a machine loaded far beyond its cores -- the controller ends in a
-# safe fault: zero torque, a fault code); the controller stalled while locked (SIGSTOP 0.5 s:
+# Linux on it, can keep the deadlines (run SCHED_FIFO: vcan-run --rt). Checked: the loop locks
+# (the controller's timer aligned to the SYNCs); the controller stalled while locked (SIGSTOP 0.5 s:
 # the plant's drive watchdog trips) ends in a fault with zero torque; RESET clears the fault and
 # no DRIVE_WDG comes back while the drives are off; START locks again; the plant ran at the
 # scaled wall speed; late ticks, overruns and gamma while locked are reported.
@@ -23,14 +22,13 @@ start_fw "$W" -i vcan0 --timer --time-scale "$SCALE" --clock-ppm "$PPM" --autost
 t0=$(date +%s.%N)
 start_plant "$W" --realtime --time-scale "$SCALE" --duration "$DUR" --summary "$W/plant.json" -q
 outcome=locked
-CTL -t $((wall / 2)) wait locked 1.0 0 1 >/dev/null || outcome=fault
-if [ $outcome = locked ]; then
-  ok "locked in real time (x$SCALE, controller on its own timer at +$PPM ppm)"
-  kill -STOP "$FW_PID"; sleep 0.5; kill -CONT "$FW_PID"
-  what="controller stalled 0.5 s"
-else
-  what="no lock at x$SCALE (deadlines missed: see the counters below)"
+if ! line=$(CTL -t $((wall / 2)) wait locked 1.0 0 1); then
+  stop_pid "$PL_PID"; stop_pid "$FW_PID"; cat "$W/plant.json" "$W/fw.json" 2>/dev/null
+  fail "no lock in real time at x$SCALE: $line"
 fi
+ok "locked in real time (x$SCALE, controller on its own timer at +$PPM ppm, SYNC-aligned)"
+kill -STOP "$FW_PID"; sleep 0.5; kill -CONT "$FW_PID"
+what="controller stalled 0.5 s"
 line=$(CTL -t 10 wait fault) || fail "$what: no fault: $(CTL status -n 1)"
 grep -q "drives=off" <<<"$line" || fail "$what: drives on: $line"
 torque_off 20

@@ -115,6 +115,23 @@ fi
 "$VR" -i 'bad name!' true >/dev/null 2>"$W/e"; rc=$?
 [ $rc = 2 ] && [ "$(wc -l <"$W/e")" = 1 ] && ok "bad interface name -> 2, one line" \
   || fail "bad interface name -> 2, one line (got $rc)" "$(cat "$W/e")"
+"$VR" --rt 0 true >/dev/null 2>"$W/e"; rc=$?
+[ $rc = 2 ] && grep -q -- '--rt: priority 1-99' "$W/e" && ok "--rt 0 -> 2" \
+  || fail "--rt 0 -> 2 (got $rc)" "$(cat "$W/e")"
+# --rt: COMMAND (in UML mode the UML kernel's host processes) runs SCHED_FIFO where permitted
+if chrt -f 10 true 2>/dev/null; then
+  "$VR" --rt 10 -- sleep 4 >/dev/null 2>&1 &
+  vr=$!
+  sleep 2.5
+  pol=""
+  # UML mode: the kernel's host processes (their umid names vcan-run's pid); host mode: children
+  for c in $(pgrep -f "umid=vcan-run-[A-Za-z0-9]*-$vr( |\$)") $(pgrep -P "$vr" -x sleep); do
+    pol+=$(chrt -p "$c" 2>&1)
+  done
+  wait "$vr" || true
+  grep -q "SCHED_FIFO" <<<"$pol" && ok "--rt 10: the command runs SCHED_FIFO" \
+    || fail "--rt 10: the command runs SCHED_FIFO" "${pol:-no child of vcan-run found}"
+fi
 
 # 9. our stdout is left blocking (UML sets O_NONBLOCK on descriptors it is given)
 if [ -x /usr/bin/python3 ]; then

@@ -595,6 +595,114 @@ static void test_timer_steps(void **s)
     assert_int_equal(h.fw.state, VP_ST_STOPPING); /* the STOP was not lost */
 }
 
+/* own timer, SYNC alignment: the plant's SYNCs every 5 ms (x0.2), the controller's clock 200 ppm
+ * fast and its phase just behind the SYNCs (the worst place: a step before the tick's ENC). With
+ * alignment its steps come to lie half a period after the SYNCs within 50 us, one step per SYNC
+ * from then on; free running, the steps slide through the SYNCs (a SYNC with none or two). */
+static unsigned align_run(bool align, double *err_us, unsigned *bad_gaps)
+{
+    fwhost_timer_t t;
+    fwhost_timer_init(&t, 0u, 1000u, 0.2, 200.0, 0.02);
+    t.align = align;
+    const double per_plant = 5e6;
+    uint64_t next_sync = 0u;
+    unsigned steps_since = 1u, syncs = 0u;
+    *bad_gaps = 0u;
+    while (syncs < 20000u) {
+        uint64_t due = fwhost_timer_deadline_ns(&t);
+        if (next_sync <= due) {
+            if (syncs > 200u && steps_since != 1u) {
+                (*bad_gaps)++;
+            }
+            fwhost_timer_sync(&t, next_sync);
+            steps_since = 0u;
+            syncs++;
+            next_sync = (uint64_t)((double)syncs * per_plant);
+        } else {
+            (void)fwhost_timer_fire(&t, due);
+            steps_since++;
+        }
+    }
+    *err_us = t.last_err_ns * 1e-3;
+    return (unsigned)t.skipped;
+}
+
+static void test_timer_sync_align(void **s)
+{
+    (void)s;
+    double err_us;
+    unsigned bad;
+    assert_int_equal(align_run(true, &err_us, &bad), 0);
+    assert_true(fabs(err_us) < 50.0);
+    assert_int_equal(bad, 0);
+    (void)align_run(false, &err_us, &bad);
+    assert_true(bad > 0u); /* 20000 ticks at 200 ppm: the phase slid through 4 periods */
+}
+
+/* own timer: a burst of 8 ticks taken in one step at speed (a late plant, a stalled controller)
+ * is bridged by the SYNC counters, not read as an encoder jump (ENCODER fault with drives on) */
+static void test_timer_burst_at_speed(void **s)
+{
+    (void)s;
+    init_host();
+    vp_can_frame_t tx[FWHOST_TX_MAX];
+    const uint32_t v = (uint32_t)(94.25f * 1e-3f / h.fw.rad_per_count); /* counts per tick */
+    uint32_t c = 5000u;
+    uint64_t now = 0u;
+    for (uint8_t k = 0; k < 40; k++, c += v) {
+        vp_can_frame_t b[2] = {sync_frame(k), enc_frame(k, c, c)};
+        fwhost_timer_rx(&h, &b[0]);
+        fwhost_timer_rx(&h, &b[1]);
+        now += 1000u;
+        (void)fwhost_on_timer(&h, now, tx, FWHOST_TX_MAX);
+    }
+    assert_true(fabsf(h.fw.omega[0] - 94.25f) < 5.0f);
+    uint32_t jumps = h.fw.enc_jumps;
+    for (uint8_t k = 40; k < 48; k++, c += v) {
+        vp_can_frame_t b[2] = {sync_frame(k), enc_frame(k, c, c)};
+        fwhost_timer_rx(&h, &b[0]);
+        fwhost_timer_rx(&h, &b[1]);
+    }
+    now += 1000u;
+    (void)fwhost_on_timer(&h, now, tx, FWHOST_TX_MAX);
+    assert_int_equal(h.fw.enc_jumps, jumps);
+    assert_int_equal(h.fw.n_elapsed, 8);
+    assert_true(fabsf(h.fw.omega[0] - 94.25f) < 5.0f);
+}
+
+/* own timer: a step that falls between a SYNC and its ENC answers the tick before, holds the SYNC
+ * one step for its ENC (nothing stale), and lets a SYNC whose ENC never comes go alone */
+static void test_timer_holds_open_sync(void **s)
+{
+    (void)s;
+    init_host();
+    vp_can_frame_t tx[FWHOST_TX_MAX];
+    for (uint8_t k = 0; k < 5; k++) {
+        vp_can_frame_t b[2] = {sync_frame(k), enc_frame(k, 5000u, 5000u)};
+        fwhost_timer_rx(&h, &b[0]);
+        fwhost_timer_rx(&h, &b[1]);
+        (void)fwhost_on_timer(&h, 1000u * (k + 1u), tx, FWHOST_TX_MAX);
+    }
+    const uint32_t stale = h.fw.rx.stale;
+    vp_can_frame_t b[3] = {sync_frame(5), enc_frame(5, 5000u, 5000u), sync_frame(6)};
+    for (int i = 0; i < 3; i++) {
+        fwhost_timer_rx(&h, &b[i]);
+    }
+    assert_int_equal(torque_counter(tx, fwhost_on_timer(&h, 6000u, tx, FWHOST_TX_MAX)), 5);
+    assert_int_equal(h.held_syncs, 1);
+    vp_can_frame_t e6 = enc_frame(6, 5000u, 5000u);
+    fwhost_timer_rx(&h, &e6);
+    assert_int_equal(torque_counter(tx, fwhost_on_timer(&h, 7000u, tx, FWHOST_TX_MAX)), 6);
+    assert_int_equal(h.fw.rx.stale, stale);
+    assert_int_equal(h.fw.enc_lost, 0);
+    /* SYNC 7 without ENC: held once, then answered without fresh data */
+    vp_can_frame_t s7 = sync_frame(7);
+    fwhost_timer_rx(&h, &s7);
+    assert_int_equal(torque_counter(tx, fwhost_on_timer(&h, 8000u, tx, FWHOST_TX_MAX)), -1);
+    assert_int_equal(torque_counter(tx, fwhost_on_timer(&h, 9000u, tx, FWHOST_TX_MAX)), 7);
+    assert_int_equal(h.held_syncs, 2);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -609,6 +717,9 @@ int main(void)
         cmocka_unit_test(test_realtime_silence_is_time),
         cmocka_unit_test(test_own_timer),
         cmocka_unit_test(test_timer_steps),
+        cmocka_unit_test(test_timer_sync_align),
+        cmocka_unit_test(test_timer_burst_at_speed),
+        cmocka_unit_test(test_timer_holds_open_sync),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -11,6 +11,7 @@
 #include "vp/prun.h"
 
 #include <errno.h>
+#include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -387,6 +388,65 @@ static void test_wait_peer(void **s)
     teardown_run();
 }
 
+/* the plant node alone: a TORQUE answering the previous tick, arrived after that tick's
+ * deadline. In real time a drive applies it (counted late, not rejected) unless it was applied
+ * already or the tick's own answer came first; in lockstep it is stale (rejected) */
+static vp_can_frame_t torque_frame(uint8_t counter, int16_t cnm)
+{
+    vp_torque_t t;
+    memset(&t, 0, sizeof t);
+    t.cnm[0] = t.cnm[1] = cnm;
+    t.counter = counter & 0x0Fu;
+    t.flags = VP_TQ_F_EN2 | VP_TQ_F_EN3;
+    vp_can_frame_t f;
+    vp_encode_torque(&t, &f);
+    return f;
+}
+
+static void late_answer_node(bool lockstep)
+{
+    vp_params_t p;
+    vp_params_default(&p);
+    vp_pnode_cfg_t cfg;
+    vp_pnode_cfg_default(&cfg);
+    cfg.lockstep = lockstep;
+    char err[160];
+    assert_int_equal(vp_pnode_init(&pn, &p, &cfg, err, sizeof err), 0);
+    vp_can_frame_t tx[VP_PNODE_TX_MAX];
+    (void)vp_pnode_begin_tick(&pn, tx, VP_PNODE_TX_MAX); /* tick 0 */
+    vp_can_frame_t f = torque_frame(pn.sync_counter, 100);
+    assert_int_equal(vp_pnode_rx(&pn, &f), 1);
+    vp_pnode_end_tick(&pn);
+    (void)vp_pnode_begin_tick(&pn, tx, VP_PNODE_TX_MAX); /* tick 1: its answer is late */
+    const uint8_t c1 = pn.sync_counter;
+    vp_pnode_end_tick(&pn);
+    (void)vp_pnode_begin_tick(&pn, tx, VP_PNODE_TX_MAX); /* tick 2 */
+    f = torque_frame(c1, 200);
+    assert_int_equal(vp_pnode_rx(&pn, &f), 0); /* never the tick's own answer */
+}
+
+static void test_realtime_late_answer(void **s)
+{
+    (void)s;
+    late_answer_node(false);
+    assert_int_equal(pn.torque_late, 1);
+    assert_int_equal(vp_rx_stats_rejected(&pn.rx), 0);
+    assert_true(fabs(pn.tau_cmd[0] - 2.0) < 1e-9); /* applied */
+    vp_can_frame_t f = torque_frame((uint8_t)(pn.sync_counter - 1u), 300);
+    assert_int_equal(vp_pnode_rx(&pn, &f), 0); /* the same late answer again: a repeat */
+    assert_int_equal(pn.torque_late, 1);
+    assert_int_equal(pn.rx.stale, 1);
+    f = torque_frame(pn.sync_counter, 400); /* the tick's own answer still counts */
+    assert_int_equal(vp_pnode_rx(&pn, &f), 1);
+    assert_true(fabs(pn.tau_cmd[0] - 4.0) < 1e-9);
+    vp_pnode_end_tick(&pn);
+    assert_int_equal(pn.ticks_without_torque, 1); /* tick 1 only */
+    late_answer_node(true);
+    assert_int_equal(pn.torque_late, 0);
+    assert_int_equal(pn.rx.stale, 1);
+    assert_true(fabs(pn.tau_cmd[0] - 1.0) < 1e-9); /* tick 0's command still */
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -398,6 +458,7 @@ int main(void)
         cmocka_unit_test(test_realtime_deadlines),
         cmocka_unit_test(test_stop_and_error),
         cmocka_unit_test(test_wait_peer),
+        cmocka_unit_test(test_realtime_late_answer),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

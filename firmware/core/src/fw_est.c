@@ -75,15 +75,24 @@ int vp_fw_pll_check(float bw, float dt)
     return (kp * dt < 1.0f) ? 0 : -1;
 }
 
-/* ticks since the previous sample (time from the SYNC counter): a lost or late sample is bridged
- * by PLL prediction, so the next one is not read as a speed spike */
+/* ticks since the previous sample: a lost or late sample is bridged by PLL prediction, so the
+ * next one is not read as a speed spike. The samples' SYNC counters give the gap modulo 16; the
+ * controller's time between the steps that took them picks the multiple of 16. On the plant's
+ * SYNC the two agree; on the controller's own timer a step may take several ticks' frames at
+ * once (a late plant, a burst), and only the counters say how many ticks lie between. */
 static uint32_t ticks_elapsed(vp_fw_t *fw)
 {
     uint32_t n = 1u;
     if (fw->est[0].valid && fw->est[1].valid && fw->p.io_period_us > 0u) {
-        n = ((uint32_t)(fw->t_now - fw->t_enc) + fw->p.io_period_us / 2u) / fw->p.io_period_us;
-        if (n < 1u) {
-            n = 1u;
+        uint32_t n_time =
+            ((uint32_t)(fw->t_now - fw->t_enc) + fw->p.io_period_us / 2u) / fw->p.io_period_us;
+        uint32_t gap = (uint32_t)(fw->enc.counter - fw->enc_counter_prev) & 0x0Fu;
+        if (gap == 0u) {
+            gap = 16u;
+        }
+        n = gap;
+        if (n_time > gap) {
+            n += 16u * ((n_time - gap + 8u) / 16u);
         }
         if (n > 64u) { /* far too long: start again (supervision faults long before) */
             vp_fw_est_reset(&fw->est[0]);
@@ -97,6 +106,7 @@ static uint32_t ticks_elapsed(vp_fw_t *fw)
 int vp_fw_est_tick(vp_fw_t *fw)
 {
     uint32_t n = ticks_elapsed(fw);
+    fw->enc_counter_prev = fw->enc.counter;
     fw->enc_lost += n - 1u;
     fw->n_elapsed = n;
     fw->t_enc = fw->t_now;

@@ -285,6 +285,7 @@ struct vp_fw {
     bool sync_pending;
     uint8_t sync_counter;
     uint8_t sync_flags;
+    uint8_t enc_counter_prev; /* SYNC counter of the previous ENC sample taken */
     bool enc_fresh, acc_fresh;
     vp_enc_t enc;
     vp_acc_t acc;

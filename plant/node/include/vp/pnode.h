@@ -41,8 +41,9 @@ typedef struct {
     uint64_t tick; /* ticks begun */
     uint64_t t_us; /* simulated time at the start of the current tick */
     uint32_t io_us;
-    uint8_t sync_counter;  /* counter of the current tick's SYNC */
-    bool torque_this_tick; /* TORQUE for the current SYNC accepted */
+    uint8_t sync_counter;      /* counter of the current tick's SYNC */
+    bool torque_this_tick;     /* TORQUE for the current SYNC accepted */
+    bool torque_any_this_tick; /* any TORQUE applied in this tick (its own or a late one) */
     uint64_t last_torque_us;
     bool have_torque;
     bool wdg_tripped;
@@ -54,8 +55,9 @@ typedef struct {
     vp_rx_stats_t rx; /* TORQUE and other frames, counted */
     uint64_t ignored; /* valid frames of the protocol meant for other nodes */
     uint64_t wdg_trips;
-    uint64_t ticks_without_torque;
-    bool booted; /* boot-up heartbeat sent */
+    uint64_t ticks_without_torque; /* ticks in which no TORQUE was applied */
+    uint64_t torque_late;          /* real time: previous ticks' answers applied late */
+    bool booted;                   /* boot-up heartbeat sent */
     /* the controller as its frames show it (valid STATUS and LOOP, last of each) */
     bool have_status, have_loop;
     vp_status_t status;
