@@ -25,6 +25,20 @@ void fz_fail(const char *fmt, ...);
         }                                                                                          \
     } while (0)
 
+/* a scratch file of this process for loaders that read files: /tmp/vp-fuzz-TAG-PID.ini (one per
+ * TAG, made on first use), and writing the input to it; 0 ok, -1 not written */
+const char *fz_tmp_path(const char *tag);
+int fz_write_file(const char *path, const uint8_t *data, size_t n);
+
+/* NAME=VALUE lines as a command line's --set options give them: each '\n'-terminated line of
+ * data (cut at 255 bytes; one with a NUL inside is skipped, no command line carries it) goes to
+ * set(ctx, line, err); the first refusal must come with a printable message (else fz_fail) and
+ * ends it with -1; 0 when all were taken */
+typedef int (*fz_set_fn)(void *ctx, const char *line, char *err, size_t errlen);
+int fz_set_lines(const uint8_t *data, size_t n, fz_set_fn set, void *ctx);
+/* a refusal's message: not empty, printable ASCII (else fz_fail naming what refused) */
+void fz_check_message(const char *err, const char *what);
+
 /* byte-wise equality of two objects (a poisoned output left untouched, a struct read back) */
 int fz_same_bytes(const void *a, const void *b, size_t n);
 

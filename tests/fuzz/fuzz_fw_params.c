@@ -17,46 +17,14 @@
 #include <string.h>
 #include <unistd.h>
 
-static char g_path[64];
-
 static const char *ini_path(void)
 {
-    if (!g_path[0]) {
-        snprintf(g_path, sizeof g_path, "/tmp/vp-fuzz-fw-%ld.ini", (long)getpid());
-    }
-    return g_path;
+    return fz_tmp_path("fw");
 }
 
-static int write_file(const char *path, const uint8_t *data, size_t n)
+static int set_kv(void *ctx, const char *line, char *err, size_t errlen)
 {
-    FILE *f = fopen(path, "wb");
-    if (!f) {
-        return -1;
-    }
-    const size_t w = fwrite(data, 1, n, f);
-    return (fclose(f) == 0 && w == n) ? 0 : -1;
-}
-
-static int load_kv_lines(vp_fw_params_t *p, const uint8_t *data, size_t n)
-{
-    char line[256], err[512];
-    size_t i = 0;
-    while (i < n) {
-        size_t k = 0;
-        while (i < n && data[i] != '\n' && k + 1u < sizeof line) {
-            line[k++] = (char)data[i++];
-        }
-        line[k] = '\0';
-        i++;
-        if (memchr(line, '\0', k) != NULL && strlen(line) != k) {
-            continue; /* a NUL inside: not something a command line can carry */
-        }
-        if (fwhost_param_set_kv(p, line, err, sizeof err) != 0) {
-            FZ_CHECK(err[0] != '\0', "--set '%s' refused without a message", line);
-            return -1;
-        }
-    }
-    return 0;
+    return fwhost_param_set_kv(ctx, line, err, errlen);
 }
 
 static void check_print_ini(const vp_fw_params_t *p)
@@ -72,7 +40,7 @@ static void check_print_ini(const vp_fw_params_t *p)
     vp_fw_params_t q;
     vp_fw_params_default(&q);
     char err[512];
-    if (write_file(ini_path(), (const uint8_t *)buf, len) == 0) {
+    if (fz_write_file(ini_path(), (const uint8_t *)buf, len) == 0) {
         FZ_CHECK(fwhost_params_load_ini(&q, ini_path(), err, sizeof err) == 0,
                  "--print-ini output does not load back: %s", err);
         FZ_CHECK(fz_same_bytes(&q, p, sizeof q), "--print-ini output loads to other values");
@@ -91,13 +59,13 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     err[0] = '\0';
     int rc;
     if (data[0] & 1u) {
-        if (write_file(ini_path(), data + 1, size - 1u) != 0) {
+        if (fz_write_file(ini_path(), data + 1, size - 1u) != 0) {
             return 0;
         }
         rc = fwhost_params_load_ini(&p, ini_path(), err, sizeof err);
         FZ_CHECK(rc == 0 || err[0] != '\0', "INI refused without a message");
     } else {
-        rc = load_kv_lines(&p, data + 1, size - 1u);
+        rc = fz_set_lines(data + 1, size - 1u, set_kv, &p);
     }
     if (rc != 0) {
         return 0;

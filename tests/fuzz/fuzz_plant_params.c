@@ -18,55 +18,14 @@
 #include <string.h>
 #include <unistd.h>
 
-static char g_path[64];
-
 static const char *ini_path(void)
 {
-    if (!g_path[0]) {
-        snprintf(g_path, sizeof g_path, "/tmp/vp-fuzz-plant-%ld.ini", (long)getpid());
-    }
-    return g_path;
+    return fz_tmp_path("plant");
 }
 
-static int write_file(const char *path, const uint8_t *data, size_t n)
+static int set_kv(void *ctx, const char *line, char *err, size_t errlen)
 {
-    FILE *f = fopen(path, "wb");
-    if (!f) {
-        return -1;
-    }
-    const size_t w = fwrite(data, 1, n, f);
-    return (fclose(f) == 0 && w == n) ? 0 : -1;
-}
-
-static void check_message(const char *err, const char *what)
-{
-    FZ_CHECK(err[0] != '\0', "%s refused without a message", what);
-    for (const unsigned char *s = (const unsigned char *)err; *s; s++) {
-        FZ_CHECK(*s >= 0x20 && *s < 0x7f, "%s: message not printable (byte 0x%02X)", what, *s);
-    }
-}
-
-static int load_kv_lines(vp_params_t *p, const uint8_t *data, size_t n)
-{
-    char line[256], err[512];
-    size_t i = 0;
-    while (i < n) {
-        size_t k = 0;
-        while (i < n && data[i] != '\n' && k + 1u < sizeof line) {
-            line[k++] = (char)data[i++];
-        }
-        line[k] = '\0';
-        i++;
-        if (strlen(line) != k) {
-            continue; /* a NUL inside: not something a command line can carry */
-        }
-        err[0] = '\0';
-        if (vp_params_set_kv(p, line, err, sizeof err) != 0) {
-            check_message(err, "--set");
-            return -1;
-        }
-    }
-    return 0;
+    return vp_params_set_kv(ctx, line, err, errlen);
 }
 
 static void step_and_check(const vp_params_t *p, float tau)
@@ -108,15 +67,15 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     const float tau = (float)((int)data[1] - 128) * 0.5f;
     int rc;
     if (data[0] & 1u) {
-        if (write_file(ini_path(), data + 2, size - 2u) != 0) {
+        if (fz_write_file(ini_path(), data + 2, size - 2u) != 0) {
             return 0;
         }
         rc = vp_params_load_ini(&p, ini_path(), err, sizeof err);
         if (rc != 0) {
-            check_message(err, "INI");
+            fz_check_message(err, "INI");
         }
     } else {
-        rc = load_kv_lines(&p, data + 2, size - 2u);
+        rc = fz_set_lines(data + 2, size - 2u, set_kv, &p);
     }
     if (rc != 0) {
         return 0;

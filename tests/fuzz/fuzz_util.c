@@ -1,4 +1,5 @@
 /* Shared helpers of the fuzz harnesses, see fuzz.h */
+#define _GNU_SOURCE
 #include "fuzz.h"
 
 #include <math.h>
@@ -6,6 +7,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 void fz_fail(const char *fmt, ...)
 {
@@ -16,6 +18,64 @@ void fz_fail(const char *fmt, ...)
     fputc('\n', stderr);
     va_end(ap);
     abort();
+}
+
+const char *fz_tmp_path(const char *tag)
+{
+    static char paths[4][80];
+    static const char *tags[4];
+    for (int i = 0; i < 4; i++) {
+        if (tags[i] && strcmp(tags[i], tag) == 0) {
+            return paths[i];
+        }
+        if (!tags[i]) {
+            snprintf(paths[i], sizeof paths[i], "/tmp/vp-fuzz-%s-%ld.ini", tag, (long)getpid());
+            tags[i] = tag;
+            return paths[i];
+        }
+    }
+    fz_fail("fz_tmp_path: more than 4 tags");
+}
+
+int fz_write_file(const char *path, const uint8_t *data, size_t n)
+{
+    FILE *f = fopen(path, "wb");
+    if (!f) {
+        return -1;
+    }
+    const size_t w = fwrite(data, 1, n, f);
+    return (fclose(f) == 0 && w == n) ? 0 : -1;
+}
+
+void fz_check_message(const char *err, const char *what)
+{
+    FZ_CHECK(err[0] != '\0', "%s refused without a message", what);
+    for (const unsigned char *c = (const unsigned char *)err; *c; c++) {
+        FZ_CHECK(*c >= 0x20 && *c < 0x7f, "%s: message not printable (byte 0x%02X)", what, *c);
+    }
+}
+
+int fz_set_lines(const uint8_t *data, size_t n, fz_set_fn set, void *ctx)
+{
+    char line[256], err[512];
+    size_t i = 0;
+    while (i < n) {
+        size_t k = 0;
+        while (i < n && data[i] != '\n' && k + 1u < sizeof line) {
+            line[k++] = (char)data[i++];
+        }
+        line[k] = '\0';
+        i++;
+        if (strlen(line) != k) {
+            continue; /* a NUL inside */
+        }
+        err[0] = '\0';
+        if (set(ctx, line, err, sizeof err) != 0) {
+            fz_check_message(err, "--set");
+            return -1;
+        }
+    }
+    return 0;
 }
 
 int fz_same_bytes(const void *a, const void *b, size_t n)

@@ -6,6 +6,7 @@ endif()
 get_filename_component(_vp_root ${CMAKE_CURRENT_LIST_DIR}/../.. ABSOLUTE)
 # built without ASan (UML cannot run it), see vp_uml_executable in hal/CMakeLists.txt
 vp_uml_executable(test_socketcan ${CMAKE_CURRENT_LIST_DIR}/test_socketcan.c LIBS PkgConfig::CMOCKA)
+target_include_directories(test_socketcan PRIVATE ${_vp_root}/tests/fixture)
 add_test(NAME hil.socketcan
          COMMAND ${_vp_root}/tools/vcan-run -i vcan0 -- $<TARGET_FILE:test_socketcan>)
 set_tests_properties(hil.socketcan PROPERTIES RESOURCE_LOCK vcan0 LABELS "hil" TIMEOUT 300)

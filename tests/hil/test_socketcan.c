@@ -21,19 +21,11 @@
 
 #include <cmocka.h>
 
+#include "fx_frame.h"
+
 #define IF "vcan0"
 
-static vp_can_frame_t frame(uint32_t id, uint8_t dlc, uint8_t seed)
-{
-    vp_can_frame_t f;
-    memset(&f, 0, sizeof f);
-    f.id = id;
-    f.dlc = dlc;
-    for (uint8_t i = 0; i < dlc && i < 8; i++) {
-        f.data[i] = (uint8_t)(seed + 17u * i);
-    }
-    return f;
-}
+#define frame fx_frame
 
 static void open_ok(hal_can_t *c, const hal_socketcan_opts_t *o)
 {

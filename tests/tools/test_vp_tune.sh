@@ -10,20 +10,12 @@ set -euo pipefail
 BIN=$1
 . "$(dirname "$0")/../lib.sh"
 T="$BIN/vp-tune"
+BASE=$(cd "$(dirname "$0")" && pwd)/tune_base.ini
 W=$(mktemp -d "${TMPDIR:-/tmp}/vp-tune.XXXXXX")
 trap 'rm -rf "$W"' EXIT
 cd "$W"
 
-cat >base.ini <<'INI'
-[run]
-duration = 2.6
-seeds = 1
-[vary]
-drive.J = 0.04,0.065
-[command]
-start = 0, 15, 0
-gamma = 2.2, 45
-INI
+cp "$BASE" base.ini
 
 # --- bad files: one line, file:line, exit 2
 bad() { # bad LINE REGEX TEXT...
@@ -69,12 +61,7 @@ fi
 echo "ok: search: $(grep -c ',ok,' opt.csv) runs, $(grep -c refused opt.csv) refused"
 
 # --- shards merge byte-identically (directly, through GNU parallel, and the Slurm script)
-cat base.ini - >set.ini <<'INI'
-[search]
-method = lhs
-gain = phase_kd, 6, 24
-samples = 3
-INI
+cp "${BASE%/*}/tune_set.ini" set.ini
 "$T" -q -j 2 -o one.csv -s one.json set.ini
 for i in 0 1 2; do "$T" -q -j 1 --shard $i/3 -o d$i.csv -s d$i.json set.ini; done
 "$T" -q --merge -o m.csv -s m.json set.ini d0.csv d1.csv d2.csv

@@ -10,6 +10,7 @@ set -euo pipefail
 BIN=$(cd "$1" && pwd)
 . "$(dirname "$0")/../lib.sh"
 T="$BIN/vp-tune"
+SET=$(cd "$(dirname "$0")" && pwd)/tune_set.ini
 for p in slurmctld slurmd sbatch sinfo scontrol; do
   command -v $p >/dev/null || { echo "SKIP: $p not installed (Debian package slurm-wlm)"; exit 77; }
 done
@@ -68,20 +69,7 @@ done
 [ $up -eq 1 ] || fail "node not idle after 20 s: $(sinfo -N 2>&1 | tail -n 2); $(tail -n 3 slurmd.log)"
 echo "ok: private Slurm up: $(sinfo -h -o '%P %a %D %t %C')"
 
-cat >set.ini <<'INI'
-[run]
-duration = 2.6
-seeds = 1
-[vary]
-drive.J = 0.04,0.065
-[command]
-start = 0, 15, 0
-gamma = 2.2, 45
-[search]
-method = lhs
-gain = phase_kd, 6, 24
-samples = 3
-INI
+cp "$SET" set.ini
 "$T" -q -j 2 -o one.csv -s one.json set.ini
 "$T" --sbatch job.sbatch --shard-count 3 set.ini
 # --wait: sbatch returns when every array task has ended, with the array's exit status

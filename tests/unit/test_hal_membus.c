@@ -10,19 +10,11 @@
 
 #include <cmocka.h>
 
+#include "fx_frame.h"
+
 static hal_membus_t bus; /* ~25 KiB: not on the stack */
 
-static vp_can_frame_t frame(uint32_t id, uint8_t dlc, uint8_t seed)
-{
-    vp_can_frame_t f;
-    memset(&f, 0, sizeof f);
-    f.id = id;
-    f.dlc = dlc;
-    for (uint8_t i = 0; i < dlc && i < 8; i++) {
-        f.data[i] = (uint8_t)(seed + i);
-    }
-    return f;
-}
+#define frame fx_frame
 
 static void test_open_name_fd_state(void **state)
 {
