@@ -412,6 +412,7 @@ static void late_answer_node(bool lockstep)
     cfg.lockstep = lockstep;
     char err[160];
     assert_int_equal(vp_pnode_init(&pn, &p, &cfg, err, sizeof err), 0);
+    pn.legacy = true; /* plain TORQUE frames; the rule below comes after the seal's check */
     vp_can_frame_t tx[VP_PNODE_TX_MAX];
     (void)vp_pnode_begin_tick(&pn, tx, VP_PNODE_TX_MAX); /* tick 0 */
     vp_can_frame_t f = torque_frame(pn.sync_counter, 100);
