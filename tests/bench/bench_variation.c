@@ -135,6 +135,38 @@ static void baseline_params(vp_fw_params_t *fp)
     fp->phase_ilim = 60.0f;
 }
 
+static bench_set_t sets[BENCH_MAX_SET];
+static int n_sets;
+
+/* "NAME=VALUE" of a controller parameter into sets[]; 0 ok, else a message printed */
+static int add_set(const char *arg)
+{
+    const char *eq = strchr(arg, '=');
+    char *end = NULL;
+    if (eq == NULL || n_sets >= BENCH_MAX_SET) {
+        fprintf(stderr, "bench_variation: --set NAME=VALUE (at most %d)\n", BENCH_MAX_SET);
+        return -1;
+    }
+    float v = strtof(eq + 1, &end);
+    for (uint16_t i = VP_FW_OD_PARAM; i < VP_FW_OD_PARAM + 0x100u; i++) {
+        const char *nm = vp_fw_od_name(i);
+        if (nm != NULL && strlen(nm) == (size_t)(eq - arg) &&
+            strncmp(nm, arg, (size_t)(eq - arg)) == 0) {
+            vp_fw_params_t t;
+            vp_fw_params_default(&t);
+            if (end == eq + 1 || *end != '\0' || vp_fw_param_set(&t, i, v) != 0) {
+                fprintf(stderr, "bench_variation: --set %s: bad value\n", arg);
+                return -1;
+            }
+            sets[n_sets].index = i;
+            sets[n_sets++].value = v;
+            return 0;
+        }
+    }
+    fprintf(stderr, "bench_variation: --set %s: no such controller parameter\n", arg);
+    return -1;
+}
+
 /* one closed-loop run of the cell from rest; baseline: the figures over the last 3 s whatever
  * the state (it rarely meets the lock criterion), else from the lock instant while LOCKED */
 static int run_one(const cell_t *c, int baseline, double dur, result_t *r)
@@ -146,6 +178,9 @@ static int run_one(const cell_t *c, int baseline, double dur, result_t *r)
     vp_fw_params_default(&fp);
     if (baseline) {
         baseline_params(&fp);
+    }
+    for (int i = 0; !baseline && i < n_sets; i++) {
+        (void)vp_fw_param_set(&fp, sets[i].index, sets[i].value); /* checked by add_set */
     }
     fp.tau_max = (float)(pp.tau_max * 58.0 / 60.0); /* the margin of the default set */
     if (fx_init(&fx, &pp, &fp) != 0) {
@@ -251,7 +286,7 @@ static void usage(FILE *o)
 {
     fprintf(o,
             "usage: bench_variation [--grid | --quick] [--no-baseline] [-j N] [--duration S]\n"
-            "                       [--csv FILE]\n"
+            "                       [--csv FILE] [--set NAME=VALUE ...]\n"
             "       bench_variation --cell K2F,M1F,JF,LAG_MS,COULF,LINES,TAUF\n"
             "The closed loop on non-nominal plants, in process (plant node + controller core).\n"
             "  --grid         every combination of the axes (k2/k3 0.8..1.2, m1 0.8..1.2, J\n"
@@ -264,6 +299,8 @@ static void usage(FILE *o)
             "  -j N           processes (default 2)\n"
             "  --duration S   simulated seconds per cell (default 6)\n"
             "  --csv FILE     one row per cell\n"
+            "  --set NAME=VALUE  a controller parameter (fw_params.def) for the design's runs,\n"
+            "                 e.g. the earlier behaviour of a feature (repeatable, up to 16)\n"
             "  --cell K2F,M1F,JF,LAG_MS,COULF,LINES,TAUF   one cell only (TAUF: drive limit\n"
             "                 as a multiple of the nominal peak load 48.2 N m, 0: 60 N m)\n"
             "Feasible: with ideal drives at 15 Hz and gamma 0, the command difference that\n"
@@ -296,6 +333,10 @@ static int parse_args(int argc, char **argv, opts_t *o)
         } else if (strcmp(argv[i], "--duration") == 0 && i + 1 < argc) {
             o->dur = strtod(argv[++i], &end);
             o->dur = *end == '\0' ? o->dur : -1.0;
+        } else if (strcmp(argv[i], "--set") == 0 && i + 1 < argc) {
+            if (add_set(argv[++i]) != 0) {
+                return 2;
+            }
         } else if (strcmp(argv[i], "--csv") == 0 && i + 1 < argc) {
             o->csv = argv[++i];
         } else if (strcmp(argv[i], "--cell") == 0 && i + 1 < argc) {

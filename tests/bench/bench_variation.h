@@ -51,6 +51,13 @@ typedef struct {
     int have_one;
 } opts_t;
 
+/* --set NAME=VALUE: controller parameters of the design's runs (not the baseline's) */
+#define BENCH_MAX_SET 16
+typedef struct {
+    uint16_t index;
+    float value;
+} bench_set_t;
+
 int parse_cell(const char *s, cell_t *c);
 /* the cells: one factor at a time (grid 0), or the grid (every combination of the axes, or the
  * quick one) and weak drives */
