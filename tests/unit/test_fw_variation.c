@@ -210,6 +210,53 @@ static void test_stiff_comp_spread(void **s)
     assert_true(installs >= 3u);
 }
 
+/* The nominal plant in the steady state, 3..15 s after the lock, with and without the quiet
+ * adaptation (afc_quiet): at the encoder's count noise the adaptation mostly learns that noise,
+ * and the feedforward's random walk is what the loop answers. Measured: RMS 0.00226 deg (3-s
+ * window peaks <= 0.0084) against 0.00252 (<= 0.0088) with afc_quiet 1. */
+static void quiet_run(float quiet, stat_t *st, double *win_peak)
+{
+    vp_fw_params_t fp;
+    vp_fw_params_default(&fp);
+    fp.afc_quiet = quiet;
+    assert_int_equal(fx_init(&fx, NULL, &fp), 0);
+    fx_run(&fx, 0.05);
+    fx_cmd(&fx, VP_CMD_START, VP_CMD_F_OMEGA | VP_CMD_F_GAMMA, 94.2477796f, 0.0f);
+    double t0 = fx_time(&fx);
+    while (fx.fw.state != VP_ST_LOCKED && fx_time(&fx) - t0 < 3.0) {
+        fx_tick(&fx);
+    }
+    assert_int_equal(fx.fw.state, VP_ST_LOCKED);
+    fx_run(&fx, 3.0);
+    memset(st, 0, sizeof *st);
+    *win_peak = 0.0;
+    for (int w = 0; w < 4; w++) {
+        stat_t sw = {0};
+        hold_until(fx_time(&fx) + 3.0, &sw);
+        *win_peak = fmax(*win_peak, sw.peak);
+        st->n += sw.n;
+        st->s2 += sw.s2;
+        st->peak = fmax(st->peak, sw.peak);
+    }
+}
+
+static void test_quiet_adaptation(void **s)
+{
+    (void)s;
+    stat_t q, o;
+    double qp, op;
+    quiet_run(1.0f, &o, &op);
+    vp_fw_params_t d;
+    vp_fw_params_default(&d);
+    quiet_run(d.afc_quiet, &q, &qp);
+    printf("nominal, 3..15 s after the lock: quiet adaptation RMS %.5f deg, 3-s window peaks <= "
+           "%.5f; afc_quiet 1: RMS %.5f, <= %.5f deg\n",
+           stat_rms(&q), qp, stat_rms(&o), op);
+    assert_true(stat_rms(&q) < 0.95 * stat_rms(&o));
+    assert_true(qp < op);
+    assert_true(stat_rms(&q) <= 0.0024);
+}
+
 /* A slowly varying material load: m1 50 -> 60 -> 40 -> 50 kg (+-20 %) over 10 s, while LOCKED;
  * the adaptation follows it */
 static void test_material_load(void **s)
@@ -305,8 +352,9 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_hard_cell),         cmocka_unit_test(test_plant_events),
-        cmocka_unit_test(test_stiff_comp_spread), cmocka_unit_test(test_material_load),
-        cmocka_unit_test(test_drive_mismatch),    cmocka_unit_test(test_weak_drives),
+        cmocka_unit_test(test_stiff_comp_spread), cmocka_unit_test(test_quiet_adaptation),
+        cmocka_unit_test(test_material_load),     cmocka_unit_test(test_drive_mismatch),
+        cmocka_unit_test(test_weak_drives),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -7,7 +7,8 @@
  * applied is not the one wanted (gamma priority: aw = applied - wanted, fw_share.c) that part
  * of w is known exactly, at the plant input: it is taken out as it is, without 1/T
  * (vp_fw_afc_backcalc), so that the channel learns its load and not the torque it was not
- * given. mu = afc_mu, times afc_mu_boost until LOCKED (decaying after).
+ * given. mu = afc_mu, times afc_mu_boost until LOCKED (decaying after), times the quiet factor
+ * while LOCKED (afc_quiet, below).
  *
  * The compensation 1/T(e^{jk w dt}) follows the speed: rebuilt when |w| moved by 2 %. With
  * afc_comp_spread (default) one channel at a time over 5 ticks, the loop's polynomials first,
@@ -64,9 +65,39 @@ static float afc_ff(const vp_fw_afc_t *a, uint32_t nh, const float *ck, const fl
     return ff;
 }
 
+/* Quiet: LOCKED with the gamma error at the encoder's count noise, the adaptation mostly learns
+ * that noise (u_fb through 1/T into the phasors, a random walk of the feedforward that the loop
+ * answers): its gain times max(afc_quiet, RMS / afc_quiet_deg) up to 1, so the whole gain
+ * returns as the error grows (a plant event, a load the feedforward has not yet learnt) and in
+ * a stiff episode. The RMS of the measured error over afc_quiet_tc_us, starting at
+ * afc_quiet_deg at the lock. The default 0.02 deg is a count of the 4096-line encoder: the
+ * measured RMS of the nominal plant is 0.006 deg, a coarser encoder's count noise alone (1024
+ * lines: 0.09 deg a count) keeps the whole gain. */
+static void quiet_track(vp_fw_t *fw)
+{
+    const vp_fw_params_t *p = &fw->p;
+    if (fw->state != VP_ST_LOCKED) {
+        fw->afc_e2 = p->afc_quiet_deg * p->afc_quiet_deg;
+        return;
+    }
+    float e = fw->gamma_err / VP_RAD_PER_DEGF;
+    float a = fminf(1.0f, (float)fw->n_elapsed * fw->dt / ((float)p->afc_quiet_tc_us * 1e-6f));
+    fw->afc_e2 += (e * e - fw->afc_e2) * a;
+}
+
+static float quiet_factor(const vp_fw_t *fw)
+{
+    const vp_fw_params_t *p = &fw->p;
+    if (!(p->afc_quiet < 1.0f) || fw->state != VP_ST_LOCKED || fw->stiff > 1.0f) {
+        return 1.0f;
+    }
+    return vp_fw_clampf(sqrtf(fw->afc_e2) / p->afc_quiet_deg, p->afc_quiet, 1.0f);
+}
+
 static float afc_mu(const vp_fw_t *fw)
 {
-    return fw->p.afc_mu * (1.0f + (fw->p.afc_mu_boost - 1.0f) * fw->mu_boost);
+    float mu = fw->p.afc_mu * (1.0f + (fw->p.afc_mu_boost - 1.0f) * fw->mu_boost);
+    return fw->p.afc_quiet < 1.0f ? mu * quiet_factor(fw) : mu;
 }
 
 /* 1/T, its gain bounded where the loop barely passes the harmonic */
@@ -167,6 +198,7 @@ void vp_fw_afc_run(vp_fw_t *fw, bool adapt, vp_fw_harm_t *h)
     float wabs = fabsf(fw->omega[VP_FW_CH3]);
     float mu = afc_mu(fw);
     const bool spread = p->afc_comp_spread != 0u;
+    quiet_track(fw);
     if (adapt && spread) {
         comp_job_step(fw, wabs);
     }

@@ -129,6 +129,10 @@ typedef struct {
     uint32_t stiff_hold_us;
     uint32_t stiff_tc_us;
     uint32_t stiff_max_us;
+    /* the adaptation quieter while LOCKED with a small gamma error */
+    float afc_quiet;
+    float afc_quiet_deg;
+    uint32_t afc_quiet_tc_us;
 } vp_fw_params_t;
 
 void vp_fw_params_default(vp_fw_params_t *p);
@@ -333,6 +337,7 @@ struct vp_fw {
     vp_fw_comp_job_t comp; /* the compensation rebuild under way */
     float aw[2];    /* N m, applied - wanted of the last tick, for the adaptation (back-calc.) */
     float mu_boost; /* adaptation gain boost left, 1 before LOCKED, decaying to 0 once LOCKED */
+    float afc_e2;   /* deg^2, gamma error squared low-passed over afc_quiet_tc_us (LOCKED) */
     /* event-triggered stiff phase loop (fw_stiff.c) */
     float stiff;                /* present factor of the triple pole, 1: the normal loop */
     float stiff_e2;             /* deg^2, gamma error squared over the last second */
