@@ -119,10 +119,11 @@ static void add_event(vp_params_t *pp, double t, const char *key, double value)
  * almost unattenuated. The event is caught (fw_stiff.c: the triple pole x2.5 until the
  * adaptation has learnt the new load). Measured: m1 step peak 0.122 deg, k2 step 0.128 deg;
  * without the stiff loop (stiff_factor 1) 0.137 and 0.67 deg. */
-static void plant_events(const vp_fw_params_t *fp, stat_t st[4])
+static void plant_events_j(const vp_fw_params_t *fp, double jf, stat_t st[4])
 {
     vp_params_t pp;
     fx_default_plant(&pp);
+    pp.J *= jf;
     add_event(&pp, 10.0, "m1", pp.m1 * 1.2);
     add_event(&pp, 15.0, "k2", pp.k[VP_CH2] * 0.85);
     assert_int_equal(fx_init(&fx, &pp, fp), 0);
@@ -140,6 +141,11 @@ static void plant_events(const vp_fw_params_t *fp, stat_t st[4])
     hold_until(18.0, &st[3]);
     assert_true(fabs(pp.m1 - fx.pn.plant.p.m1) > 1.0); /* the events were applied */
     assert_int_equal(fx.fw.faults, 0);
+}
+
+static void plant_events(const vp_fw_params_t *fp, stat_t st[4])
+{
+    plant_events_j(fp, 1.0, st);
 }
 
 static void test_plant_events(void **s)
@@ -167,6 +173,38 @@ static void test_plant_events(void **s)
            st[1].peak, st[2].peak);
     assert_true(st[2].peak > 0.3);
     assert_int_equal(fx.fw.stiff_events, 0);
+}
+
+/* The same events on drives 25 % lighter than the model: the stiff loop rings there (~125 Hz).
+ * The ring is caught by its crossings (stiff_ring_us), the phasors it learnt are given back
+ * (stiff_rollback) and the next episode, at once while the event is still on, is 0.8 x as
+ * stiff (stiff_backoff). Measured: m1 step 0.146 deg, k2 step 0.201 deg (past the 0.15 goal);
+ * before (switched off at the doubling, phasors kept) 0.306 and 0.635. */
+static void test_plant_events_light_drive(void **s)
+{
+    (void)s;
+    stat_t st[4];
+    plant_events_j(NULL, 0.75, st);
+    float fmax = fx.fw.stiff_fmax;
+    bool off = fx.fw.stiff_off;
+    printf("events on J 0.75 drives: m1 step peak %.4f deg, k2 step peak %.4f deg; episodes %u, "
+           "factor now %.2f%s\n",
+           st[1].peak, st[2].peak, (unsigned)fx.fw.stiff_events, (double)fmax, off ? " (off)" : "");
+    assert_true(st[1].peak <= 0.15);
+    assert_true(st[2].peak <= 0.25);
+    assert_true(fmax < fx.fw.p.stiff_factor - 0.1f); /* a ring was caught and backed off */
+    assert_false(off);
+    vp_fw_params_t fp;
+    vp_fw_params_default(&fp);
+    fp.stiff_ring_us = 0u;
+    fp.stiff_rollback = 0u;
+    fp.stiff_backoff = 0.0f;
+    plant_events_j(&fp, 0.75, st);
+    printf("the same, switched off at the doubling: m1 step peak %.4f deg, k2 step peak %.4f "
+           "deg\n",
+           st[1].peak, st[2].peak);
+    assert_true(fx.fw.stiff_off);
+    assert_true(st[2].peak > 0.3);
 }
 
 /* The stiff loop's AFC compensation is rebuilt like the channels' (afc_comp_spread, M4 budget):
@@ -351,9 +389,13 @@ static void test_weak_drives(void **s)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_hard_cell),         cmocka_unit_test(test_plant_events),
-        cmocka_unit_test(test_stiff_comp_spread), cmocka_unit_test(test_quiet_adaptation),
-        cmocka_unit_test(test_material_load),     cmocka_unit_test(test_drive_mismatch),
+        cmocka_unit_test(test_hard_cell),
+        cmocka_unit_test(test_plant_events),
+        cmocka_unit_test(test_plant_events_light_drive),
+        cmocka_unit_test(test_stiff_comp_spread),
+        cmocka_unit_test(test_quiet_adaptation),
+        cmocka_unit_test(test_material_load),
+        cmocka_unit_test(test_drive_mismatch),
         cmocka_unit_test(test_weak_drives),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

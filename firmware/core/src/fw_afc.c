@@ -127,7 +127,7 @@ static int comp_job_stiff(vp_fw_t *fw, float wabs)
     float f = fw->stiff;
     if (!(f > 1.0f)) {
         bool armed = fw->state == VP_ST_LOCKED && p->stiff_factor > 1.0f && !fw->stiff_off;
-        f = armed ? p->stiff_factor : 0.0f;
+        f = armed ? vp_fw_stiff_fmax(fw) : 0.0f;
     }
     if (!(f > 1.0f) || !vp_fw_stiff_comp_stale(fw, wabs, f)) {
         return 0;

@@ -208,6 +208,11 @@ void vp_fw_lack(vp_fw_t *fw, float t2, float t3, float el);
 void vp_fw_stiff_reset(vp_fw_t *fw);
 /* the present factor fw->stiff of the phase loop's triple pole, once per control tick */
 void vp_fw_stiff_update(vp_fw_t *fw, float el);
+/* the factor the next stiff episode begins with: stiff_factor, backed off after rings */
+static inline float vp_fw_stiff_fmax(const vp_fw_t *fw)
+{
+    return fminf(fw->stiff_fmax, fw->p.stiff_factor);
+}
 /* the parameter set of the stiff loop with factor f (the phase gains scaled) */
 void vp_fw_stiff_params(const vp_fw_params_t *p, float f, vp_fw_params_t *q);
 /* the stiff loop's compensation fw->stiff_g_* does not fit speed omega and factor f (2 %) */

@@ -7,6 +7,14 @@
  * that loop, has learnt the new load; then back over stiff_tc_us. The stiff loop has less
  * margin (encoder noise, drive lag and inertia against the model): where gamma error doubles
  * in it, or an episode lasts stiff_max_us, it stays off until the next START.
+ *
+ * A ring (a drive lighter or slower than the model: the stiff loop oscillates at ~125 Hz, near
+ * its crossover) is caught before the doubling by its crossings: the error going from one side
+ * of a band (stiff_on_deg / 2, at least 1.5 counts) to the other 3 times, each within
+ * stiff_ring_us (5 ms) of the last; the event's own error crosses at the crank harmonics (30 Hz
+ * and below). With stiff_rollback the AFC phasors go back to those of the episode's start: what
+ * the adaptation learnt while the loop rang is no load, and the normal loop would have to
+ * unlearn it (drives 25 % lighter: m1 + 20 % peaked at 0.34 deg after the switch-off).
  */
 #include "fw_int.h"
 
@@ -19,6 +27,65 @@ void vp_fw_stiff_reset(vp_fw_t *fw)
     fw->stiff_off = false;
     fw->stiff_events = 0u;
     fw->stiff_g_omega = -1.0f;
+    fw->stiff_side = 0;
+    fw->stiff_fast = 0u;
+    fw->stiff_fmax = fw->p.stiff_factor;
+}
+
+/* the episode's start: the phasors kept for a rollback, the ring watch from this side */
+static void stiff_begin(vp_fw_t *fw, float e)
+{
+    fw->stiff = vp_fw_stiff_fmax(fw);
+    fw->stiff_t0 = fw->t_now;
+    fw->stiff_e0 = e;
+    fw->stiff_events++;
+    for (int ch = 0; ch < 2; ch++) {
+        for (int k = 0; k < VP_FW_NH; k++) {
+            fw->stiff_c_re[ch][k] = fw->afc[ch].c_re[k];
+            fw->stiff_c_im[ch][k] = fw->afc[ch].c_im[k];
+        }
+    }
+    fw->stiff_side = fw->gamma_err > 0.0f ? 1 : -1;
+    fw->stiff_t_x = fw->t_now;
+    fw->stiff_fast = 0u;
+}
+
+/* 1 when this tick's crossing of the band completes a ring (see the head of the file) */
+static bool stiff_rings(vp_fw_t *fw)
+{
+    const vp_fw_params_t *p = &fw->p;
+    if (p->stiff_ring_us == 0u) {
+        return false;
+    }
+    float band = fmaxf(0.5f * p->stiff_on_deg * VP_RAD_PER_DEGF, 1.5f * fw->rad_per_count);
+    int8_t side = fw->gamma_err > band ? 1 : (fw->gamma_err < -band ? -1 : 0);
+    if (side == 0 || side == fw->stiff_side) {
+        return false;
+    }
+    bool fast = (uint32_t)(fw->t_now - fw->stiff_t_x) <= p->stiff_ring_us;
+    fw->stiff_fast = fast ? (uint8_t)(fw->stiff_fast + 1u) : 0u;
+    fw->stiff_side = side;
+    fw->stiff_t_x = fw->t_now;
+    return fw->stiff_fast >= 2u;
+}
+
+/* the episode ended: off until the next START, or after a ring (rang) on with a smaller factor
+ * (stiff_backoff); after a ring the phasors of the episode's start back (stiff_rollback) */
+static void stiff_give_up(vp_fw_t *fw, bool rang)
+{
+    const vp_fw_params_t *p = &fw->p;
+    fw->stiff = 1.0f;
+    fw->stiff_fmax = rang ? vp_fw_stiff_fmax(fw) * p->stiff_backoff : 0.0f;
+    fw->stiff_off = !(fw->stiff_fmax >= 1.2f);
+    if (!rang || p->stiff_rollback == 0u) {
+        return;
+    }
+    for (int ch = 0; ch < 2; ch++) {
+        for (int k = 0; k < VP_FW_NH; k++) {
+            fw->afc[ch].c_re[k] = fw->stiff_c_re[ch][k];
+            fw->afc[ch].c_im[k] = fw->stiff_c_im[ch][k];
+        }
+    }
 }
 
 /* outside an episode: the error's mean square over the last second, and the trigger */
@@ -28,10 +95,7 @@ static void stiff_watch(vp_fw_t *fw, float e, float el)
     uint32_t now = fw->t_now;
     bool armed = (uint32_t)(now - fw->stiff_t_arm) >= p->stiff_arm_us && fw->stiff_e2 > 0.0f;
     if (armed && e > p->stiff_on_deg && e * e > p->stiff_ratio * p->stiff_ratio * fw->stiff_e2) {
-        fw->stiff = p->stiff_factor;
-        fw->stiff_t0 = now;
-        fw->stiff_e0 = e;
-        fw->stiff_events++;
+        stiff_begin(fw, e);
         return;
     }
     fw->stiff_e2 += (e * e - fw->stiff_e2) * fminf(1.0f, el);
@@ -58,14 +122,14 @@ void vp_fw_stiff_update(vp_fw_t *fw, float el)
     }
     /* the episode's clock runs from its start, held at stiff_hold_us while the error is high */
     uint32_t age = now - fw->stiff_t0;
-    if ((p->stiff_max_us > 0u && age >= p->stiff_max_us) ||
-        (age > 20000u && e > 2.0f * fmaxf(fw->stiff_e0, p->stiff_on_deg))) {
-        fw->stiff = 1.0f; /* it rings (less margin than the model says) or it does not end */
-        fw->stiff_off = true;
+    bool rang =
+        stiff_rings(fw) || (age > 20000u && e > 2.0f * fmaxf(fw->stiff_e0, p->stiff_on_deg));
+    if (rang || (p->stiff_max_us > 0u && age >= p->stiff_max_us)) {
+        stiff_give_up(fw, rang); /* it rings (less margin than the model says) or does not end */
         return;
     }
     if (e > p->stiff_on_deg) {
-        fw->stiff = p->stiff_factor;
+        fw->stiff = vp_fw_stiff_fmax(fw);
         if (age > p->stiff_hold_us) {
             fw->stiff_t0 = now - p->stiff_hold_us;
         }

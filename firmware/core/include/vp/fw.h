@@ -133,6 +133,9 @@ typedef struct {
     float afc_quiet;
     float afc_quiet_deg;
     uint32_t afc_quiet_tc_us;
+    uint32_t stiff_ring_us;
+    uint32_t stiff_rollback;
+    float stiff_backoff;
 } vp_fw_params_t;
 
 void vp_fw_params_default(vp_fw_params_t *p);
@@ -349,7 +352,13 @@ struct vp_fw {
     float stiff_g_re[VP_FW_NH]; /* the slave's AFC compensation for the stiff loop */
     float stiff_g_im[VP_FW_NH];
     float stiff_g_omega, stiff_g_f; /* speed and factor it was computed at */
-    float omega_avg; /* rad/s, master speed low-passed over lock_omega_tc_us (lock criterion) */
+    float stiff_c_re[2][VP_FW_NH];  /* both channels' AFC phasors when the episode began */
+    float stiff_c_im[2][VP_FW_NH];
+    uint32_t stiff_t_x; /* us, the gamma error's last crossing of the band (ring) */
+    int8_t stiff_side;  /* side of the band it was last on: -1, 0 (inside), +1 */
+    uint8_t stiff_fast; /* crossings in a row each within stiff_ring_us */
+    float stiff_fmax;   /* the factor episodes begin with (backed off after a ring) */
+    float omega_avg;    /* rad/s, master speed low-passed over lock_omega_tc_us (lock criterion) */
     /* torque saturation: sharing and lack (no split held gamma) */
     bool shared_seen, lack_seen; /* since the last STATUS (its flags) */
     bool in_tol, out_tol;
