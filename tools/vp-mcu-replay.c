@@ -170,25 +170,7 @@ typedef struct {
 
 static bool sent_by_fw(const vp_can_frame_t *f)
 {
-    if (f->flags & (VP_CAN_F_EXT | VP_CAN_F_ERR)) {
-        return false;
-    }
-    switch (f->id) {
-    case VP_ID_ACK:
-    case VP_ID_FRESH(VP_NODE_FW):
-    case VP_ID_TORQUE:
-    case VP_ID_STATUS:
-    case VP_ID_ORBIT:
-    case VP_ID_LOOP:
-    case VP_ID_SHAPE:
-    case VP_ID_SHAPEQ:
-    case VP_ID_HB(VP_NODE_FW):
-    case VP_ID_EMCY(VP_NODE_FW):
-    case VP_ID_SDO_TX(VP_NODE_FW):
-        return true;
-    default:
-        return false;
-    }
+    return !(f->flags & (VP_CAN_F_EXT | VP_CAN_F_ERR)) && vp_id_sender(f->id) == VP_NODE_FW;
 }
 
 static bool same(const vp_can_frame_t *a, const vp_can_frame_t *b)

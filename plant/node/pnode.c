@@ -172,19 +172,7 @@ size_t vp_pnode_begin_tick(vp_pnode_t *pn, vp_can_frame_t *tx, size_t cap)
 /* the ids this node sends: another sender of one is a second plant node (or a recording) */
 static bool is_own(uint32_t id)
 {
-    switch (id) {
-    case VP_ID_SYNC:
-    case VP_ID_ENC:
-    case VP_ID_ACC:
-    case VP_ID_DISP:
-    case VP_ID_HB(VP_NODE_PLANT):
-    case VP_ID_EMCY(VP_NODE_PLANT):
-    case VP_ID_FRESH(VP_NODE_PLANT):
-    case VP_ID_SDO_TX(VP_NODE_PLANT):
-        return true;
-    default:
-        return false;
-    }
+    return vp_id_sender(id) == VP_NODE_PLANT;
 }
 
 /* the controller's FRESH: the boot TORQUE is taken from. A new boot is taken once the bound one
@@ -216,7 +204,7 @@ static bool is_known_foreign(uint32_t id)
 {
     /* frames of the protocol meant for other nodes; the plant's own (SYNC, ENC, ACC, DISP)
      * coming from elsewhere are not: those count as bad ids */
-    if (id == VP_ID_SYNC || id == VP_ID_ENC || id == VP_ID_ACC || id == VP_ID_DISP) {
+    if (vp_id_sender(id) == VP_NODE_PLANT) {
         return false;
     }
     return vp_id_known(id) != 0;

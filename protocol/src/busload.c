@@ -63,6 +63,40 @@ int vp_id_known(uint32_t id)
     return 0;
 }
 
+unsigned vp_id_sender(uint32_t id)
+{
+    switch (id) {
+    case VP_ID_SYNC:
+    case VP_ID_ENC:
+    case VP_ID_ACC:
+    case VP_ID_DISP:
+    case VP_ID_HB(VP_NODE_PLANT):
+    case VP_ID_EMCY(VP_NODE_PLANT):
+    case VP_ID_FRESH(VP_NODE_PLANT):
+    case VP_ID_SDO_TX(VP_NODE_PLANT):
+        return VP_NODE_PLANT;
+    case VP_ID_TORQUE:
+    case VP_ID_STATUS:
+    case VP_ID_ORBIT:
+    case VP_ID_LOOP:
+    case VP_ID_SHAPE:
+    case VP_ID_SHAPEQ:
+    case VP_ID_ACK:
+    case VP_ID_HB(VP_NODE_FW):
+    case VP_ID_EMCY(VP_NODE_FW):
+    case VP_ID_FRESH(VP_NODE_FW):
+    case VP_ID_SDO_TX(VP_NODE_FW):
+        return VP_NODE_FW;
+    case VP_ID_CMD:
+    case VP_ID_SDO_RX(VP_NODE_PLANT):
+    case VP_ID_SDO_RX(VP_NODE_FW):
+    case VP_ID_HB(VP_NODE_TOOL):
+        return VP_NODE_TOOL;
+    default:
+        return 0u;
+    }
+}
+
 double vp_bus_load_pct(const vp_frame_desc_t *set, size_t n, uint32_t bitrate)
 {
     if (bitrate == 0u) {

@@ -22,20 +22,7 @@ void vp_fw_set_legacy(vp_fw_t *fw, bool on)
  * played onto the bus) */
 bool vp_fw_own_id(uint32_t id)
 {
-    switch (id) {
-    case VP_ID_TORQUE:
-    case VP_ID_STATUS:
-    case VP_ID_ORBIT:
-    case VP_ID_LOOP:
-    case VP_ID_ACK:
-    case VP_ID_FRESH(VP_NODE_FW):
-    case VP_ID_HB(VP_NODE_FW):
-    case VP_ID_EMCY(VP_NODE_FW):
-    case VP_ID_SDO_TX(VP_NODE_FW):
-        return true;
-    default:
-        return false;
-    }
+    return vp_id_sender(id) == VP_NODE_FW;
 }
 
 void vp_fw_rx_own(vp_fw_t *fw, const vp_can_frame_t *f)

@@ -77,38 +77,41 @@ const char *vp_fw_od_name(uint16_t index)
     return is_diag(index) ? diag_names[index - VP_FW_OD_DIAG] : NULL;
 }
 
-uint32_t vp_fw_od_read(const vp_fw_t *fw, uint16_t index, uint8_t sub, float *value)
+/* what index/sub name: a parameter (*d), or a diagnostic (*d NULL, *k its number); 0 or the
+ * abort code */
+static uint32_t find(uint16_t index, uint8_t sub, const vp_fw_pdesc_t **d, unsigned *k)
 {
-    if (sub != 0u) {
+    *d = sub == 0u ? vp_fw_pdesc_of(index) : NULL;
+    *k = 0u;
+    if (sub != 0u || (*d == NULL && !is_diag(index))) {
         return VP_SDO_ABORT_NO_OBJECT;
     }
-    const vp_fw_pdesc_t *d = vp_fw_pdesc_of(index);
-    if (d != NULL) {
-        *value = vp_fw_pdesc_get(&fw->p, d);
-        return 0;
+    if (*d == NULL) {
+        *k = (unsigned)(index - VP_FW_OD_DIAG);
     }
-    if (is_diag(index)) {
-        *value = diag(fw, (unsigned)(index - VP_FW_OD_DIAG));
-        return 0;
+    return 0;
+}
+
+uint32_t vp_fw_od_read(const vp_fw_t *fw, uint16_t index, uint8_t sub, float *value)
+{
+    const vp_fw_pdesc_t *d;
+    unsigned k;
+    const uint32_t rc = find(index, sub, &d, &k);
+    if (rc == 0u) {
+        *value = d != NULL ? vp_fw_pdesc_get(&fw->p, d) : diag(fw, k);
     }
-    return VP_SDO_ABORT_NO_OBJECT;
+    return rc;
 }
 
 uint32_t vp_fw_od_read_raw(const vp_fw_t *fw, uint16_t index, uint8_t sub, uint32_t *raw)
 {
-    if (sub != 0u) {
-        return VP_SDO_ABORT_NO_OBJECT;
+    const vp_fw_pdesc_t *d;
+    unsigned k;
+    const uint32_t rc = find(index, sub, &d, &k);
+    if (rc == 0u) {
+        *raw = d != NULL ? vp_fw_pdesc_raw(&fw->p, d) : diag_raw(fw, k);
     }
-    const vp_fw_pdesc_t *d = vp_fw_pdesc_of(index);
-    if (d != NULL) {
-        *raw = vp_fw_pdesc_raw(&fw->p, d);
-        return 0;
-    }
-    if (is_diag(index)) {
-        *raw = diag_raw(fw, (unsigned)(index - VP_FW_OD_DIAG));
-        return 0;
-    }
-    return VP_SDO_ABORT_NO_OBJECT;
+    return rc;
 }
 
 /* the object writable now? 0, or the abort code; *out the parameter */

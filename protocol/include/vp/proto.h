@@ -545,6 +545,11 @@ size_t vp_frame_set_default(uint32_t io_period_us, vp_frame_desc_t *out, size_t 
  * vp_frame_set_default's, NMT, or a heartbeat/EMCY/SDO id of any node; 0 otherwise.
  * A node counts a known frame meant for others as ignored, an unknown one as bad_id. */
 int vp_id_known(uint32_t id);
+/* the node that sends the frame `id` (11-bit base format): VP_NODE_PLANT, VP_NODE_FW or
+ * VP_NODE_TOOL (CMD, SDO requests, a tool's heartbeat); 0 for an id of no node of ours. A frame
+ * with one's own sender id from elsewhere is a second node with one's id, or a recording played
+ * onto the bus (DUP_NODE). */
+unsigned vp_id_sender(uint32_t id);
 /* worst-case load in percent of bitrate */
 double vp_bus_load_pct(const vp_frame_desc_t *set, size_t n, uint32_t bitrate);
 
