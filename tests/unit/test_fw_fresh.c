@@ -53,6 +53,19 @@ static bool ack(vp_ack_t *a)
     return f != NULL && vp_decode_ack(f, a) == VP_OK;
 }
 
+/* a START of the old protocol (plain E2E, no freshness value) with E2E counter n, one tick,
+ * then the ACK it got (false: none) */
+static bool plain_start(uint8_t n, vp_ack_t *a)
+{
+    vp_cmd_t c = {VP_CMD_START, 0, 9425, 0, n, VP_CMD_F_OMEGA};
+    vp_can_frame_t f;
+    vp_encode_cmd(&c, &f);
+    fz_loop_add(&L, &f);
+    ticks(1);
+    memset(a, 0, sizeof *a);
+    return ack(a);
+}
+
 static vp_can_frame_t start_frame(const vp_fv_t *fv)
 {
     vp_cmd_t c = {VP_CMD_START, VP_MODE_PHASE, 9425, 0, 0, VP_CMD_F_OMEGA};
@@ -139,13 +152,8 @@ static void test_plain_cmd_not_fresh(void **s)
 {
     (void)s;
     init(0x01020304u);
-    vp_cmd_t c = {VP_CMD_START, 0, 9425, 0, 3, VP_CMD_F_OMEGA};
-    vp_can_frame_t f;
-    vp_encode_cmd(&c, &f);
-    fz_loop_add(&L, &f);
-    ticks(1);
-    vp_ack_t a = {0};
-    assert_true(ack(&a));
+    vp_ack_t a;
+    assert_true(plain_start(3, &a));
     assert_int_equal(a.result, VP_ACK_NOT_FRESH);
     assert_int_equal(a.cmd, VP_CMD_START);
     assert_int_equal(a.cmd_counter, 3u);
@@ -258,13 +266,8 @@ static void test_legacy(void **s)
     vp_fw_set_legacy(&L.fw, true);
     ticks(2);
     assert_false(L.tool_knows_fv);
-    vp_cmd_t c = {VP_CMD_START, 0, 9425, 0, 5, VP_CMD_F_OMEGA};
-    vp_can_frame_t f;
-    vp_encode_cmd(&c, &f);
-    fz_loop_add(&L, &f);
-    ticks(1);
-    vp_ack_t a = {0};
-    assert_true(ack(&a) && a.result == VP_ACK_APPLIED && a.fv_next == 0u);
+    vp_ack_t a;
+    assert_true(plain_start(5, &a) && a.result == VP_ACK_APPLIED && a.fv_next == 0u);
     vp_torque_t t;
     assert_int_equal(vp_decode_torque(sent(VP_ID_TORQUE), &t), VP_OK);
     for (int k = 0; k < 300; k++) {

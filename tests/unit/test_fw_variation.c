@@ -34,9 +34,11 @@ static double stat_rms(const stat_t *s)
 }
 
 /* START to 15 Hz, gamma 0 from rest; the time to LOCKED (-1: not within max_s) */
-static double start(const vp_params_t *pp, double max_s)
+/* the loop on plant pp (NULL: nominal) with controller parameters fp (NULL: defaults), started
+ * to 15 Hz, gamma 0: seconds to LOCKED, -1 when not within max_s */
+static double start_fw(const vp_params_t *pp, const vp_fw_params_t *fp, double max_s)
 {
-    assert_int_equal(fx_init(&fx, pp, NULL), 0);
+    assert_int_equal(fx_init(&fx, pp, fp), 0);
     fx_run(&fx, 0.05);
     fx_cmd(&fx, VP_CMD_START, VP_CMD_F_OMEGA | VP_CMD_F_GAMMA, 94.2477796f, 0.0f);
     double t0 = fx_time(&fx);
@@ -47,6 +49,11 @@ static double start(const vp_params_t *pp, double max_s)
         }
     }
     return -1.0;
+}
+
+static double start(const vp_params_t *pp, double max_s)
+{
+    return start_fw(pp, NULL, max_s);
 }
 
 /* ticks until plant time t_end, every tick LOCKED; the true gamma error into st */
@@ -126,14 +133,7 @@ static void plant_events_j(const vp_fw_params_t *fp, double jf, stat_t st[4])
     pp.J *= jf;
     add_event(&pp, 10.0, "m1", pp.m1 * 1.2);
     add_event(&pp, 15.0, "k2", pp.k[VP_CH2] * 0.85);
-    assert_int_equal(fx_init(&fx, &pp, fp), 0);
-    fx_run(&fx, 0.05);
-    fx_cmd(&fx, VP_CMD_START, VP_CMD_F_OMEGA | VP_CMD_F_GAMMA, 94.2477796f, 0.0f);
-    double t0 = fx_time(&fx);
-    while (fx.fw.state != VP_ST_LOCKED && fx_time(&fx) - t0 < 3.0) {
-        fx_tick(&fx);
-    }
-    assert_int_equal(fx.fw.state, VP_ST_LOCKED);
+    assert_true(start_fw(&pp, fp, 3.0) >= 0.0);
     memset(st, 0, 4 * sizeof st[0]);
     hold_until(10.0, &st[0]);
     hold_until(15.0, &st[1]);
@@ -257,14 +257,7 @@ static void quiet_run(float quiet, stat_t *st, double *win_peak)
     vp_fw_params_t fp;
     vp_fw_params_default(&fp);
     fp.afc_quiet = quiet;
-    assert_int_equal(fx_init(&fx, NULL, &fp), 0);
-    fx_run(&fx, 0.05);
-    fx_cmd(&fx, VP_CMD_START, VP_CMD_F_OMEGA | VP_CMD_F_GAMMA, 94.2477796f, 0.0f);
-    double t0 = fx_time(&fx);
-    while (fx.fw.state != VP_ST_LOCKED && fx_time(&fx) - t0 < 3.0) {
-        fx_tick(&fx);
-    }
-    assert_int_equal(fx.fw.state, VP_ST_LOCKED);
+    assert_true(start_fw(NULL, &fp, 3.0) >= 0.0);
     fx_run(&fx, 3.0);
     memset(st, 0, sizeof *st);
     *win_peak = 0.0;

@@ -92,26 +92,30 @@ static uint32_t find(uint16_t index, uint8_t sub, const vp_fw_pdesc_t **d, unsig
     return 0;
 }
 
-uint32_t vp_fw_od_read(const vp_fw_t *fw, uint16_t index, uint8_t sub, float *value)
+/* an object's value as a float (value) or as its SDO data (raw), whichever is not NULL */
+static uint32_t read_obj(const vp_fw_t *fw, uint16_t index, uint8_t sub, float *value,
+                         uint32_t *raw)
 {
     const vp_fw_pdesc_t *d;
     unsigned k;
     const uint32_t rc = find(index, sub, &d, &k);
-    if (rc == 0u) {
+    if (rc == 0u && value != NULL) {
         *value = d != NULL ? vp_fw_pdesc_get(&fw->p, d) : diag(fw, k);
+    }
+    if (rc == 0u && raw != NULL) {
+        *raw = d != NULL ? vp_fw_pdesc_raw(&fw->p, d) : diag_raw(fw, k);
     }
     return rc;
 }
 
+uint32_t vp_fw_od_read(const vp_fw_t *fw, uint16_t index, uint8_t sub, float *value)
+{
+    return read_obj(fw, index, sub, value, NULL);
+}
+
 uint32_t vp_fw_od_read_raw(const vp_fw_t *fw, uint16_t index, uint8_t sub, uint32_t *raw)
 {
-    const vp_fw_pdesc_t *d;
-    unsigned k;
-    const uint32_t rc = find(index, sub, &d, &k);
-    if (rc == 0u) {
-        *raw = d != NULL ? vp_fw_pdesc_raw(&fw->p, d) : diag_raw(fw, k);
-    }
-    return rc;
+    return read_obj(fw, index, sub, NULL, raw);
 }
 
 /* the object writable now? 0, or the abort code; *out the parameter */
