@@ -681,7 +681,7 @@ static void test_timer_holds_open_sync(void **s)
         vp_can_frame_t b[2] = {sync_frame(k), enc_frame(k, 5000u, 5000u)};
         fwhost_timer_rx(&h, &b[0]);
         fwhost_timer_rx(&h, &b[1]);
-        (void)fwhost_on_timer(&h, 1000u * (k + 1u), tx, FWHOST_TX_MAX);
+        (void)fwhost_on_timer(&h, (uint64_t)1000u * (k + 1u), tx, FWHOST_TX_MAX);
     }
     const uint32_t stale = h.fw.rx.stale;
     vp_can_frame_t b[3] = {sync_frame(5), enc_frame(5, 5000u, 5000u), sync_frame(6)};
