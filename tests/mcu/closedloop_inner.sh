@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Inside tools/vcan-run -S PTY (the image's USART1 pty as /dev/ttyS1): slcand gives slcan0,
 # the plant runs on slcan0 in lockstep with the image, vpctl commands START 15 Hz, gamma 0,
-# then gamma 30. The plant stops after DURATION simulated seconds.
+# then gamma 30 (each given 20 s: the emulated MCU on a loaded host announces its freshness
+# value late). The plant stops after DURATION simulated seconds.
 # usage: closedloop_inner.sh BIN_DIR WORK_DIR DURATION_S
 set -euo pipefail
 BIN=$1 W=$2 DUR=$3
@@ -17,10 +18,10 @@ ip link set slcan0 up || fail "slcan0 did not come up"
 PL=$!
 CTL -t 60 wait idle || fail "the image did not report IDLE over slcan0"
 ok "image IDLE over QEMU USART - pty - slcan0"
-CTL start 15 0
+CTL -t 20 start 15 0 || fail "START not applied"
 CTL -t 240 wait locked 0.5 0 || fail "no lock at 15 Hz, gamma 0"
 ok "spin-up to 15 Hz, gamma 0 locked"
-CTL gamma 30
+CTL -t 20 gamma 30 || fail "gamma 30 not applied"
 CTL -t 120 wait locked 0.5 30 || fail "gamma 30 not reached"
 ok "gamma step 0 -> 30 locked"
 wait "$PL" || fail "vp-plant failed: $(cat "$W/plant.err")"
