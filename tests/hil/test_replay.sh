@@ -25,7 +25,9 @@ cleanup() {
 }
 trap cleanup EXIT
 command -v canplayer >/dev/null || fail "canplayer not found (Debian package can-utils)"
-OWN_FW=' (182|282|382|482|1C2|2C2|702|082|582)#'
+# the controller's frames (protocol: vp_id_sender() == VP_NODE_FW): TORQUE, STATUS, ORBIT, LOOP,
+# SHAPE, SHAPEQ, ACK, FRESH, heartbeat, EMCY, SDO response
+OWN_FW=' (182|282|382|482|3C2|4C2|1C2|2C2|702|082|582)#'
 # candump in the background, returning once it records: a marker frame (id 0x7FF, no node's)
 # sent until it is in the file (a loaded machine starts candump late); line-buffered, with a
 # receive buffer of 8 MiB, so that a candump slowed down by the load drops no frame of the 1 kHz
@@ -167,8 +169,13 @@ done
 torque_off 20
 stop_pid "$E"; stop_pid "$D"; FW_PID=
 stop_pid "$PL_PID"; PL_PID=
+# each latched DUP_NODE (fault 11: bit 10 of "faults"); the first fault of the one that joined
+# may be the plant's DRIVE_WDG, when the plant's drive cut (it saw the second controller too)
+# reaches it before a frame of the first controller does
 for f in fwD fwE; do
-  [ "$(json "$W/$f.json" fault)" = DUP_NODE ] || fail "dup: $f fault $(json "$W/$f.json" fault)"
+  fl=$(json "$W/$f.json" faults)
+  [ $(( ${fl:-0} & (1 << 10) )) -ne 0 ] ||
+    fail "dup: $f did not detect the duplicate: fault $(json "$W/$f.json" fault), faults ${fl:-none}"
 done
 cut=$(( $(json "$W/plantD.json" dup_ctl) + $(json "$W/plantD.json" dup_frames) ))
 [ "$cut" -gt 0 ] || fail "dup: the plant did not cut its drives"
