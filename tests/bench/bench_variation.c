@@ -167,6 +167,13 @@ static int add_set(const char *arg)
     return -1;
 }
 
+void bench_apply_sets(vp_fw_params_t *fp)
+{
+    for (int i = 0; i < n_sets; i++) {
+        (void)vp_fw_param_set(fp, sets[i].index, sets[i].value); /* checked by add_set */
+    }
+}
+
 /* one closed-loop run of the cell from rest; baseline: the figures over the last 3 s whatever
  * the state (it rarely meets the lock criterion), else from the lock instant while LOCKED */
 static int run_one(const cell_t *c, int baseline, double dur, result_t *r)
@@ -179,8 +186,8 @@ static int run_one(const cell_t *c, int baseline, double dur, result_t *r)
     if (baseline) {
         baseline_params(&fp);
     }
-    for (int i = 0; !baseline && i < n_sets; i++) {
-        (void)vp_fw_param_set(&fp, sets[i].index, sets[i].value); /* checked by add_set */
+    if (!baseline) {
+        bench_apply_sets(&fp);
     }
     fp.tau_max = (float)(pp.tau_max * 58.0 / 60.0); /* the margin of the default set */
     if (fx_init(&fx, &pp, &fp) != 0) {
@@ -288,6 +295,7 @@ static void usage(FILE *o)
             "usage: bench_variation [--grid | --quick] [--no-baseline] [-j N] [--duration S]\n"
             "                       [--csv FILE] [--set NAME=VALUE ...]\n"
             "       bench_variation --cell K2F,M1F,JF,LAG_MS,COULF,LINES,TAUF\n"
+            "       bench_variation --events [--set NAME=VALUE ...]\n"
             "The closed loop on non-nominal plants, in process (plant node + controller core).\n"
             "  --grid         every combination of the axes (k2/k3 0.8..1.2, m1 0.8..1.2, J\n"
             "                 0.75..1.25, lag 0.5..2 ms, Coulomb x1/x4, 1024..16384 lines, drive\n"
@@ -295,6 +303,8 @@ static void usage(FILE *o)
             "                 0.6..0.9x over k2/k3 and m1 (60); default: one factor at a time\n"
             "  --quick        the grid with k2/k3 x m1 x lag x drive limit in full but only five\n"
             "                 combinations of J, Coulomb and lines (675), and the weak drives\n"
+            "  --events       plant events while LOCKED (m1 + 20 %% at 10 s, k2 - 15 %% at 15 s)\n"
+            "                 on the nine drives J, lag x 0.75/1/1.25 the model's: gamma peaks\n"
             "  --no-baseline  without the textbook baseline controller's run beside each cell\n"
             "  -j N           processes (default 2)\n"
             "  --duration S   simulated seconds per cell (default 6)\n"
@@ -325,6 +335,8 @@ static int parse_args(int argc, char **argv, opts_t *o)
             o->grid = 1;
         } else if (strcmp(argv[i], "--quick") == 0) {
             o->grid = o->quick = 1;
+        } else if (strcmp(argv[i], "--events") == 0) {
+            o->events = 1;
         } else if (strcmp(argv[i], "--no-baseline") == 0) {
             o->baseline = 0;
         } else if (strcmp(argv[i], "-j") == 0 && i + 1 < argc) {
@@ -415,6 +427,9 @@ int main(int argc, char **argv)
     int rc = parse_args(argc, argv, &o);
     if (rc != 0) {
         return rc == 1 ? 0 : 2;
+    }
+    if (o.events) {
+        return run_events();
     }
     static cell_t cells[4096];
     static result_t res[4096];

@@ -3,6 +3,8 @@
 #ifndef BENCH_VARIATION_H
 #define BENCH_VARIATION_H
 
+#include "vp/fw.h"
+
 #include <stddef.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -44,7 +46,7 @@ typedef struct {
 } result_t;
 
 typedef struct {
-    int grid, quick, baseline, jobs;
+    int grid, quick, baseline, jobs, events;
     double dur;
     const char *csv;
     cell_t one;
@@ -57,6 +59,12 @@ typedef struct {
     uint16_t index;
     float value;
 } bench_set_t;
+
+/* the --set parameters into a controller parameter set */
+void bench_apply_sets(vp_fw_params_t *fp);
+/* --events: plant events while LOCKED on the nine mismatched drives (bench_variation_events.c);
+ * 0 ok */
+int run_events(void);
 
 int parse_cell(const char *s, cell_t *c);
 /* the cells: one factor at a time (grid 0), or the grid (every combination of the axes, or the

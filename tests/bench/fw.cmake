@@ -7,7 +7,8 @@ if(TARGET vp_fw AND TARGET vp_fx)
   target_compile_options(bench_fw PRIVATE ${VP_WARNINGS})
   # bench_variation: the closed loop on non-nominal plants (one factor at a time, --grid)
   add_executable(bench_variation ${CMAKE_CURRENT_LIST_DIR}/bench_variation.c
-                 ${CMAKE_CURRENT_LIST_DIR}/bench_variation_grid.c)
+                 ${CMAKE_CURRENT_LIST_DIR}/bench_variation_grid.c
+                 ${CMAKE_CURRENT_LIST_DIR}/bench_variation_events.c)
   target_link_libraries(bench_variation PRIVATE vp_fx vp_params_text vp_common m)
   target_compile_options(bench_variation PRIVATE ${VP_WARNINGS})
   # soak: the closed loop in process for a long simulated time (24 h: 86.4 M ticks)

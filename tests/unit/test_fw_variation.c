@@ -97,26 +97,9 @@ static void test_hard_cell(void **s)
     assert_int_equal(fx.fw.faults, 0);
 }
 
-/* the plant table's id of key (struct units: m1 kg, k2 N/m) */
-static int param_id(const char *key)
-{
-    size_t n;
-    const vp_param_desc_t *t = vp_params_table(&n);
-    for (size_t i = 0; i < n; i++) {
-        if (strcmp(t[i].key, key) == 0) {
-            return (int)i;
-        }
-    }
-    fail_msg("no plant parameter %s", key);
-    return -1;
-}
-
 static void add_event(vp_params_t *pp, double t, const char *key, double value)
 {
-    vp_event_t *e = &pp->events[pp->n_events++];
-    e->t = t;
-    e->param = param_id(key);
-    e->value.d = value;
+    assert_int_equal(fx_add_event(pp, t, key, value), 0);
 }
 
 /* Plant events while LOCKED on the default plant: m1 + 20 % at t = 10 s, k2 - 15 % at
@@ -297,7 +280,8 @@ static void test_material_load(void **s)
     fx_run(&fx, 1.0);
     stat_t st = {0};
     const double m10 = fx.pn.plant.p.m1, t0 = fx_time(&fx);
-    const int id = param_id("m1");
+    const int id = fx_param_id("m1");
+    assert_true(id >= 0);
     for (long k = 0; k < 10000; k++) {
         if (k % 10 == 0) {
             vp_pvalue_t v = {.d = m10 * (1.0 + 0.2 * sin(6.283185307 * (double)k / 1e4))};
