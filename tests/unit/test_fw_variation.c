@@ -107,7 +107,7 @@ static void add_event(vp_params_t *pp, double t, const char *key, double value)
  * k2) to 92 rad/s, next to the 94 rad/s drive speed: the load changes within 0.1 s, before the
  * adaptation can follow, and the normal phase loop passes 1 and 2 times the crank frequency
  * almost unattenuated. The event is caught (fw_stiff.c: the triple pole x2.5 until the
- * adaptation has learnt the new load). Measured: m1 step peak 0.122 deg, k2 step 0.128 deg;
+ * adaptation has learnt the new load). Measured: m1 step peak 0.093 deg, k2 step 0.130 deg;
  * without the stiff loop (stiff_factor 1) 0.137 and 0.67 deg. */
 static void plant_events_j(const vp_fw_params_t *fp, double jf, stat_t st[4])
 {
@@ -158,27 +158,38 @@ static void test_plant_events(void **s)
     assert_int_equal(fx.fw.stiff_events, 0);
 }
 
-/* The same events on drives 25 % lighter than the model: the stiff loop rings there (~125 Hz).
- * The ring is caught by its crossings (stiff_ring_us), the phasors it learnt are given back
+/* The same events on drives 25 % lighter than the model. Without the lead (stiff_lead 0) the
+ * stiff loop rings there (~125 Hz, its crossover near 1 / lag where the lag takes ~28 deg): the
+ * ring is caught by its crossings (stiff_ring_us), the phasors it learnt are given back
  * (stiff_rollback) and the next episode, at once while the event is still on, is 0.8 x as
- * stiff (stiff_backoff). Measured: m1 step 0.146 deg, k2 step 0.201 deg (past the 0.15 goal);
- * before (switched off at the doubling, phasors kept) 0.306 and 0.635. */
+ * stiff (stiff_backoff); switched off at the doubling instead (the earlier design) the k2 step
+ * peaks above 0.3 deg. With the lead (stiff_lead 1, the model's lag cancelled in the slave's
+ * feedback) it does not ring: measured m1 step 0.100 deg, k2 step 0.152 deg, against
+ * 0.146 / 0.201 with the ring handling alone. */
 static void test_plant_events_light_drive(void **s)
 {
     (void)s;
     stat_t st[4];
     plant_events_j(NULL, 0.75, st);
-    float fmax = fx.fw.stiff_fmax;
-    bool off = fx.fw.stiff_off;
     printf("events on J 0.75 drives: m1 step peak %.4f deg, k2 step peak %.4f deg; episodes %u, "
            "factor now %.2f%s\n",
-           st[1].peak, st[2].peak, (unsigned)fx.fw.stiff_events, (double)fmax, off ? " (off)" : "");
+           st[1].peak, st[2].peak, (unsigned)fx.fw.stiff_events, (double)fx.fw.stiff_fmax,
+           fx.fw.stiff_off ? " (off)" : "");
     assert_true(st[1].peak <= 0.15);
-    assert_true(st[2].peak <= 0.25);
-    assert_true(fmax < fx.fw.p.stiff_factor - 0.1f); /* a ring was caught and backed off */
-    assert_false(off);
+    assert_true(st[2].peak <= 0.16);
+    assert_true(fx.fw.stiff_fmax >= fx.fw.p.stiff_factor); /* no ring */
+    assert_false(fx.fw.stiff_off);
     vp_fw_params_t fp;
     vp_fw_params_default(&fp);
+    fp.stiff_lead = 0.0f;
+    plant_events_j(&fp, 0.75, st);
+    float fmax = fx.fw.stiff_fmax;
+    printf("the same without the lead: m1 step peak %.4f deg, k2 step peak %.4f deg; episodes "
+           "%u, factor now %.2f%s\n",
+           st[1].peak, st[2].peak, (unsigned)fx.fw.stiff_events, (double)fmax,
+           fx.fw.stiff_off ? " (off)" : "");
+    assert_true(fmax < fx.fw.p.stiff_factor - 0.1f); /* a ring was caught and backed off */
+    assert_false(fx.fw.stiff_off);
     fp.stiff_ring_us = 0u;
     fp.stiff_rollback = 0u;
     fp.stiff_backoff = 0.0f;
@@ -231,17 +242,16 @@ static void test_stiff_comp_spread(void **s)
     assert_true(installs >= 3u);
 }
 
-/* The nominal plant in the steady state, 3..15 s after the lock, with and without the quiet
- * adaptation (afc_quiet): at the encoder's count noise the adaptation mostly learns that noise,
- * and the feedforward's random walk is what the loop answers. Measured: RMS 0.00226 deg (3-s
- * window peaks <= 0.0084) against 0.00252 (<= 0.0088) with afc_quiet 1. */
-static void quiet_run(float quiet, stat_t *st, double *win_peak)
+/* The nominal plant in the steady state, skip .. skip + 12 s after the lock, in 3-s windows,
+ * with the quiet adaptation's gain factor quiet (afc_quiet) and the quiet loop's soft_factor */
+static void quiet_run(float quiet, float soft, double skip, stat_t *st, double *win_peak)
 {
     vp_fw_params_t fp;
     vp_fw_params_default(&fp);
     fp.afc_quiet = quiet;
+    fp.soft_factor = soft;
     assert_true(start_fw(NULL, &fp, 3.0) >= 0.0);
-    fx_run(&fx, 3.0);
+    fx_run(&fx, skip);
     memset(st, 0, sizeof *st);
     *win_peak = 0.0;
     for (int w = 0; w < 4; w++) {
@@ -254,21 +264,50 @@ static void quiet_run(float quiet, stat_t *st, double *win_peak)
     }
 }
 
+/* The quiet adaptation (afc_quiet), 3..15 s after the lock, the quiet loop off: at the encoder's
+ * count noise the adaptation mostly learns that noise, and the feedforward's random walk is what
+ * the loop answers. Measured: RMS 0.00226 deg (3-s window peaks <= 0.0084) against 0.00252
+ * (<= 0.0088) with afc_quiet 1. */
 static void test_quiet_adaptation(void **s)
 {
     (void)s;
     stat_t q, o;
     double qp, op;
-    quiet_run(1.0f, &o, &op);
+    quiet_run(1.0f, 1.0f, 3.0, &o, &op);
     vp_fw_params_t d;
     vp_fw_params_default(&d);
-    quiet_run(d.afc_quiet, &q, &qp);
+    quiet_run(d.afc_quiet, 1.0f, 3.0, &q, &qp);
     printf("nominal, 3..15 s after the lock: quiet adaptation RMS %.5f deg, 3-s window peaks <= "
            "%.5f; afc_quiet 1: RMS %.5f, <= %.5f deg\n",
            stat_rms(&q), qp, stat_rms(&o), op);
     assert_true(stat_rms(&q) < 0.95 * stat_rms(&o));
     assert_true(qp < op);
     assert_true(stat_rms(&q) <= 0.0024);
+}
+
+/* The quiet loop (soft_factor, fw_stiff.c) on the nominal plant, 2..14 s after the lock (the
+ * window hil.variation measures over vcan is 2..5 s): a count of the measured gamma that comes
+ * and goes in a tick kicks the slave through the rate term, and the softer loop passes less of
+ * it. Measured: RMS 0.00208 deg, 3-s window peaks <= 0.0069, against 0.00230 / 0.0084 with
+ * soft_factor 1; over 4 START instants x 8 windows (bench) <= 0.0076 against 7 of 32 windows
+ * above 0.008. */
+static void test_soft_loop(void **s)
+{
+    (void)s;
+    vp_fw_params_t d;
+    vp_fw_params_default(&d);
+    stat_t q, o;
+    double qp, op;
+    quiet_run(d.afc_quiet, 1.0f, 2.0, &o, &op);
+    quiet_run(d.afc_quiet, d.soft_factor, 2.0, &q, &qp);
+    float soft = fx.fw.soft;
+    printf("nominal, 2..14 s after the lock: quiet loop RMS %.5f deg, 3-s window peaks <= %.5f "
+           "(factor %.3f); soft_factor 1: RMS %.5f, <= %.5f deg\n",
+           stat_rms(&q), qp, (double)soft, stat_rms(&o), op);
+    assert_true(fabsf(soft - d.soft_factor) < 0.01f);
+    assert_true(stat_rms(&q) < stat_rms(&o));
+    assert_true(qp < op);
+    assert_true(qp <= 0.0078);
 }
 
 /* A slowly varying material load: m1 50 -> 60 -> 40 -> 50 kg (+-20 %) over 10 s, while LOCKED;
@@ -371,6 +410,7 @@ int main(void)
         cmocka_unit_test(test_plant_events_light_drive),
         cmocka_unit_test(test_stiff_comp_spread),
         cmocka_unit_test(test_quiet_adaptation),
+        cmocka_unit_test(test_soft_loop),
         cmocka_unit_test(test_material_load),
         cmocka_unit_test(test_drive_mismatch),
         cmocka_unit_test(test_weak_drives),

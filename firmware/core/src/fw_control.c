@@ -6,7 +6,9 @@
  *                 (phase design) or virtual angle + gamma_ref - slave angle (baseline)
  *   slip guard    outside LOCKED a large gamma error restarts the reference (phase design)
  *   loops         ctl_mode 0: master speed loop + slave phase lock + AFC + cross-coupling,
- *                 the torque pair shared with gamma priority (fw_share.c);
+ *                 the torque pair shared with gamma priority (fw_share.c); the phase loop's
+ *                 triple pole x stiff in a plant event, x soft when quiet (fw_stiff.c), the
+ *                 slave's feedback through a lead on the drive lag (phase_lead, stiff_lead);
  *                 ctl_mode 1: the baseline PID pair. Every loop is one PID step (fw_pid.h).
  */
 #include "fw_int.h"
@@ -36,6 +38,7 @@ void vp_fw_ctl_start(vp_fw_t *fw)
     fw->loop_init = false;
     fw->in_tol = fw->out_tol = false;
     fw->aw[0] = fw->aw[1] = 0.0f;
+    fw->ub_prev = 0.0f;
     fw->mu_boost = 1.0f;
     fw->tlim.active = false;
     fw->share_ticks = 0u;
@@ -199,10 +202,13 @@ static void control_phase(vp_fw_t *fw, const float e[2], const float de[2], floa
     float tmax = p->tau_max;
     vp_fw_pid_cfg_t cm = master_pid(p), cs = phase_pid(p);
     vp_fw_stiff_update(fw, el);
-    if (fw->stiff > 1.0f) { /* a plant event caught (fw_stiff.c): the triple pole x stiff */
-        cs.kd *= fw->stiff;
-        cs.kp *= fw->stiff * fw->stiff;
-        cs.ki *= fw->stiff * fw->stiff * fw->stiff;
+    vp_fw_soft_update(fw, el);
+    /* a plant event caught, or quiet (fw_stiff.c): the triple pole x stiff, or x soft */
+    float f = fw->stiff > 1.0f ? fw->stiff : fw->soft;
+    if (f != 1.0f) {
+        cs.kd *= f;
+        cs.kp *= f * f;
+        cs.ki *= f * f * f;
     }
     fw->u_fb[VP_FW_CH3] = vp_fw_pid_out(&cm, &fw->pid[VP_FW_CH3], e[VP_FW_CH3], de[VP_FW_CH3]);
     fw->u_fb[VP_FW_CH2] = vp_fw_pid_out(&cs, &fw->pid[VP_FW_CH2], e[VP_FW_CH2], de[VP_FW_CH2]);
@@ -217,7 +223,10 @@ static void control_phase(vp_fw_t *fw, const float e[2], const float de[2], floa
     if (p->afc_slow_tc_us > 0u) {
         couple += fw->u_ff[VP_FW_CH3] - fw->ff3_slow;
     }
-    float t2 = fw->u_fb[VP_FW_CH2] + fw->u_ff[VP_FW_CH2] + couple;
+    float ub = vp_fw_lead(p, fw->stiff > 1.0f ? p->stiff_lead : p->phase_lead, fw->u_fb[VP_FW_CH2],
+                          fw->ub_prev);
+    fw->ub_prev = fw->u_fb[VP_FW_CH2];
+    float t2 = ub + fw->u_ff[VP_FW_CH2] + couple;
     if (p->gamma_priority > 0.0f) {
         vp_fw_share(fw, cs.ki, cs.ilim, e[VP_FW_CH2], t2, t3, el);
         if (adapt) {

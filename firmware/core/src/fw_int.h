@@ -80,6 +80,20 @@ static inline float vp_fw_clampf(float x, float lo, float hi)
     return x < lo ? lo : (x > hi ? hi : x);
 }
 
+/* the lead (z - a) / ((1 - a) z), a = exp(-dt / (lead model_lag)), on u (u_prev: the previous
+ * tick's u): the model's drive lag pole cancelled; lead 0 or no lag: u */
+static inline float vp_fw_lead_a(const vp_fw_params_t *p, float lead)
+{
+    float T = lead * p->model_lag;
+    return T > 0.0f ? expf(-(float)p->io_period_us * 1e-6f / T) : 0.0f;
+}
+
+static inline float vp_fw_lead(const vp_fw_params_t *p, float lead, float u, float u_prev)
+{
+    float a = vp_fw_lead_a(p, lead);
+    return a > 0.0f ? (u - a * u_prev) / (1.0f - a) : u;
+}
+
 static inline int64_t vp_fw_cpr_q16(const vp_fw_t *fw)
 {
     return (int64_t)fw->p.counts_per_rev * 65536;
@@ -208,6 +222,8 @@ void vp_fw_lack(vp_fw_t *fw, float t2, float t3, float el);
 void vp_fw_stiff_reset(vp_fw_t *fw);
 /* the present factor fw->stiff of the phase loop's triple pole, once per control tick */
 void vp_fw_stiff_update(vp_fw_t *fw, float el);
+/* the quiet loop's factor fw->soft (soft_factor, 1: the normal loop), after the stiff update */
+void vp_fw_soft_update(vp_fw_t *fw, float el);
 /* the factor the next stiff episode begins with: stiff_factor, backed off after rings */
 static inline float vp_fw_stiff_fmax(const vp_fw_t *fw)
 {

@@ -92,6 +92,13 @@ static void ctl_poly(const vp_fw_params_t *p, int ch, poly_t *nc, poly_t *dc)
     dc->n = 2;
     dc->c[2] = 1.0f;
     dc->c[1] = -1.0f;
+    float a = vp_fw_lead_a(p, p->phase_lead);
+    if (ch == VP_FW_CH2 && p->ctl_mode == VP_FW_CTL_PHASE && a > 0.0f) {
+        /* the slave's lead (z - a) / ((1 - a) z) */
+        poly_t l = p1(-a / (1.0f - a), 1.0f / (1.0f - a)), z = p1(0.0f, 1.0f);
+        *nc = pmul(nc, &l);
+        *dc = pmul(dc, &z);
+    }
 }
 
 /* Schur-Cohn: 1 when all roots lie strictly inside the unit circle */

@@ -15,6 +15,13 @@
  * and below). With stiff_rollback the AFC phasors go back to those of the episode's start: what
  * the adaptation learnt while the loop rang is no load, and the normal loop would have to
  * unlearn it (drives 25 % lighter: m1 + 20 % peaked at 0.34 deg after the switch-off).
+ *
+ * In an episode the slave's feedback goes through a lead that cancels the model's drive lag
+ * (stiff_lead, fw_control.c): the stiff crossover (~540 rad/s) lies near 1 / lag, where the lag
+ * alone takes ~28 deg of phase; with it a J 0.75 / lag 1.25 drive no longer rings.
+ *
+ * The quiet loop (vp_fw_soft_update, at the end): the other way, the triple pole moved in by
+ * soft_factor while LOCKED with the error at the encoder's count noise.
  */
 #include "fw_int.h"
 
@@ -30,6 +37,8 @@ void vp_fw_stiff_reset(vp_fw_t *fw)
     fw->stiff_side = 0;
     fw->stiff_fast = 0u;
     fw->stiff_fmax = fw->p.stiff_factor;
+    fw->soft = 1.0f;
+    fw->soft_t_off = fw->t_now;
 }
 
 /* the episode's start: the phasors kept for a rollback, the ring watch from this side */
@@ -150,6 +159,7 @@ void vp_fw_stiff_params(const vp_fw_params_t *p, float f, vp_fw_params_t *q)
     q->phase_kd *= f;
     q->phase_kp *= f * f;
     q->phase_ki *= f * f * f;
+    q->phase_lead = p->stiff_lead;
 }
 
 bool vp_fw_stiff_comp_stale(const vp_fw_t *fw, float omega, float f)
@@ -174,4 +184,28 @@ void vp_fw_stiff_comp(vp_fw_t *fw, float omega)
     }
     fw->stiff_g_omega = omega;
     fw->stiff_g_f = f;
+}
+
+/* Quiet loop: LOCKED with the measured gamma error at the encoder's count noise, the phase loop
+ * mostly answers that noise (a count that comes and goes in a tick kicks the slave through the
+ * rate term), and what it passes grows with its bandwidth: the triple pole is moved in by
+ * soft_factor. Any sign of work (the reference moving, a stiff episode, the error RMS above
+ * soft_deg) gives the normal loop back at once. */
+void vp_fw_soft_update(vp_fw_t *fw, float el)
+{
+    const vp_fw_params_t *p = &fw->p;
+    uint32_t now = fw->t_now;
+    if (fabsf(fw->gamma_err) > p->soft_off_deg * VP_RAD_PER_DEGF) {
+        fw->soft_t_off = now;
+    }
+    bool still = (uint32_t)(now - fw->t_gamma_moved) >= p->afc_hold_us &&
+                 (uint32_t)(now - fw->soft_t_off) >= p->stiff_arm_us;
+    bool quiet = fw->state == VP_ST_LOCKED && still && !(fw->stiff > 1.0f) &&
+                 fw->afc_e2 <= p->soft_deg * p->soft_deg;
+    if (!(p->soft_factor < 1.0f) || !quiet) {
+        fw->soft = 1.0f;
+        return;
+    }
+    float a = fminf(1.0f, el / ((float)p->soft_tc_us * 1e-6f));
+    fw->soft += (p->soft_factor - fw->soft) * a;
 }

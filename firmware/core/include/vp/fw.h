@@ -136,6 +136,14 @@ typedef struct {
     uint32_t stiff_ring_us;
     uint32_t stiff_rollback;
     float stiff_backoff;
+    /* the phase loop softer while LOCKED and quiet */
+    float soft_factor;
+    float soft_deg;
+    uint32_t soft_tc_us;
+    float soft_off_deg;
+    /* a lead on the slave's feedback against the drive lag: normal loop, stiff episode */
+    float phase_lead;
+    float stiff_lead;
 } vp_fw_params_t;
 
 void vp_fw_params_default(vp_fw_params_t *p);
@@ -330,6 +338,7 @@ struct vp_fw {
                          * position) loop, [CH3] the baseline master (the phase design's
                          * master integrates in theta_v) */
     float u_fb[2];      /* feedback torques */
+    float ub_prev;      /* the slave's feedback torque of the previous tick (its lead) */
     float u_ff[2];      /* AFC feedforward torques */
     float ff3_slow;     /* the master's AFC torque from its low-passed phasors */
     float tau[2];       /* commanded torque, N m */
@@ -343,6 +352,8 @@ struct vp_fw {
     float afc_e2;   /* deg^2, gamma error squared low-passed over afc_quiet_tc_us (LOCKED) */
     /* event-triggered stiff phase loop (fw_stiff.c) */
     float stiff;                /* present factor of the triple pole, 1: the normal loop */
+    float soft;                 /* the same below 1: the quiet loop (soft_factor) */
+    uint32_t soft_t_off;        /* us, the quiet loop last left for a large error */
     float stiff_e2;             /* deg^2, gamma error squared over the last second */
     float stiff_e0;             /* deg, |gamma error| when the episode began */
     uint32_t stiff_t0;          /* us, the episode's start */
