@@ -43,24 +43,31 @@ CTL -t 20 wait idle >/dev/null || fail "not idle after reset"
 CTL start 15 0
 CTL -t 60 wait locked 1.0 0 1 >/dev/null || fail "no lock with the new plant"
 ok "new plant: reset, start, locked"
+# only what the plant says from now on counts (plant.err holds both plants' earlier lines)
+skip=$(wc -l <"$W/plant.err")
+after_kill() { tail -n +"$((skip + 1))" "$W/plant.err"; }
 t0=$(now)
 kill -KILL "$FW_PID"; wait "$FW_PID" 2>/dev/null || true
 for _ in $(seq 1 200); do
-  grep -q "drive watchdog" "$W/plant.err" && break
+  after_kill | grep -q "drive watchdog: no TORQUE" && break
   sleep 0.05
 done
 dt=$(since "$t0")
-grep -q "no frame from the firmware for .* it is lost" "$W/plant.err" || fail "controller killed: the plant did not report it: $(cat "$W/plant.err")"
-grep -q "drive watchdog" "$W/plant.err" || fail "controller killed: no drive watchdog trip reported"
+after_kill | grep -q "no frame from the firmware for .* it is lost" || fail "controller killed: the plant did not report it: $(cat "$W/plant.err")"
+after_kill | grep -q "drive watchdog: no TORQUE" || fail "controller killed: no drive watchdog trip reported: $(cat "$W/plant.err")"
 awk -v d="$dt" -v l="$LIMIT" 'BEGIN { exit !(d <= l) }' || fail "controller killed: torque cut only after $dt s (limit $LIMIT s)"
 sleep 0.5
 stop_pid "$PL_PID"
 cat "$W/plant2.json"
 [ "$(json "$W/plant2.json" wdg_trips)" -ge 1 ] || fail "plant watchdog did not trip"
-[ "$(json "$W/plant2.json" lockstep_timeouts)" = 1 ] || fail "the dead controller was not counted once"
+# >= 1: a machine loaded far beyond its cores can stall the sandbox past the plant's 3 s at
+# its start too; that one is counted as well (and reported on plant.err)
+n_to=$(json "$W/plant2.json" lockstep_timeouts)
+[ "$n_to" -ge 1 ] || fail "the dead controller was not counted"
+[ "$n_to" = 1 ] || echo "note: $n_to lockstep timeouts in all (the earlier ones at load)"
 last=$(tail -n 1 "$W/run.csv")
 IFS=, read -r _ _ _ _ _ _ tc2 tc3 tm2 tm3 _ _ _ en <<<"$last"
 [ "$en" = 0 ] && awk -v a="$tc2" -v b="$tc3" 'BEGIN { exit !(a == 0 && b == 0) }' ||
   fail "torque not zero after the watchdog: $last"
 ok "controller killed: the plant reported it dead and its watchdog zeroed the torque $dt s after the kill"
-grep -E "it is lost|drive watchdog" "$W/plant.err"
+after_kill | grep -E "it is lost|drive watchdog"
