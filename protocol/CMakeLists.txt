@@ -5,7 +5,8 @@ add_library(vp_proto STATIC
   src/codec.c
   src/fresh.c
   src/canlog.c
-  src/busload.c)
+  src/busload.c
+  src/echo.c)
 target_include_directories(vp_proto PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(vp_proto PUBLIC vp_common)
 target_compile_options(vp_proto PRIVATE ${VP_WARNINGS})

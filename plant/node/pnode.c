@@ -166,7 +166,11 @@ size_t vp_pnode_begin_tick(vp_pnode_t *pn, vp_can_frame_t *tx, size_t cap)
     vp_encode_enc(&e, &f);
     n = push(tx, n, cap, &f);
 
-    return n > cap ? cap : n;
+    n = n > cap ? cap : n;
+    for (size_t i = 0; i < n; i++) {
+        vp_echo_sent(&pn->echo, &tx[i]);
+    }
+    return n;
 }
 
 /* the ids this node sends: another sender of one is a second plant node (or a recording) */
@@ -250,6 +254,10 @@ static bool late_answer(const vp_pnode_t *pn, const vp_torque_t *m)
 int vp_pnode_rx(vp_pnode_t *pn, const vp_can_frame_t *f)
 {
     const bool std = !(f->flags & (VP_CAN_F_EXT | VP_CAN_F_ERR | VP_CAN_F_RTR));
+    if (std && is_own(f->id) && vp_echo_is(&pn->echo, f)) {
+        pn->echoes++; /* our own frame come back (vp/proto.h, "own-frame echoes") */
+        return 0;
+    }
     if (std && is_own(f->id)) {
         vp_rx_stats_count(&pn->rx, VP_E_ID);
         pn->dup_frames++;

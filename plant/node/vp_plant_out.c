@@ -53,14 +53,15 @@ void vp_plant_summary(FILE *fp, void *plant)
             ",\"time_scale\":%.4f,\"ticks_degraded\":%" PRIu64 ",\"fw_state\":\"%s\","
             "\"fw_fault\":\"%s\",\"first_lock_s\":%.3f,\"lock_entries\":%" PRIu64
             ",\"gamma_err_mean_deg\":%.5f,\"drives_final\":\"%s\",\"epochs\":%" PRIu64
-            ",\"rebinds\":%" PRIu64 ",\"dup_frames\":%" PRIu64 ",\"dup_ctl\":%" PRIu64
-            ",\"torque_unauth\":%" PRIu64 ",\"bound_token\":%u}\n",
+            ",\"rebinds\":%" PRIu64 ",\"dup_frames\":%" PRIu64 ",\"echoes\":%" PRIu64
+            ",\"dup_ctl\":%" PRIu64 ",\"torque_unauth\":%" PRIu64 ",\"bound_token\":%u}\n",
             vp->run.cfg.time_scale, rs->ticks_degraded,
             pn->have_status ? vp_state_str(pn->status.state) : "none",
             pn->have_status ? vp_fault_str(pn->status.fault) : "none", g->first_lock_s,
             g->lock_entries, vp_gstats_mean(g),
             tr.tau_cmd[VP_CH2] == 0.0 && tr.tau_cmd[VP_CH3] == 0.0 ? "off" : "on", pn->epochs,
-            pn->rebinds, pn->dup_frames, pn->dup_ctl, pn->torque_unauth, (unsigned)pn->bound_token);
+            pn->rebinds, pn->dup_frames, pn->echoes, pn->dup_ctl, pn->torque_unauth,
+            (unsigned)pn->bound_token);
 }
 
 void vp_plant_report(const plant_prog_t *vp)

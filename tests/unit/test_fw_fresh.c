@@ -239,7 +239,9 @@ static void test_duplicate_node(void **s)
         memset(&d, 0, sizeof d);
         d.id = own[i];
         d.dlc = own[i] == VP_ID_HB(VP_NODE_FW) ? 1u : 8u;
-        d.data[0] = VP_NMT_OPERATIONAL;
+        /* not byte for byte one of ours (that would be an echo, see test_own_echo): a second
+         * node's heartbeat in another NMT state */
+        d.data[0] = VP_NMT_PREOP;
         fz_loop_add(&L, &d);
         ticks(1);
         assert_int_equal(L.fw.state, VP_ST_FAULT);
@@ -253,6 +255,36 @@ static void test_duplicate_node(void **s)
         ticks(1);
         assert_int_equal(L.fw.state, VP_ST_IDLE);
     }
+}
+
+/* a copy of one of the controller's own last frames come back (netem duplicating on a looping
+ * bus): an echo, counted and dropped, the run goes on; the same id with other bytes is a second
+ * sender all the same */
+static void test_own_echo(void **s)
+{
+    (void)s;
+    init(0x22222222u);
+    vp_can_frame_t f = start_frame(&L.tool_fv);
+    fz_loop_add(&L, &f);
+    ticks(1000);
+    assert_int_equal(L.fw.state, VP_ST_SPINUP);
+    const vp_can_frame_t torque = *sent(VP_ID_TORQUE);
+    ticks(1);
+    const vp_can_frame_t status_or_torque = L.tx[0];
+    fz_loop_add(&L, &torque); /* the TORQUE of one tick ago */
+    fz_loop_add(&L, &status_or_torque);
+    ticks(1);
+    assert_int_equal(L.fw.state, VP_ST_SPINUP);
+    assert_int_equal(L.fw.echoes, 2u);
+    assert_int_equal(L.fw.dup_frames, 0u);
+    vp_can_frame_t other = torque;
+    other.data[0] ^= 0x01u; /* another sender's TORQUE */
+    fz_loop_add(&L, &other);
+    ticks(1);
+    assert_int_equal(L.fw.state, VP_ST_FAULT);
+    assert_int_equal(L.fw.fault, VP_FLT_DUP_NODE);
+    assert_int_equal(L.fw.dup_frames, 1u);
+    assert_int_equal(L.fw.echoes, 2u);
 }
 
 /* the old protocol, for replays of recordings made before freshness: plain CMD accepted,
@@ -279,10 +311,15 @@ static void test_legacy(void **s)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_fresh_start_applied), cmocka_unit_test(test_other_boot_refused),
-        cmocka_unit_test(test_replay_same_boot),    cmocka_unit_test(test_plain_cmd_not_fresh),
-        cmocka_unit_test(test_sdo_download_sealed), cmocka_unit_test(test_torque_sealed_for_epoch),
-        cmocka_unit_test(test_duplicate_node),      cmocka_unit_test(test_legacy),
+        cmocka_unit_test(test_fresh_start_applied),
+        cmocka_unit_test(test_other_boot_refused),
+        cmocka_unit_test(test_replay_same_boot),
+        cmocka_unit_test(test_plain_cmd_not_fresh),
+        cmocka_unit_test(test_sdo_download_sealed),
+        cmocka_unit_test(test_torque_sealed_for_epoch),
+        cmocka_unit_test(test_duplicate_node),
+        cmocka_unit_test(test_own_echo),
+        cmocka_unit_test(test_legacy),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -849,6 +849,44 @@ static void test_frame_set_default(void **st)
 }
 
 /* vp_id_known: every frame of the set, NMT and the per-node ranges; nothing else */
+/* own-frame echoes: a copy of one of the last VP_ECHO_N frames sent, byte for byte; not one
+ * older, not the same id with another length, format or data */
+static void test_echo(void **s)
+{
+    (void)s;
+    vp_echo_t e;
+    memset(&e, 0, sizeof e);
+    vp_can_frame_t f;
+    memset(&f, 0, sizeof f);
+    f.id = VP_ID_TORQUE;
+    f.dlc = 8;
+    assert_false(vp_echo_is(&e, &f)); /* nothing sent yet, not even an all-zero frame */
+    for (unsigned i = 0; i < VP_ECHO_N + 4u; i++) {
+        f.data[0] = (uint8_t)i;
+        vp_echo_sent(&e, &f);
+    }
+    for (unsigned i = 0; i < VP_ECHO_N + 4u; i++) {
+        f.data[0] = (uint8_t)i;
+        assert_int_equal(vp_echo_is(&e, &f), i >= 4u); /* the first 4 were pushed out */
+    }
+    vp_can_frame_t g = f;
+    g.dlc = 7;
+    assert_false(vp_echo_is(&e, &g));
+    g = f;
+    g.flags = VP_CAN_F_EXT;
+    assert_false(vp_echo_is(&e, &g));
+    g = f;
+    g.data[7] = 0x5A;
+    assert_false(vp_echo_is(&e, &g));
+    g = f;
+    g.id = VP_ID_STATUS;
+    assert_false(vp_echo_is(&e, &g));
+    g = f;
+    g.dlc = 200; /* a length no frame has: never an echo */
+    vp_echo_sent(&e, &g);
+    assert_false(vp_echo_is(&e, &g));
+}
+
 static void test_id_known(void **state)
 {
     (void)state;
@@ -872,6 +910,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_id_known),
+        cmocka_unit_test(test_echo),
         cmocka_unit_test(test_crc_check_value),
         cmocka_unit_test(test_crc_frame_vectors),
         cmocka_unit_test(test_crc_table_vs_bitwise),

@@ -198,6 +198,33 @@ static void test_lockstep_every_tick_answered(void **s)
     teardown_run();
 }
 
+/* a copy of one of the plant's own last frames come back (netem duplicating on vcan with
+ * echo=1 hands it to the sender's socket too): an echo, counted and dropped, the drives stay on;
+ * the same id with other bytes is a second plant all the same (DUP_NODE, drives cut) */
+static void test_own_echo(void **s)
+{
+    (void)s;
+    setup_run(VP_PACE_LOCKSTEP);
+    assert_int_equal(vp_prun_run(&run, 1500, NULL, NULL), 0);
+    assert_true(pn.enable_flags != 0u && !pn.wdg_tripped);
+    const vp_can_frame_t last = pn.echo.sent[(pn.echo.next + VP_ECHO_N - 1u) % VP_ECHO_N];
+    const vp_can_frame_t older = pn.echo.sent[pn.echo.next]; /* VP_ECHO_N frames ago */
+    assert_true(last.id == VP_ID_ENC && older.id != 0u);
+    assert_int_equal(vp_pnode_rx(&pn, &last), 0);
+    assert_int_equal(vp_pnode_rx(&pn, &older), 0);
+    assert_int_equal(pn.echoes, 2);
+    assert_int_equal(pn.dup_frames, 0);
+    assert_false(pn.wdg_tripped);
+    assert_int_equal(vp_prun_run(&run, 1600, NULL, NULL), 0);
+    assert_true(pn.enable_flags != 0u && !pn.wdg_tripped);
+    vp_can_frame_t other = pn.echo.sent[(pn.echo.next + VP_ECHO_N - 1u) % VP_ECHO_N];
+    other.data[0] ^= 0x01u;
+    assert_int_equal(vp_pnode_rx(&pn, &other), 0);
+    assert_int_equal(pn.dup_frames, 1);
+    assert_true(pn.wdg_tripped);
+    teardown_run();
+}
+
 static unsigned ev_seen[3000];
 static void note_events(void *ctx, unsigned ev)
 {
@@ -460,6 +487,7 @@ int main(void)
         cmocka_unit_test(test_stop_and_error),
         cmocka_unit_test(test_wait_peer),
         cmocka_unit_test(test_realtime_late_answer),
+        cmocka_unit_test(test_own_echo),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -27,7 +27,10 @@ bool vp_fw_own_id(uint32_t id)
 
 void vp_fw_rx_own(vp_fw_t *fw, const vp_can_frame_t *f)
 {
-    (void)f;
+    if (vp_echo_is(&fw->echo, f)) {
+        fw->echoes++; /* our own frame come back (vp/proto.h, "own-frame echoes") */
+        return;
+    }
     vp_rx_stats_count(&fw->rx, VP_E_ID);
     fw->dup_frames++;
     vp_fw_enter_fault(fw, VP_FLT_DUP_NODE);

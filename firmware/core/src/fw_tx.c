@@ -11,6 +11,7 @@ void vp_fw_tx_push(vp_fw_t *fw, vp_fw_txq_t *q, const vp_can_frame_t *f)
 {
     if (q->n + q->reserve < q->cap) {
         q->tx[q->n++] = *f;
+        vp_echo_sent(&fw->echo, f);
     } else {
         fw->tx_dropped++;
     }

@@ -550,6 +550,24 @@ int vp_id_known(uint32_t id);
  * with one's own sender id from elsewhere is a second node with one's id, or a recording played
  * onto the bus (DUP_NODE). */
 unsigned vp_id_sender(uint32_t id);
+
+/* ---- own-frame echoes ----------------------------------------------------- */
+
+/* A node's own frame coming back to it is an echo, not a second sender: a qdisc that duplicates
+ * on a looping bus (netem on vcan echo=1 hands the copy to every socket, the sender's too), a
+ * transceiver or a controller in loopback. An echo is byte for byte one of the node's last
+ * VP_ECHO_N transmissions; a second node with the same id (or a recording) is not, because its
+ * alive counters, tokens and CRCs differ. Such a copy is counted and dropped, not DUP_NODE. */
+#define VP_ECHO_N 16u
+typedef struct {
+    vp_can_frame_t sent[VP_ECHO_N];
+    uint8_t next; /* the slot the next transmission goes to */
+    uint8_t n;    /* slots in use, <= VP_ECHO_N */
+} vp_echo_t;
+/* f was handed to the bus */
+void vp_echo_sent(vp_echo_t *e, const vp_can_frame_t *f);
+/* true when f equals (id, format, dlc, data) one of the last VP_ECHO_N frames sent */
+bool vp_echo_is(const vp_echo_t *e, const vp_can_frame_t *f);
 /* worst-case load in percent of bitrate */
 double vp_bus_load_pct(const vp_frame_desc_t *set, size_t n, uint32_t bitrate);
 

@@ -393,6 +393,8 @@ struct vp_fw {
     uint8_t ctr_fresh;    /* FRESH alive counter */
     uint32_t cmd_refused; /* CMD and SDO downloads refused as not fresh */
     uint32_t dup_frames;  /* frames with one of our own ids from another sender */
+    uint32_t echoes;      /* copies of our own recent frames come back: dropped */
+    vp_echo_t echo;       /* our last frames sent, to tell an echo from a second sender */
     vp_fw_orbit_t orbit;
     /* orbit loop (VP_MODE_ORBIT) */
     float zeta_ref_deg;     /* target aspect angle atan2(Y, X), (0, 90) deg */

@@ -71,6 +71,8 @@ typedef struct {
     uint64_t epochs;        /* epoch tokens drawn */
     uint64_t rebinds;       /* a new controller boot taken after the bound one fell silent */
     uint64_t dup_frames;    /* frames with one of our own ids from another sender */
+    uint64_t echoes;        /* copies of our own recent frames come back: dropped */
+    vp_echo_t echo;         /* our last frames sent, to tell an echo from a second sender */
     uint64_t dup_ctl;       /* a second controller boot announced while the bound one ran */
     uint64_t torque_unauth; /* TORQUE not sealed for (T, P): another boot, epoch, a replay */
     uint64_t torque_ok;     /* TORQUE accepted (rx.ok counts the controller's FRESH too) */
