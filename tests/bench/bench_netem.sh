@@ -35,8 +35,8 @@ scenarios=(
 mkdir -p "$OUT"; : >"$OUT/netem.jsonl"
 json() { sed -n "s/.*\"$2\":\"\{0,1\}\([^,\"}]*\).*/\1/p" <<<"$1"; }
 echo "real time at x$SCALE of wall speed, controller clock $PPM ppm off (SYNC-aligned), $DUR simulated s per scenario${RT:+, SCHED_FIFO $RT}"
-printf '%-16s %-9s %-9s %-8s %-7s %-22s %-22s %s\n' scenario "g_rms" "g_peak" locked_s no_ans \
-  "fw rej/crc/skip/stale/rep" "plant rej/crc" "final (safe?)"
+printf '%-16s %-9s %-9s %-8s %-7s %-22s %-14s %-13s %s\n' scenario "g_rms" "g_peak" locked_s no_ans \
+  "fw rej/crc/skip/stale/rep" "plant rej/crc" "echo fw/plant" "final (safe?)"
 for sc in "${scenarios[@]}"; do
   name=${sc%%|*} args=${sc#*|}
   [ -z "${ONLY:-}" ] || [[ " $ONLY " == *" $name "* ]] || continue
@@ -55,9 +55,10 @@ for sc in "${scenarios[@]}"; do
   safe=ok
   # a fault must end with the drives off (the plant's last torque command zero), else UNSAFE
   [ "$fa" = NONE ] || [ "$(json "$line" drives_final)" = off ] || safe=UNSAFE
-  printf '%-16s %-9s %-9s %-8s %-7s %-22s %-22s %s\n' "$name" "$(json "$line" gamma_rms_deg)" \
+  printf '%-16s %-9s %-9s %-8s %-7s %-22s %-14s %-13s %s\n' "$name" "$(json "$line" gamma_rms_deg)" \
     "$(json "$line" gamma_peak_deg)" "$(json "$line" locked_s)" "$(json "$line" ticks_without_torque)" \
     "$(json "$line" fw_rx_rejected)/$(json "$line" fw_rx_bad_crc)/$(json "$line" fw_rx_skipped)/$(json "$line" fw_rx_stale)/$(json "$line" fw_rx_repeated)" \
-    "$(json "$line" plant_rx_rejected)/$(json "$line" plant_rx_bad_crc)" "$st/$fa ($safe)"
+    "$(json "$line" plant_rx_rejected)/$(json "$line" plant_rx_bad_crc)" \
+    "$(json "$line" fw_echoes)/$(json "$line" plant_echoes)" "$st/$fa ($safe)"
 done
 echo "JSON lines: $OUT/netem.jsonl"

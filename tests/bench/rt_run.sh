@@ -58,7 +58,9 @@ printf '"locked_s":%s,"first_lock_s":%s,"lock_entries":%s,"gamma_rms_deg":%s,"ga
   "$(json "$p" locked_s)" "$(json "$p" first_lock_s)" "$(json "$p" lock_entries)" \
   "$(json "$p" gamma_err_rms_deg)" "$(json "$p" gamma_err_peak_deg)"
 printf '"fw_state":"%s","fw_fault":"%s","drives_final":"%s",' "$(json "$f" state)" "$(json "$f" fault)" "$(json "$p" drives_final)"
-printf '"plant_rx_rejected":%s,"plant_rx_bad_crc":%s,' "$(json "$p" rx_rejected)" "$(json "$p" rx_bad_crc)"
+printf '"plant_rx_rejected":%s,"plant_rx_bad_crc":%s,"plant_echoes":%s,"plant_dup_frames":%s,' \
+  "$(json "$p" rx_rejected)" "$(json "$p" rx_bad_crc)" "$(json "$p" echoes)" "$(json "$p" dup_frames)"
+printf '"fw_echoes":%s,"fw_dup_frames":%s,' "$(json "$f" echoes)" "$(json "$f" dup_frames)"
 printf '"fw_rx_rejected":%s,"fw_rx_bad_crc":%s,"fw_rx_skipped":%s,"fw_rx_stale":%s,"fw_rx_repeated":%s,"fw_rx_bad_dlc":%s}\n' \
   "$(json "$f" rx_rejected)" "$(json "$f" rx_bad_crc)" "$(json "$f" rx_skipped)" "$(json "$f" rx_stale)" \
   "$(json "$f" rx_repeated)" "$(json "$f" rx_bad_dlc)"
