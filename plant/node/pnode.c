@@ -243,12 +243,14 @@ static void apply_torque(vp_pnode_t *pn, const vp_torque_t *m)
 }
 
 /* real time only: m answers the tick before this one, was not applied, and this tick's own
- * answer has not come (lockstep never has late answers: each tick waits for its own) */
+ * answer has not come (lockstep never has late answers: each tick waits for its own). Also when
+ * no TORQUE was applied yet: a bus whose round trip is longer than a tick makes every answer
+ * late, from the first one on */
 static bool late_answer(const vp_pnode_t *pn, const vp_torque_t *m)
 {
-    return !pn->cfg.lockstep && !pn->torque_this_tick && pn->torque_seq.valid &&
+    return !pn->cfg.lockstep && !pn->torque_this_tick &&
            (m->counter & 0x0Fu) == ((pn->sync_counter - 1u) & 0x0Fu) &&
-           (m->counter & 0x0Fu) != (pn->torque_seq.last & 0x0Fu);
+           (!pn->torque_seq.valid || (m->counter & 0x0Fu) != (pn->torque_seq.last & 0x0Fu));
 }
 
 int vp_pnode_rx(vp_pnode_t *pn, const vp_can_frame_t *f)

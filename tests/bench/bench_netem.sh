@@ -18,6 +18,10 @@ HERE=$(cd "$(dirname "$0")" && pwd) ROOT=$(cd "$(dirname "$0")/../.." && pwd)
 SCALE=${SCALE:-0.2} PPM=${PPM:-100} DUR=${DUR:-8} RT=${RT-50}
 # wall time of a bus-time delay in ms
 wall_ms() { awk -v d="$1" -v f="$SCALE" 'BEGIN { printf "%.3fms", d / f }'; }
+# a 1 Mbit/s bus in wall time: netem's rate serialises the frames of every node (one qdisc on
+# vcan0, echo=1), 16 bytes of struct can_frame each (128 bits: about a real 8-byte CAN frame with
+# its stuff bits); with a rate netem keeps the order even under jitter, as one CAN bus does
+bus_rate() { awk -v f="$SCALE" 'BEGIN { printf "%dbit", 1e6 * f }'; }
 # name | netem arguments ("" = none)
 scenarios=(
   "none|"
@@ -26,6 +30,8 @@ scenarios=(
   "loss_5%|loss 5%"
   "burst_GE|loss gemodel 1% 30% 100% 0%"
   "delay_0.2±0.2ms|delay $(wall_ms 0.2) $(wall_ms 0.2)"
+  "bus_1Mbit|rate $(bus_rate)"
+  "delay_in_order|delay $(wall_ms 0.2) $(wall_ms 0.2) rate $(bus_rate)"
   "duplicate_1%|duplicate 1%"
   "reorder_25%|delay $(wall_ms 0.2) reorder 25% 50%"
   "corrupt_0.1%|corrupt 0.1%"

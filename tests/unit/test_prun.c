@@ -475,6 +475,36 @@ static void test_realtime_late_answer(void **s)
     assert_true(fabs(pn.tau_cmd[0] - 1.0) < 1e-9); /* tick 0's command still */
 }
 
+/* a round trip longer than a tick from the start (netem delay, a slow bus): every answer comes
+ * in the tick after its own and is applied there, the very first one included */
+static void test_realtime_always_late(void **s)
+{
+    (void)s;
+    vp_params_t p;
+    vp_params_default(&p);
+    vp_pnode_cfg_t cfg;
+    vp_pnode_cfg_default(&cfg);
+    cfg.lockstep = false;
+    char err[160];
+    assert_int_equal(vp_pnode_init(&pn, &p, &cfg, err, sizeof err), 0);
+    pn.legacy = true;
+    vp_can_frame_t tx[VP_PNODE_TX_MAX];
+    uint8_t prev = 0;
+    for (int k = 0; k < 50; k++) {
+        (void)vp_pnode_begin_tick(&pn, tx, VP_PNODE_TX_MAX);
+        if (k > 0) {
+            vp_can_frame_t f = torque_frame(prev, (int16_t)(100 + k));
+            assert_int_equal(vp_pnode_rx(&pn, &f), 0);
+            assert_true(fabs(pn.tau_cmd[0] - (100 + k) * 0.01) < 1e-9);
+        }
+        prev = pn.sync_counter;
+        vp_pnode_end_tick(&pn);
+    }
+    assert_int_equal(pn.torque_late, 49);
+    assert_int_equal(vp_rx_stats_rejected(&pn.rx), 0);
+    assert_int_equal(pn.wdg_trips, 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -488,6 +518,7 @@ int main(void)
         cmocka_unit_test(test_wait_peer),
         cmocka_unit_test(test_realtime_late_answer),
         cmocka_unit_test(test_own_echo),
+        cmocka_unit_test(test_realtime_always_late),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
