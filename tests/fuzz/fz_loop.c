@@ -268,6 +268,29 @@ static void plant_advance(fz_loop_t *L)
     }
 }
 
+/* where TORQUE (frame i of n) goes: last, or with tx_torque_first ahead of the higher ids queued
+ * after the step's FRESH and boot-up heartbeat (fw_tx.c) */
+static bool tx_barrier(const vp_can_frame_t *f)
+{
+    return f->id == VP_ID_FRESH(VP_NODE_FW) ||
+           (f->id == VP_ID_HB(VP_NODE_FW) && f->dlc == 1u && f->data[0] == VP_NMT_BOOTUP);
+}
+
+static void check_torque_place(const fz_loop_t *L, const vp_can_frame_t *tx, size_t n, size_t i)
+{
+    if (L->fw.p.tx_torque_first == 0u) {
+        FZ_CHECK(i == n - 1u, "TORQUE is frame %zu of %zu, not the last", i + 1u, n);
+        return;
+    }
+    for (size_t k = i + 1u; k < n; k++) {
+        FZ_CHECK(tx[k].id > VP_ID_TORQUE && !tx_barrier(&tx[k]),
+                 "frame %zu (0x%03X) of %zu behind TORQUE (frame %zu)", k + 1u, (unsigned)tx[k].id,
+                 n, i + 1u);
+    }
+    FZ_CHECK(i == 0u || tx[i - 1u].id < VP_ID_TORQUE || tx_barrier(&tx[i - 1u]),
+             "TORQUE (frame %zu of %zu) behind 0x%03X", i + 1u, n, (unsigned)tx[i - 1u].id);
+}
+
 void fz_loop_tick(fz_loop_t *L)
 {
     vp_can_frame_t rx[8 + FZ_EXTRA_MAX];
@@ -291,7 +314,7 @@ void fz_loop_tick(fz_loop_t *L)
         check_decodes(L, &tx[i]);
         if (tx[i].id == VP_ID_TORQUE) {
             ntq++;
-            FZ_CHECK(i == n - 1u, "TORQUE is frame %zu of %zu, not the last", i + 1u, n);
+            check_torque_place(L, tx, n, i);
             check_torque(L, &tx[i]);
         }
     }

@@ -121,7 +121,9 @@ static void tick(void)
         const vp_can_frame_t *o = &S.tx[i];
         if (o->id == VP_ID_TORQUE) {
             assert_int_equal(vp_decode_torque_fv(o, S.fw.fv.token, S.fw.plant_token, &S.tq), VP_OK);
-            assert_int_equal(i, S.ntx - 1u); /* TORQUE last */
+            for (size_t k = i + 1u; k < S.ntx; k++) { /* ahead of higher ids (fw_tx.c) */
+                assert_true(S.tx[k].id > VP_ID_TORQUE && S.tx[k].id != VP_ID_FRESH(VP_NODE_FW));
+            }
             assert_int_equal(S.tq.counter, S.ctr);
             S.tq_seen = true;
         } else if (o->id == VP_ID_EMCY(VP_NODE_FW)) {
@@ -695,16 +697,60 @@ static void test_tx_capacity(void **s)
     assert_true(S.fw.tx_dropped > 0u);
 }
 
+/* index of the first frame `id` of the last step, S.ntx when none */
+static size_t tx_index(uint32_t id)
+{
+    size_t i = 0;
+    while (i < S.ntx && S.tx[i].id != id) {
+        i++;
+    }
+    return i;
+}
+
+/* a 100 ms step (HB, FRESH, STATUS, ORBIT, LOOP, SHAPE, SHAPEQ): TORQUE right behind FRESH and
+ * ahead of the rest (tx_torque_first), or last with tx_torque_first = 0 */
+static void test_tx_order(void **s)
+{
+    (void)s;
+    for (uint32_t first = 0; first < 2u; first++) {
+        vp_fw_params_t p;
+        vp_fw_params_default(&p);
+        p.tx_torque_first = first;
+        running_with(&p);
+        int k = 0;
+        do {
+            tick();
+        } while (tx_index(VP_ID_ORBIT) == S.ntx && ++k < 200);
+        assert_true(k < 200);
+        const size_t tq = tx_index(VP_ID_TORQUE);
+        assert_true(tq < S.ntx && tx_index(VP_ID_STATUS) < S.ntx);
+        if (first) {
+            assert_int_equal(tq, tx_index(VP_ID_FRESH(VP_NODE_FW)) + 1u);
+            assert_true(tq < tx_index(VP_ID_STATUS) && tq < tx_index(VP_ID_ORBIT));
+        } else {
+            assert_int_equal(tq, S.ntx - 1u);
+        }
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_boot_and_transitions), cmocka_unit_test(test_fault_sync_timeout),
-        cmocka_unit_test(test_fault_sensor_timeout), cmocka_unit_test(test_fault_acc_timeout),
-        cmocka_unit_test(test_fault_e2e_rate),       cmocka_unit_test(test_fault_overspeed),
-        cmocka_unit_test(test_fault_plant_hb),       cmocka_unit_test(test_fault_encoder_and_drive),
-        cmocka_unit_test(test_fault_lock_lost),      cmocka_unit_test(test_encoder_jump),
-        cmocka_unit_test(test_bad_frames),           cmocka_unit_test(test_sdo),
-        cmocka_unit_test(test_tx_capacity),          cmocka_unit_test(test_cmd_ack),
+        cmocka_unit_test(test_boot_and_transitions),
+        cmocka_unit_test(test_fault_sync_timeout),
+        cmocka_unit_test(test_fault_sensor_timeout),
+        cmocka_unit_test(test_fault_acc_timeout),
+        cmocka_unit_test(test_fault_e2e_rate),
+        cmocka_unit_test(test_fault_overspeed),
+        cmocka_unit_test(test_fault_plant_hb),
+        cmocka_unit_test(test_fault_encoder_and_drive),
+        cmocka_unit_test(test_fault_lock_lost),
+        cmocka_unit_test(test_encoder_jump),
+        cmocka_unit_test(test_bad_frames),
+        cmocka_unit_test(test_sdo),
+        cmocka_unit_test(test_tx_capacity),
+        cmocka_unit_test(test_cmd_ack),
+        cmocka_unit_test(test_tx_order),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

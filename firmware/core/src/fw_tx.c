@@ -1,9 +1,10 @@
 /*
  * Transmit framing (firmware/README.md, "Receive path", transmit): boot-up heartbeat first, then
  * SDO responses (fw_od.c) and ACKs in the order of their requests, EMCY on fault entry,
- * heartbeat every 100 ms, STATUS every 20 ms, ORBIT and LOOP every 100 ms, TORQUE last
- * (counter = SYNC counter). One slot is kept for TORQUE once a SYNC came; frames that do not fit
- * are counted in tx_dropped.
+ * heartbeat every 100 ms, STATUS every 20 ms, ORBIT and LOOP every 100 ms, TORQUE (counter =
+ * SYNC counter) queued last and moved ahead of the frames with a higher identifier queued
+ * after FRESH and the boot-up heartbeat (tx_torque_first; 0: left last). One slot is kept for
+ * TORQUE once a SYNC came; frames that do not fit are counted in tx_dropped.
  */
 #include "fw_int.h"
 
@@ -201,6 +202,28 @@ void vp_fw_tx_periodic(vp_fw_t *fw, vp_fw_txq_t *q)
     }
 }
 
+/* a frame TORQUE is not moved ahead of: the boot-up heartbeat (first after boot, CiA 301) and
+ * FRESH (the token TORQUE is sealed for must be known to the plant before it) */
+static bool barrier(const vp_can_frame_t *f)
+{
+    return f->id == VP_ID_FRESH(VP_NODE_FW) ||
+           (f->id == VP_ID_HB(VP_NODE_FW) && f->dlc == 1u && f->data[0] == VP_NMT_BOOTUP);
+}
+
+/* the step's TORQUE (the last frame queued) moved ahead of the frames with a higher identifier
+ * after the last barrier: a 100 ms step's STATUS, ORBIT, LOOP, SHAPE and SHAPEQ take ~0.7 ms of
+ * a 1 Mbit/s bus, and behind them the TORQUE would miss its tick */
+static void move_forward(vp_fw_txq_t *q)
+{
+    size_t i = q->n - 1u;
+    const vp_can_frame_t t = q->tx[i];
+    while (i > 0u && q->tx[i - 1u].id > VP_ID_TORQUE && !barrier(&q->tx[i - 1u])) {
+        q->tx[i] = q->tx[i - 1u];
+        i--;
+    }
+    q->tx[i] = t;
+}
+
 void vp_fw_tx_torque(vp_fw_t *fw, vp_fw_txq_t *q)
 {
     vp_torque_t t;
@@ -217,4 +240,7 @@ void vp_fw_tx_torque(vp_fw_t *fw, vp_fw_txq_t *q)
     q->reserve = 0u;
     vp_fw_tx_push(fw, q, &f);
     fw->sync_pending = false;
+    if (fw->p.tx_torque_first != 0u && q->n > 0u && q->tx[q->n - 1u].id == VP_ID_TORQUE) {
+        move_forward(q);
+    }
 }

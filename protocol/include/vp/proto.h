@@ -19,8 +19,8 @@
  * SYNC, ACC (when an accelerometer sample is due; SYNC flag VP_SYNC_F_ACC),
  * ENC. The alive counter of ACC and ENC equals the counter of the SYNC they
  * were sampled at; ENC closes the tick. The firmware answers every tick with
- * its other frames first and TORQUE last, TORQUE carrying the SYNC counter it
- * answers.
+ * one TORQUE carrying the SYNC counter it answers, ahead of its frames with
+ * higher identifiers (behind its EMCY, heartbeat and FRESH: firmware/README.md).
  */
 #ifndef VP_PROTO_H
 #define VP_PROTO_H

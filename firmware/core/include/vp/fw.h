@@ -4,7 +4,7 @@
  * Pure C11, no heap, no OS, no clock reads: the caller owns the state struct
  * and calls vp_fw_step() once per control tick with the frames received since
  * the previous call and the tick time; the step returns the frames to send
- * (TORQUE last whenever a SYNC was processed). Control math in single-precision
+ * (a TORQUE whenever a SYNC was processed). Control math in single-precision
  * float; positions, the crank phase offset gamma and its reference are kept in
  * integer encoder counts (Q16 for the slewed references) so nothing drifts.
  *
@@ -144,6 +144,7 @@ typedef struct {
     /* a lead on the slave's feedback against the drive lag: normal loop, stiff episode */
     float phase_lead;
     float stiff_lead;
+    uint32_t tx_torque_first;
 } vp_fw_params_t;
 
 void vp_fw_params_default(vp_fw_params_t *p);
