@@ -1,7 +1,9 @@
 # vp-plant --realtime (CLOCK_MONOTONIC deadlines) with vp-fw over vcan0, SCHED_FIFO (--rt) as on a
-# HIL rig
+# HIL rig. RUN_SERIAL: real time needs the machine's cores, as a HIL rig has them; under ctest -j
+# the other sandboxes take them (at -j4 on 2 cores: 2440 late ticks of 6025, no lock). It passes
+# beside stress-ng (tools/test-all --load), which SCHED_FIFO outranks.
 if(TARGET vp-plant AND TARGET vp-fw AND TARGET vpctl)
   add_test(NAME hil.realtime
            COMMAND ${CMAKE_SOURCE_DIR}/tools/vcan-run -i vcan0 -t 300 --rt 50 -- ${CMAKE_CURRENT_LIST_DIR}/test_realtime.sh ${CMAKE_BINARY_DIR}/bin)
-  set_tests_properties(hil.realtime PROPERTIES RESOURCE_LOCK vcan0 LABELS "hil;closedloop" TIMEOUT 400)
+  set_tests_properties(hil.realtime PROPERTIES RESOURCE_LOCK vcan0 RUN_SERIAL TRUE LABELS "hil;closedloop" TIMEOUT 400)
 endif()
