@@ -4,13 +4,15 @@
 # tools/vcan-run --netem sandbox (Linux traffic control on vcan0, egress of every node); per
 # scenario: gamma RMS/peak while locked (true crank angles), time locked, ticks without an answer,
 # the E2E counters of both receivers (rejected, bad CRC, skipped, stale, repeated), the
-# controller's final state and fault, and whether the drives ended safe. A delay is of wall time:
-# it is given here in bus time and divided by the time factor for netem. Not a test.
+# controller's final state and fault, and whether the drives ended safe; late_ms: the plant's
+# worst lateness in wall ms (a sandbox stalled by the host: its row says so, not the bus). A
+# delay is of wall time: it is given here in bus time and divided by the time factor for netem.
+# Not a test.
 # Usage: tests/bench/bench_netem.sh BIN_DIR [OUT_DIR]   (on the host; it calls tools/vcan-run)
 #   env: SCALE (0.2), PPM (100), DUR (8 simulated s), ONLY ("NAME ...": just these scenarios),
 #        RT (50: vcan-run --rt, SCHED_FIFO priority; "" for normal scheduling)
 set -euo pipefail
-if [ "${1:-}" = -h ] || [ "${1:-}" = --help ]; then sed -n '2,11p' "$0" | sed 's/^# \{0,1\}//'; exit 0; fi
+if [ "${1:-}" = -h ] || [ "${1:-}" = --help ]; then sed -n '2,13p' "$0" | sed 's/^# \{0,1\}//'; exit 0; fi
 [ $# -ge 1 ] || { echo "bench_netem.sh: BIN_DIR missing (see --help)" >&2; exit 2; }
 [ "${1#-}" = "$1" ] || { echo "bench_netem.sh: unknown option '$1' (see --help)" >&2; exit 2; }
 BIN=$(cd "$1" && pwd) OUT=${2:-$(mktemp -d /tmp/vp-bench-netem.XXXXXX)}
@@ -41,8 +43,8 @@ scenarios=(
 mkdir -p "$OUT"; : >"$OUT/netem.jsonl"
 json() { sed -n "s/.*\"$2\":\"\{0,1\}\([^,\"}]*\).*/\1/p" <<<"$1"; }
 echo "real time at x$SCALE of wall speed, controller clock $PPM ppm off (SYNC-aligned), $DUR simulated s per scenario${RT:+, SCHED_FIFO $RT}"
-printf '%-16s %-9s %-9s %-8s %-7s %-22s %-14s %-13s %s\n' scenario "g_rms" "g_peak" locked_s no_ans \
-  "fw rej/crc/skip/stale/rep" "plant rej/crc" "echo fw/plant" "final (safe?)"
+printf '%-16s %-9s %-9s %-8s %-7s %-9s %-22s %-14s %-13s %s\n' scenario "g_rms" "g_peak" locked_s no_ans \
+  late_ms "fw rej/crc/skip/stale/rep" "plant rej/crc" "echo fw/plant" "final (safe?)"
 for sc in "${scenarios[@]}"; do
   name=${sc%%|*} args=${sc#*|}
   [ -z "${ONLY:-}" ] || [[ " $ONLY " == *" $name "* ]] || continue
@@ -61,8 +63,9 @@ for sc in "${scenarios[@]}"; do
   safe=ok
   # a fault must end with the drives off (the plant's last torque command zero), else UNSAFE
   [ "$fa" = NONE ] || [ "$(json "$line" drives_final)" = off ] || safe=UNSAFE
-  printf '%-16s %-9s %-9s %-8s %-7s %-22s %-14s %-13s %s\n' "$name" "$(json "$line" gamma_rms_deg)" \
+  printf '%-16s %-9s %-9s %-8s %-7s %-9s %-22s %-14s %-13s %s\n' "$name" "$(json "$line" gamma_rms_deg)" \
     "$(json "$line" gamma_peak_deg)" "$(json "$line" locked_s)" "$(json "$line" ticks_without_torque)" \
+    "$(awk -v u="$(json "$line" plant_max_late_us)" 'BEGIN { printf "%.1f", u / 1000 }')" \
     "$(json "$line" fw_rx_rejected)/$(json "$line" fw_rx_bad_crc)/$(json "$line" fw_rx_skipped)/$(json "$line" fw_rx_stale)/$(json "$line" fw_rx_repeated)" \
     "$(json "$line" plant_rx_rejected)/$(json "$line" plant_rx_bad_crc)" \
     "$(json "$line" fw_echoes)/$(json "$line" plant_echoes)" "$st/$fa ($safe)"
