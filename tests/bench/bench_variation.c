@@ -295,7 +295,7 @@ static void usage(FILE *o)
             "usage: bench_variation [--grid | --quick] [--no-baseline] [-j N] [--duration S]\n"
             "                       [--csv FILE] [--set NAME=VALUE ...]\n"
             "       bench_variation --cell K2F,M1F,JF,LAG_MS,COULF,LINES,TAUF\n"
-            "       bench_variation --events [--set NAME=VALUE ...]\n"
+            "       bench_variation --events [--starts N] [--set NAME=VALUE ...]\n"
             "The closed loop on non-nominal plants, in process (plant node + controller core).\n"
             "  --grid         every combination of the axes (k2/k3 0.8..1.2, m1 0.8..1.2, J\n"
             "                 0.75..1.25, lag 0.5..2 ms, Coulomb x1/x4, 1024..16384 lines, drive\n"
@@ -305,6 +305,8 @@ static void usage(FILE *o)
             "                 combinations of J, Coulomb and lines (675), and the weak drives\n"
             "  --events       plant events while LOCKED (m1 + 20 %% at 10 s, k2 - 15 %% at 15 s)\n"
             "                 on the nine drives J, lag x 0.75/1/1.25 the model's: gamma peaks\n"
+            "  --starts N     --events: each drive the worst of N STARTs 1/N rev apart (default\n"
+            "                 8, 1..64)\n"
             "  --no-baseline  without the textbook baseline controller's run beside each cell\n"
             "  -j N           processes (default 2)\n"
             "  --duration S   simulated seconds per cell (default 6)\n"
@@ -329,6 +331,7 @@ static int parse_args(int argc, char **argv, opts_t *o)
     o->baseline = 1;
     o->jobs = 2;
     o->dur = 6.0;
+    o->starts = 8;
     for (int i = 1; i < argc; i++) {
         char *end = NULL;
         if (strcmp(argv[i], "--grid") == 0) {
@@ -337,6 +340,9 @@ static int parse_args(int argc, char **argv, opts_t *o)
             o->grid = o->quick = 1;
         } else if (strcmp(argv[i], "--events") == 0) {
             o->events = 1;
+        } else if (strcmp(argv[i], "--starts") == 0 && i + 1 < argc) {
+            o->starts = (int)strtol(argv[++i], &end, 10);
+            o->starts = *end == '\0' ? o->starts : 0; /* refused below */
         } else if (strcmp(argv[i], "--no-baseline") == 0) {
             o->baseline = 0;
         } else if (strcmp(argv[i], "-j") == 0 && i + 1 < argc) {
@@ -367,8 +373,9 @@ static int parse_args(int argc, char **argv, opts_t *o)
             return 2;
         }
     }
-    if (o->jobs < 1 || o->jobs > 64 || !(o->dur >= 4.0 && o->dur <= 600.0)) {
-        fprintf(stderr, "bench_variation: -j 1..64, --duration 4..600\n");
+    if (o->jobs < 1 || o->jobs > 64 || !(o->dur >= 4.0 && o->dur <= 600.0) || o->starts < 1 ||
+        o->starts > 64) {
+        fprintf(stderr, "bench_variation: -j 1..64, --duration 4..600, --starts 1..64\n");
         return 2;
     }
     return 0;
@@ -429,7 +436,7 @@ int main(int argc, char **argv)
         return rc == 1 ? 0 : 2;
     }
     if (o.events) {
-        return run_events();
+        return run_events(o.starts);
     }
     static cell_t cells[4096];
     static result_t res[4096];

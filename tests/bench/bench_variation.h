@@ -46,7 +46,7 @@ typedef struct {
 } result_t;
 
 typedef struct {
-    int grid, quick, baseline, jobs, events;
+    int grid, quick, baseline, jobs, events, starts;
     double dur;
     const char *csv;
     cell_t one;
@@ -62,9 +62,9 @@ typedef struct {
 
 /* the --set parameters into a controller parameter set */
 void bench_apply_sets(vp_fw_params_t *fp);
-/* --events: plant events while LOCKED on the nine mismatched drives (bench_variation_events.c);
- * 0 ok */
-int run_events(void);
+/* --events: plant events while LOCKED on the nine mismatched drives (bench_variation_events.c),
+ * each the worst of `starts` STARTs 1/starts of a revolution apart; 0 ok */
+int run_events(int starts);
 
 int parse_cell(const char *s, cell_t *c);
 /* the cells: one factor at a time (grid 0), or the grid (every combination of the axes, or the

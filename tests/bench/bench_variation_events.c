@@ -2,7 +2,8 @@
  * bench_variation --events: plant events while LOCKED (issue 10) on drives that are not the
  * controller's model: m1 + 20 % at t = 10 s and k2 - 15 % at t = 15 s (plant time, which ends
  * on the hard cell), on the nine drives with inertia J and current-loop lag 0.75, 1, 1.25 x
- * the assumed 0.05 kg m^2 and 1 ms, each the worst of 8 STARTs 1/8 of a revolution apart. Per
+ * the assumed 0.05 kg m^2 and 1 ms, each the worst of 8 (--starts) STARTs 1/8 of a revolution
+ * apart. Per
  * drive: time to LOCKED, the gamma peak from the plant's truth before the events, after the m1
  * step, after the k2 step (to 18 s), stiff episodes, the final state. Pass: LOCKED within 3 s
  * and throughout, both event peaks <= 0.15 deg.
@@ -62,18 +63,16 @@ static int ev_run(double jf, double lagf, double pre, ev_result_t *r)
     return 0;
 }
 
-/* the worst of NPRE runs whose STARTs lie 1/NPRE of a crank revolution at 15 Hz apart: the
- * events then meet the crank at NPRE angles (and the loop in another state each time: the peak
+/* the worst of npre runs whose STARTs lie 1/npre of a crank revolution at 15 Hz apart: the
+ * events then meet the crank at npre angles (and the loop in another state each time: the peak
  * after the k2 step moves by ~0.05 deg with the crank angle the step meets) */
-#define NPRE 8
-
-int run_events(void)
+int run_events(int npre)
 {
     static const double f[3] = {0.75, 1.0, 1.25};
     printf("bench_variation --events: m1 + 20 %% at 10 s, k2 - 15 %% at 15 s while LOCKED, on "
            "drives J and lag x 0.75..1.25 the model's, each the worst of %d STARTs 1/%d rev apart; "
            "gamma peaks from the plant's truth\n",
-           NPRE, NPRE);
+           npre, npre);
     printf("  J  lag_ms | lock_s  pk_before  pk_m1   pk_k2 | episodes end          | verdict\n");
     int fails = 0;
     double worst[2] = {0.0, 0.0};
@@ -81,8 +80,8 @@ int run_events(void)
         for (int b = 0; b < 3; b++) {
             ev_result_t w = {0}, r;
             w.held = 1;
-            for (int k = 0; k < NPRE; k++) {
-                if (ev_run(f[a], f[b], 0.05 + (double)k / (15.0 * NPRE), &r) != 0) {
+            for (int k = 0; k < npre; k++) {
+                if (ev_run(f[a], f[b], 0.05 + (double)k / (15.0 * npre), &r) != 0) {
                     return 1;
                 }
                 w.t_lock = k == 0 || r.t_lock < 0.0 ? r.t_lock : fmax(w.t_lock, r.t_lock);

@@ -177,13 +177,16 @@ static void test_plant_events_light_drive(void **s)
            fx.fw.stiff_off ? " (off)" : "");
     assert_true(st[1].peak <= 0.15);
     assert_true(st[2].peak <= 0.16);
-    assert_true(fx.fw.stiff_fmax >= fx.fw.p.stiff_factor); /* no ring */
+    assert_int_equal(fx.fw.stiff_rings, 0); /* no ring */
+    assert_true(fx.fw.stiff_fmax >= fx.fw.p.stiff_factor);
     assert_false(fx.fw.stiff_off);
     vp_fw_params_t fp;
     vp_fw_params_default(&fp);
     fp.stiff_lead = 0.0f;
+    fp.stiff_refill = 0u; /* the back-off kept to the end, so that it shows */
     plant_events_j(&fp, 0.75, st);
     float fmax = fx.fw.stiff_fmax;
+    assert_true(fx.fw.stiff_rings >= 1u);
     printf("the same without the lead: m1 step peak %.4f deg, k2 step peak %.4f deg; episodes "
            "%u, factor now %.2f%s\n",
            st[1].peak, st[2].peak, (unsigned)fx.fw.stiff_events, (double)fmax,
@@ -199,6 +202,39 @@ static void test_plant_events_light_drive(void **s)
            st[1].peak, st[2].peak);
     assert_true(fx.fw.stiff_off);
     assert_true(st[2].peak > 0.3);
+}
+
+/* Caught early (stiff_trig_deg 0.08 deg, 4 counts, against the hold level stiff_on_deg 0.1
+ * deg): the k2 step's 2nd harmonic builds up within one period, and with the trigger at the
+ * hold level its first peak came at the trigger. On J 0.75 drives without the lead (a ring in
+ * the m1 episode, backed off) stiff_refill gives the k2 step the whole factor again (on that
+ * drive it rings again there: k2 step 0.31 deg against 0.17 with the back-off kept; over the
+ * nine drives of bench_variation --events without the lead the worst k2 peak 0.41 deg against
+ * 0.77, with it 0.151 against 0.201). */
+static void test_plant_events_early(void **s)
+{
+    (void)s;
+    stat_t st[4];
+    vp_fw_params_t fp;
+    vp_fw_params_default(&fp);
+    plant_events_j(&fp, 0.75, st);
+    double now[2] = {st[1].peak, st[2].peak};
+    fp.stiff_trig_deg = 0.0f;
+    plant_events_j(&fp, 0.75, st);
+    printf("J 0.75 drives, caught at 0.08 deg: m1 step peak %.4f deg, k2 step %.4f deg; at "
+           "stiff_on_deg: %.4f, %.4f deg\n",
+           now[0], now[1], st[1].peak, st[2].peak);
+    assert_true(now[0] < st[1].peak - 0.005);
+    assert_true(now[1] < st[2].peak - 0.005);
+    vp_fw_params_default(&fp);
+    fp.stiff_lead = 0.0f;
+    plant_events_j(&fp, 0.75, st);
+    printf("without the lead, refilled: m1 step peak %.4f deg, k2 step peak %.4f deg; episodes "
+           "%u, rings %u, factor now %.2f\n",
+           st[1].peak, st[2].peak, (unsigned)fx.fw.stiff_events, (unsigned)fx.fw.stiff_rings,
+           (double)fx.fw.stiff_fmax);
+    assert_true(fx.fw.stiff_rings >= 1u);
+    assert_true(fx.fw.stiff_fmax >= fx.fw.p.stiff_factor); /* the back-off undone */
 }
 
 /* The stiff loop's AFC compensation is rebuilt like the channels' (afc_comp_spread, M4 budget):
@@ -408,6 +444,7 @@ int main(void)
         cmocka_unit_test(test_hard_cell),
         cmocka_unit_test(test_plant_events),
         cmocka_unit_test(test_plant_events_light_drive),
+        cmocka_unit_test(test_plant_events_early),
         cmocka_unit_test(test_stiff_comp_spread),
         cmocka_unit_test(test_quiet_adaptation),
         cmocka_unit_test(test_soft_loop),

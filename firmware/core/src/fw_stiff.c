@@ -20,6 +20,11 @@
  * (stiff_lead, fw_control.c): the stiff crossover (~540 rad/s) lies near 1 / lag, where the lag
  * alone takes ~28 deg of phase; with it a J 0.75 / lag 1.25 drive no longer rings.
  *
+ * Caught early (stiff_trig_deg, 0.08 deg: 4 counts of the 4096-line encoder, against the hold
+ * level stiff_on_deg 0.1 deg, 5 counts): the k2 step's 2nd harmonic builds up within one
+ * period, and its first peak came at the trigger. A ring's back-off lasts until an episode ends
+ * without one (stiff_refill): the next event gets the whole factor again.
+ *
  * The quiet loop (vp_fw_soft_update, at the end): the other way, the triple pole moved in by
  * soft_factor while LOCKED with the error at the encoder's count noise.
  */
@@ -33,6 +38,7 @@ void vp_fw_stiff_reset(vp_fw_t *fw)
     fw->stiff_t_arm = fw->t_now;
     fw->stiff_off = false;
     fw->stiff_events = 0u;
+    fw->stiff_rings = 0u;
     fw->stiff_g_omega = -1.0f;
     fw->stiff_side = 0;
     fw->stiff_fast = 0u;
@@ -84,6 +90,7 @@ static void stiff_give_up(vp_fw_t *fw, bool rang)
 {
     const vp_fw_params_t *p = &fw->p;
     fw->stiff = 1.0f;
+    fw->stiff_rings += rang ? 1u : 0u;
     fw->stiff_fmax = rang ? vp_fw_stiff_fmax(fw) * p->stiff_backoff : 0.0f;
     fw->stiff_off = !(fw->stiff_fmax >= 1.2f);
     if (!rang || p->stiff_rollback == 0u) {
@@ -103,7 +110,8 @@ static void stiff_watch(vp_fw_t *fw, float e, float el)
     const vp_fw_params_t *p = &fw->p;
     uint32_t now = fw->t_now;
     bool armed = (uint32_t)(now - fw->stiff_t_arm) >= p->stiff_arm_us && fw->stiff_e2 > 0.0f;
-    if (armed && e > p->stiff_on_deg && e * e > p->stiff_ratio * p->stiff_ratio * fw->stiff_e2) {
+    float on = p->stiff_trig_deg > 0.0f ? p->stiff_trig_deg : p->stiff_on_deg;
+    if (armed && e > on && e * e > p->stiff_ratio * p->stiff_ratio * fw->stiff_e2) {
         stiff_begin(fw, e);
         return;
     }
@@ -149,6 +157,9 @@ void vp_fw_stiff_update(vp_fw_t *fw, float el)
         fw->stiff = 1.0f + (fw->stiff - 1.0f) * (1.0f - a);
         if (fw->stiff < 1.02f) {
             fw->stiff = 1.0f;
+            if (p->stiff_refill != 0u) {
+                fw->stiff_fmax = p->stiff_factor; /* ended without a ring */
+            }
         }
     }
 }

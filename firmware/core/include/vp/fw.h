@@ -145,6 +145,8 @@ typedef struct {
     float phase_lead;
     float stiff_lead;
     uint32_t tx_torque_first;
+    float stiff_trig_deg;
+    uint32_t stiff_refill;
 } vp_fw_params_t;
 
 void vp_fw_params_default(vp_fw_params_t *p);
@@ -361,6 +363,7 @@ struct vp_fw {
     uint32_t stiff_t_hi;        /* us, last tick with |gamma error| > stiff_on_deg */
     uint32_t stiff_t_arm;       /* us, LOCKED with the reference still since */
     uint32_t stiff_events;      /* episodes since START */
+    uint32_t stiff_rings;       /* of those, ended by a ring */
     float stiff_g_re[VP_FW_NH]; /* the slave's AFC compensation for the stiff loop */
     float stiff_g_im[VP_FW_NH];
     float stiff_g_omega, stiff_g_f; /* speed and factor it was computed at */
