@@ -222,16 +222,6 @@ static void test_torque_sealed_for_epoch(void **s)
     assert_int_equal(vp_decode_torque_fv(f, 0x11111111u, 0x77777777u, &t), VP_OK);
 }
 
-/* a fresh boot STARTed by the tool, 1 s into the spin-up */
-static void spinning(void)
-{
-    init(0x22222222u);
-    vp_can_frame_t f = start_frame(&L.tool_fv);
-    fz_loop_add(&L, &f);
-    ticks(1000);
-    assert_int_equal(L.fw.state, VP_ST_SPINUP);
-}
-
 /* a well-formed frame of `id` as another node with the controller's id would send it */
 static vp_can_frame_t other_sender(uint32_t id)
 {
@@ -262,7 +252,11 @@ static void test_duplicate_node(void **s)
     static const uint32_t own[] = {VP_ID_TORQUE, VP_ID_HB(VP_NODE_FW), VP_ID_STATUS,
                                    VP_ID_FRESH(VP_NODE_FW)};
     for (size_t i = 0; i < sizeof own / sizeof own[0]; i++) {
-        spinning();
+        init(0x22222222u);
+        vp_can_frame_t f = start_frame(&L.tool_fv);
+        fz_loop_add(&L, &f);
+        ticks(1000);
+        assert_int_equal(L.fw.state, VP_ST_SPINUP);
         /* well-formed frames of that id (a corrupted one is not a second node, see
          * test_own_corrupted), not byte for byte one of ours (that would be an echo, see
          * test_own_echo): a heartbeat in another NMT state */
@@ -288,7 +282,11 @@ static void test_duplicate_node(void **s)
 static void test_own_echo(void **s)
 {
     (void)s;
-    spinning();
+    init(0x22222222u);
+    vp_can_frame_t f = start_frame(&L.tool_fv);
+    fz_loop_add(&L, &f);
+    ticks(1000);
+    assert_int_equal(L.fw.state, VP_ST_SPINUP);
     const vp_can_frame_t torque = *sent(VP_ID_TORQUE);
     ticks(1);
     const vp_can_frame_t status_or_torque = L.tx[0];
@@ -314,7 +312,11 @@ static void test_own_echo(void **s)
 static void test_own_corrupted(void **s)
 {
     (void)s;
-    spinning();
+    init(0x22222222u);
+    vp_can_frame_t f = start_frame(&L.tool_fv);
+    fz_loop_add(&L, &f);
+    ticks(1000);
+    assert_int_equal(L.fw.state, VP_ST_SPINUP);
     vp_can_frame_t st = other_sender(VP_ID_STATUS);
     st.data[2] ^= 0x10u; /* CRC no longer matches */
     vp_can_frame_t tq = other_sender(VP_ID_TORQUE);
