@@ -260,10 +260,6 @@ int vp_pnode_rx(vp_pnode_t *pn, const vp_can_frame_t *f)
         pn->echoes++; /* our own frame come back (vp/proto.h, "own-frame echoes") */
         return 0;
     }
-    if (std && is_own(f->id) && vp_frame_check(f) != VP_OK) {
-        vp_rx_stats_count(&pn->rx, vp_frame_check(f)); /* corrupted (its id too): no 2nd node */
-        return 0;
-    }
     if (std && is_own(f->id)) {
         vp_rx_stats_count(&pn->rx, VP_E_ID);
         pn->dup_frames++;

@@ -887,35 +887,6 @@ static void test_echo(void **s)
     assert_false(vp_echo_is(&e, &g));
 }
 
-/* a frame checked against its id's layout: length and CRC where there is a plain one; a value
- * out of range passes (it was sent so); frames without a layout pass */
-static void test_frame_check(void **s)
-{
-    (void)s;
-    vp_can_frame_t f;
-    const vp_enc_t e = {{1u, 2u}, 3u, 0u};
-    vp_encode_enc(&e, &f);
-    assert_int_equal(vp_frame_check(&f), VP_OK);
-    f.data[1] ^= 0x40u;
-    assert_int_equal(vp_frame_check(&f), VP_E_CRC);
-    vp_encode_enc(&e, &f);
-    f.id = VP_ID_TORQUE; /* an ENC whose identifier lost a bit: TORQUE has 6 bytes */
-    assert_int_equal(vp_frame_check(&f), VP_E_DLC);
-    f.id = VP_ID_ORBIT - 1u; /* 0x381 DISP: 6 bytes */
-    assert_int_equal(vp_frame_check(&f), VP_E_DLC);
-    const vp_hb_t hb = {VP_NODE_FW, VP_NMT_OPERATIONAL};
-    vp_encode_hb(&hb, &f);
-    assert_int_equal(vp_frame_check(&f), VP_OK);
-    f.flags = VP_CAN_F_RTR;
-    assert_int_equal(vp_frame_check(&f), VP_E_FORMAT);
-    memset(&f, 0, sizeof f);
-    f.id = 0x123u; /* no layout */
-    f.dlc = 3u;
-    assert_int_equal(vp_frame_check(&f), VP_OK);
-    f.id = VP_ID_SDO_TX(VP_NODE_FW);
-    assert_int_equal(vp_frame_check(&f), VP_E_DLC);
-}
-
 static void test_id_known(void **state)
 {
     (void)state;
@@ -940,7 +911,6 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_id_known),
         cmocka_unit_test(test_echo),
-        cmocka_unit_test(test_frame_check),
         cmocka_unit_test(test_crc_check_value),
         cmocka_unit_test(test_crc_frame_vectors),
         cmocka_unit_test(test_crc_table_vs_bitwise),

@@ -31,11 +31,6 @@ void vp_fw_rx_own(vp_fw_t *fw, const vp_can_frame_t *f)
         fw->echoes++; /* our own frame come back (vp/proto.h, "own-frame echoes") */
         return;
     }
-    const vp_rc_t rc = vp_frame_check(f);
-    if (rc != VP_OK) {
-        vp_rx_stats_count(&fw->rx, rc); /* corrupted on the way (its id too): no second node */
-        return;
-    }
     vp_rx_stats_count(&fw->rx, VP_E_ID);
     fw->dup_frames++;
     vp_fw_enter_fault(fw, VP_FLT_DUP_NODE);

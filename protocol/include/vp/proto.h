@@ -568,12 +568,6 @@ typedef struct {
 void vp_echo_sent(vp_echo_t *e, const vp_can_frame_t *f);
 /* true when f equals (id, format, dlc, data) one of the last VP_ECHO_N frames sent */
 bool vp_echo_is(const vp_echo_t *e, const vp_can_frame_t *f);
-/* f checked against the layout of its id: length, and the E2E CRC where the frame has a plain
- * one (VP_E_DLC, VP_E_CRC, ...); frames sealed with the freshness value (TORQUE, CMD) and the
- * CANopen ones without a CRC by their length only; VP_OK for a value out of range (the sender
- * meant it) and for ids without a layout. A frame with one of a node's own ids that fails this
- * is corrupted (bits flipped on the way, its identifier too), not a second node. */
-vp_rc_t vp_frame_check(const vp_can_frame_t *f);
 /* worst-case load in percent of bitrate */
 double vp_bus_load_pct(const vp_frame_desc_t *set, size_t n, uint32_t bitrate);
 
