@@ -256,11 +256,11 @@ static bool late_answer(const vp_pnode_t *pn, const vp_torque_t *m)
 int vp_pnode_rx(vp_pnode_t *pn, const vp_can_frame_t *f)
 {
     const bool std = !(f->flags & (VP_CAN_F_EXT | VP_CAN_F_ERR | VP_CAN_F_RTR));
-    if (std && is_own(f->id) && vp_echo_is(&pn->echo, f)) {
-        pn->echoes++; /* our own frame come back (vp/proto.h, "own-frame echoes") */
-        return 0;
-    }
     if (std && is_own(f->id)) {
+        if (vp_echo_is(&pn->echo, f)) {
+            pn->echoes++; /* our own frame come back (vp/proto.h, "own-frame echoes") */
+            return 0;
+        }
         vp_rx_stats_count(&pn->rx, VP_E_ID);
         pn->dup_frames++;
         cut_drives(pn, VP_FLT_DUP_NODE);
