@@ -26,6 +26,8 @@ typedef struct {
     int have_can;
     hal_canrec_t rec;
     uint64_t rx_frames, tx_frames, tx_fail;
+    uint64_t tx_retries; /* lockstep: attempts again after a full transmit queue */
+    uint64_t send_t0_ns; /* the present step's first send attempt */
     const fw_opts_t *o;
     int rc; /* exit status so far */
 } fw_prog_t;

@@ -30,17 +30,29 @@ static int rx_next(void *ctx, vp_can_frame_t *f)
     return 1;
 }
 
-/* send the step's frames in one batch; record the ones the bus took */
+/* lockstep with a live plant, a full transmit queue: the rest of the step's frames again until
+ * the peer timeout (a TORQUE lost there is an answer never given: the plant would wait for it) */
+static bool send_again(void *ctx)
+{
+    fw_prog_t *p = ctx;
+    return !hal_cli_stop_requested() && p->h.lockstep && !p->h.plant_lost &&
+           (hal_clock_now_ns() - p->send_t0_ns) / 1000u < p->h.peer_timeout_us;
+}
+
+/* send the step's frames in one batch; record the ones the bus took. Lockstep waits out a full
+ * transmit queue; real time loses the frames, as full mailboxes do */
 static void transmit(fw_prog_t *p, const vp_can_frame_t *tx, size_t n)
 {
     if (n == 0) {
         return;
     }
-    uint64_t before = p->can.cnt.tx_frames;
-    if (hal_can_send_batch(&p->can, tx, n) < 0) {
+    size_t nsent = 0;
+    unsigned retries = 0;
+    p->send_t0_ns = hal_clock_now_ns();
+    if (hal_can_send_all(&p->can, tx, n, send_again, p, &nsent, &retries) < 0) {
         p->tx_fail++;
     }
-    size_t nsent = (size_t)(p->can.cnt.tx_frames - before);
+    p->tx_retries += retries;
     p->tx_frames += nsent;
     for (size_t k = 0; k < nsent && k < n; k++) {
         hal_canrec_push(&p->rec, p->h.now_us, &tx[k]);
@@ -167,7 +179,8 @@ void vp_fw_summary(FILE *fp, void *prog)
             "{\"node\":\"fw\",\"pace\":\"%s\",\"steps\":%" PRIu64 ",\"idle_steps\":%" PRIu64
             ",\"ticks_without_enc\":%" PRIu64 ",\"rx_frames\":%" PRIu64 ",\"rx_overflow\":%" PRIu64
             ",\"stale_ticks\":%" PRIu64 ",\"stale_frames\":%" PRIu64 ",\"tx_frames\":%" PRIu64
-            ",\"tx_fail\":%" PRIu64 ",\"rx_ok\":%u,\"rx_rejected\":%u,\"rx_bad_id\":%u,"
+            ",\"tx_fail\":%" PRIu64 ",\"tx_retries\":%" PRIu64
+            ",\"rx_ok\":%u,\"rx_rejected\":%u,\"rx_bad_id\":%u,"
             "\"rx_bad_dlc\":%u,\"rx_bad_crc\":%u,\"rx_repeated\":%u,\"rx_skipped\":%u,"
             "\"rx_stale\":%u,\"rx_bad_range\":%u,\"rx_bad_auth\":%u,\"cmd_refused\":%u,"
             "\"dup_frames\":%u,\"echoes\":%u,\"boot_token\":%u,\"state\":\"%s\",\"fault\":\"%s\","
@@ -175,9 +188,9 @@ void vp_fw_summary(FILE *fp, void *prog)
             "\"peer_losses\":%" PRIu64 ",\"rx_dropped\":%" PRIu64,
             p->o->timer ? "timer" : "sync", h->steps, h->idle_steps, h->ticks_without_enc,
             p->rx_frames, h->rx_overflow, h->stale_ticks, h->stale_frames, p->tx_frames, p->tx_fail,
-            fw->rx.ok, vp_rx_stats_rejected(&fw->rx), fw->rx.bad_id, fw->rx.bad_dlc, fw->rx.bad_crc,
-            fw->rx.repeated, fw->rx.skipped, fw->rx.stale, fw->rx.bad_range, fw->rx.bad_auth,
-            fw->cmd_refused, fw->dup_frames, fw->echoes, (unsigned)fw->fv.token,
+            p->tx_retries, fw->rx.ok, vp_rx_stats_rejected(&fw->rx), fw->rx.bad_id, fw->rx.bad_dlc,
+            fw->rx.bad_crc, fw->rx.repeated, fw->rx.skipped, fw->rx.stale, fw->rx.bad_range,
+            fw->rx.bad_auth, fw->cmd_refused, fw->dup_frames, fw->echoes, (unsigned)fw->fv.token,
             vp_state_str(fw->state), vp_fault_str(fw->fault), (unsigned)fw->faults,
             h->plant_lost_events, p->can.cnt.rx_dropped);
     if (p->o->timer) {

@@ -67,3 +67,31 @@ void hal_frame_normalize(vp_can_frame_t *out, const vp_can_frame_t *in)
     }
     *out = t;
 }
+
+int hal_can_send_all(hal_can_t *c, const vp_can_frame_t *f, size_t n, bool (*again)(void *ctx),
+                     void *ctx, size_t *sent, unsigned *retries)
+{
+    size_t done = 0;
+    unsigned tries = 0;
+    int rc = 0;
+    for (;;) {
+        const uint64_t before = c->cnt.tx_frames;
+        rc = hal_can_send_batch(c, f + done, n - done);
+        done += (size_t)(c->cnt.tx_frames - before);
+        if (rc >= 0 || done >= n) {
+            rc = done >= n ? 0 : rc;
+            break;
+        }
+        if ((rc != -ENOBUFS && rc != -EAGAIN) || !again || !again(ctx)) {
+            break;
+        }
+        tries++;
+    }
+    if (sent) {
+        *sent = done;
+    }
+    if (retries) {
+        *retries = tries;
+    }
+    return rc;
+}

@@ -111,18 +111,31 @@ static void pace_realtime(vp_prun_t *r)
     }
 }
 
-/* the tick's burst in one system call; the frames the bus took are recorded */
+/* lockstep, a full transmit queue: try the rest of the burst again until the peer timeout (a
+ * frame of the burst lost there is an answer never given: the tick would wait for nothing) */
+static bool send_again(void *ctx)
+{
+    vp_prun_t *r = ctx;
+    return !stop_requested(r) && !r->degraded &&
+           (now_ns(r) - r->send_t0_ns) / 1000u < (uint64_t)r->cfg.peer_timeout_us;
+}
+
+/* the tick's burst in one system call; the frames the bus took are recorded. Lockstep waits
+ * out a full transmit queue (a slow bus, as a slow peer is waited for); real time loses the
+ * frames, as a node with full mailboxes does */
 static unsigned send_burst(vp_prun_t *r, uint64_t t_log)
 {
     vp_can_frame_t tx[VP_PNODE_TX_MAX];
     size_t n = vp_pnode_begin_tick(r->pn, tx, VP_PNODE_TX_MAX);
-    uint64_t before = r->can->cnt.tx_frames;
     unsigned ev = 0;
-    if (hal_can_send_batch(r->can, tx, n) < 0) {
+    size_t nsent = 0;
+    unsigned retries = 0;
+    r->send_t0_ns = now_ns(r);
+    if (hal_can_send_all(r->can, tx, n, realtime(r) ? NULL : send_again, r, &nsent, &retries) < 0) {
         r->st.tx_fail++;
         ev |= VP_PRUN_EV_TX_FAIL;
     }
-    size_t nsent = (size_t)(r->can->cnt.tx_frames - before);
+    r->st.tx_retries += retries;
     r->st.tx_frames += nsent;
     for (size_t k = 0; k < nsent && k < n; k++) {
         record(r, t_log, &tx[k]);

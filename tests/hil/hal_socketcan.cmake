@@ -9,4 +9,4 @@ vp_uml_executable(test_socketcan ${CMAKE_CURRENT_LIST_DIR}/test_socketcan.c LIBS
 target_include_directories(test_socketcan PRIVATE ${_vp_root}/tests/fixture)
 add_test(NAME hil.socketcan
          COMMAND ${_vp_root}/tools/vcan-run -i vcan0 -- $<TARGET_FILE:test_socketcan>)
-set_tests_properties(hil.socketcan PROPERTIES RESOURCE_LOCK vcan0 LABELS "hil" TIMEOUT 300)
+set_tests_properties(hil.socketcan PROPERTIES ${VP_VCAN_LOCK} LABELS "hil" TIMEOUT 300)

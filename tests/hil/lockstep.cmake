@@ -1,13 +1,13 @@
 if(TARGET vp-plant AND TARGET vp-fw AND TARGET vp-loop AND TARGET vp-replay)
   add_test(NAME hil.lockstep_vcan_vs_membus
            COMMAND ${CMAKE_SOURCE_DIR}/tools/vcan-run -i vcan0 -t 600 -- ${CMAKE_CURRENT_LIST_DIR}/test_lockstep.sh ${CMAKE_BINARY_DIR}/bin)
-  set_tests_properties(hil.lockstep_vcan_vs_membus PROPERTIES RESOURCE_LOCK vcan0 LABELS "hil;load" TIMEOUT 700)
+  set_tests_properties(hil.lockstep_vcan_vs_membus PROPERTIES ${VP_VCAN_LOCK} LABELS "hil;load" TIMEOUT 700)
   # a slow peer is waited for: the plant, then the firmware stopped for 2 s in the middle of a
   # lockstep run; the logs stay identical to the in-memory run
   foreach(who plant fw)
     add_test(NAME hil.lockstep_stall_${who}
              COMMAND ${CMAKE_SOURCE_DIR}/tools/vcan-run -i vcan0 -t 300 -- ${CMAKE_CURRENT_LIST_DIR}/test_lockstep.sh ${CMAKE_BINARY_DIR}/bin)
-    set_tests_properties(hil.lockstep_stall_${who} PROPERTIES RESOURCE_LOCK vcan0 LABELS "hil;load" TIMEOUT 400
+    set_tests_properties(hil.lockstep_stall_${who} PROPERTIES ${VP_VCAN_LOCK} LABELS "hil;load" TIMEOUT 400
                          ENVIRONMENT "TICKS=8000;STALL=${who} 2 1")
   endforeach()
   # three lockstep runs at once, each in its own sandbox, beside stress-ng (host CPU + memory);

@@ -6,7 +6,11 @@
 # usage: closedloop_inner.sh BIN_DIR WORK_DIR DURATION_S
 set -euo pipefail
 BIN=$1 W=$2 DUR=$3
-fail() { echo "FAIL: $*" >&2; exit 1; }
+fail() {
+  echo "FAIL: $*" >&2
+  [ -s "$W/plant.err" ] && tail -20 "$W/plant.err" | sed "s/^/plant: /" >&2
+  exit 1
+}
 ok() { echo "ok: $*"; }
 CTL() { "$BIN/vpctl" -i slcan0 "$@"; }
 slcand -o -c -s8 "$VCAN_RUN_SERIAL" slcan0 || fail "slcand on $VCAN_RUN_SERIAL"

@@ -1,9 +1,9 @@
-# HAL unit tests (cmocka): in-memory bus, POSIX clock, candump log file, SocketCAN without CAN,
+# HAL unit tests (cmocka): the common send helper, in-memory bus, POSIX clock, candump log file, SocketCAN without CAN,
 # CAN flight recorder.
 if(NOT TARGET PkgConfig::CMOCKA)
   pkg_check_modules(CMOCKA REQUIRED IMPORTED_TARGET cmocka)
 endif()
-foreach(t membus clock canlog socketcan_nocan canring)
+foreach(t can membus clock canlog socketcan_nocan canring)
   add_executable(test_hal_${t} ${CMAKE_CURRENT_LIST_DIR}/test_hal_${t}.c)
   target_compile_options(test_hal_${t} PRIVATE ${VP_WARNINGS})
   target_link_libraries(test_hal_${t} PRIVATE PkgConfig::CMOCKA)
@@ -16,3 +16,4 @@ target_link_libraries(test_hal_clock PRIVATE vp_hal_linux)
 target_link_libraries(test_hal_canlog PRIVATE vp_hal_linux)
 target_link_libraries(test_hal_socketcan_nocan PRIVATE vp_hal_linux)
 target_link_libraries(test_hal_canring PRIVATE vp_hal)
+target_link_libraries(test_hal_can PRIVATE vp_hal)

@@ -41,7 +41,9 @@ static struct {
     uint64_t fw_wake_ns; /* > 0: the controller is stalled until then */
     uint64_t stall_at;   /* stall the controller for stall_ns once the plant began this tick */
     uint64_t stall_ns;
-    uint64_t hash; /* of every frame recorded, with its stamp */
+    uint64_t hash;    /* of every frame recorded, with its stamp */
+    uint64_t full_at; /* the transmit queue is full once the plant began this tick (0: never) */
+    unsigned full_n;  /* ... for this many send attempts, each waiting 10 ms for room */
 } T;
 
 static uint64_t t_now(void *ctx)
@@ -112,6 +114,12 @@ static void controller(void *ctx)
  * the test clock (the in-memory bus itself never blocks) */
 static int slow_send(hal_can_t *c, const vp_can_frame_t *f)
 {
+    if (T.full_at && pn.tick >= T.full_at && T.full_n > 0) {
+        T.full_n--;
+        T.now_ns += 10u * 1000u * 1000u; /* the socketcan backend's wait for room */
+        snprintf(c->err, sizeof c->err, "test: transmit queue full (ENOBUFS)");
+        return -ENOBUFS;
+    }
     int r = hal_can_send(&pport, f);
     if (r == 0) {
         c->cnt.tx_frames++;
@@ -195,6 +203,51 @@ static void test_lockstep_every_tick_answered(void **s)
     assert_int_equal(T.waited_us, 0); /* the peer always answered at once */
     assert_int_equal(fh.steps, 3000);
     assert_int_equal(fh.fw.state, VP_ST_LOCKED); /* the autostart reached the controller */
+    teardown_run();
+}
+
+/* lockstep, the transmit queue full for 0.3 s (a serial CAN adapter's queue behind a loaded
+ * host): the burst is sent whole once there is room, the tick waits, nothing is lost, the record
+ * is the one of a run without it; longer than the peer timeout: a failure counted, the run goes
+ * on (no hang). Real time: the burst is lost at once, counted */
+static void test_full_queue(void **s)
+{
+    (void)s;
+    setup_run(VP_PACE_LOCKSTEP);
+    assert_int_equal(vp_prun_run(&run, 1000, NULL, NULL), 0);
+    const uint64_t ref = T.hash;
+    teardown_run();
+
+    setup_run(VP_PACE_LOCKSTEP);
+    T.full_at = 500;
+    T.full_n = 30;
+    assert_int_equal(vp_prun_run(&run, 1000, NULL, NULL), 0);
+    assert_int_equal(run.st.tx_retries, 30);
+    assert_int_equal(run.st.tx_fail, 0);
+    assert_int_equal(run.st.lockstep_timeouts, 0);
+    assert_int_equal(pn.ticks_without_torque, 0);
+    assert_int_equal(pn.wdg_trips, 0);
+    assert_true(T.hash == ref); /* the same run, byte for byte */
+    teardown_run();
+
+    setup_run(VP_PACE_LOCKSTEP);
+    T.full_at = 500;
+    T.full_n = 100000; /* for good: the peer timeout ends the attempts, then the silence */
+    T.stop_at = 503;
+    assert_int_equal(vp_prun_run(&run, 1000, NULL, NULL), 0);
+    /* tick 500: attempts for the peer timeout (10 ms each), then its silence: the peer is
+     * lost; the degraded ticks 501, 502 try once each */
+    assert_int_equal(run.st.tx_retries, VP_PRUN_PEER_TIMEOUT_US / 10000u - 1u);
+    assert_int_equal(run.st.tx_fail, 3);
+    assert_int_equal(run.st.lockstep_timeouts, 1);
+    teardown_run();
+
+    setup_run(VP_PACE_REALTIME);
+    T.full_at = 500;
+    T.full_n = 3;
+    assert_int_equal(vp_prun_run(&run, 1000, NULL, NULL), 0);
+    assert_int_equal(run.st.tx_retries, 0);
+    assert_int_equal(run.st.tx_fail, 3);
     teardown_run();
 }
 
@@ -519,6 +572,7 @@ int main(void)
         cmocka_unit_test(test_realtime_late_answer),
         cmocka_unit_test(test_own_echo),
         cmocka_unit_test(test_realtime_always_late),
+        cmocka_unit_test(test_full_queue),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

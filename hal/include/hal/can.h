@@ -10,6 +10,7 @@
 
 #include "vp/proto.h"
 
+#include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
 
@@ -92,6 +93,15 @@ static inline int hal_can_send_batch(hal_can_t *c, const vp_can_frame_t *f, size
     }
     return 0;
 }
+/* f[0..n) in order, a full transmit queue waited out: after -ENOBUFS or -EAGAIN (each attempt of
+ * the socketcan backend has waited up to 10 ms for room) the frames not yet sent are tried again
+ * while again(ctx) returns true. Lockstep passes its peer-liveness test: a slow bus is waited
+ * for as a slow peer is, or the tick's burst would lose a frame and both nodes wait for the
+ * answer to it. again NULL: one attempt (real time: a full queue loses the frames, as a
+ * controller's full mailboxes do). 0 all sent, else the last error; *sent (may be NULL) how
+ * many were sent, *retries (may be NULL) the attempts after the first. */
+int hal_can_send_all(hal_can_t *c, const vp_can_frame_t *f, size_t n, bool (*again)(void *ctx),
+                     void *ctx, size_t *sent, unsigned *retries);
 static inline int hal_can_recv(hal_can_t *c, vp_can_frame_t *f, int64_t timeout_us)
 {
     return c->ops->recv(c, f, timeout_us);

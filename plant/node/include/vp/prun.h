@@ -63,6 +63,7 @@ typedef struct {
     uint64_t late_ticks, overruns;
     int64_t max_late_ns;
     uint64_t tx_frames, rx_frames, tx_fail;
+    uint64_t tx_retries; /* lockstep: attempts again after a full transmit queue (send_burst) */
 } vp_prun_stats_t;
 
 /* what happened in a tick (bit set returned by vp_prun_tick) */
@@ -81,7 +82,8 @@ typedef struct {
     bool degraded;       /* lockstep peer dead: one period of wait per tick */
     uint64_t t_start_ns; /* clock at the first tick */
     uint64_t deadline_ns;
-    uint64_t ev_tick; /* tick of the last event reported */
+    uint64_t send_t0_ns; /* the present burst's first send attempt */
+    uint64_t ev_tick;    /* tick of the last event reported */
 } vp_prun_t;
 
 void vp_prun_cfg_default(vp_prun_cfg_t *cfg);
