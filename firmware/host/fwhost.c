@@ -83,7 +83,19 @@ static size_t step(fwhost_t *h, vp_can_frame_t *tx, size_t cap)
     h->nrx = 0;
     h->tick_open = false;
     h->steps++;
+    for (size_t i = 0; i < n; i++) {
+        if (tx[i].id == VP_ID_TORQUE && !(tx[i].flags & VP_CAN_F_EXT)) {
+            h->last_torque = tx[i]; /* the answer, should the plant ask for it again */
+            h->have_last_torque = true;
+        }
+    }
     return n;
+}
+
+static bool same_frame(const vp_can_frame_t *a, const vp_can_frame_t *b)
+{
+    return a->id == b->id && a->flags == b->flags && a->dlc == b->dlc &&
+           memcmp(a->data, b->data, a->dlc <= 8u ? a->dlc : 8u) == 0;
 }
 
 static bool is_data(const vp_can_frame_t *f)
@@ -138,6 +150,7 @@ static void count_sync(fwhost_t *h, const vp_can_frame_t *f)
 {
     const uint8_t cnt = f->data[0] & 0x0Fu;
     h->silent_us = 0;
+    h->last_sync_newest = false;
     if (h->plant_lost) {
         h->plant_lost = false;
         h->events |= FWHOST_EV_PLANT_BACK;
@@ -150,8 +163,61 @@ static void count_sync(fwhost_t *h, const vp_can_frame_t *f)
     h->last_sync_counter = cnt;
 }
 
+static bool plant_burst_frame(const vp_can_frame_t *f)
+{
+    return from_plant(f) || (is_data(f) && f->id == VP_ID_FRESH(VP_NODE_PLANT));
+}
+
+static bool among(const vp_can_frame_t *set, size_t n, const vp_can_frame_t *f)
+{
+    for (size_t i = 0; i < n; i++) {
+        if (same_frame(&set[i], f)) {
+            return true;
+        }
+    }
+    return false;
+}
+
+/* lockstep: copies of a burst the plant sent again (re-ask) removed from b -- a SYNC equal to
+ * the newest SYNC before it, and behind it the plant's frames already held (h->rx) or already
+ * in b -- unless the copy asks again for the tick already worked (then its SYNC stays:
+ * fwhost_on_frame answers it and drops the rest). A frame the first burst lost (its ENC) is
+ * not a copy and stays. Only the newest SYNC is compared: one 16 ticks on has the same 4-bit
+ * counter but follows other SYNCs. Returns the new n. */
+static size_t drop_copies(fwhost_t *h, vp_can_frame_t *b, size_t n)
+{
+    if (!h->lockstep) {
+        return n;
+    }
+    vp_can_frame_t prev;
+    bool have_prev = h->last_sync_newest, prev_worked = !h->tick_open, copy = false;
+    if (have_prev) {
+        prev = h->last_sync;
+    }
+    size_t k = 0;
+    for (size_t i = 0; i < n; i++) {
+        const vp_can_frame_t f = b[i];
+        if (is_sync(&f)) {
+            copy = have_prev && same_frame(&f, &prev) && !prev_worked;
+            if (copy) {
+                h->repeat_frames++;
+                continue;
+            }
+            have_prev = true;
+            prev = f;
+            prev_worked = false; /* a SYNC of this batch: not worked yet */
+        } else if (copy && plant_burst_frame(&f) && (among(h->rx, h->nrx, &f) || among(b, k, &f))) {
+            h->repeat_frames++;
+            continue;
+        }
+        b[k++] = f;
+    }
+    return k;
+}
+
 size_t fwhost_drop_stale(fwhost_t *h, vp_can_frame_t *b, size_t n)
 {
+    n = drop_copies(h, b, n);
     size_t last = n; /* the newest intact SYNC */
     for (size_t i = n; i-- > 0;) {
         if (is_sync(&b[i]) && is_tick_frame(&b[i])) {
@@ -254,6 +320,24 @@ static void autostart_cmd(fwhost_t *h)
     h->autostart = false;
 }
 
+/* a lockstep SYNC the plant sent again (prun's re-ask): answered from the last step, or
+ * dropped while its tick is open (the ENC sent again closes it); returns the frames in tx */
+static size_t reask(fwhost_t *h, vp_can_frame_t *tx, size_t cap)
+{
+    if (h->tick_open) {
+        h->repeat_frames++;
+        h->dedupe = true; /* behind it: what the tick holds already is a copy */
+        return 0;
+    }
+    h->reasks++;
+    h->repeat = true;
+    if (h->have_last_torque && cap > 0u) {
+        tx[0] = h->last_torque;
+        return 1;
+    }
+    return 0;
+}
+
 size_t fwhost_on_frame(fwhost_t *h, const vp_can_frame_t *f, vp_can_frame_t *tx, size_t cap)
 {
     size_t n = 0;
@@ -261,7 +345,19 @@ size_t fwhost_on_frame(fwhost_t *h, const vp_can_frame_t *f, vp_can_frame_t *tx,
     if (from_plant(f)) {
         h->silent_us = 0;
     }
+    if (!is_sync(f) && plant_burst_frame(f) &&
+        (h->repeat || (h->dedupe && h->tick_open && among(h->rx, h->nrx, f)))) {
+        h->repeat_frames++; /* a copy of the worked (or the open) tick's burst */
+        return 0;
+    }
+    /* the counter is 4 bits: a SYNC 16 ticks on looks the same, but those ticks were counted */
+    if (is_sync(f) && h->lockstep && h->last_sync_newest && same_frame(f, &h->last_sync)) {
+        return reask(h, tx, cap);
+    }
     if (is_sync(f)) {
+        h->repeat = false;
+        h->dedupe = false;
+        h->last_sync = *f;
         if (h->tick_open) {
             /* the previous tick never closed (its ENC was lost): run it anyway */
             h->ticks_without_enc++;
@@ -272,6 +368,7 @@ size_t fwhost_on_frame(fwhost_t *h, const vp_can_frame_t *f, vp_can_frame_t *tx,
             autostart_cmd(h);
         }
         count_sync(h, f);
+        h->last_sync_newest = true;
         h->tick_open = true;
         append(h, f);
         return n;

@@ -77,6 +77,17 @@ typedef struct {
     uint64_t plant_lost_events;
     uint64_t lost_silence_us; /* the silence that made it dead, for the report */
     unsigned events;          /* FWHOST_EV_* */
+    /* lockstep re-ask: the plant sends a tick's burst again when its answer did not come (a
+     * frame lost on the way, e.g. a serial CAN link); the tick already worked is answered
+     * again from here, the core never sees the copy */
+    vp_can_frame_t last_sync;   /* the SYNC of the last tick opened */
+    vp_can_frame_t last_torque; /* the TORQUE of the last step */
+    bool have_last_torque;
+    bool last_sync_newest;  /* no SYNC counted since last_sync (none dropped as stale) */
+    bool repeat;            /* the rest of a re-sent burst follows: dropped up to a new SYNC */
+    bool dedupe;            /* the open tick was asked again: copies of its frames dropped */
+    uint64_t reasks;        /* re-sent SYNCs answered again from last_torque */
+    uint64_t repeat_frames; /* frames of re-sent bursts dropped */
 } fwhost_t;
 
 /* the controller's own timer: step k is due at t0 + k period (wall) */
@@ -106,7 +117,10 @@ int fwhost_parse_autostart(const char *arg, float *hz, float *deg, char *err, si
  * tick at hz, deg. 0 ok, -1 with message */
 int fwhost_start(fwhost_t *h, const vp_fw_params_t *p, bool autostart, float hz, float deg,
                  char *err, size_t errlen);
-/* feed one received frame; returns the number of frames to send (written to tx) */
+/* feed one received frame; returns the number of frames to send (written to tx). In lockstep
+ * a SYNC equal to the last one (the plant re-asks: prun's reask) is answered with the last
+ * step's TORQUE again when that tick was worked, or dropped while it is open; the copies of
+ * the burst's other frames are dropped (counted: reasks, repeat_frames) */
 size_t fwhost_on_frame(fwhost_t *h, const vp_can_frame_t *f, vp_can_frame_t *tx, size_t cap);
 /* frames b[0..n) were queued at once (read without waiting). If a SYNC comes after other
  * sensor frames, everything before the last SYNC is history: those sensor frames are removed

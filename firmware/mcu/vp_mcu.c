@@ -124,6 +124,7 @@ static void report(const char *what)
     say_kv("stack_size", mcu_stack_size());
     say_kv("rx_rejected", vp_rx_stats_rejected(&fw->rx));
     say_kv("stale_ticks", (uint32_t)host.stale_ticks);
+    say_kv("reasks", (uint32_t)host.reasks);
     say_kv("rx_overflow", (uint32_t)host.rx_overflow + link_uart.rx_overflow);
     say_kv("tx_fail", tx_fail);
     say_kv("tx_dropped", fw->tx_dropped);

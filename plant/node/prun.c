@@ -127,6 +127,8 @@ static unsigned send_burst(vp_prun_t *r, uint64_t t_log)
 {
     vp_can_frame_t tx[VP_PNODE_TX_MAX];
     size_t n = vp_pnode_begin_tick(r->pn, tx, VP_PNODE_TX_MAX);
+    memcpy(r->burst, tx, n * sizeof tx[0]);
+    r->nburst = n;
     unsigned ev = 0;
     size_t nsent = 0;
     unsigned retries = 0;
@@ -143,15 +145,44 @@ static unsigned send_burst(vp_prun_t *r, uint64_t t_log)
     return ev;
 }
 
-/* how long the next receive may wait, us */
-static int64_t wait_left_us(const vp_prun_t *r, uint64_t wait_t0)
+static bool reask_on(const vp_prun_t *r)
+{
+    return r->cfg.reask_us > 0u && r->cfg.reask_us < r->cfg.peer_timeout_us;
+}
+
+/* lockstep: the tick's burst once more (its answer did not come: a frame lost on the way) */
+static unsigned reask(vp_prun_t *r)
+{
+    size_t nsent = 0;
+    unsigned retries = 0;
+    r->send_t0_ns = now_ns(r);
+    const int rc = hal_can_send_all(r->can, r->burst, r->nburst, send_again, r, &nsent, &retries);
+    r->st.reasks++;
+    r->st.tx_retries += retries;
+    r->st.tx_frames += nsent;
+    const uint64_t t_log = vp_prun_stamp_us(r);
+    for (size_t k = 0; k < nsent; k++) {
+        record(r, t_log, &r->burst[k]);
+    }
+    if (rc < 0) {
+        r->st.tx_fail++;
+        return VP_PRUN_EV_REASK | VP_PRUN_EV_TX_FAIL;
+    }
+    return VP_PRUN_EV_REASK;
+}
+
+/* how long the next receive may wait, us: the peer timeout, split at the re-ask */
+static int64_t wait_left_us(const vp_prun_t *r, uint64_t wait_t0, bool asked)
 {
     if (realtime(r)) {
         uint64_t now = now_ns(r);
         return now >= r->deadline_ns ? 0 : (int64_t)((r->deadline_ns - now) / 1000u);
     }
-    const int64_t lim =
-        r->degraded ? (int64_t)(period_ns(r) / 1000u) : (int64_t)r->cfg.peer_timeout_us;
+    int64_t lim = r->degraded ? (int64_t)(period_ns(r) / 1000u) : (int64_t)r->cfg.peer_timeout_us;
+    if (!r->degraded && reask_on(r)) {
+        lim =
+            asked ? (int64_t)(r->cfg.peer_timeout_us - r->cfg.reask_us) : (int64_t)r->cfg.reask_us;
+    }
     if (!wait_t0) {
         return lim;
     }
@@ -164,6 +195,7 @@ static unsigned receive(vp_prun_t *r)
 {
     unsigned ev = 0;
     uint64_t wait_t0 = 0; /* lockstep: the silence is counted from the last frame */
+    bool asked = false;   /* lockstep: the burst was sent again */
     vp_can_frame_t f;
     for (;;) {
         if (stop_requested(r)) {
@@ -172,7 +204,7 @@ static unsigned receive(vp_prun_t *r)
         if (r->env.peer) {
             r->env.peer(r->env.ctx);
         }
-        int rc = hal_can_recv(r->can, &f, wait_left_us(r, wait_t0));
+        int rc = hal_can_recv(r->can, &f, wait_left_us(r, wait_t0, asked));
         if (rc == -EINTR) {
             continue;
         }
@@ -180,6 +212,12 @@ static unsigned receive(vp_prun_t *r)
             return ev | VP_PRUN_EV_RX_ERROR;
         }
         if (rc == HAL_RECV_NONE) {
+            if (!realtime(r) && !r->degraded && reask_on(r) && !asked) {
+                asked = true; /* silent for reask_us: ask once more, then the rest of the wait */
+                wait_t0 = 0;
+                ev |= reask(r);
+                continue;
+            }
             if (!realtime(r)) {
                 if (!r->degraded) { /* silent for the whole peer timeout: dead, not slow */
                     r->st.lockstep_timeouts++;

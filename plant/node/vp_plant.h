@@ -16,7 +16,7 @@ typedef struct {
     uint64_t max_ticks;
     double duration;
     int realtime, quiet, csv_every, list_params;
-    long peer_timeout_ms, wdg_ms, wait_peer_ms;
+    long peer_timeout_ms, wdg_ms, wait_peer_ms, reask_ms;
     double time_scale;
     hal_cli_list_t sets;
 } plant_opts_t;

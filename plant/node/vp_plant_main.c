@@ -47,6 +47,11 @@ static void usage(FILE *o)
         "                          resumes the run before it gives up on the plant) is dead:\n"
         "                          reported, counted, the drive watchdog cuts torque at once,\n"
         "                          ticks go on at one per period; a slow one is waited for\n"
+        "      --reask-ms MS       lockstep: no answer after MS of silence (wall), the tick's\n"
+        "                          frames are sent once more (default 0: never; below the\n"
+        "                          lockstep timeout). For links that can lose a frame (a\n"
+        "                          serial CAN adapter, netem): the run goes on, counted\n"
+        "                          (reasks), but it is no longer the exact run\n"
         "      --wdg-ms MS         drive watchdog: torque off after MS without TORQUE (default "
         "20)\n"
         "  -l, --log FILE          record the bus as this node sees it, candump -l format,\n"
@@ -98,6 +103,7 @@ static int parse_options(plant_opts_t *o, int argc, char **argv)
         {"time-scale", 0, HAL_OPT_POS, &o->time_scale, 0, 10.0, NULL},
         {"lockstep-timeout", 0, HAL_OPT_LONG, &o->peer_timeout_ms, 1, 3600000, NULL},
         {"peer-timeout-ms", 0, HAL_OPT_LONG, &o->peer_timeout_ms, 1, 3600000, NULL},
+        {"reask-ms", 0, HAL_OPT_LONG, &o->reask_ms, 0, 3600000, NULL},
         {"wdg-ms", 0, HAL_OPT_LONG, &o->wdg_ms, 1, 3600000, NULL},
         /* the outputs */
         {"csv", 0, HAL_OPT_STR, &o->csvpath, 0, 0, NULL},
@@ -105,7 +111,13 @@ static int parse_options(plant_opts_t *o, int argc, char **argv)
         {"summary", 0, HAL_OPT_STR, &o->sumpath, 0, 0, NULL},
         {"quiet", 'q', HAL_OPT_FLAG, &o->quiet, 0, 0, NULL},
     };
-    return hal_cli_getopt(PROG, t, sizeof t / sizeof t[0], 0, NULL, usage, argc, argv, NULL);
+    int r = hal_cli_getopt(PROG, t, sizeof t / sizeof t[0], 0, NULL, usage, argc, argv, NULL);
+    if (r == 0 && o->reask_ms > 0 && o->reask_ms >= o->peer_timeout_ms) {
+        fprintf(stderr, PROG ": --reask-ms %ld must be below --lockstep-timeout %ld\n", o->reask_ms,
+                o->peer_timeout_ms);
+        return 2;
+    }
+    return r;
 }
 
 /* parameters, node and runner from the options; 0 ok, 2 bad parameter */
@@ -172,6 +184,7 @@ static int open_io(plant_prog_t *vp)
     vp_prun_cfg_default(&rc);
     rc.pace = o->realtime ? VP_PACE_REALTIME : VP_PACE_LOCKSTEP;
     rc.peer_timeout_us = (uint32_t)o->peer_timeout_ms * 1000u;
+    rc.reask_us = (uint32_t)o->reask_ms * 1000u;
     rc.time_scale = o->time_scale;
     const vp_prun_env_t env = {hal_clock_now_ctx,
                                hal_clock_sleep_until_ctx,
@@ -213,6 +226,12 @@ static void after_tick(void *ctx, unsigned ev)
                      "is lost (dead, not slow); ticking on at one per period, the drive watchdog "
                      "cuts torque\n",
                 vp->run.ev_tick, (double)o->peer_timeout_ms * 1e-3);
+    }
+    if (ev & VP_PRUN_EV_REASK) {
+        fprintf(stderr,
+                PROG ": tick %" PRIu64 ": no answer for %.1f s in lockstep: the tick's frames sent "
+                     "once more (re-ask %" PRIu64 "; a frame lost on the way?)\n",
+                vp->run.pn->tick, (double)o->reask_ms * 1e-3, vp->run.st.reasks);
     }
     if ((ev & VP_PRUN_EV_RESUMED) && !o->quiet) {
         fprintf(stderr, PROG ": tick %" PRIu64 ": TORQUE seen, lockstep resumed\n",

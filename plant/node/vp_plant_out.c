@@ -36,14 +36,14 @@ void vp_plant_summary(FILE *fp, void *plant)
     fprintf(fp,
             "{\"node\":\"plant\",\"mode\":\"%s\",\"ticks\":%" PRIu64 ",\"sim_s\":%.6f,"
             "\"wall_s\":%.6f,\"tx_frames\":%" PRIu64 ",\"tx_fail\":%" PRIu64
-            ",\"tx_retries\":%" PRIu64 ",\"rx_frames\":%" PRIu64
+            ",\"tx_retries\":%" PRIu64 ",\"reasks\":%" PRIu64 ",\"rx_frames\":%" PRIu64
             ",\"torque_ok\":%u,\"torque_late\":%" PRIu64 ",\"rx_rejected\":%u,"
             "\"rx_bad_id\":%u,\"rx_stale\":%u,\"rx_repeated\":%u,\"rx_bad_crc\":%u,"
             "\"rx_bad_dlc\":%u,\"ignored\":%" PRIu64 ",\"ticks_without_torque\":%" PRIu64
             ",\"wdg_trips\":%" PRIu64 ",\"lockstep_timeouts\":%" PRIu64 ",\"late_ticks\":%" PRIu64
             ",\"overruns\":%" PRIu64 ",\"max_late_us\":%.1f,\"rx_dropped\":%" PRIu64 ",",
             vp->o->realtime ? "realtime" : "lockstep", pn->tick, (double)pn->t_us * 1e-6,
-            vp->wall_s, rs->tx_frames, rs->tx_fail, rs->tx_retries, rs->rx_frames,
+            vp->wall_s, rs->tx_frames, rs->tx_fail, rs->tx_retries, rs->reasks, rs->rx_frames,
             (unsigned)pn->torque_ok, pn->torque_late, vp_rx_stats_rejected(&pn->rx), pn->rx.bad_id,
             pn->rx.stale, pn->rx.repeated, pn->rx.bad_crc, pn->rx.bad_dlc, pn->ignored,
             pn->ticks_without_torque, pn->wdg_trips, rs->lockstep_timeouts, rs->late_ticks,

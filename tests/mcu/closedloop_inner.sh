@@ -16,8 +16,15 @@ CTL() { "$BIN/vpctl" -i slcan0 "$@"; }
 slcand -o -c -s8 "$VCAN_RUN_SERIAL" slcan0 || fail "slcand on $VCAN_RUN_SERIAL"
 for _ in $(seq 1 100); do ip link show slcan0 >/dev/null 2>&1 && break; sleep 0.05; done
 ip link set slcan0 up || fail "slcan0 did not come up"
-# lockstep; the serial link makes a tick ~5-10 ms, so the plant waits generously
-"$BIN/vp-plant" -i slcan0 -d "$DUR" --lockstep-timeout 5000 --csv "$W/run.csv" --csv-every 2 \
+# 0.2 % of the plant's frames lost on slcan0 (netem, vcan-run --tc): the re-ask is exercised
+# every run (about 20 of 11000 frames), not only when the loaded host damages one
+tc qdisc add dev slcan0 root netem loss "${LOSS:-0.2%}" || fail "netem loss on slcan0"
+# lockstep; the serial link makes a tick ~5-10 ms, so the plant waits generously. The link can
+# lose or damage a frame on a loaded host (a TORQUE that failed its CRC, seen 3 runs in 9 beside
+# stress-ng, and once in CI): after 1 s without an answer the plant sends the tick's frames
+# again and the image answers from its last step (--reask-ms), instead of a lost peer and
+# DRIVE_WDG
+"$BIN/vp-plant" -i slcan0 -d "$DUR" --lockstep-timeout 5000 --reask-ms 1000 --csv "$W/run.csv" --csv-every 2 \
   --summary "$W/plant.json" -q 2>"$W/plant.err" &
 PL=$!
 CTL -t 60 wait idle || fail "the image did not report IDLE over slcan0"

@@ -3,7 +3,9 @@
 # slcand <-> UML serial line <-> host pty <-> QEMU's USART1 <-> vp-mcu.elf (STM32F405, the
 # core stepping in lockstep on SYNC/ENC). Spin-up, lock at gamma 0, a gamma step to 30, held
 # until DURATION simulated seconds; the gamma RMS error from the plant's truth over the last
-# 1.5 s, and the image's instructions per control tick (QEMU -icount shift=0) by class.
+# 1.5 s, and the image's instructions per control tick (QEMU -icount shift=0) by class. 0.2 % of
+# the plant's frames are lost on slcan0 (netem): every loss is recovered by a re-ask (vp-plant
+# --reask-ms), none ends in a lockstep timeout.
 # usage: test_qemu_closedloop.sh BIN_DIR IMAGE [DURATION_S]
 set -euo pipefail
 BIN=$1 IMG=$2 DUR=${3:-4.5}
@@ -21,7 +23,7 @@ PTY=$(grep -o '/dev/pts/[0-9]*' "$W/qemu.out" | head -1)
 [ -n "$PTY" ] || fail "QEMU gave no pty: $(cat "$W/qemu.out")"
 wait_console "$W/console.txt" "controller ready" 20 || fail "the image did not boot: $(cat "$W/console.txt")"
 t0=$(date +%s)
-"$ROOT/tools/vcan-run" -t 500 -S "$PTY" -- "$HERE/closedloop_inner.sh" "$BIN" "$W" "$DUR" ||
+"$ROOT/tools/vcan-run" --tc -t 500 -S "$PTY" -- "$HERE/closedloop_inner.sh" "$BIN" "$W" "$DUR" ||
   fail "closed loop through the image failed (console: $(tail -5 "$W/console.txt"))"
 echo "closed loop of $DUR simulated s took $(($(date +%s) - t0)) s"
 # the image's summary: close the slcan channel from the host side of the pty
@@ -38,6 +40,9 @@ budget_table "$sum"
 echo "stack high-water: $(grep -oE ' stack=[0-9]+' <<<"$sum" | cut -d= -f2) bytes"
 lt=$(sed -n 's/.*"lockstep_timeouts":\([0-9]*\).*/\1/p' "$W/plant.json")
 [ "$lt" = 0 ] || fail "lockstep timeouts: $lt"
+ra=$(sed -n 's/.*"reasks":\([0-9]*\).*/\1/p' "$W/plant.json")
+echo "re-asks (a frame lost on the serial link, the tick's frames sent again): $ra"
+[ "${ra:-0}" -ge 1 ] || fail "no re-ask: the 0.2 % netem loss on slcan0 did not reach the plant"
 # the truth: gamma from the plant over the last 1.5 s, against the target 30
 awk -F, -v d="$DUR" 'NR > 1 && $1 >= d - 1.5 { n++; e = $4 - 30; s += e * e; if (e < 0) e = -e; if (e > m) m = e }
   END { if (n < 100) { print "FAIL: only " n " trace rows in the window"; exit 1 }

@@ -107,6 +107,57 @@ static void test_normal_ticks_kept(void **s)
     assert_int_equal(h.now_us, 39u * 1000u);
 }
 
+/* lockstep re-asks (the plant sent a tick's burst again): a copy of the worked tick is answered
+ * with the same TORQUE and not worked again; a copy queued behind its original (the controller
+ * was slow) is dropped; a copy of the open tick brings the ENC the first burst lost; a SYNC 16
+ * ticks on, the same bytes as an older one, is a new tick */
+static void test_reask_copies(void **s)
+{
+    (void)s;
+    init_host();
+    unsigned steps = 0;
+    for (uint8_t k = 0; k < 5; k++) {
+        vp_can_frame_t b[2] = {sync_frame(k), enc_frame(k, 1000u + k, 2000u + k)};
+        assert_int_equal(feed(b, 2, &steps), k);
+    }
+    assert_int_equal(steps, 5);
+    /* the answer to tick 4 was lost: its burst again, in one batch and split */
+    vp_can_frame_t c[2] = {sync_frame(4), enc_frame(4, 1004u, 2004u)};
+    assert_int_equal(feed(c, 2, &steps), 4);
+    assert_int_equal(steps, 6);   /* an answer sent, */
+    assert_int_equal(h.steps, 5); /* not a step */
+    assert_int_equal(h.reasks, 1);
+    assert_int_equal(feed(&c[0], 1, &steps), 4);
+    assert_int_equal(feed(&c[1], 1, &steps), -1); /* the copy's ENC: dropped */
+    assert_int_equal(h.steps, 5);
+    assert_int_equal(h.reasks, 2);
+    /* tick 5 and its copy queued together: one step */
+    vp_can_frame_t d[4] = {sync_frame(5), enc_frame(5, 1005u, 2005u), sync_frame(5),
+                           enc_frame(5, 1005u, 2005u)};
+    assert_int_equal(feed(d, 4, &steps), 5);
+    assert_int_equal(h.steps, 6);
+    assert_int_equal(h.stale_ticks, 0);
+    /* tick 6: its ENC lost, then the copy */
+    vp_can_frame_t e[2] = {sync_frame(6), enc_frame(6, 1006u, 2006u)};
+    assert_int_equal(feed(&e[0], 1, &steps), -1);
+    assert_int_equal(feed(e, 2, &steps), 6);
+    assert_int_equal(h.steps, 7);
+    assert_int_equal(h.ticks_without_enc, 0);
+    assert_int_equal(h.stale_ticks, 0);
+    assert_int_equal(h.now_us, 6u * 1000u);
+    /* ticks 7..22 then 23 (= 7 mod 16) in one backlog: the newest worked, not taken for a copy */
+    vp_can_frame_t g[34];
+    for (size_t i = 0; i < 17u; i++) {
+        const uint8_t k = (uint8_t)(7u + i);
+        g[2u * i] = sync_frame(k);
+        g[2u * i + 1u] = enc_frame(k, 1000u + k, 2000u + k);
+    }
+    assert_int_equal(feed(g, 34, &steps), 23 & 0x0F);
+    assert_int_equal(h.now_us, 23u * 1000u);
+    assert_int_equal(h.stale_ticks, 16);
+    assert_int_equal(h.reasks, 2);
+}
+
 /* a backlog of 20 ticks with a START in the middle: one step, on the newest tick, with the
  * START; the clock counts all 20 */
 static void test_backlog_newest_tick_only(void **s)
@@ -707,6 +758,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_normal_ticks_kept),
+        cmocka_unit_test(test_reask_copies),
         cmocka_unit_test(test_backlog_newest_tick_only),
         cmocka_unit_test(test_open_tick_dropped_behind_newer),
         cmocka_unit_test(test_damaged_frames_not_dropped),

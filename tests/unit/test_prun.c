@@ -44,6 +44,7 @@ static struct {
     uint64_t hash;    /* of every frame recorded, with its stamp */
     uint64_t full_at; /* the transmit queue is full once the plant began this tick (0: never) */
     unsigned full_n;  /* ... for this many send attempts, each waiting 10 ms for room */
+    uint64_t lose_torque_at, lose_sync_at, lose_enc_at; /* that tick's frame lost, once */
 } T;
 
 static uint64_t t_now(void *ctx)
@@ -103,8 +104,19 @@ static void controller(void *ctx)
         return;
     }
     while (hal_can_recv(&fport, &f, 0) == 1) {
+        uint64_t *lose = f.id == VP_ID_SYNC  ? &T.lose_sync_at
+                         : f.id == VP_ID_ENC ? &T.lose_enc_at
+                                             : NULL;
+        if (lose && *lose && pn.tick == *lose) {
+            *lose = 0; /* lost on the way to the controller */
+            continue;
+        }
         size_t m = fwhost_on_frame(&fh, &f, tx, FWHOST_TX_MAX);
         for (size_t k = 0; k < m; k++) {
+            if (tx[k].id == VP_ID_TORQUE && T.lose_torque_at && pn.tick == T.lose_torque_at) {
+                T.lose_torque_at = 0; /* lost on the way to the plant */
+                continue;
+            }
             assert_int_equal(hal_can_send(&fport, &tx[k]), 0);
         }
     }
@@ -116,7 +128,7 @@ static int slow_send(hal_can_t *c, const vp_can_frame_t *f)
 {
     if (T.full_at && pn.tick >= T.full_at && T.full_n > 0) {
         T.full_n--;
-        T.now_ns += 10u * 1000u * 1000u; /* the socketcan backend's wait for room */
+        T.now_ns += UINT64_C(10000000); /* the socketcan backend's 10 ms wait for room */
         snprintf(c->err, sizeof c->err, "test: transmit queue full (ENOBUFS)");
         return -ENOBUFS;
     }
@@ -248,6 +260,51 @@ static void test_full_queue(void **s)
     assert_int_equal(vp_prun_run(&run, 1000, NULL, NULL), 0);
     assert_int_equal(run.st.tx_retries, 0);
     assert_int_equal(run.st.tx_fail, 3);
+    teardown_run();
+}
+
+/* lockstep over a link that loses a frame: with the re-ask the tick's burst goes out again after
+ * reask_us of silence and the controller answers it -- a lost TORQUE from its last step, a lost
+ * SYNC or ENC by working the tick then; no lockstep timeout, no watchdog, and the plant's motion
+ * is the one of the run without the loss. Without the re-ask the same loss is a lost peer */
+static void test_reask(void **s)
+{
+    (void)s;
+    setup_run(VP_PACE_LOCKSTEP);
+    assert_int_equal(vp_prun_run(&run, 1500, NULL, NULL), 0);
+    vp_truth_t ref;
+    vp_plant_truth(&pn.plant, &ref);
+    const uint64_t steps = fh.steps;
+    const uint8_t state = fh.fw.state;
+    teardown_run();
+
+    setup_run(VP_PACE_LOCKSTEP);
+    run.cfg.reask_us = 1000000u;
+    T.lose_torque_at = 400;
+    T.lose_sync_at = 700;
+    T.lose_enc_at = 1000;
+    assert_int_equal(vp_prun_run(&run, 1500, NULL, NULL), 0);
+    assert_int_equal(run.st.reasks, 3);
+    assert_int_equal(run.st.lockstep_timeouts, 0);
+    assert_int_equal(pn.wdg_trips, 0);
+    assert_int_equal(pn.ticks_without_torque, 0);
+    assert_int_equal(fh.reasks, 1);      /* the TORQUE: answered from the last step */
+    assert_true(fh.repeat_frames >= 2u); /* that copy's ENC; the open tick's SYNC copy */
+    assert_int_equal(fh.steps, steps);   /* every tick worked once */
+    assert_int_equal(fh.ticks_without_enc, 0);
+    assert_int_equal(fh.stale_ticks, 0);
+    assert_int_equal(fh.fw.state, state);
+    vp_truth_t tr;
+    vp_plant_truth(&pn.plant, &tr);
+    assert_memory_equal(&tr, &ref, sizeof tr); /* the same motion */
+    teardown_run();
+
+    setup_run(VP_PACE_LOCKSTEP); /* no re-ask: the lost TORQUE is a lost peer */
+    T.lose_torque_at = 400;
+    assert_int_equal(vp_prun_run(&run, 500, NULL, NULL), 0);
+    assert_int_equal(run.st.reasks, 0);
+    assert_int_equal(run.st.lockstep_timeouts, 1);
+    assert_int_equal(pn.wdg_trips, 1);
     teardown_run();
 }
 
@@ -573,6 +630,7 @@ int main(void)
         cmocka_unit_test(test_own_echo),
         cmocka_unit_test(test_realtime_always_late),
         cmocka_unit_test(test_full_queue),
+        cmocka_unit_test(test_reask),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

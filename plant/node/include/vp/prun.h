@@ -43,6 +43,12 @@ typedef struct {
     vp_pace_t pace;
     uint32_t peer_timeout_us; /* lockstep: a controller silent this long (wall) is dead (3 s) */
     double time_scale;        /* realtime and degraded: simulated over wall speed (1) */
+    /* lockstep re-ask: the answer not come after this much silence (wall), the tick's burst is
+     * sent once more, the same frames (0: never; below peer_timeout_us). For links that can
+     * lose a frame (a serial CAN adapter, netem): the controller answers the copy from its last
+     * step (fwhost) and the run goes on instead of ending in a lost peer. The copies are on
+     * the bus and in the record: a run that needed one is no longer the exact run. */
+    uint32_t reask_us;
 } vp_prun_cfg_t;
 
 typedef struct {
@@ -64,6 +70,7 @@ typedef struct {
     int64_t max_late_ns;
     uint64_t tx_frames, rx_frames, tx_fail;
     uint64_t tx_retries; /* lockstep: attempts again after a full transmit queue (send_burst) */
+    uint64_t reasks;     /* lockstep: bursts sent again for an answer that did not come */
 } vp_prun_stats_t;
 
 /* what happened in a tick (bit set returned by vp_prun_tick) */
@@ -71,6 +78,7 @@ typedef struct {
 #define VP_PRUN_EV_RESUMED 0x02u   /* degraded: a TORQUE came, lockstep resumed */
 #define VP_PRUN_EV_TX_FAIL 0x04u   /* the burst was not sent whole (message in can->err) */
 #define VP_PRUN_EV_RX_ERROR 0x08u  /* receive failed (message in can->err): stop the run */
+#define VP_PRUN_EV_REASK 0x10u     /* lockstep: the burst sent again (cfg.reask_us) */
 
 typedef struct {
     vp_pnode_t *pn;
@@ -82,8 +90,10 @@ typedef struct {
     bool degraded;       /* lockstep peer dead: one period of wait per tick */
     uint64_t t_start_ns; /* clock at the first tick */
     uint64_t deadline_ns;
-    uint64_t send_t0_ns; /* the present burst's first send attempt */
-    uint64_t ev_tick;    /* tick of the last event reported */
+    uint64_t send_t0_ns;                   /* the present burst's first send attempt */
+    vp_can_frame_t burst[VP_PNODE_TX_MAX]; /* the present tick's burst, for a re-ask */
+    size_t nburst;
+    uint64_t ev_tick; /* tick of the last event reported */
 } vp_prun_t;
 
 void vp_prun_cfg_default(vp_prun_cfg_t *cfg);
