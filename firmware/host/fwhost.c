@@ -83,6 +83,7 @@ static size_t step(fwhost_t *h, vp_can_frame_t *tx, size_t cap)
     h->nrx = 0;
     h->tick_open = false;
     h->steps++;
+    h->have_last_torque = false; /* a step without TORQUE (no valid SYNC) has no answer */
     for (size_t i = 0; i < n; i++) {
         if (tx[i].id == VP_ID_TORQUE && !(tx[i].flags & VP_CAN_F_EXT)) {
             h->last_torque = tx[i]; /* the answer, should the plant ask for it again */

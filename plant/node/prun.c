@@ -171,8 +171,15 @@ static unsigned reask(vp_prun_t *r)
     return VP_PRUN_EV_REASK;
 }
 
-/* how long the next receive may wait, us: the peer timeout, split at the re-ask */
-static int64_t wait_left_us(const vp_prun_t *r, uint64_t wait_t0, bool asked)
+/* lockstep with re-ask: the re-asks a tick may make before its silence is a lost peer (one
+ * every reask_us of silence, the last before the peer timeout) */
+static unsigned max_asks(const vp_prun_t *r)
+{
+    return reask_on(r) ? (unsigned)((r->cfg.peer_timeout_us - 1u) / r->cfg.reask_us) : 0u;
+}
+
+/* how long the next receive may wait, us: the peer timeout, cut into re-ask periods */
+static int64_t wait_left_us(const vp_prun_t *r, uint64_t wait_t0, unsigned asks)
 {
     if (realtime(r)) {
         uint64_t now = now_ns(r);
@@ -180,8 +187,9 @@ static int64_t wait_left_us(const vp_prun_t *r, uint64_t wait_t0, bool asked)
     }
     int64_t lim = r->degraded ? (int64_t)(period_ns(r) / 1000u) : (int64_t)r->cfg.peer_timeout_us;
     if (!r->degraded && reask_on(r)) {
-        lim =
-            asked ? (int64_t)(r->cfg.peer_timeout_us - r->cfg.reask_us) : (int64_t)r->cfg.reask_us;
+        lim = asks < max_asks(r)
+                  ? (int64_t)r->cfg.reask_us
+                  : (int64_t)r->cfg.peer_timeout_us - (int64_t)asks * (int64_t)r->cfg.reask_us;
     }
     if (!wait_t0) {
         return lim;
@@ -195,7 +203,7 @@ static unsigned receive(vp_prun_t *r)
 {
     unsigned ev = 0;
     uint64_t wait_t0 = 0; /* lockstep: the silence is counted from the last frame */
-    bool asked = false;   /* lockstep: the burst was sent again */
+    unsigned asks = 0;    /* lockstep: times the burst was sent again */
     vp_can_frame_t f;
     for (;;) {
         if (stop_requested(r)) {
@@ -204,7 +212,7 @@ static unsigned receive(vp_prun_t *r)
         if (r->env.peer) {
             r->env.peer(r->env.ctx);
         }
-        int rc = hal_can_recv(r->can, &f, wait_left_us(r, wait_t0, asked));
+        int rc = hal_can_recv(r->can, &f, wait_left_us(r, wait_t0, asks));
         if (rc == -EINTR) {
             continue;
         }
@@ -212,8 +220,8 @@ static unsigned receive(vp_prun_t *r)
             return ev | VP_PRUN_EV_RX_ERROR;
         }
         if (rc == HAL_RECV_NONE) {
-            if (!realtime(r) && !r->degraded && reask_on(r) && !asked) {
-                asked = true; /* silent for reask_us: ask once more, then the rest of the wait */
+            if (!realtime(r) && !r->degraded && asks < max_asks(r)) {
+                asks++; /* silent for reask_us: ask again (a copy may be lost too) */
                 wait_t0 = 0;
                 ev |= reask(r);
                 continue;

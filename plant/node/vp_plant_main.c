@@ -48,7 +48,8 @@ static void usage(FILE *o)
         "                          reported, counted, the drive watchdog cuts torque at once,\n"
         "                          ticks go on at one per period; a slow one is waited for\n"
         "      --reask-ms MS       lockstep: no answer after MS of silence (wall), the tick's\n"
-        "                          frames are sent once more (default 0: never; below the\n"
+        "                          frames are sent once more, and after every MS more up to\n"
+        "                          the lockstep timeout (default 0: never; below the\n"
         "                          lockstep timeout). For links that can lose a frame (a\n"
         "                          serial CAN adapter, netem): the run goes on, counted\n"
         "                          (reasks), but it is no longer the exact run\n"
@@ -231,7 +232,7 @@ static void after_tick(void *ctx, unsigned ev)
         fprintf(stderr,
                 PROG ": tick %" PRIu64 ": no answer for %.1f s in lockstep: the tick's frames sent "
                      "once more (re-ask %" PRIu64 "; a frame lost on the way?)\n",
-                vp->run.pn->tick, (double)o->reask_ms * 1e-3, vp->run.st.reasks);
+                vp->run.ev_tick, (double)o->reask_ms * 1e-3, vp->run.st.reasks);
     }
     if ((ev & VP_PRUN_EV_RESUMED) && !o->quiet) {
         fprintf(stderr, PROG ": tick %" PRIu64 ": TORQUE seen, lockstep resumed\n",

@@ -45,6 +45,7 @@ static struct {
     uint64_t full_at; /* the transmit queue is full once the plant began this tick (0: never) */
     unsigned full_n;  /* ... for this many send attempts, each waiting 10 ms for room */
     uint64_t lose_torque_at, lose_sync_at, lose_enc_at; /* that tick's frame lost, once */
+    unsigned lose_torque_more;                          /* ... the TORQUE this many times more */
 } T;
 
 static uint64_t t_now(void *ctx)
@@ -114,7 +115,11 @@ static void controller(void *ctx)
         size_t m = fwhost_on_frame(&fh, &f, tx, FWHOST_TX_MAX);
         for (size_t k = 0; k < m; k++) {
             if (tx[k].id == VP_ID_TORQUE && T.lose_torque_at && pn.tick == T.lose_torque_at) {
-                T.lose_torque_at = 0; /* lost on the way to the plant */
+                if (T.lose_torque_more > 0u) {
+                    T.lose_torque_more--;
+                } else {
+                    T.lose_torque_at = 0; /* lost on the way to the plant */
+                }
                 continue;
             }
             assert_int_equal(hal_can_send(&fport, &tx[k]), 0);
@@ -297,6 +302,29 @@ static void test_reask(void **s)
     vp_truth_t tr;
     vp_plant_truth(&pn.plant, &tr);
     assert_memory_equal(&tr, &ref, sizeof tr); /* the same motion */
+    teardown_run();
+
+    setup_run(VP_PACE_LOCKSTEP); /* the copies' answers lost too: asked again each second */
+    run.cfg.reask_us = 1000000u;
+    T.lose_torque_at = 400;
+    T.lose_torque_more = 1;
+    assert_int_equal(vp_prun_run(&run, 1500, NULL, NULL), 0);
+    assert_int_equal(run.st.reasks, 2);
+    assert_int_equal(run.st.lockstep_timeouts, 0);
+    assert_int_equal(pn.wdg_trips, 0);
+    vp_plant_truth(&pn.plant, &tr);
+    assert_memory_equal(&tr, &ref, sizeof tr);
+    teardown_run();
+
+    setup_run(
+        VP_PACE_LOCKSTEP); /* every answer of a tick lost: re-asks at 1 and 2 s, lost at 3 s */
+    run.cfg.reask_us = 1000000u;
+    T.lose_torque_at = 400;
+    T.lose_torque_more = 1000;
+    assert_int_equal(vp_prun_run(&run, 500, NULL, NULL), 0);
+    assert_int_equal(run.st.reasks, 2);
+    assert_int_equal(run.st.lockstep_timeouts, 1);
+    assert_int_equal(pn.wdg_trips, 1);
     teardown_run();
 
     setup_run(VP_PACE_LOCKSTEP); /* no re-ask: the lost TORQUE is a lost peer */

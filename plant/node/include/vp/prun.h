@@ -44,7 +44,8 @@ typedef struct {
     uint32_t peer_timeout_us; /* lockstep: a controller silent this long (wall) is dead (3 s) */
     double time_scale;        /* realtime and degraded: simulated over wall speed (1) */
     /* lockstep re-ask: the answer not come after this much silence (wall), the tick's burst is
-     * sent once more, the same frames (0: never; below peer_timeout_us). For links that can
+     * sent once more, the same frames, and again after each further reask_us of silence up to
+     * the peer timeout (0: never; below peer_timeout_us). For links that can
      * lose a frame (a serial CAN adapter, netem): the controller answers the copy from its last
      * step (fwhost) and the run goes on instead of ending in a lost peer. The copies are on
      * the bus and in the record: a run that needed one is no longer the exact run. */
