@@ -58,87 +58,64 @@ static void burst(vp_can_frame_t *f, size_t n)
     }
 }
 
-static void setup(hal_can_t *c, size_t room, int err, unsigned again_max)
-{
-    memset(&B, 0, sizeof B);
-    B.room = room;
-    B.err = err;
-    B.again_max = again_max;
-    memset(c, 0, sizeof *c);
-    c->ops = &fake_ops;
-    c->fd = -1;
-}
+/* one case: the queue takes `room` frames, then `room_again` after each again() call */
+typedef struct {
+    const char *what;
+    size_t room;
+    int err;
+    unsigned again_max; /* again() says yes this many times */
+    bool use_again;     /* false: again NULL, one attempt */
+    size_t n;           /* frames in the burst */
+    int rc;             /* expected: return value, frames sent, retries, again() calls */
+    size_t sent;
+    unsigned retries, again_calls;
+} send_case_t;
 
-/* a full queue waited out: every frame once, in order, after the attempts it took */
-static void test_all_in_order(void **s)
+static const send_case_t cases[] = {
+    {"full queue waited out: 1 + 2 + 2 + 2", 1, -ENOBUFS, 100, true, 7, 0, 7, 3, 3},
+    {"-EAGAIN is a full queue too", 0, -EAGAIN, 100, true, 3, 0, 3, 2, 2},
+    {"again says stop: the last error, what was sent", 1, -ENOBUFS, 1, true, 7, -ENOBUFS, 3, 1, 2},
+    {"again NULL: one attempt", 2, -ENOBUFS, 100, false, 7, -ENOBUFS, 2, 0, 0},
+    {"not a full queue (a link down): never again", 1, -ENETDOWN, 100, true, 3, -ENETDOWN, 1, 0, 0},
+    {"nothing to send: nothing done", 0, -ENOBUFS, 100, true, 0, 0, 0, 0, 0},
+};
+
+/* every case: its result, and the frames on the bus each once, in the burst's order */
+static void test_send_all(void **s)
 {
     (void)s;
-    hal_can_t c;
-    vp_can_frame_t f[7];
-    burst(f, 7);
-    setup(&c, 1, -ENOBUFS, 100);
-    size_t sent = 99;
-    unsigned retries = 99;
-    assert_int_equal(hal_can_send_all(&c, f, 7, again, NULL, &sent, &retries), 0);
-    assert_int_equal(sent, 7);
-    assert_int_equal(retries, 3); /* 1 + 2 + 2 + 2 */
-    assert_int_equal(B.n_out, 7);
-    for (size_t i = 0; i < 7; i++) {
-        assert_int_equal(B.out[i].id, 0x100u + i);
+    for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+        const send_case_t *t = &cases[k];
+        print_message("%s\n", t->what);
+        memset(&B, 0, sizeof B);
+        B.room = t->room;
+        B.err = t->err;
+        B.again_max = t->again_max;
+        hal_can_t c;
+        memset(&c, 0, sizeof c);
+        c.ops = &fake_ops;
+        c.fd = -1;
+        vp_can_frame_t f[8];
+        burst(f, 8);
+        size_t sent = 99;
+        unsigned retries = 99;
+        assert_int_equal(
+            hal_can_send_all(&c, f, t->n, t->use_again ? again : NULL, NULL, &sent, &retries),
+            t->rc);
+        assert_int_equal(sent, t->sent);
+        assert_int_equal(retries, t->retries);
+        assert_int_equal(B.again_calls, t->again_calls);
+        assert_int_equal(B.n_out, t->sent);
+        for (size_t i = 0; i < B.n_out; i++) {
+            assert_int_equal(B.out[i].id, 0x100u + i);
+        }
     }
-    /* -EAGAIN is a full queue too */
-    setup(&c, 0, -EAGAIN, 100);
-    assert_int_equal(hal_can_send_all(&c, f, 3, again, NULL, &sent, &retries), 0);
-    assert_int_equal(sent, 3);
-    assert_int_equal(retries, 2);
-}
-
-/* again says stop: the last error, what was sent; NULL again: one attempt */
-static void test_given_up(void **s)
-{
-    (void)s;
-    hal_can_t c;
-    vp_can_frame_t f[7];
-    burst(f, 7);
-    setup(&c, 1, -ENOBUFS, 1);
-    size_t sent = 0;
-    unsigned retries = 0;
-    assert_int_equal(hal_can_send_all(&c, f, 7, again, NULL, &sent, &retries), -ENOBUFS);
-    assert_int_equal(sent, 3);
-    assert_int_equal(retries, 1);
-    assert_int_equal(B.again_calls, 2);
-
-    setup(&c, 2, -ENOBUFS, 100);
-    assert_int_equal(hal_can_send_all(&c, f, 7, NULL, NULL, &sent, NULL), -ENOBUFS);
-    assert_int_equal(sent, 2);
-    assert_int_equal(B.again_calls, 0);
-}
-
-/* an error that is not a full queue (a link down, a bad frame) is never tried again */
-static void test_other_error_not_retried(void **s)
-{
-    (void)s;
-    hal_can_t c;
-    vp_can_frame_t f[3];
-    burst(f, 3);
-    setup(&c, 1, -ENETDOWN, 100);
-    size_t sent = 0;
-    assert_int_equal(hal_can_send_all(&c, f, 3, again, NULL, &sent, NULL), -ENETDOWN);
-    assert_int_equal(sent, 1);
-    assert_int_equal(B.again_calls, 0);
-    /* nothing to send: nothing done */
-    setup(&c, 0, -ENOBUFS, 100);
-    assert_int_equal(hal_can_send_all(&c, f, 0, again, NULL, &sent, NULL), 0);
-    assert_int_equal(sent, 0);
-    assert_int_equal(B.again_calls, 0);
 }
 
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_all_in_order),
-        cmocka_unit_test(test_given_up),
-        cmocka_unit_test(test_other_error_not_retried),
+        cmocka_unit_test(test_send_all),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
