@@ -169,6 +169,14 @@ static bool plant_burst_frame(const vp_can_frame_t *f)
     return from_plant(f) || (is_data(f) && f->id == VP_ID_FRESH(VP_NODE_PLANT));
 }
 
+/* the plant's boot-up heartbeat: a new plant, whose first SYNC may have the bytes of the old
+ * one's last (a copy is only ever of the running plant's burst) */
+static bool plant_bootup(const vp_can_frame_t *f)
+{
+    return is_data(f) && f->id == VP_ID_HB(VP_NODE_PLANT) && f->dlc == 1u &&
+           f->data[0] == VP_NMT_BOOTUP;
+}
+
 static bool among(const vp_can_frame_t *set, size_t n, const vp_can_frame_t *f)
 {
     for (size_t i = 0; i < n; i++) {
@@ -191,13 +199,18 @@ static size_t drop_copies(fwhost_t *h, vp_can_frame_t *b, size_t n)
         return n;
     }
     vp_can_frame_t prev;
-    bool have_prev = h->last_sync_newest, prev_worked = !h->tick_open, copy = false;
+    bool have_prev = h->last_sync_newest && !h->plant_lost, prev_worked = !h->tick_open;
+    bool copy = false;
     if (have_prev) {
         prev = h->last_sync;
     }
     size_t k = 0;
     for (size_t i = 0; i < n; i++) {
         const vp_can_frame_t f = b[i];
+        if (plant_bootup(&f)) {
+            have_prev = false;
+            copy = false;
+        }
         if (is_sync(&f)) {
             copy = have_prev && same_frame(&f, &prev) && !prev_worked;
             if (copy) {
@@ -346,13 +359,19 @@ size_t fwhost_on_frame(fwhost_t *h, const vp_can_frame_t *f, vp_can_frame_t *tx,
     if (from_plant(f)) {
         h->silent_us = 0;
     }
+    if (plant_bootup(f)) {
+        h->last_sync_newest = false; /* a new plant: nothing it sends is a copy of the old one */
+        h->repeat = false;
+        h->dedupe = false;
+    }
     if (!is_sync(f) && plant_burst_frame(f) &&
         (h->repeat || (h->dedupe && h->tick_open && among(h->rx, h->nrx, f)))) {
         h->repeat_frames++; /* a copy of the worked (or the open) tick's burst */
         return 0;
     }
     /* the counter is 4 bits: a SYNC 16 ticks on looks the same, but those ticks were counted */
-    if (is_sync(f) && h->lockstep && h->last_sync_newest && same_frame(f, &h->last_sync)) {
+    if (is_sync(f) && h->lockstep && h->last_sync_newest && !h->plant_lost &&
+        same_frame(f, &h->last_sync)) {
         return reask(h, tx, cap);
     }
     if (is_sync(f)) {

@@ -156,6 +156,20 @@ static void test_reask_copies(void **s)
     assert_int_equal(h.now_us, 23u * 1000u);
     assert_int_equal(h.stale_ticks, 16);
     assert_int_equal(h.reasks, 2);
+    /* a plant restarted (its boot-up heartbeat), its first SYNC with the bytes of the old one's
+     * last: a new tick for the core (which may reject the repeated counter), not a copy --
+     * in one batch and frame by frame */
+    const uint64_t worked = h.steps, repeats = h.repeat_frames;
+    vp_can_frame_t hb = {.id = VP_ID_HB(VP_NODE_PLANT), .dlc = 1, .data = {VP_NMT_BOOTUP}};
+    vp_can_frame_t r[3] = {hb, sync_frame(23), enc_frame(23, 5u, 6u)};
+    (void)feed(r, 3, NULL);
+    assert_int_equal(h.steps, worked + 1u); /* the core stepped on it */
+    (void)feed(&r[0], 1, NULL);
+    (void)feed(&r[1], 1, NULL);
+    (void)feed(&r[2], 1, NULL);
+    assert_int_equal(h.steps, worked + 2u);
+    assert_int_equal(h.reasks, 2);
+    assert_int_equal(h.repeat_frames, repeats);
 }
 
 /* a backlog of 20 ticks with a START in the middle: one step, on the newest tick, with the
