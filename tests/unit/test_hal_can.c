@@ -58,26 +58,80 @@ static void burst(vp_can_frame_t *f, size_t n)
     }
 }
 
-/* one case: the queue takes `room` frames, then `room_again` after each again() call */
+/* one case: the queue takes `room` frames, then 2 after each again() call */
 typedef struct {
     const char *what;
     size_t room;
+    size_t n;    /* frames in the burst */
+    size_t sent; /* expected: frames sent, return value, retries, again() calls */
     int err;
+    int rc;
     unsigned again_max; /* again() says yes this many times */
-    bool use_again;     /* false: again NULL, one attempt */
-    size_t n;           /* frames in the burst */
-    int rc;             /* expected: return value, frames sent, retries, again() calls */
-    size_t sent;
     unsigned retries, again_calls;
+    bool use_again; /* false: again NULL, one attempt */
 } send_case_t;
 
 static const send_case_t cases[] = {
-    {"full queue waited out: 1 + 2 + 2 + 2", 1, -ENOBUFS, 100, true, 7, 0, 7, 3, 3},
-    {"-EAGAIN is a full queue too", 0, -EAGAIN, 100, true, 3, 0, 3, 2, 2},
-    {"again says stop: the last error, what was sent", 1, -ENOBUFS, 1, true, 7, -ENOBUFS, 3, 1, 2},
-    {"again NULL: one attempt", 2, -ENOBUFS, 100, false, 7, -ENOBUFS, 2, 0, 0},
-    {"not a full queue (a link down): never again", 1, -ENETDOWN, 100, true, 3, -ENETDOWN, 1, 0, 0},
-    {"nothing to send: nothing done", 0, -ENOBUFS, 100, true, 0, 0, 0, 0, 0},
+    {.what = "full queue waited out: 1 + 2 + 2 + 2",
+     .room = 1,
+     .err = -ENOBUFS,
+     .again_max = 100,
+     .use_again = true,
+     .n = 7,
+     .rc = 0,
+     .sent = 7,
+     .retries = 3,
+     .again_calls = 3},
+    {.what = "-EAGAIN is a full queue too",
+     .room = 0,
+     .err = -EAGAIN,
+     .again_max = 100,
+     .use_again = true,
+     .n = 3,
+     .rc = 0,
+     .sent = 3,
+     .retries = 2,
+     .again_calls = 2},
+    {.what = "again says stop: the last error, what was sent",
+     .room = 1,
+     .err = -ENOBUFS,
+     .again_max = 1,
+     .use_again = true,
+     .n = 7,
+     .rc = -ENOBUFS,
+     .sent = 3,
+     .retries = 1,
+     .again_calls = 2},
+    {.what = "again NULL: one attempt",
+     .room = 2,
+     .err = -ENOBUFS,
+     .again_max = 100,
+     .use_again = false,
+     .n = 7,
+     .rc = -ENOBUFS,
+     .sent = 2,
+     .retries = 0,
+     .again_calls = 0},
+    {.what = "not a full queue (a link down): never again",
+     .room = 1,
+     .err = -ENETDOWN,
+     .again_max = 100,
+     .use_again = true,
+     .n = 3,
+     .rc = -ENETDOWN,
+     .sent = 1,
+     .retries = 0,
+     .again_calls = 0},
+    {.what = "nothing to send: nothing done",
+     .room = 0,
+     .err = -ENOBUFS,
+     .again_max = 100,
+     .use_again = true,
+     .n = 0,
+     .rc = 0,
+     .sent = 0,
+     .retries = 0,
+     .again_calls = 0},
 };
 
 /* every case: its result, and the frames on the bus each once, in the burst's order */
