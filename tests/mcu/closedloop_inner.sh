@@ -20,7 +20,7 @@ ip link set slcan0 up || fail "slcan0 did not come up"
 # every run (about 20 of 11000 frames), not only when the loaded host damages one
 tc qdisc add dev slcan0 root netem loss "${LOSS:-0.2%}" || fail "netem loss on slcan0"
 # lockstep; the serial link makes a tick ~5-10 ms, so the plant waits generously. The link can
-# lose or damage a frame on a loaded host (a TORQUE that failed its CRC, seen 3 runs in 9 beside
+# lose or damage a frame on a loaded host (a TORQUE that failed its CRC, seen 3 runs in 8 beside
 # stress-ng, and once in CI): after 1 s without an answer the plant sends the tick's frames
 # again and the image answers from its last step (--reask-ms), instead of a lost peer and
 # DRIVE_WDG
