@@ -93,12 +93,6 @@ static size_t step(fwhost_t *h, vp_can_frame_t *tx, size_t cap)
     return n;
 }
 
-static bool same_frame(const vp_can_frame_t *a, const vp_can_frame_t *b)
-{
-    return a->id == b->id && a->flags == b->flags && a->dlc == b->dlc &&
-           memcmp(a->data, b->data, a->dlc <= 8u ? a->dlc : 8u) == 0;
-}
-
 static bool is_data(const vp_can_frame_t *f)
 {
     return !(f->flags & (VP_CAN_F_EXT | VP_CAN_F_RTR | VP_CAN_F_ERR));
@@ -180,7 +174,7 @@ static bool plant_bootup(const vp_can_frame_t *f)
 static bool among(const vp_can_frame_t *set, size_t n, const vp_can_frame_t *f)
 {
     for (size_t i = 0; i < n; i++) {
-        if (same_frame(&set[i], f)) {
+        if (vp_frame_same(&set[i], f)) {
             return true;
         }
     }
@@ -212,7 +206,7 @@ static size_t drop_copies(fwhost_t *h, vp_can_frame_t *b, size_t n)
             copy = false;
         }
         if (is_sync(&f)) {
-            copy = have_prev && same_frame(&f, &prev) && !prev_worked;
+            copy = have_prev && vp_frame_same(&f, &prev) && !prev_worked;
             if (copy) {
                 h->repeat_frames++;
                 continue;
@@ -371,7 +365,7 @@ size_t fwhost_on_frame(fwhost_t *h, const vp_can_frame_t *f, vp_can_frame_t *tx,
     }
     /* the counter is 4 bits: a SYNC 16 ticks on looks the same, but those ticks were counted */
     if (is_sync(f) && h->lockstep && h->last_sync_newest && !h->plant_lost &&
-        same_frame(f, &h->last_sync)) {
+        vp_frame_same(f, &h->last_sync)) {
         return reask(h, tx, cap);
     }
     if (is_sync(f)) {

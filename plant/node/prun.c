@@ -120,29 +120,26 @@ static bool send_again(void *ctx)
            (now_ns(r) - r->send_t0_ns) / 1000u < (uint64_t)r->cfg.peer_timeout_us;
 }
 
-/* the tick's burst in one system call; the frames the bus took are recorded. Lockstep waits
- * out a full transmit queue (a slow bus, as a slow peer is waited for); real time loses the
- * frames, as a node with full mailboxes does */
+/* the tick's burst (r->burst) in one system call; the frames the bus took are recorded with
+ * stamp t_log. Lockstep waits out a full transmit queue (a slow bus, as a slow peer is waited
+ * for); real time loses the frames, as a node with full mailboxes does */
 static unsigned send_burst(vp_prun_t *r, uint64_t t_log)
 {
-    vp_can_frame_t tx[VP_PNODE_TX_MAX];
-    size_t n = vp_pnode_begin_tick(r->pn, tx, VP_PNODE_TX_MAX);
-    memcpy(r->burst, tx, n * sizeof tx[0]);
-    r->nburst = n;
-    unsigned ev = 0;
     size_t nsent = 0;
     unsigned retries = 0;
     r->send_t0_ns = now_ns(r);
-    if (hal_can_send_all(r->can, tx, n, realtime(r) ? NULL : send_again, r, &nsent, &retries) < 0) {
-        r->st.tx_fail++;
-        ev |= VP_PRUN_EV_TX_FAIL;
-    }
+    const int rc = hal_can_send_all(r->can, r->burst, r->nburst, realtime(r) ? NULL : send_again, r,
+                                    &nsent, &retries);
     r->st.tx_retries += retries;
     r->st.tx_frames += nsent;
-    for (size_t k = 0; k < nsent && k < n; k++) {
-        record(r, t_log, &tx[k]);
+    for (size_t k = 0; k < nsent; k++) {
+        record(r, t_log, &r->burst[k]);
     }
-    return ev;
+    if (rc < 0) {
+        r->st.tx_fail++;
+        return VP_PRUN_EV_TX_FAIL;
+    }
+    return 0;
 }
 
 static bool reask_on(const vp_prun_t *r)
@@ -153,22 +150,8 @@ static bool reask_on(const vp_prun_t *r)
 /* lockstep: the tick's burst once more (its answer did not come: a frame lost on the way) */
 static unsigned reask(vp_prun_t *r)
 {
-    size_t nsent = 0;
-    unsigned retries = 0;
-    r->send_t0_ns = now_ns(r);
-    const int rc = hal_can_send_all(r->can, r->burst, r->nburst, send_again, r, &nsent, &retries);
     r->st.reasks++;
-    r->st.tx_retries += retries;
-    r->st.tx_frames += nsent;
-    const uint64_t t_log = vp_prun_stamp_us(r);
-    for (size_t k = 0; k < nsent; k++) {
-        record(r, t_log, &r->burst[k]);
-    }
-    if (rc < 0) {
-        r->st.tx_fail++;
-        return VP_PRUN_EV_REASK | VP_PRUN_EV_TX_FAIL;
-    }
-    return VP_PRUN_EV_REASK;
+    return VP_PRUN_EV_REASK | send_burst(r, vp_prun_stamp_us(r));
 }
 
 /* lockstep with re-ask: the re-asks a tick may make before its silence is a lost peer (one
@@ -267,6 +250,7 @@ unsigned vp_prun_tick(vp_prun_t *r)
         pace_realtime(r);
     }
     r->ev_tick = r->pn->tick;
+    r->nburst = vp_pnode_begin_tick(r->pn, r->burst, VP_PNODE_TX_MAX);
     unsigned ev = send_burst(r, vp_prun_stamp_us(r));
     r->deadline_ns += period_ns(r);
     ev |= receive(r);

@@ -13,7 +13,7 @@ void vp_echo_sent(vp_echo_t *e, const vp_can_frame_t *f)
     }
 }
 
-static bool same(const vp_can_frame_t *a, const vp_can_frame_t *b)
+bool vp_frame_same(const vp_can_frame_t *a, const vp_can_frame_t *b)
 {
     const uint8_t fmt = VP_CAN_F_EXT | VP_CAN_F_RTR | VP_CAN_F_ERR;
     if (a->id != b->id || a->dlc != b->dlc || (a->flags & fmt) != (b->flags & fmt) || a->dlc > 8u) {
@@ -25,7 +25,7 @@ static bool same(const vp_can_frame_t *a, const vp_can_frame_t *b)
 bool vp_echo_is(const vp_echo_t *e, const vp_can_frame_t *f)
 {
     for (unsigned i = 0; i < e->n; i++) {
-        if (same(&e->sent[i], f)) {
+        if (vp_frame_same(&e->sent[i], f)) {
             return true;
         }
     }

@@ -565,6 +565,9 @@ typedef struct {
     uint8_t n;    /* slots in use, <= VP_ECHO_N */
 } vp_echo_t;
 /* f was handed to the bus */
+/* the same frame on the bus: id, format (EXT, RTR, ERR), length and data (a remote request's
+ * data are not compared) */
+bool vp_frame_same(const vp_can_frame_t *a, const vp_can_frame_t *b);
 void vp_echo_sent(vp_echo_t *e, const vp_can_frame_t *f);
 /* true when f equals (id, format, dlc, data) one of the last VP_ECHO_N frames sent */
 bool vp_echo_is(const vp_echo_t *e, const vp_can_frame_t *f);
