@@ -13,6 +13,11 @@
 #      drives (a second controller boot while the bound one runs)
 #   6. a foreign SYNC (the plant's own id) while running: the plant cuts its drives (EMCY
 #      DUP_NODE), the controller faults, torque off
+# The boot tokens are seeded (--seed), A's and B's different: a recorded CMD or SDO write sealed
+# for A passes B's check by chance with probability 2^-12 or 2^-8, and one sealed with freshness
+# has a plain E2E CRC that checks (answered NOT_FRESH) with 2^-8 (protocol/README.md "Chance");
+# with random tokens about one run in 60 fails so (one did in CI). Seeded, the recorded commands'
+# bytes and the outcome are the same every run, and this pair is one that chance does not pass
 # usage (inside tools/vcan-run): test_replay.sh BIN_DIR DATA_DIR
 set -euo pipefail
 BIN=$1 DATA=$2
@@ -82,7 +87,8 @@ states() { grep -E ' 282#' "$1" | sed -E 's/.*#(..).*/\1/' | sort -u | tr '\n' '
 
 # ---- 1. a recorded run ------------------------------------------------------------------------
 bg_dump "$W/rec.log"
-start_fw "$W" -i vcan0 --summary "$W/fwA.json"
+SEED_A=20261217 SEED_B=20261218
+start_fw "$W" -i vcan0 --summary "$W/fwA.json" --seed $SEED_A
 start_plant "$W" --summary "$W/plantA.json" -q
 ctl "recording: start" -t 20 start 15 0
 ctl "recording: no lock" -t 60 wait locked 0.5
@@ -99,11 +105,12 @@ n_tq=$(grep -c ' 182#' "$W/rec.log")
 [ "$n_cmd" -ge 3 ] && [ "$n_sdo" -ge 1 ] ||
   fail "recording: $n_cmd CMD, $n_sdo SDO writes: $(grep -E ' (202|1C2|602)#' "$W/rec.log" | tr '\n' ' ')"
 tokA=$(json "$W/fwA.json" boot_token)
-ok "recorded: $(wc -l <"$W/rec.log") frames, $n_cmd CMD, $n_sdo SDO writes, $n_tq TORQUE (boot token $tokA)"
+cmds=$(grep -E ' (202|602)#' "$W/rec.log" | sed -E 's/.* //' | sort -u | tr '\n' ' ')
+ok "recorded: $(wc -l <"$W/rec.log") frames, $n_cmd CMD, $n_sdo SDO writes, $n_tq TORQUE (boot token $tokA): $cmds"
 
 # ---- 2. replayed without the controller's own frames: a fresh controller stays idle ----------
 grep -vE "$OWN_FW" "$W/rec.log" >"$W/rec_nofw.log"
-start_fw "$W" -i vcan0 --summary "$W/fwB.json" --idle-ms 2000
+start_fw "$W" -i vcan0 --summary "$W/fwB.json" --idle-ms 2000 --seed $SEED_B
 bg_dump "$W/playB.log"
 canplayer -I "$W/rec_nofw.log"
 end_dump
@@ -119,14 +126,17 @@ n_abort=$(grep -cE ' 582#80......20000008' "$W/playB.log" || true)
 n_sdoans=$(grep -c ' 582#' "$W/playB.log" || true)
 [ "$n_abort" -eq "$n_sdo" ] && [ "$n_sdoans" -eq "$n_sdo" ] ||
   fail "SDO writes: $n_abort of $n_sdoans answers are abort 0x08000020 (want all $n_sdo): $(grep " 582#" "$W/playB.log" | tr "\n" " ")"
-[ "$(grep -c ' 1C2#' "$W/playB.log" || true)" = 0 ] || fail "a replayed CMD was answered"
+# a replayed CMD is refused unanswered; only a chance plain-CRC match would be answered, and
+# then NOT_FRESH (result 6, byte 2), never with a result that acted on it
+acted=$(grep -E ' 1C2#' "$W/playB.log" | grep -vE ' 1C2#....06' || true)
+[ -z "$acted" ] || fail "a replayed CMD was answered: $acted"
 [ "$(json "$W/fwB.json" dup_frames)" = 0 ] || fail "duplicate frames seen without the controller's"
 ok "replay to a fresh controller (token $tokB): $st, $n TORQUE all zero/disabled, $refused commands refused ($auth not fresh), $n_abort SDO writes aborted"
 
 # ---- 3. the pre-freshness recording of tests/data --------------------------------------------
 xz -dc "$DATA/vcan_start_step_orbit.log.xz" | grep -vE "$OWN_FW" >"$W/old.log"
 n_old=$(grep -c ' 202#' "$W/old.log")
-start_fw "$W" -i vcan0 --summary "$W/fwO.json" --idle-ms 2000
+start_fw "$W" -i vcan0 --summary "$W/fwO.json" --idle-ms 2000 --seed $SEED_B
 bg_dump "$W/playO.log"
 canplayer -t -g 1 -I "$W/old.log"
 end_dump
