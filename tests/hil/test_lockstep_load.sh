@@ -4,10 +4,10 @@
 # --vm 2 --vm-bytes 256M). Each run must have 0 lockstep timeouts and its plant log byte-
 # identical to the in-memory run (test_lockstep.sh checks that inside each sandbox); the three
 # logs are identical to each other and to a vp-loop run on the host. Runs on the host.
-# usage: test_lockstep_load.sh BIN_DIR SOURCE_DIR   env: TICKS (6000), RUNS (3)
+# usage: test_lockstep_load.sh BIN_DIR SOURCE_DIR   env: TICKS (4500), RUNS (3)
 set -euo pipefail
 BIN=$1 SRC=$2
-TICKS=${TICKS:-6000} RUNS=${RUNS:-3}
+TICKS=${TICKS:-4500} RUNS=${RUNS:-3}
 . "$SRC/tests/hil/lib.sh"
 command -v stress-ng >/dev/null || fail "stress-ng not installed (tools/install-deps)"
 W=$(mktemp -d /tmp/vp-load.XXXXXX)

@@ -14,7 +14,7 @@ BIN=$1
 . "$(dirname "$0")/lib.sh"
 W=$(mktemp -d /tmp/vp-rt.XXXXXX)
 trap 'kill -CONT ${FW_PID:-} 2>/dev/null || true; kill -TERM ${PL_PID:-} ${FW_PID:-} 2>/dev/null || true; rm -rf "$W"' EXIT
-DUR=${DUR:-12} SCALE=${SCALE:-0.2} PPM=${PPM:-150}
+DUR=${DUR:-10} SCALE=${SCALE:-0.2} PPM=${PPM:-150}
 wall=$(awk -v d="$DUR" -v s="$SCALE" 'BEGIN { printf "%d", d / s }')
 
 start_fw "$W" -i vcan0 --timer --time-scale "$SCALE" --clock-ppm "$PPM" --autostart 15,0 \

@@ -8,7 +8,7 @@
 #      TORQUE), answers every SDO write with abort 0x08000020, counts every CMD and SDO write
 #      as refused (summary cmd_refused, rx_bad_auth)
 #   3. the pre-freshness recording of tests/data the same way: every CMD answered NOT_FRESH
-#   4. the whole recording (the controller's own frames too): FAULT DUP_NODE, torque off
+#   4. the recording with the controller's own frames (its first 3000): FAULT DUP_NODE, torque off
 #   5. a second controller (node 2) joins a locked run: both FAULT DUP_NODE, the plant cuts its
 #      drives (a second controller boot while the bound one runs)
 #   6. a foreign SYNC (the plant's own id) while running: the plant cuts its drives (EMCY
@@ -148,9 +148,12 @@ nf=$(grep -cE ' 1C2#....06' "$W/playO.log" || true)
 ok "pre-freshness recording: $st, $n TORQUE zero, $nf of $n_old CMD answered NOT_FRESH"
 
 # ---- 4. the whole recording: the controller's own ids from another sender --------------------
+# its first 3000 frames (the controller's boot-up and FRESH first, then about 1 s of the loop):
+# the first own frame faults the controller, the rest of the recording would only take time
+head -n 3000 "$W/rec.log" >"$W/rec_head.log"
 start_fw "$W" -i vcan0 --summary "$W/fwC.json" --idle-ms 2000
 bg_dump "$W/playC.log"
-canplayer -I "$W/rec.log"
+canplayer -I "$W/rec_head.log"
 end_dump
 stop_pid "$FW_PID"; FW_PID=
 [ "$(json "$W/fwC.json" fault)" = DUP_NODE ] || fail "whole recording: fault $(json "$W/fwC.json" fault)"

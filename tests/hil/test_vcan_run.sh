@@ -21,58 +21,45 @@ echo "# vcan-run: $VR"
 "$VR" --check || { echo "FAIL: vcan-run --check: vcan cannot be provided here"; exit 1; }
 "$VR" --help | grep -q -- '--check' && ok "--help documents options" || fail "--help documents options"
 
-# 1. exit status passthrough (also: first run, timed)
+# 1. one run (timed): its exit status, stdout byte-exact (no CR added) and stderr kept apart,
+#    vcan0 up, the caller's working directory and environment (on stderr: stdout stays exact)
 t0=$(ms)
-"$VR" -- sh -c 'exit 3' >"$W/o" 2>"$W/e"
+VCAN_RUN_TEST_VAR='a b$c"d' "$VR" -- sh -c 'printf "line1\nline2\n"; echo "to-stderr" >&2
+  ip link show vcan0 >&2; pwd >&2; printf "%s\n" "$VCAN_RUN_TEST_VAR" >&2; printf "no-newline"
+  exit 3' >"$W/o" 2>"$W/e"
 rc=$?
 echo "# one run takes $(($(ms) - t0)) ms"
 [ $rc = 3 ] && ok "exit status 3 is passed through" || fail "exit status 3 is passed through (got $rc)" "$(cat "$W/e")"
-
-"$VR" true; rc=$?
-[ $rc = 0 ] && ok "exit status 0" || fail "exit status 0 (got $rc)"
-
-# 2. stdout and stderr passthrough, kept apart, byte-exact (no CR added)
-"$VR" -- sh -c 'printf "line1\nline2\n"; echo "to-stderr" >&2; printf "no-newline"' >"$W/o" 2>"$W/e"
-rc=$?
-if [ $rc = 0 ] && [ "$(od -An -c "$W/o" | tr -d ' \n')" = 'line1\nline2\nno-newline' ]; then
+if [ "$(od -An -c "$W/o" | tr -d ' \n')" = 'line1\nline2\nno-newline' ]; then
   ok "stdout passthrough is byte-exact"
 else
-  fail "stdout passthrough is byte-exact (rc $rc)" "stdout: $(od -An -c "$W/o" | tr -d '\n')"
+  fail "stdout passthrough is byte-exact" "stdout: $(od -An -c "$W/o" | tr -d '\n')"
 fi
 grep -qx 'to-stderr' "$W/e" && ! grep -q 'to-stderr' "$W/o" && ok "stderr passthrough (separate from stdout)" ||
   fail "stderr passthrough (separate from stdout)" "stderr: $(cat "$W/e")"
+grep -q 'vcan0:.*[<,]UP[,>]' "$W/e" && ok "vcan0 exists and is up" || fail "vcan0 exists and is up" "$(cat "$W/e")"
+grep -qxF "$(pwd -P)" "$W/e" && ok "same working directory" || fail "same working directory" "$(cat "$W/e")"
+grep -qxF 'a b$c"d' "$W/e" && ok "environment passed unchanged" || fail "environment passed unchanged" "$(cat "$W/e")"
 
-# 3. the interface exists and is up; cwd and environment are the caller's
-VCAN_RUN_TEST_VAR='a b$c"d' "$VR" -- sh -c 'ip link show vcan0; pwd; printf "%s\n" "$VCAN_RUN_TEST_VAR"' >"$W/o" 2>"$W/e"
-rc=$?
-if [ $rc = 0 ] && grep -q 'vcan0:.*[<,]UP[,>]' "$W/o"; then ok "vcan0 exists and is up"; else fail "vcan0 exists and is up (rc $rc)" "$(cat "$W/o" "$W/e")"; fi
-grep -qxF "$(pwd -P)" "$W/o" && ok "same working directory" || fail "same working directory" "$(cat "$W/o")"
-grep -qxF 'a b$c"d' "$W/o" && ok "environment passed unchanged" || fail "environment passed unchanged" "$(cat "$W/o")"
-
-# 4. raw CAN frame round trip with can-utils
-cat >"$W/roundtrip.sh" <<'EOF'
-#!/bin/sh
-candump -n1 -L vcan0 >dump.txt &
-p=$!
-# candump needs a moment to bind; resend until it has received one frame
-i=0
-while [ $i -lt 50 ] && kill -0 $p 2>/dev/null; do
-  cansend vcan0 123#DEADBEEF || exit 9
-  sleep 0.1
-  i=$((i + 1))
-done
-wait $p
-EOF
-chmod +x "$W/roundtrip.sh"
-"$VR" -t 60 ./roundtrip.sh >"$W/o" 2>"$W/e"
-rc=$?
-if [ $rc = 0 ] && grep -q 'vcan0 123#DEADBEEF' "$W/dump.txt" 2>/dev/null; then
-  ok "CAN frame round trip (cansend -> candump)"
+# 2. exit status 0, larger output arrives complete, and the caller's stdout (a pipe here) is left
+#    blocking (UML sets O_NONBLOCK on descriptors it is given)
+{ "$VR" -- seq 1 20000 2>"$W/e"; echo "$?" >"$W/rc"
+  if [ -x /usr/bin/python3 ]; then
+    /usr/bin/python3 -c 'import fcntl,os; print("nonblock" if fcntl.fcntl(1, fcntl.F_GETFL) & os.O_NONBLOCK else "blocking")'
+  fi; } | cat >"$W/o"
+rc=$(cat "$W/rc")
+[ "$rc" = 0 ] && ok "exit status 0" || fail "exit status 0 (got $rc)" "$(cat "$W/e")"
+if [ "$(head -n 20000 "$W/o" | wc -l)" = 20000 ] && [ "$(sed -n 20000p "$W/o")" = 20000 ]; then
+  ok "20000 lines of stdout arrive complete"
 else
-  fail "CAN frame round trip (rc $rc)" "dump: $(cat "$W/dump.txt" 2>/dev/null)" "$(cat "$W/o" "$W/e")"
+  fail "20000 lines of stdout arrive complete ($(wc -l <"$W/o") lines)"
+fi
+if [ -x /usr/bin/python3 ]; then
+  [ "$(tail -n 1 "$W/o")" = blocking ] && ok "caller's stdout stays blocking" ||
+    fail "caller's stdout stays blocking" "$(tail -n 1 "$W/o")"
 fi
 
-# 5. timeout -> 124, bounded time, message
+# 3. timeout -> 124, bounded time, message
 t0=$(ms)
 "$VR" -t 2 -- sleep 100 >"$W/o" 2>"$W/e"
 rc=$?
@@ -83,35 +70,45 @@ else
   fail "timeout -> 124 (rc $rc after $dt ms)" "$(cat "$W/e")"
 fi
 
-# 6. missing command -> non-zero with a message
+# 4. missing command -> non-zero with a message
 "$VR" -- /nonexistent/vcan-run-no-such-command >"$W/o" 2>"$W/e"
 rc=$?
 if [ $rc != 0 ] && grep -q 'no-such-command' "$W/e"; then ok "missing command -> $rc with message"; else fail "missing command (rc $rc)" "$(cat "$W/e")"; fi
 
-# 7. two interfaces, frames stay on their own interface
+# 5. a raw CAN frame round trip with can-utils (cansend -> candump) on each of two interfaces,
+#    frames staying on their own interface (candump needs a moment to bind: resend until both
+#    have received one frame)
 cat >"$W/two.sh" <<'EOF'
 #!/bin/sh
 ip link show vcan0 >/dev/null && ip link show vcan1 >/dev/null || exit 7
+candump -n1 -L vcan0 >dump0.txt &
+p0=$!
 candump -n1 -L vcan1 >dump1.txt &
-p=$!
+p1=$!
 i=0
-while [ $i -lt 50 ] && kill -0 $p 2>/dev/null; do
-  cansend vcan0 100#00 && cansend vcan1 201#11 || exit 9
+while [ $i -lt 50 ] && { kill -0 $p0 2>/dev/null || kill -0 $p1 2>/dev/null; }; do
+  cansend vcan0 123#DEADBEEF && cansend vcan1 201#11 || exit 9
   sleep 0.1
   i=$((i + 1))
 done
-wait $p
+wait $p0 && wait $p1
 EOF
 chmod +x "$W/two.sh"
 "$VR" -t 60 -i vcan0,vcan1 ./two.sh >"$W/o" 2>"$W/e"
 rc=$?
-if [ $rc = 0 ] && grep -q 'vcan1 201#11' "$W/dump1.txt" 2>/dev/null && ! grep -q '100#' "$W/dump1.txt"; then
-  ok "two interfaces (-i vcan0,vcan1)"
+if [ $rc = 0 ] && grep -q 'vcan0 123#DEADBEEF' "$W/dump0.txt" 2>/dev/null; then
+  ok "CAN frame round trip (cansend -> candump)"
 else
-  fail "two interfaces (rc $rc)" "dump1: $(cat "$W/dump1.txt" 2>/dev/null)" "$(cat "$W/o" "$W/e")"
+  fail "CAN frame round trip (rc $rc)" "dump0: $(cat "$W/dump0.txt" 2>/dev/null)" "$(cat "$W/o" "$W/e")"
+fi
+if [ $rc = 0 ] && grep -q 'vcan1 201#11' "$W/dump1.txt" 2>/dev/null && ! grep -q '123#' "$W/dump1.txt" &&
+   ! grep -q '201#' "$W/dump0.txt"; then
+  ok "two interfaces (-i vcan0,vcan1), frames on their own"
+else
+  fail "two interfaces (rc $rc)" "dump0: $(cat "$W/dump0.txt" 2>/dev/null)" "dump1: $(cat "$W/dump1.txt" 2>/dev/null)" "$(cat "$W/o" "$W/e")"
 fi
 
-# 8. usage errors exit 2 with one line, before anything is started
+# 6. usage errors exit 2 with one line, before anything is started
 "$VR" -i 'bad name!' true >/dev/null 2>"$W/e"; rc=$?
 [ $rc = 2 ] && [ "$(wc -l <"$W/e")" = 1 ] && ok "bad interface name -> 2, one line" \
   || fail "bad interface name -> 2, one line (got $rc)" "$(cat "$W/e")"
@@ -120,7 +117,7 @@ fi
   || fail "--rt 0 -> 2 (got $rc)" "$(cat "$W/e")"
 # --rt: COMMAND (in UML mode the UML kernel's host processes) runs SCHED_FIFO where permitted
 if chrt -f 10 true 2>/dev/null; then
-  "$VR" --rt 10 -- sleep 8 >/dev/null 2>&1 &
+  "$VR" --rt 10 -- sleep 4 >/dev/null 2>&1 &
   vr=$!
   pol=""
   for _ in $(seq 1 30); do
@@ -136,28 +133,13 @@ if chrt -f 10 true 2>/dev/null; then
     || fail "--rt 10: the command runs SCHED_FIFO" "${pol:-no child of vcan-run found}"
 fi
 
-# 9. our stdout is left blocking (UML sets O_NONBLOCK on descriptors it is given)
-if [ -x /usr/bin/python3 ]; then
-  out=$( { "$VR" true; /usr/bin/python3 -c 'import fcntl,os; print("nonblock" if fcntl.fcntl(1, fcntl.F_GETFL) & os.O_NONBLOCK else "blocking")'; } | cat)
-  [ "$out" = blocking ] && ok "caller's stdout stays blocking" || fail "caller's stdout stays blocking" "$out"
-fi
-
-# 10. larger output arrives complete
-"$VR" -- sh -c 'seq 1 20000' >"$W/o" 2>"$W/e"
-rc=$?
-if [ $rc = 0 ] && [ "$(wc -l <"$W/o")" = 20000 ] && [ "$(tail -n1 "$W/o")" = 20000 ]; then
-  ok "20000 lines of stdout arrive complete"
-else
-  fail "20000 lines of stdout arrive complete (rc $rc, $(wc -l <"$W/o") lines)"
-fi
-
-# 11. two runs in parallel do not collide
+# 7. two runs in parallel do not collide
 "$VR" -- sh -c 'exit 5' & p1=$!
 "$VR" -- sh -c 'exit 6' & p2=$!
 wait $p1; r1=$?; wait $p2; r2=$?
 [ $r1 = 5 ] && [ $r2 = 6 ] && ok "parallel runs" || fail "parallel runs (got $r1 $r2)"
 
-# 12. vcan-run killed with SIGKILL leaves no UML kernel behind (UML mode only)
+# 8. vcan-run killed with SIGKILL leaves no UML kernel behind (UML mode only)
 if "$VR" --check 2>/dev/null | grep -q 'User-Mode Linux'; then
   "$VR" -t 0 -- sleep 100 >/dev/null 2>&1 &
   vp=$!
@@ -176,7 +158,7 @@ if "$VR" --check 2>/dev/null | grep -q 'User-Mode Linux'; then
     fail "SIGKILLed vcan-run leaves no UML processes" "$(ps -e -o pid,args | grep "[u]mid=vcan-run-.*-$vp ")"
 fi
 
-# 13. host mode, exercised where the kernel has CAN: inside vcan-run itself
+# 9. host mode, exercised where the kernel has CAN: inside vcan-run itself
 #     (in UML mode the inner vcan-run sees a kernel with CAN and uses it)
 "$VR" -t 120 -- "$VR" -v -i vcan0,vcan7,vxa:vxb -t 30 -- sh -c 'ip -br link; exit 4' >"$W/o" 2>"$W/e"
 rc=$?
