@@ -139,6 +139,15 @@ static bool from_plant(const vp_can_frame_t *f)
            f->id == VP_ID_EMCY(VP_NODE_PLANT);
 }
 
+/* an intact SYNC (format and CRC): only these pace the host (time, the lockstep flag, ticks). A
+ * damaged one is handed to the core, which counts it (E2E supervision), and changes nothing
+ * here: its counter or flag bits may be the damaged ones. Its tick stays unworked (the core
+ * takes no sensor frame without its SYNC); in lockstep the plant's re-ask sends it again */
+static bool sync_ok(const vp_can_frame_t *f)
+{
+    return is_sync(f) && is_tick_frame(f);
+}
+
 /* the tick clock: time advances by the SYNC count, lost SYNCs included; a repeated counter
  * does not advance it (the core rejects the frame) */
 static void count_sync(fwhost_t *h, const vp_can_frame_t *f)
@@ -205,7 +214,7 @@ static size_t drop_copies(fwhost_t *h, vp_can_frame_t *b, size_t n)
             have_prev = false;
             copy = false;
         }
-        if (is_sync(&f)) {
+        if (sync_ok(&f)) {
             copy = have_prev && vp_frame_same(&f, &prev) && !prev_worked;
             if (copy) {
                 h->repeat_frames++;
@@ -228,7 +237,7 @@ size_t fwhost_drop_stale(fwhost_t *h, vp_can_frame_t *b, size_t n)
     n = drop_copies(h, b, n);
     size_t last = n; /* the newest intact SYNC */
     for (size_t i = n; i-- > 0;) {
-        if (is_sync(&b[i]) && is_tick_frame(&b[i])) {
+        if (sync_ok(&b[i])) {
             last = i;
             break;
         }
@@ -328,6 +337,14 @@ static void autostart_cmd(fwhost_t *h)
     h->autostart = false;
 }
 
+/* a re-sent SYNC of the last tick counted (lockstep): equal to it. The counter is 4 bits: a SYNC
+ * 16 ticks on looks the same, but those ticks were counted (last_sync_newest cleared) */
+static bool sync_copy(const fwhost_t *h, const vp_can_frame_t *f)
+{
+    return sync_ok(f) && h->lockstep && h->last_sync_newest && !h->plant_lost &&
+           vp_frame_same(f, &h->last_sync);
+}
+
 /* a lockstep SYNC the plant sent again (prun's re-ask): answered from the last step, or
  * dropped while its tick is open (the ENC sent again closes it); returns the frames in tx */
 static size_t reask(fwhost_t *h, vp_can_frame_t *tx, size_t cap)
@@ -358,17 +375,15 @@ size_t fwhost_on_frame(fwhost_t *h, const vp_can_frame_t *f, vp_can_frame_t *tx,
         h->repeat = false;
         h->dedupe = false;
     }
-    if (!is_sync(f) && plant_burst_frame(f) &&
+    if (!sync_ok(f) && plant_burst_frame(f) &&
         (h->repeat || (h->dedupe && h->tick_open && among(h->rx, h->nrx, f)))) {
         h->repeat_frames++; /* a copy of the worked (or the open) tick's burst */
         return 0;
     }
-    /* the counter is 4 bits: a SYNC 16 ticks on looks the same, but those ticks were counted */
-    if (is_sync(f) && h->lockstep && h->last_sync_newest && !h->plant_lost &&
-        vp_frame_same(f, &h->last_sync)) {
+    if (sync_copy(h, f)) {
         return reask(h, tx, cap);
     }
-    if (is_sync(f)) {
+    if (sync_ok(f)) {
         h->repeat = false;
         h->dedupe = false;
         h->last_sync = *f;
@@ -488,7 +503,7 @@ static void compact_kept(fwhost_t *h)
 {
     size_t last = h->nrx;
     for (size_t i = h->nrx; i-- > 0;) {
-        if (is_sync(&h->rx[i]) && is_tick_frame(&h->rx[i])) {
+        if (sync_ok(&h->rx[i])) {
             last = i;
             break;
         }
@@ -498,7 +513,7 @@ static void compact_kept(fwhost_t *h)
     }
     size_t carrier = h->nrx;
     for (size_t i = 0; i < last; i++) {
-        if (is_sync(&h->rx[i]) && is_tick_frame(&h->rx[i])) {
+        if (sync_ok(&h->rx[i])) {
             carrier = i;
         }
     }
@@ -519,10 +534,10 @@ void fwhost_timer_rx(fwhost_t *h, const vp_can_frame_t *f)
     if (h->nrx >= FWHOST_RX_MAX) {
         compact_kept(h);
     }
-    if (is_sync(f) && h->autostart && h->fw.state == VP_ST_IDLE) {
+    if (sync_ok(f) && h->autostart && h->fw.state == VP_ST_IDLE) {
         autostart_cmd(h);
     }
-    if (is_sync(f)) {
+    if (sync_ok(f)) {
         h->seen_sync = true;
         h->lockstep = (f->data[0] & VP_SYNC_F_LOCKSTEP) != 0;
     }

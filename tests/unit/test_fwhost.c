@@ -259,6 +259,70 @@ static void test_damaged_frames_not_dropped(void **s)
     assert_int_equal(h.fw.rx.bad_crc - crc0, 2);
 }
 
+/* a SYNC that came damaged (its CRC fails) paces nothing: its counter and lockstep bits may be
+ * the damaged ones. Before, one moved the host's clock by up to 15 ticks, and one with the
+ * lockstep bit lost switched the host to real time, where the plant's next pause became
+ * simulated time (SYNC_TIMEOUT). The core counts the damaged frame; its tick stays unworked
+ * (no sensor frame is taken without its SYNC) until the plant's re-ask brings it again, frame
+ * by frame or in a batch. Own timer: a damaged SYNC does not set the lockstep flag either. */
+static vp_can_frame_t damaged_sync(uint8_t counter)
+{
+    vp_can_frame_t f = sync_frame(counter);
+    f.data[0] ^= 0x2Bu; /* counter +11 and the lockstep flag lost, as received */
+    return f;
+}
+
+static void test_damaged_sync(void **s)
+{
+    (void)s;
+    init_host();
+    for (uint8_t k = 0; k < 4; k++) {
+        vp_can_frame_t b[2] = {sync_frame(k), enc_frame(k, 1000u + k, 2000u + k)};
+        assert_int_equal(feed(b, 2, NULL), k);
+    }
+    const unsigned crc0 = h.fw.rx.bad_crc;
+    const uint64_t worked = h.steps;
+    vp_can_frame_t t4[2] = {damaged_sync(4), enc_frame(4, 1004u, 2004u)};
+    assert_int_equal(feed(&t4[0], 1, NULL), -1);
+    assert_int_equal(feed(&t4[1], 1, NULL), -1); /* no tick open: not worked */
+    assert_true(h.lockstep);
+    assert_int_equal(h.now_us, 3000u);
+    assert_int_equal(h.steps, worked);
+    vp_can_frame_t tx[FWHOST_TX_MAX];
+    for (int i = 0; i < 10; i++) { /* the plant waits 1 s for the answer: not time */
+        assert_int_equal(fwhost_on_idle(&h, 100000u, tx, FWHOST_TX_MAX), 0);
+    }
+    assert_int_equal(h.now_us, 3000u);
+    /* the re-ask: the same burst, intact now, is tick 4 */
+    vp_can_frame_t c4[2] = {sync_frame(4), enc_frame(4, 1004u, 2004u)};
+    assert_int_equal(feed(&c4[0], 1, NULL), -1);
+    assert_int_equal(feed(&c4[1], 1, NULL), 4);
+    assert_int_equal(h.now_us, 4000u);
+    assert_int_equal(h.steps, worked + 1u);
+    assert_int_equal(h.fw.rx.bad_crc - crc0, 1); /* the core saw it at the step */
+    /* in one batch: a damaged SYNC 5 and its ENC, then the re-ask */
+    vp_can_frame_t b5[4] = {damaged_sync(5), enc_frame(5, 1005u, 2005u), sync_frame(5),
+                            enc_frame(5, 1005u, 2005u)};
+    assert_int_equal(feed(b5, 4, NULL), 5);
+    assert_int_equal(h.now_us, 5000u);
+    assert_int_equal(h.steps, worked + 2u);
+    assert_int_equal(h.stale_ticks, 0);
+    assert_int_equal(h.reasks, 0); /* a tick worked once, not a copy */
+    assert_int_equal(h.fw.rx.bad_crc - crc0, 2);
+    assert_int_equal(h.fw.fault, VP_FLT_NONE);
+    /* own timer: the lockstep bit of a damaged SYNC is not taken */
+    init_host();
+    vp_sync_t rt = {0, 0};
+    vp_can_frame_t f;
+    vp_encode_sync(&rt, &f);
+    fwhost_timer_rx(&h, &f);
+    assert_true(h.seen_sync);
+    assert_false(h.lockstep);
+    f.data[0] |= VP_SYNC_F_LOCKSTEP; /* the bit flipped on the way: the CRC fails */
+    fwhost_timer_rx(&h, &f);
+    assert_false(h.lockstep);
+}
+
 /* 16 ticks dropped: the kept SYNC has the counter of the last one the core saw. Handed over
  * alone it was rejected as a repeat (no answer, then SYNC_TIMEOUT); with the newest dropped
  * SYNC ahead of it the core sees consecutive ticks */
@@ -776,6 +840,7 @@ int main(void)
         cmocka_unit_test(test_backlog_newest_tick_only),
         cmocka_unit_test(test_open_tick_dropped_behind_newer),
         cmocka_unit_test(test_damaged_frames_not_dropped),
+        cmocka_unit_test(test_damaged_sync),
         cmocka_unit_test(test_drop_multiple_of_16),
         cmocka_unit_test(test_gather_long_backlog),
         cmocka_unit_test(test_restart_behind_the_plant),
