@@ -275,8 +275,7 @@ static int run(FILE *in, const char *logpath, fwhost_t *h, link_t *l, hal_canlog
             recorded(st, &f);
             continue;
         }
-        const bool sync = !(f.flags & (VP_CAN_F_EXT | VP_CAN_F_RTR)) && f.id == VP_ID_SYNC;
-        if (sync && h->autostart && h->fw.state == VP_ST_IDLE) {
+        if (fwhost_autostart_due(h, &f)) {
             /* fwhost injects its START ahead of this SYNC: the image gets the same frame */
             vp_can_frame_t c;
             vp_cmd_t cmd = h->autostart_cmd;

@@ -139,13 +139,17 @@ static bool from_plant(const vp_can_frame_t *f)
            f->id == VP_ID_EMCY(VP_NODE_PLANT);
 }
 
-/* an intact SYNC (format and CRC): only these pace the host (time, the lockstep flag, ticks). A
- * damaged one is handed to the core, which counts it (E2E supervision), and changes nothing
- * here: its counter or flag bits may be the damaged ones. Its tick stays unworked (the core
- * takes no sensor frame without its SYNC); in lockstep the plant's re-ask sends it again */
+/* an intact SYNC (format and CRC): only these set the clock from their counter, the lockstep
+ * flag, seen_sync and the autostart, and are compared for re-ask copies. A damaged one's counter
+ * or flag bits may be the damaged ones (damaged_sync) */
 static bool sync_ok(const vp_can_frame_t *f)
 {
     return is_sync(f) && is_tick_frame(f);
+}
+
+bool fwhost_autostart_due(const fwhost_t *h, const vp_can_frame_t *f)
+{
+    return sync_ok(f) && h->autostart && h->fw.state == VP_ST_IDLE;
 }
 
 /* the tick clock: time advances by the SYNC count, lost SYNCs included; a repeated counter
@@ -165,6 +169,7 @@ static void count_sync(fwhost_t *h, const vp_can_frame_t *f)
     h->seen_sync = true;
     h->lockstep = (f->data[0] & VP_SYNC_F_LOCKSTEP) != 0;
     h->last_sync_counter = cnt;
+    h->damaged_run = 0u;
 }
 
 static bool plant_burst_frame(const vp_can_frame_t *f)
@@ -363,6 +368,35 @@ static size_t reask(fwhost_t *h, vp_can_frame_t *tx, size_t cap)
     return 0;
 }
 
+/* A SYNC that came damaged (its CRC fails) marks a new burst all the same: what follows is no
+ * copy's rest. In lockstep its tick is left unworked: the core takes no sensor frame without its
+ * SYNC, and the plant's re-ask brings the burst again (an exact run stays exact). Outside
+ * lockstep, and in lockstep after FWHOST_DAMAGED_RUN_MAX of them in a row (a link that damages
+ * every SYNC is not waited out), it is a tick of unknown content: an open tick is closed, time
+ * moves on by one period (not by its counter), and its ENC steps the core, which counts the
+ * damage: without an intact SYNC for sync_timeout_us it faults (SYNC_TIMEOUT, drives off), with
+ * too many damaged frames too (E2E_RATE). */
+static size_t damaged_sync(fwhost_t *h, const vp_can_frame_t *f, vp_can_frame_t *tx, size_t cap)
+{
+    size_t n = 0;
+    h->damaged_syncs++;
+    h->damaged_run++;
+    h->repeat = false;
+    h->dedupe = false;
+    if (h->seen_sync && (!h->lockstep || h->damaged_run > FWHOST_DAMAGED_RUN_MAX)) {
+        if (h->tick_open) {
+            h->ticks_without_enc++;
+            n = step(h, tx, cap);
+        }
+        h->now_us += h->io_us;
+        h->last_sync_counter = (uint8_t)((h->last_sync_counter + 1u) & 0x0Fu);
+        h->last_sync_newest = false;
+        h->tick_open = true;
+    }
+    append(h, f);
+    return n;
+}
+
 size_t fwhost_on_frame(fwhost_t *h, const vp_can_frame_t *f, vp_can_frame_t *tx, size_t cap)
 {
     size_t n = 0;
@@ -375,7 +409,10 @@ size_t fwhost_on_frame(fwhost_t *h, const vp_can_frame_t *f, vp_can_frame_t *tx,
         h->repeat = false;
         h->dedupe = false;
     }
-    if (!sync_ok(f) && plant_burst_frame(f) &&
+    if (is_sync(f) && !sync_ok(f)) {
+        return damaged_sync(h, f, tx, cap);
+    }
+    if (!is_sync(f) && plant_burst_frame(f) &&
         (h->repeat || (h->dedupe && h->tick_open && among(h->rx, h->nrx, f)))) {
         h->repeat_frames++; /* a copy of the worked (or the open) tick's burst */
         return 0;
@@ -392,7 +429,7 @@ size_t fwhost_on_frame(fwhost_t *h, const vp_can_frame_t *f, vp_can_frame_t *tx,
             h->ticks_without_enc++;
             n = step(h, tx, cap);
         }
-        if (h->autostart && h->fw.state == VP_ST_IDLE) {
+        if (fwhost_autostart_due(h, f)) {
             /* the first SYNC once the controller is up and idle */
             autostart_cmd(h);
         }
@@ -534,7 +571,7 @@ void fwhost_timer_rx(fwhost_t *h, const vp_can_frame_t *f)
     if (h->nrx >= FWHOST_RX_MAX) {
         compact_kept(h);
     }
-    if (sync_ok(f) && h->autostart && h->fw.state == VP_ST_IDLE) {
+    if (fwhost_autostart_due(h, f)) {
         autostart_cmd(h);
     }
     if (sync_ok(f)) {

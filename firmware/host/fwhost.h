@@ -67,8 +67,10 @@ typedef struct {
     uint64_t steps;
     uint64_t idle_steps;
     uint64_t ticks_without_enc;
-    uint64_t stale_ticks;  /* ticks dropped unprocessed: newer ones were already queued */
-    uint64_t stale_frames; /* their sensor frames (SYNC, ENC, ACC, DISP) */
+    uint64_t damaged_syncs; /* SYNCs that came damaged (CRC): no clock, flag or copy from them */
+    uint32_t damaged_run;   /* of them in a row, since the last intact SYNC */
+    uint64_t stale_ticks;   /* ticks dropped unprocessed: newer ones were already queued */
+    uint64_t stale_frames;  /* their sensor frames (SYNC, ENC, ACC, DISP) */
     bool autostart;
     vp_cmd_t autostart_cmd;
     uint64_t peer_timeout_us; /* lockstep: wall silence after which the plant is dead */
@@ -106,7 +108,13 @@ typedef struct {
     double max_err_ns;  /* its largest magnitude after the first 100 SYNCs (locked) */
 } fwhost_timer_t;
 
+/* lockstep: damaged SYNCs in a row (no intact one between) after which they are taken as ticks
+ * of unknown content, as outside lockstep (fwhost.c, damaged_sync) */
+#define FWHOST_DAMAGED_RUN_MAX 16u
+
 int fwhost_init(fwhost_t *h, const vp_fw_params_t *p);
+/* the START of --autostart goes in ahead of this frame: an intact SYNC, the controller idle */
+bool fwhost_autostart_due(const fwhost_t *h, const vp_can_frame_t *f);
 /* request a START at the first tick, injected as a CMD frame (same path as a tool's) */
 void fwhost_autostart(fwhost_t *h, float omega_rad_s, float gamma_deg);
 /* the HZ,DEG argument of --autostart: 0 <= HZ < 100, -180 <= DEG <= 180; 0 ok, -1 with the

@@ -177,18 +177,19 @@ void vp_fw_summary(FILE *fp, void *prog)
     const fwhost_timer_t *t = &p->timer;
     fprintf(fp,
             "{\"node\":\"fw\",\"pace\":\"%s\",\"steps\":%" PRIu64 ",\"idle_steps\":%" PRIu64
-            ",\"ticks_without_enc\":%" PRIu64 ",\"rx_frames\":%" PRIu64 ",\"rx_overflow\":%" PRIu64
-            ",\"stale_ticks\":%" PRIu64 ",\"stale_frames\":%" PRIu64 ",\"reasks\":%" PRIu64
-            ",\"repeat_frames\":%" PRIu64 ",\"tx_frames\":%" PRIu64 ",\"tx_fail\":%" PRIu64
-            ",\"tx_retries\":%" PRIu64 ",\"rx_ok\":%u,\"rx_rejected\":%u,\"rx_bad_id\":%u,"
+            ",\"ticks_without_enc\":%" PRIu64 ",\"damaged_syncs\":%" PRIu64
+            ",\"rx_frames\":%" PRIu64 ",\"rx_overflow\":%" PRIu64 ",\"stale_ticks\":%" PRIu64
+            ",\"stale_frames\":%" PRIu64 ",\"reasks\":%" PRIu64 ",\"repeat_frames\":%" PRIu64
+            ",\"tx_frames\":%" PRIu64 ",\"tx_fail\":%" PRIu64 ",\"tx_retries\":%" PRIu64
+            ",\"rx_ok\":%u,\"rx_rejected\":%u,\"rx_bad_id\":%u,"
             "\"rx_bad_dlc\":%u,\"rx_bad_crc\":%u,\"rx_repeated\":%u,\"rx_skipped\":%u,"
             "\"rx_stale\":%u,\"rx_bad_range\":%u,\"rx_bad_auth\":%u,\"cmd_refused\":%u,"
             "\"dup_frames\":%u,\"echoes\":%u,\"boot_token\":%u,\"state\":\"%s\",\"fault\":\"%s\","
             "\"faults\":%u,"
             "\"peer_losses\":%" PRIu64 ",\"rx_dropped\":%" PRIu64,
             p->o->timer ? "timer" : "sync", h->steps, h->idle_steps, h->ticks_without_enc,
-            p->rx_frames, h->rx_overflow, h->stale_ticks, h->stale_frames, h->reasks,
-            h->repeat_frames, p->tx_frames, p->tx_fail, p->tx_retries, fw->rx.ok,
+            h->damaged_syncs, p->rx_frames, h->rx_overflow, h->stale_ticks, h->stale_frames,
+            h->reasks, h->repeat_frames, p->tx_frames, p->tx_fail, p->tx_retries, fw->rx.ok,
             vp_rx_stats_rejected(&fw->rx), fw->rx.bad_id, fw->rx.bad_dlc, fw->rx.bad_crc,
             fw->rx.repeated, fw->rx.skipped, fw->rx.stale, fw->rx.bad_range, fw->rx.bad_auth,
             fw->cmd_refused, fw->dup_frames, fw->echoes, (unsigned)fw->fv.token,

@@ -125,6 +125,7 @@ static void report(const char *what)
     say_kv("rx_rejected", vp_rx_stats_rejected(&fw->rx));
     say_kv("stale_ticks", (uint32_t)host.stale_ticks);
     say_kv("reasks", (uint32_t)host.reasks);
+    say_kv("damaged_syncs", (uint32_t)host.damaged_syncs);
     say_kv("rx_overflow", (uint32_t)host.rx_overflow + link_uart.rx_overflow);
     say_kv("tx_fail", tx_fail);
     say_kv("tx_dropped", fw->tx_dropped);

@@ -309,6 +309,54 @@ static void test_damaged_sync(void **s)
     assert_int_equal(h.stale_ticks, 0);
     assert_int_equal(h.reasks, 0); /* a tick worked once, not a copy */
     assert_int_equal(h.fw.rx.bad_crc - crc0, 2);
+    assert_int_equal(h.damaged_syncs, 2);
+    /* a re-ask answered (the rest of the copy is dropped), then tick 6 with its SYNC damaged: a
+     * new burst, the plant's heartbeat behind it is no copy's rest */
+    vp_can_frame_t c5[2] = {sync_frame(5), enc_frame(5, 1005u, 2005u)};
+    assert_int_equal(feed(c5, 2, NULL), 5);
+    assert_int_equal(h.reasks, 1);
+    const uint64_t repeats = h.repeat_frames;
+    vp_can_frame_t hb = {.id = VP_ID_HB(VP_NODE_PLANT), .dlc = 1, .data = {VP_NMT_OPERATIONAL}};
+    vp_can_frame_t t6[3] = {damaged_sync(6), hb, enc_frame(6, 1006u, 2006u)};
+    for (size_t i = 0; i < 3; i++) {
+        assert_int_equal(feed(&t6[i], 1, NULL), -1);
+    }
+    assert_int_equal(h.repeat_frames, repeats);
+    /* a link that damages every SYNC is not waited out: after FWHOST_DAMAGED_RUN_MAX in a row
+     * its ticks are worked, time moves one period each, and the core's supervision faults */
+    const uint64_t t_run = h.now_us, steps_run = h.steps;
+    for (uint8_t k = 7; k < 7u + 40u; k++) {
+        vp_can_frame_t b[2] = {damaged_sync(k), enc_frame(k, 1000u + k, 2000u + k)};
+        (void)feed(b, 2, NULL);
+    }
+    /* tick 6 and the next 15 wait (16 in a row), the 24 after are worked */
+    assert_int_equal(h.steps - steps_run, 40u + 1u - FWHOST_DAMAGED_RUN_MAX);
+    assert_int_equal(h.now_us - t_run, (40u + 1u - FWHOST_DAMAGED_RUN_MAX) * 1000u);
+    assert_true(h.lockstep);
+    assert_int_equal(h.fw.state, VP_ST_FAULT);
+    assert_int_equal(h.fw.fault, VP_FLT_SYNC_TIMEOUT); /* no intact SYNC for 10 ms */
+    /* outside lockstep a damaged SYNC is a tick of unknown content: it closes an open tick (its
+     * ENC lost), time moves one period, and the ENC behind it steps the core */
+    init_host();
+    vp_sync_t rs = {0, 0};
+    vp_can_frame_t r0[2];
+    vp_encode_sync(&rs, &r0[0]);
+    r0[1] = enc_frame(0, 100u, 100u);
+    assert_int_equal(feed(r0, 2, NULL), 0);
+    rs.counter = 1;
+    vp_can_frame_t r1;
+    vp_encode_sync(&rs, &r1);
+    (void)feed(&r1, 1, NULL); /* tick 1 open, its ENC lost */
+    vp_can_frame_t d2 = r1;
+    d2.data[0] ^= 0x03u; /* damaged: counter 2, as it happens, but the CRC fails */
+    assert_int_equal(feed(&d2, 1, NULL), 1); /* tick 1 closed and answered */
+    assert_int_equal(h.ticks_without_enc, 1);
+    assert_int_equal(h.now_us, 2000u);
+    vp_can_frame_t e2 = enc_frame(2, 100u, 100u);
+    const uint64_t steps_rt = h.steps;
+    (void)feed(&e2, 1, NULL);
+    assert_int_equal(h.steps, steps_rt + 1u);
+    assert_false(h.lockstep);
     assert_int_equal(h.fw.fault, VP_FLT_NONE);
     /* own timer: the lockstep bit of a damaged SYNC is not taken */
     init_host();
