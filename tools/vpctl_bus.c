@@ -47,7 +47,23 @@ static const char *cmd_name(uint8_t code)
 /* what was heard while waiting for an answer, to say why none came */
 typedef struct {
     int sync, fw_alive, fresh, not_ready;
+    int lockstep;   /* the newest intact SYNC has the lockstep flag */
+    uint64_t ticks; /* intact lockstep SYNCs heard: bus time, in io periods */
+    double t0;      /* wall time the command began */
 } heard_t;
+
+/* In lockstep the plant waits for the controller and a loaded machine slows the whole bus, not
+ * the controller's answer: a command's time (-t, default 2 s) is then bus time as well, up to
+ * this many times it in wall time */
+#define VPCTL_LOCKSTEP_WALL_FACTOR 10.0
+
+static heard_t heard_begin(void)
+{
+    heard_t h;
+    memset(&h, 0, sizeof h);
+    h.t0 = now_s();
+    return h;
+}
 
 static void no_answer(const char *what, const heard_t *h)
 {
@@ -89,8 +105,13 @@ static int g_have_fv;
 static void hear(heard_t *h, const vp_can_frame_t *f)
 {
     vp_fresh_t fr;
+    vp_sync_t sy;
     if (f->id == VP_ID_SYNC) {
         h->sync = 1;
+        if (vp_decode_sync(f, &sy) == VP_OK) {
+            h->lockstep = (sy.flags & VP_SYNC_F_LOCKSTEP) != 0;
+            h->ticks += h->lockstep ? 1u : 0u;
+        }
     } else if (f->id == VP_ID_HB(VP_NODE_FW) || f->id == VP_ID_STATUS) {
         h->fw_alive = 1;
     } else if (f->id == VP_ID_FRESH(VP_NODE_FW) && vp_decode_fresh(f, &fr) == VP_OK) {
@@ -121,13 +142,37 @@ static int recv_until(vp_can_frame_t *f, double deadline)
     }
 }
 
+/* one frame within the command's time, heard: 1 received, 0 time up, -1 error (printed). The
+ * time is g_timeout of wall time; on a lockstep bus also g_timeout of bus time (its SYNCs), at
+ * most VPCTL_LOCKSTEP_WALL_FACTOR x g_timeout of wall time */
+static int recv_heard(vp_can_frame_t *f, heard_t *h)
+{
+    for (;;) {
+        double deadline = h->t0 + g_timeout;
+        if (h->lockstep && now_s() >= deadline) {
+            const double bus_s = (double)h->ticks * VP_PERIOD_IO_US * 1e-6;
+            if (bus_s >= g_timeout || now_s() >= h->t0 + VPCTL_LOCKSTEP_WALL_FACTOR * g_timeout) {
+                return 0;
+            }
+            deadline = now_s() + 0.1;
+        }
+        const int r = recv_until(f, deadline);
+        if (r == 1) {
+            hear(h, f);
+        }
+        if (r != 0 || !h->lockstep) {
+            return r;
+        }
+    }
+}
+
 /* the freshness value, from the controller's next FRESH (every 100 ms) unless known. 0 ok */
-static int learn_fv(const char *what, heard_t *h, double deadline)
+static int learn_fv(const char *what, heard_t *h)
 {
     vp_can_frame_t f;
     int r = 1;
-    while (!g_have_fv && (r = recv_until(&f, deadline)) == 1) {
-        hear(h, &f);
+    while (!g_have_fv && (r = recv_heard(&f, h)) == 1) {
+        /* hear() takes the value from FRESH */
     }
     if (g_have_fv) {
         return 0;
@@ -190,10 +235,9 @@ static int send_cmd_frame(vp_cmd_t *m)
     if (bus() != 0) {
         return 1;
     }
-    const double deadline = now_s() + g_timeout;
-    heard_t h = {0, 0, 0, 0};
+    heard_t h = heard_begin();
     for (int sends = 0; sends < 100; sends++) {
-        if (learn_fv(cmd_name(m->cmd), &h, deadline) != 0) {
+        if (learn_fv(cmd_name(m->cmd), &h) != 0) {
             return 1;
         }
         const vp_fv_t used = g_fv;
@@ -204,8 +248,7 @@ static int send_cmd_frame(vp_cmd_t *m)
             return 1;
         }
         int again = 0, r;
-        while (!again && (r = recv_until(&f, deadline)) == 1) {
-            hear(&h, &f);
+        while (!again && (r = recv_heard(&f, &h)) == 1) {
             vp_ack_t a;
             if (f.id == VP_ID_FRESH(VP_NODE_FW) && fv_moved(&used)) {
                 again = 1;
@@ -262,13 +305,12 @@ int send_cmd(uint8_t code, int mode, int have_hz, float hz, int have_gamma, floa
 
 /* one SDO request and its answer; a download (write) is sealed with the freshness value. 0 ok,
  * -1 no answer or error, -2 abort (printed), -3 abort "not fresh" (not printed) */
-static int sdo_once(uint8_t cs, uint16_t index, uint32_t data, uint32_t *out, heard_t *h,
-                    double deadline)
+static int sdo_once(uint8_t cs, uint16_t index, uint32_t data, uint32_t *out, heard_t *h)
 {
     const int download = (cs & 0xE0u) == 0x20u;
     vp_sdo_t q = {VP_NODE_FW, cs, index, 0, data}, a;
     vp_can_frame_t f;
-    if (download && learn_fv("set", h, deadline) != 0) {
+    if (download && learn_fv("set", h) != 0) {
         return -1;
     }
     const vp_fv_t used = g_fv;
@@ -282,8 +324,7 @@ static int sdo_once(uint8_t cs, uint16_t index, uint32_t data, uint32_t *out, he
         return -1;
     }
     int r;
-    while ((r = recv_until(&f, deadline)) == 1) {
-        hear(h, &f);
+    while ((r = recv_heard(&f, h)) == 1) {
         if (f.id != VP_ID_SDO_TX(VP_NODE_FW) || vp_decode_sdo(&f, false, &a) != VP_OK ||
             a.index != index) {
             continue;
@@ -316,11 +357,10 @@ int sdo(uint8_t cs, uint16_t index, uint32_t data, uint32_t *out)
     if (bus() != 0) {
         return -1;
     }
-    const double deadline = now_s() + g_timeout;
-    heard_t h = {0, 0, 0, 0};
+    heard_t h = heard_begin();
     int rc = -3;
     for (int tries = 0; tries < 3 && rc == -3; tries++) {
-        rc = sdo_once(cs, index, data, out, &h, deadline);
+        rc = sdo_once(cs, index, data, out, &h);
     }
     if (rc == -3) {
         fprintf(stderr, "vpctl: SDO write refused as not fresh three times (abort 0x%08X)\n",

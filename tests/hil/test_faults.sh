@@ -11,13 +11,15 @@ W=$(mktemp -d /tmp/vp-flt.XXXXXX)
 trap 'kill -CONT ${PL_PID:-} 2>/dev/null || true; kill -TERM ${PL_PID:-} ${FW_PID:-} 2>/dev/null || true; rm -rf "$W"' EXIT
 TOL=${TOL:-0.5}
 
+# commands with 10 s for their answer: after a scenario the plant may pace in real time
+# (degraded), where a starved sandbox (ctest -j4 on 2 cores) answers late
 lock() {
   CTL -t 20 wait idle || fail "controller not idle before start: $1"
-  CTL start 15 0
+  CTL -t 10 start 15 0
   CTL -t 60 wait locked "$TOL" 0 1 || fail "no lock: $1"
 }
 recover() {
-  CTL reset
+  CTL -t 10 reset
   lock "recovery after $1"
   ok "$1: reset + start recovered lock"
 }
@@ -52,7 +54,7 @@ start_fw "$W" -i vcan0 --summary "$W/fw2.json"
 line=$(CTL -t 20 status -n 1) || fail "restarted firmware silent"
 if grep -q "fault=DRIVE_WDG" <<<"$line"; then
   ok "restarted firmware saw the plant's drive watchdog trip: $line"
-  CTL reset
+  CTL -t 10 reset
 fi
 CTL -t 10 wait idle || fail "restarted firmware not idle"
 torque_off 30

@@ -117,14 +117,14 @@ fi
   || fail "--rt 0 -> 2 (got $rc)" "$(cat "$W/e")"
 # --rt: COMMAND (in UML mode the UML kernel's host processes) runs SCHED_FIFO where permitted
 if chrt -f 10 true 2>/dev/null; then
-  "$VR" --rt 10 -- sleep 4 >/dev/null 2>&1 &
+  "$VR" --rt 10 -- sleep 8 >/dev/null 2>&1 &
   vr=$!
   pol=""
   for _ in $(seq 1 30); do
     sleep 0.5
     # UML mode: the kernel's host processes (their umid names vcan-run's pid); host mode: children
     for c in $(pgrep -f "umid=vcan-run-[A-Za-z0-9]*-$vr( |\$)") $(pgrep -P "$vr" -x sleep); do
-      pol+=$(chrt -p "$c" 2>&1)
+      pol+=$(chrt -p "$c" 2>/dev/null) # one gone between pgrep and chrt: the next round
     done
     [ -z "$pol" ] || break
   done

@@ -48,10 +48,18 @@ MON_PID=""
 kill -CONT "$PL_PID"
 n=$(wc -l <"$W/mon.json")
 [ "$n" -ge 8 ] || fail "vp-mon --json: $n lines in 6 s at 0.5 s"
-first=$(sed -n 4p "$W/mon.json")   # 1.5 s in, before the stall
+# before the stall (lines 1-4: 0.5-2 s in) one interval at least LOCKED without alarms: vp-mon's
+# alarms are of wall time, and a sandbox starved by the host (ctest -j4 on 2 cores) can leave
+# the lockstep bus still for most of a second in any one of them
+first=$(sed -n 4p "$W/mon.json")
+clean=0
+for i in 1 2 3 4; do
+  l=$(sed -n "${i}p" "$W/mon.json")
+  if grep -q '"state":"LOCKED"' <<<"$l" && grep -q '"alarms":\[\]' <<<"$l"; then clean=1; fi
+done
 last=$(tail -n 1 "$W/mon.json")
 grep -q '"state":"LOCKED"' <<<"$first" || fail "before the stall: not LOCKED: ${first:0:400}"
-grep -q '"alarms":\[\]' <<<"$first" || fail "before the stall: alarms: $(grep -o '"alarms":\[[^]]*\]' <<<"$first")"
+[ $clean = 1 ] || fail "before the stall: alarms in every interval, the last: $(grep -o '"alarms":\[[^]]*\]' <<<"$first")"
 grep -q '"monitor_dropped":0' <<<"$last" || fail "vp-mon lost frames"
 for a in 'FW FAULT, fault SYNC_TIMEOUT' 'PLANT heartbeat lost' 'SYNC silent'; do
   grep -q "\"$a" <<<"$last" || fail "after the stall: no alarm '$a': $(grep -o '"alarms":\[[^]]*\]' <<<"$last")"
