@@ -24,7 +24,9 @@ int bus(void)
         return 0;
     }
     char err[256];
-    hal_socketcan_opts_t so = {0};
+    /* the whole 1 kHz bus comes in; a vpctl the machine leaves unscheduled for a while must
+     * still find its ACK queued: 8 MiB, as vp-mon (the default holds about 0.1 s of the bus) */
+    hal_socketcan_opts_t so = {.rcvbuf_bytes = 8 << 20};
     if (hal_socketcan_open(&g_can, g_iface, &so, err, sizeof err) != 0) {
         fprintf(stderr, "vpctl: %s\n", err);
         return -1;
