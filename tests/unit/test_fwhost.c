@@ -31,6 +31,15 @@ static vp_can_frame_t sync_frame(uint8_t counter)
     return f;
 }
 
+/* a real-time plant's SYNC: no lockstep flag */
+static vp_can_frame_t rt_sync_frame(uint8_t counter)
+{
+    vp_sync_t s = {counter & 0x0Fu, 0};
+    vp_can_frame_t f;
+    vp_encode_sync(&s, &f);
+    return f;
+}
+
 static vp_can_frame_t enc_frame(uint8_t counter, uint32_t c2, uint32_t c3)
 {
     vp_enc_t e;
@@ -338,14 +347,9 @@ static void test_damaged_sync(void **s)
     /* outside lockstep a damaged SYNC is a tick of unknown content: it closes an open tick (its
      * ENC lost), time moves one period, and the ENC behind it steps the core */
     init_host();
-    vp_sync_t rs = {0, 0};
-    vp_can_frame_t r0[2];
-    vp_encode_sync(&rs, &r0[0]);
-    r0[1] = enc_frame(0, 100u, 100u);
+    vp_can_frame_t r0[2] = {rt_sync_frame(0), enc_frame(0, 100u, 100u)};
     assert_int_equal(feed(r0, 2, NULL), 0);
-    rs.counter = 1;
-    vp_can_frame_t r1;
-    vp_encode_sync(&rs, &r1);
+    vp_can_frame_t r1 = rt_sync_frame(1);
     (void)feed(&r1, 1, NULL); /* tick 1 open, its ENC lost */
     vp_can_frame_t d2 = r1;
     d2.data[0] ^= 0x03u; /* damaged: counter 2, as it happens, but the CRC fails */
@@ -360,9 +364,7 @@ static void test_damaged_sync(void **s)
     assert_int_equal(h.fw.fault, VP_FLT_NONE);
     /* own timer: the lockstep bit of a damaged SYNC is not taken */
     init_host();
-    vp_sync_t rt = {0, 0};
-    vp_can_frame_t f;
-    vp_encode_sync(&rt, &f);
+    vp_can_frame_t f = rt_sync_frame(0);
     fwhost_timer_rx(&h, &f);
     assert_true(h.seen_sync);
     assert_false(h.lockstep);
@@ -674,10 +676,7 @@ static void test_realtime_silence_is_time(void **s)
 {
     (void)s;
     init_host();
-    vp_sync_t sy = {0, 0};
-    vp_can_frame_t b0[2];
-    vp_encode_sync(&sy, &b0[0]);
-    b0[1] = enc_frame(0, 100u, 100u);
+    vp_can_frame_t b0[2] = {rt_sync_frame(0), enc_frame(0, 100u, 100u)};
     assert_int_equal(feed(b0, 2, NULL), 0);
     assert_false(h.lockstep);
     vp_can_frame_t tx[FWHOST_TX_MAX];
