@@ -7,7 +7,10 @@
 # usage: test_lockstep.sh BIN_DIR   (inside tools/vcan-run)
 # env: TICKS (10000), KEEP=DIR (keep the logs and summaries there),
 #      STALL="plant|fw SECONDS AT_SECONDS" (SIGSTOP that process for SECONDS,
-#      AT_SECONDS after the plant started: a slow peer must be waited for)
+#      AT_SECONDS after the plant started: a slow peer must be waited for; both
+#      dead-peer timeouts are then set SECONDS + 6 s and + 8 s, so that a stall
+#      stretched by a loaded host (the stopped process runs again only when the
+#      host schedules it) stays a slow peer, never a dead one)
 set -euo pipefail
 BIN=$1
 . "$(dirname "$0")/lib.sh"
@@ -19,13 +22,18 @@ else
   trap 'rm -rf "$W"' EXIT
 fi
 
-# --seed 0: the boot token vp-loop's controller has, so that the logs can be byte-identical
-start_fw "$W" -i vcan0 --autostart 15,0 -l "$W/fw.log" --summary "$W/fw.json" --seed 0
-t0=$(date +%s.%N)
-"$BIN/vp-plant" -i vcan0 -n "$TICKS" -l "$W/vcan.log" --summary "$W/plant.json" -q &
-PL_PID=$!
+PL_OPT=() FW_OPT=()
 if [ -n "${STALL:-}" ]; then
   read -r who secs at <<<"$STALL"
+  PL_OPT=(--lockstep-timeout $(((secs + 6) * 1000)))
+  FW_OPT=(--peer-timeout $(((secs + 8) * 1000)))
+fi
+# --seed 0: the boot token vp-loop's controller has, so that the logs can be byte-identical
+start_fw "$W" -i vcan0 --autostart 15,0 -l "$W/fw.log" --summary "$W/fw.json" --seed 0 "${FW_OPT[@]}"
+t0=$(date +%s.%N)
+"$BIN/vp-plant" -i vcan0 -n "$TICKS" -l "$W/vcan.log" --summary "$W/plant.json" -q "${PL_OPT[@]}" &
+PL_PID=$!
+if [ -n "${STALL:-}" ]; then
   pid=$PL_PID; [ "$who" = fw ] && pid=$FW_PID
   sleep "$at"
   kill -0 "$PL_PID" 2>/dev/null || fail "the run ended before the stall (raise TICKS or lower AT)"
