@@ -176,6 +176,18 @@ void bench_apply_sets(vp_fw_params_t *fp)
 
 /* one closed-loop run of the cell from rest; baseline: the figures over the last 3 s whatever
  * the state (it rarely meets the lock criterion), else from the lock instant while LOCKED */
+static FILE *g_trace; /* --trace: the design's run of --cell, one CSV row per tick */
+
+static void trace_row(const fx_t *fx, double t)
+{
+    const vp_fw_t *fw = &fx->fw;
+    fprintf(g_trace, "%.3f,%s,%.5f,%.5f,%.3f,%.3f,%.3f,%.3f,%.3f,%.2f,%.2f,%u\n", t,
+            vp_state_str(fw->state), fx_gamma_true_err_deg(fx, 0.0),
+            (double)fw->gamma_err * VP_DEG_PER_RAD, (double)fw->tau[0], (double)fw->tau[1],
+            (double)fw->u_ff[0], (double)fw->u_ff[1], fx->omega_true[VP_CH3], (double)fw->stiff,
+            (double)fw->soft, (unsigned)fw->stiff_events);
+}
+
 static int run_one(const cell_t *c, int baseline, double dur, result_t *r)
 {
     static fx_t fx;
@@ -207,6 +219,9 @@ static int run_one(const cell_t *c, int baseline, double dur, result_t *r)
         const double tq = fmax(fabs((double)fx.fw.tau[0]), fabs((double)fx.fw.tau[1]));
         r->tau_peak = fmax(r->tau_peak, tq);
         nsat += tq >= tlim;
+        if (g_trace && !baseline) {
+            trace_row(&fx, t);
+        }
         if (r->t_lock < 0 && fx.fw.state == VP_ST_LOCKED) {
             r->t_lock = t;
         }
@@ -311,6 +326,10 @@ static void usage(FILE *o)
             "  -j N           processes (default 2)\n"
             "  --duration S   simulated seconds per cell (default 6)\n"
             "  --csv FILE     one row per cell\n"
+            "  --trace FILE   --cell: the controller's run tick by tick as CSV (t_s, state,\n"
+            "                 gamma error from the truth and as estimated deg, torque commands\n"
+            "                 and their AFC parts N m, master speed rad/s, stiff and soft factor,\n"
+            "                 stiff episodes)\n"
             "  --set NAME=VALUE  a controller parameter (fw_params.def) for the design's runs,\n"
             "                 e.g. the earlier behaviour of a feature (repeatable, up to 16)\n"
             "  --cell K2F,M1F,JF,LAG_MS,COULF,LINES,TAUF   one cell only (TAUF: drive limit\n"
@@ -355,6 +374,8 @@ static int parse_args(int argc, char **argv, opts_t *o)
             if (add_set(argv[++i]) != 0) {
                 return 2;
             }
+        } else if (strcmp(argv[i], "--trace") == 0 && i + 1 < argc) {
+            o->trace = argv[++i];
         } else if (strcmp(argv[i], "--csv") == 0 && i + 1 < argc) {
             o->csv = argv[++i];
         } else if (strcmp(argv[i], "--cell") == 0 && i + 1 < argc) {
@@ -407,7 +428,7 @@ static int run_cells(const cell_t *cells, size_t n, const opts_t *o, result_t *r
                     _exit(1);
                 }
             }
-            _exit(0);
+            _exit(g_trace && fflush(g_trace) != 0 ? 1 : 0);
         }
         if (pid < 0) {
             perror("fork");
@@ -441,13 +462,30 @@ int main(int argc, char **argv)
     static cell_t cells[4096];
     static result_t res[4096];
     size_t n = 1;
+    if (o.trace && !o.have_one) {
+        fprintf(stderr, "bench_variation: --trace goes with --cell\n");
+        return 2;
+    }
+    if (o.trace) {
+        g_trace = fopen(o.trace, "w");
+        if (!g_trace) {
+            fprintf(stderr, "bench_variation: --trace %s: %s\n", o.trace, strerror(errno));
+            return 2;
+        }
+        fputs("t_s,state,gerr_true_deg,gerr_est_deg,tau2_nm,tau3_nm,ff2_nm,ff3_nm,w3_rad_s,"
+              "stiff,soft,episodes\n",
+              g_trace);
+        fflush(g_trace);
+    }
     if (o.have_one) {
         cells[0] = o.one;
     } else {
         n = make_cells(o.grid, o.quick, cells, sizeof cells / sizeof cells[0]);
     }
-    if (run_cells(cells, n, &o, res) != 0) {
-        return 1;
+    rc = run_cells(cells, n, &o, res) != 0 ? 1 : report(cells, res, n, &o);
+    if (g_trace && fclose(g_trace) != 0) {
+        fprintf(stderr, "bench_variation: --trace %s: %s\n", o.trace, strerror(errno));
+        rc = rc ? rc : 1;
     }
-    return report(cells, res, n, &o);
+    return rc;
 }

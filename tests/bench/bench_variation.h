@@ -49,6 +49,7 @@ typedef struct {
     int grid, quick, baseline, jobs, events, starts;
     double dur;
     const char *csv;
+    const char *trace; /* --trace FILE (--cell only) */
     cell_t one;
     int have_one;
 } opts_t;
