@@ -147,6 +147,11 @@ static bool sync_ok(const vp_can_frame_t *f)
     return is_sync(f) && is_tick_frame(f);
 }
 
+bool fwhost_sync_intact(const vp_can_frame_t *f)
+{
+    return sync_ok(f);
+}
+
 bool fwhost_autostart_due(const fwhost_t *h, const vp_can_frame_t *f)
 {
     return sync_ok(f) && h->autostart && h->fw.state == VP_ST_IDLE;

@@ -113,6 +113,9 @@ typedef struct {
 #define FWHOST_DAMAGED_RUN_MAX 16u
 
 int fwhost_init(fwhost_t *h, const vp_fw_params_t *p);
+/* an intact SYNC (format and E2E CRC): the only kind that sets the clock, the lockstep flag or,
+ * on the controller's own timer, trims the timer's phase to its arrival */
+bool fwhost_sync_intact(const vp_can_frame_t *f);
 /* the START of --autostart goes in ahead of this frame: an intact SYNC, the controller idle */
 bool fwhost_autostart_due(const fwhost_t *h, const vp_can_frame_t *f);
 /* request a START at the first tick, injected as a CMD frame (same path as a tool's) */

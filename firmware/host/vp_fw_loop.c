@@ -150,8 +150,7 @@ void vp_fw_run_timer(fw_prog_t *p)
                 return;
             }
             if (r == HAL_RECV_FRAME) {
-                if (f.id == VP_ID_SYNC &&
-                    !(f.flags & (VP_CAN_F_EXT | VP_CAN_F_RTR | VP_CAN_F_ERR))) {
+                if (fwhost_sync_intact(&f)) { /* a damaged one may be another sender's */
                     fwhost_timer_sync(t, hal_clock_now_ns()); /* as received: its arrival time */
                 }
                 rx_record(p, &f);

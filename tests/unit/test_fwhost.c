@@ -283,6 +283,11 @@ static vp_can_frame_t damaged_sync(uint8_t counter)
 
 static void test_damaged_sync(void **s)
 {
+    /* only an intact SYNC trims the own timer (vp_fw_loop) or sets the clock */
+    vp_can_frame_t good = sync_frame(4), bad = damaged_sync(4), enc = enc_frame(4, 1u, 2u);
+    assert_true(fwhost_sync_intact(&good));
+    assert_false(fwhost_sync_intact(&bad));
+    assert_false(fwhost_sync_intact(&enc));
     (void)s;
     init_host();
     for (uint8_t k = 0; k < 4; k++) {
