@@ -1,6 +1,6 @@
 # The firmware on a Linux host: when to step the core (fwhost, no I/O) and the
 # vp-fw program binding it to SocketCAN.
-add_library(vp_fwhost STATIC fwhost.c fwhost_params.c)
+add_library(vp_fwhost STATIC fwhost.c fwhost_timer.c fwhost_params.c)
 target_include_directories(vp_fwhost PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(vp_fwhost PUBLIC vp_fw vp_proto)
 target_compile_options(vp_fwhost PRIVATE ${VP_WARNINGS})
