@@ -174,8 +174,6 @@ void bench_apply_sets(vp_fw_params_t *fp)
     }
 }
 
-/* one closed-loop run of the cell from rest; baseline: the figures over the last 3 s whatever
- * the state (it rarely meets the lock criterion), else from the lock instant while LOCKED */
 static FILE *g_trace; /* --trace: the design's run of --cell, one CSV row per tick */
 
 static void trace_row(const fx_t *fx, double t)
@@ -188,6 +186,8 @@ static void trace_row(const fx_t *fx, double t)
             (double)fw->soft, (unsigned)fw->stiff_events);
 }
 
+/* one closed-loop run of the cell from rest; baseline: the figures over the last 3 s whatever
+ * the state (it rarely meets the lock criterion), else from the lock instant while LOCKED */
 static int run_one(const cell_t *c, int baseline, double dur, result_t *r)
 {
     static fx_t fx;
