@@ -12,7 +12,7 @@ if(TARGET vp_fw AND TARGET vp_fx)
   target_link_libraries(bench_variation PRIVATE vp_fx vp_params_text vp_common m)
   target_compile_options(bench_variation PRIVATE ${VP_WARNINGS})
   # its --trace agrees with its table (the tool, not a figure)
-  add_test(NAME bench.variation_trace COMMAND ${CMAKE_CURRENT_LIST_DIR}/test_variation_trace.sh
+  add_test(NAME bench.variation_trace COMMAND ${CMAKE_CURRENT_LIST_DIR}/../tools/test_bench_variation_trace.sh
                                               $<TARGET_FILE:bench_variation>)
   set_tests_properties(bench.variation_trace PROPERTIES LABELS "tools" TIMEOUT 120)
   # soak: the closed loop in process for a long simulated time (24 h: 86.4 M ticks)

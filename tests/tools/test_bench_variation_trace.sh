@@ -2,7 +2,7 @@
 # bench_variation --cell --trace: the per-tick CSV agrees with the cell's table row (the RMS and
 # peak of the truth column over the LOCKED rows from the first lock, the time to lock), has one
 # row per tick, and a bad use is refused.
-# usage: test_variation_trace.sh BENCH_VARIATION
+# usage: test_bench_variation_trace.sh BENCH_VARIATION
 set -euo pipefail
 B=$1
 W=$(mktemp -d /tmp/vp-trace.XXXXXX)
