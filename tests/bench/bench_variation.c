@@ -456,12 +456,6 @@ int main(int argc, char **argv)
     if (rc != 0) {
         return rc == 1 ? 0 : 2;
     }
-    if (o.events) {
-        return run_events(o.starts);
-    }
-    static cell_t cells[4096];
-    static result_t res[4096];
-    size_t n = 1;
     if (o.trace && !o.have_one) {
         fprintf(stderr, "bench_variation: --trace goes with --cell\n");
         return 2;
@@ -477,6 +471,12 @@ int main(int argc, char **argv)
               g_trace);
         fflush(g_trace);
     }
+    if (o.events) {
+        return run_events(o.starts);
+    }
+    static cell_t cells[4096];
+    static result_t res[4096];
+    size_t n = 1;
     if (o.have_one) {
         cells[0] = o.one;
     } else {

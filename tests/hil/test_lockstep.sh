@@ -6,7 +6,7 @@
 # option: in lockstep the firmware never turns wall-clock silence into time.
 # usage: test_lockstep.sh BIN_DIR   (inside tools/vcan-run)
 # env: TICKS (10000), KEEP=DIR (keep the logs and summaries there),
-#      STALL="plant|fw SECONDS AT_SECONDS" (SIGSTOP that process for SECONDS,
+#      STALL="plant|fw SECONDS AT_SECONDS" (SIGSTOP that process for SECONDS (whole),
 #      AT_SECONDS after the plant started: a slow peer must be waited for; both
 #      dead-peer timeouts are then set SECONDS + 6 s and + 8 s, so that a stall
 #      stretched by a loaded host (the stopped process runs again only when the

@@ -40,8 +40,10 @@ run_case() { # name, hold after lock (s), skip after lock (s), plant options...
   # on until skip + hold simulated seconds after the lock (lockstep: the plant's pace)
   local until i
   until=$(awk -v t="$(plant_t "$W/$name.csv")" -v h="$hold" -v s="$skip" 'BEGIN { print t + s + h + 0.3 }')
-  for i in $(seq 1 600); do
+  # up to 10 min of wall time: the load phase runs it beside stress-ng (quiet: about 10 s)
+  for i in $(seq 1 3000); do
     awk -v a="$(plant_t "$W/$name.csv")" -v b="$until" 'BEGIN { exit !(a >= b) }' && break
+    [ "$i" -lt 3000 ] || fail "$name: the plant did not reach $until s of simulated time in 10 min"
     sleep 0.2
   done
   CTL -t 10 wait locked >/dev/null || fail "$name: lock not held"
