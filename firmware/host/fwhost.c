@@ -139,21 +139,16 @@ static bool from_plant(const vp_can_frame_t *f)
 }
 
 /* an intact SYNC (format and CRC): only these set the clock from their counter, the lockstep
- * flag, seen_sync and the autostart, and are compared for re-ask copies. A damaged one's counter
- * or flag bits may be the damaged ones (damaged_sync) */
-static bool sync_ok(const vp_can_frame_t *f)
+ * flag, seen_sync and the autostart, trim the own timer (vp_fw_loop), and are compared for
+ * re-ask copies. A damaged one's counter or flag bits may be the damaged ones (damaged_sync) */
+bool fwhost_sync_intact(const vp_can_frame_t *f)
 {
     return is_sync(f) && is_tick_frame(f);
 }
 
-bool fwhost_sync_intact(const vp_can_frame_t *f)
-{
-    return sync_ok(f);
-}
-
 bool fwhost_autostart_due(const fwhost_t *h, const vp_can_frame_t *f)
 {
-    return sync_ok(f) && h->autostart && h->fw.state == VP_ST_IDLE;
+    return fwhost_sync_intact(f) && h->autostart && h->fw.state == VP_ST_IDLE;
 }
 
 /* the tick clock: time advances by the SYNC count, lost SYNCs included; a repeated counter
@@ -223,7 +218,7 @@ static size_t drop_copies(fwhost_t *h, vp_can_frame_t *b, size_t n)
             have_prev = false;
             copy = false;
         }
-        if (sync_ok(&f)) {
+        if (fwhost_sync_intact(&f)) {
             copy = have_prev && vp_frame_same(&f, &prev) && !prev_worked;
             if (copy) {
                 h->repeat_frames++;
@@ -246,7 +241,7 @@ size_t fwhost_drop_stale(fwhost_t *h, vp_can_frame_t *b, size_t n)
     n = drop_copies(h, b, n);
     size_t last = n; /* the newest intact SYNC */
     for (size_t i = n; i-- > 0;) {
-        if (sync_ok(&b[i])) {
+        if (fwhost_sync_intact(&b[i])) {
             last = i;
             break;
         }
@@ -350,7 +345,7 @@ static void autostart_cmd(fwhost_t *h)
  * 16 ticks on looks the same, but those ticks were counted (last_sync_newest cleared) */
 static bool sync_copy(const fwhost_t *h, const vp_can_frame_t *f)
 {
-    return sync_ok(f) && h->lockstep && h->last_sync_newest && !h->plant_lost &&
+    return fwhost_sync_intact(f) && h->lockstep && h->last_sync_newest && !h->plant_lost &&
            vp_frame_same(f, &h->last_sync);
 }
 
@@ -372,6 +367,14 @@ static size_t reask(fwhost_t *h, vp_can_frame_t *tx, size_t cap)
     return 0;
 }
 
+/* a new burst (an intact or damaged SYNC, a plant's boot-up): the frames that follow are no
+ * copy of a worked or open tick */
+static void copies_off(fwhost_t *h)
+{
+    h->repeat = false;
+    h->dedupe = false;
+}
+
 /* A SYNC that came damaged (its CRC fails) marks a new burst all the same: what follows is no
  * copy's rest. In lockstep its tick is left unworked: the core takes no sensor frame without its
  * SYNC, and the plant's re-ask brings the burst again (an exact run stays exact). Outside
@@ -385,13 +388,9 @@ static size_t damaged_sync(fwhost_t *h, const vp_can_frame_t *f, vp_can_frame_t 
     size_t n = 0;
     h->damaged_syncs++;
     h->damaged_run++;
-    h->repeat = false;
-    h->dedupe = false;
+    copies_off(h);
     if (h->seen_sync && (!h->lockstep || h->damaged_run > FWHOST_DAMAGED_RUN_MAX)) {
-        if (h->tick_open) {
-            h->ticks_without_enc++;
-            n = step(h, tx, cap);
-        }
+        n = fwhost_close_tick(h, tx, cap);
         h->now_us += h->io_us;
         h->last_sync_counter = (uint8_t)((h->last_sync_counter + 1u) & 0x0Fu);
         h->last_sync_newest = false;
@@ -410,10 +409,9 @@ size_t fwhost_on_frame(fwhost_t *h, const vp_can_frame_t *f, vp_can_frame_t *tx,
     }
     if (plant_bootup(f)) {
         h->last_sync_newest = false; /* a new plant: nothing it sends is a copy of the old one */
-        h->repeat = false;
-        h->dedupe = false;
+        copies_off(h);
     }
-    if (is_sync(f) && !sync_ok(f)) {
+    if (is_sync(f) && !fwhost_sync_intact(f)) {
         return damaged_sync(h, f, tx, cap);
     }
     if (!is_sync(f) && plant_burst_frame(f) &&
@@ -424,15 +422,10 @@ size_t fwhost_on_frame(fwhost_t *h, const vp_can_frame_t *f, vp_can_frame_t *tx,
     if (sync_copy(h, f)) {
         return reask(h, tx, cap);
     }
-    if (sync_ok(f)) {
-        h->repeat = false;
-        h->dedupe = false;
+    if (fwhost_sync_intact(f)) {
+        copies_off(h);
         h->last_sync = *f;
-        if (h->tick_open) {
-            /* the previous tick never closed (its ENC was lost): run it anyway */
-            h->ticks_without_enc++;
-            n = step(h, tx, cap);
-        }
+        n = fwhost_close_tick(h, tx, cap); /* the previous tick never closed (ENC lost): run it */
         if (fwhost_autostart_due(h, f)) {
             /* the first SYNC once the controller is up and idle */
             autostart_cmd(h);
@@ -482,7 +475,7 @@ static void compact_kept(fwhost_t *h)
 {
     size_t last = h->nrx;
     for (size_t i = h->nrx; i-- > 0;) {
-        if (sync_ok(&h->rx[i])) {
+        if (fwhost_sync_intact(&h->rx[i])) {
             last = i;
             break;
         }
@@ -492,7 +485,7 @@ static void compact_kept(fwhost_t *h)
     }
     size_t carrier = h->nrx;
     for (size_t i = 0; i < last; i++) {
-        if (sync_ok(&h->rx[i])) {
+        if (fwhost_sync_intact(&h->rx[i])) {
             carrier = i;
         }
     }
@@ -516,7 +509,7 @@ void fwhost_timer_rx(fwhost_t *h, const vp_can_frame_t *f)
     if (fwhost_autostart_due(h, f)) {
         autostart_cmd(h);
     }
-    if (sync_ok(f)) {
+    if (fwhost_sync_intact(f)) {
         h->seen_sync = true;
         h->lockstep = (f->data[0] & VP_SYNC_F_LOCKSTEP) != 0;
     }
