@@ -8,7 +8,7 @@ set -euo pipefail
 B=$1
 W=$(mktemp -d /tmp/vp-trace.XXXXXX)
 trap 'rm -rf "$W"' EXIT
-fail() { echo "FAIL: $*" >&2; exit 1; }
+. "$(dirname "$0")/../lib.sh"
 "$B" --cell 1,1,1,1,1,4096,0 --duration 4 --trace "$W/t.csv" >"$W/out"
 row=$(grep '^1.00 ' "$W/out") || fail "no table row"
 read -r lock rms peak tpk_tab < <(awk -F'|' '{ split($3, a, " "); print a[1], a[2], a[3], a[4] }' <<<"$row")
@@ -27,12 +27,7 @@ tau=$(awk -F, 'NR > 1 { for (i = 5; i <= 6; i++) { a = $i < 0 ? -$i : $i; if (a 
   END { printf "%.1f", m }' "$W/t.csv")
 [ "$tau" = "$tpk_tab" ] || fail "trace peak torque $tau N m, table $tpk_tab"
 echo "ok: trace of 4000 ticks; lock $tl s, RMS $trms deg, peak $tpk deg, peak torque $tau N m as in the table"
-if "$B" --grid --trace "$W/x.csv" >/dev/null 2>"$W/err"; then fail "--trace without --cell taken"; fi
-grep -q -- "--trace goes with --cell" "$W/err" || fail "no reason given: $(cat "$W/err")"
-if "$B" --events --trace "$W/x.csv" >/dev/null 2>"$W/err"; then fail "--events --trace taken"; fi
-grep -q -- "--trace goes with --cell" "$W/err" || fail "no reason given: $(cat "$W/err")"
-if "$B" --cell 1,1,1,1,1,4096,0 --trace /nonexistent/dir/t.csv >/dev/null 2>"$W/err"; then
-  fail "an unwritable trace taken"
-fi
-grep -q "No such file" "$W/err" || fail "no reason given: $(cat "$W/err")"
+expect_exit 2 "--trace goes with --cell" "$B" --grid --trace "$W/x.csv"
+expect_exit 2 "--trace goes with --cell" "$B" --events --trace "$W/x.csv"
+expect_exit 2 "--trace /nonexistent/dir/t.csv: No such file" "$B" --cell 1,1,1,1,1,4096,0 --trace /nonexistent/dir/t.csv
 echo "ok: --trace with --grid, with --events and to an unwritable file refused with the reason"
