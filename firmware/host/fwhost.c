@@ -114,7 +114,8 @@ static bool is_tick_frame(const vp_can_frame_t *f)
         vp_sync_t m;
         return vp_decode_sync(f, &m) == VP_OK;
     }
-    case VP_ID_ENC: {
+    case VP_ID_ENC:
+    case VP_ID_ENCF: {
         vp_enc_t m;
         return vp_decode_enc(f, &m) == VP_OK;
     }
@@ -437,7 +438,7 @@ size_t fwhost_on_frame(fwhost_t *h, const vp_can_frame_t *f, vp_can_frame_t *tx,
         return n;
     }
     append(h, f);
-    if (data && f->id == VP_ID_ENC && h->tick_open) {
+    if (data && vp_id_is_enc(f->id) && h->tick_open) {
         n = step(h, tx, cap);
     }
     return n;
@@ -527,7 +528,7 @@ static size_t open_sync(const fwhost_t *h)
         }
         for (size_t k = i + 1u; k < h->nrx; k++) {
             vp_enc_t e;
-            if (is_data(&h->rx[k]) && h->rx[k].id == VP_ID_ENC &&
+            if (is_data(&h->rx[k]) && vp_id_is_enc(h->rx[k].id) &&
                 vp_decode_enc(&h->rx[k], &e) == VP_OK && e.counter == sy.counter) {
                 return h->nrx;
             }

@@ -17,7 +17,7 @@ static const hal_can_filter_t vp_mcu_rx_filters[] = {
     {VP_ID_ACC, 0x7FCu},                /* 0x281 ACC, 0x282 own STATUS */
     {VP_ID_DISP, 0x7FCu},               /* 0x381 (a tick frame for the stale-tick rule), ORBIT */
     {VP_ID_LOOP, 0x7FFu},               /* 0x482 own LOOP */
-    {VP_ID_ACK, 0x7FFu},                /* 0x1C2 own ACK */
+    {VP_ID_ENCF, 0x7FCu},               /* 0x1C1 ENCF (interpolating input), 0x1C2 own ACK */
     {VP_ID_FRESH(0), 0x7FCu},           /* 0x2C1 the plant's epoch token, 0x2C2 own FRESH */
     {VP_ID_CMD, 0x7FFu},                /* 0x202 */
     {VP_ID_SDO_RX(VP_NODE_FW), 0x7FFu}, /* 0x602 */

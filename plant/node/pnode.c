@@ -158,8 +158,10 @@ size_t vp_pnode_begin_tick(vp_pnode_t *pn, vp_can_frame_t *tx, size_t cap)
     }
 
     vp_enc_t e;
-    e.count[0] = s.enc_count[0] & 0x00FFFFFFu;
-    e.count[1] = s.enc_count[1] & 0x00FFFFFFu;
+    e.frac_bits = pn->plant.p.enc_interp ? (uint8_t)VP_ENCF_FRAC_BITS : 0u;
+    for (int i = 0; i < 2; i++) { /* ENCF: the counter in 1/16 count, 20 bits of whole counts */
+        e.count[i] = ((s.enc_count[i] << e.frac_bits) | s.enc_sub[i]) & 0x00FFFFFFu;
+    }
     e.counter = pn->sync_counter;
     e.flags = (uint8_t)((s.enc_index[0] ? VP_ENC_F_INDEX2 : 0u) |
                         (s.enc_index[1] ? VP_ENC_F_INDEX3 : 0u));

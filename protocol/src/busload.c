@@ -15,7 +15,7 @@ size_t vp_frame_set_default(uint32_t io_period_us, vp_frame_desc_t *out, size_t 
     const uint32_t io = (io_period_us != 0u) ? io_period_us : VP_PERIOD_IO_US;
     const vp_frame_desc_t set[] = {
         {"SYNC", VP_ID_SYNC, VP_DLC_SYNC, io},
-        {"ENC", VP_ID_ENC, VP_DLC_ENC, io},
+        {"ENCF", VP_ID_ENCF, VP_DLC_ENCF, io},
         {"ACC", VP_ID_ACC, VP_DLC_ACC, io * VP_ACC_DIV},
         {"TORQUE", VP_ID_TORQUE, VP_DLC_TORQUE, io},
         {"STATUS", VP_ID_STATUS, VP_DLC_STATUS, VP_PERIOD_STATUS_US},
@@ -28,7 +28,9 @@ size_t vp_frame_set_default(uint32_t io_period_us, vp_frame_desc_t *out, size_t 
         {"HB_TOOL", VP_ID_HB(VP_NODE_TOOL), VP_DLC_HB, VP_PERIOD_HB_US},
         {"FRESH_PLANT", VP_ID_FRESH(VP_NODE_PLANT), VP_DLC_FRESH, VP_PERIOD_HB_US},
         {"FRESH_FW", VP_ID_FRESH(VP_NODE_FW), VP_DLC_FRESH, VP_PERIOD_HB_US},
-        /* sporadic: listed, not part of the cyclic load */
+        /* sporadic: listed, not part of the cyclic load (ENC: what a plain counter input sends
+         * instead of ENCF, the same size) */
+        {"ENC", VP_ID_ENC, VP_DLC_ENC, 0u},
         {"CMD", VP_ID_CMD, VP_DLC_CMD, 0u},
         {"ACK", VP_ID_ACK, VP_DLC_ACK, 0u},
         {"EMCY_PLANT", VP_ID_EMCY(VP_NODE_PLANT), VP_DLC_EMCY, 0u},
@@ -68,6 +70,7 @@ unsigned vp_id_sender(uint32_t id)
     switch (id) {
     case VP_ID_SYNC:
     case VP_ID_ENC:
+    case VP_ID_ENCF:
     case VP_ID_ACC:
     case VP_ID_DISP:
     case VP_ID_HB(VP_NODE_PLANT):

@@ -102,11 +102,11 @@ vp_rc_t vp_decode_sync(const vp_can_frame_t *f, vp_sync_t *m)
     return rc;
 }
 
-/* ---- ENC ------------------------------------------------------------------- */
+/* ---- ENC, ENCF ------------------------------------------------------------ */
 
 void vp_encode_enc(const vp_enc_t *m, vp_can_frame_t *f)
 {
-    frame_init(f, VP_ID_ENC, VP_DLC_ENC);
+    frame_init(f, m->frac_bits ? VP_ID_ENCF : VP_ID_ENC, VP_DLC_ENC);
     put_u24(&f->data[0], m->count[0]);
     put_u24(&f->data[3], m->count[1]);
     vp_e2e_seal(f, m->counter, m->flags);
@@ -115,12 +115,14 @@ void vp_encode_enc(const vp_enc_t *m, vp_can_frame_t *f)
 vp_rc_t vp_decode_enc(const vp_can_frame_t *f, vp_enc_t *m)
 {
     vp_enc_t t;
-    const vp_rc_t rc = open_e2e(f, VP_ID_ENC, VP_DLC_ENC, &t.counter, &t.flags);
+    const uint32_t id = f->id == VP_ID_ENCF ? VP_ID_ENCF : VP_ID_ENC;
+    const vp_rc_t rc = open_e2e(f, id, VP_DLC_ENC, &t.counter, &t.flags);
     if (rc != VP_OK) {
         return rc;
     }
     t.count[0] = get_u24(&f->data[0]);
     t.count[1] = get_u24(&f->data[3]);
+    t.frac_bits = id == VP_ID_ENCF ? (uint8_t)VP_ENCF_FRAC_BITS : 0u;
     *m = t;
     return VP_OK;
 }

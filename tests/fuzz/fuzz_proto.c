@@ -1,5 +1,6 @@
 /*
- * Fuzz harness: every frame decoder of vp_proto, with a re-encode round trip.
+ * Fuzz harness: every frame decoder of vp_proto, with a re-encode round trip (ENC and ENCF
+ * share one decoder, which takes either id).
  * The input is a sequence of 12-byte frames: id (2 bytes, 11 bits), dlc, format flags, data[8].
  * Bit 7 of the flags byte reseals the frame with a valid E2E counter/CRC before decoding, so
  * that the range checks behind the CRC are reached. For every decoder that accepts a frame:
@@ -42,10 +43,24 @@ static void same_frame(const char *what, const vp_can_frame_t *in, const vp_can_
         same_frame(NAME, f, &g);                                                                   \
     } while (0)
 
+/* ENC and ENCF: one decoder for both ids (the round trip above keeps the id), the id telling
+ * the unit: whole counts (ENC) or 1/16 count (ENCF) */
+static void enc_ids(const vp_can_frame_t *f)
+{
+    vp_enc_t m;
+    if (vp_decode_enc(f, &m) != VP_OK) {
+        return;
+    }
+    FZ_CHECK(vp_id_is_enc(f->id), "enc: accepted id %03X", (unsigned)f->id);
+    FZ_CHECK(m.frac_bits == (f->id == VP_ID_ENCF ? VP_ENCF_FRAC_BITS : 0u),
+             "enc: frac_bits %u for id %03X", (unsigned)m.frac_bits, (unsigned)f->id);
+}
+
 static void decoders(const vp_can_frame_t *f)
 {
     ROUND_TRIP("sync", vp_sync_t, vp_decode_sync(f, &m), vp_encode_sync(&m, &g));
     ROUND_TRIP("enc", vp_enc_t, vp_decode_enc(f, &m), vp_encode_enc(&m, &g));
+    enc_ids(f);
     ROUND_TRIP("acc", vp_acc_t, vp_decode_acc(f, &m), vp_encode_acc(&m, &g));
     ROUND_TRIP("disp", vp_disp_t, vp_decode_disp(f, &m), vp_encode_disp(&m, &g));
     ROUND_TRIP("torque", vp_torque_t, vp_decode_torque(f, &m), vp_encode_torque(&m, &g));

@@ -98,7 +98,7 @@ static size_t plant_frames(fz_loop_t *L, vp_can_frame_t *rx)
         vp_encode_acc(&a, &rx[n++]);
     }
     if (!L->drop_enc) {
-        vp_enc_t e = {{enc_count(L, 0), enc_count(L, 1)}, L->sync_ctr, 0};
+        vp_enc_t e = {{enc_count(L, 0), enc_count(L, 1)}, L->sync_ctr, 0, 0};
         vp_encode_enc(&e, &rx[n]);
         if (L->corrupt_enc) {
             rx[n].data[1] ^= 0x24u;

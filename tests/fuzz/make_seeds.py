@@ -40,6 +40,8 @@ def proto_seeds():
     frames = [
         (0x080, e2e(0x080, b'', 3, 0x30)),
         (0x181, e2e(0x181, b'\x01\x02\x03\xff\xff\xff', 3, 0x10)),
+        # ENCF: ENC in 1/16 count, Pos2 1234 + 9/16, Pos3 0xFFFFFF (2^20 - 1/16), index 3
+        (0x1C1, e2e(0x1C1, (1234 * 16 + 9).to_bytes(3, 'little') + b'\xff\xff\xff', 3, 0x20)),
         (0x281, e2e(0x281, struct.pack('<hh', 1200, -800), 4, 0x10)),
         (0x381, e2e(0x381, struct.pack('<hh', 8000, -8000), 4)),
         (0x182, e2e(0x182, struct.pack('<hh', 5800, -5800), 5, 0x30)),

@@ -32,7 +32,7 @@ stop_pid "$PL_PID"; PL_PID=
 CTL -t 15 wait fault >/dev/null || fail "no fault with the plant gone"
 start_plant "$W" --summary "$W/plant2.json" -q
 # the new plant's ticks reach the controller (it runs them in FAULT, its encoder estimate anew)
-timeout 10 candump -n 20 vcan0,181:7FF >/dev/null || fail "no ENC from the new plant"
+timeout 10 candump -n 20 vcan0,1C1:7FF >/dev/null || fail "no ENCF from the new plant"
 expect1 "start in FAULT" "refused in state FAULT \(fault [A-Z_]+\): send 'vpctl reset' first" -t 5 start 15 0
 out=$(CTL -t 5 reset) || fail "reset: $out"
 grep -q "reset: applied (state IDLE)" <<<"$out" || fail "reset not confirmed: $out"

@@ -78,16 +78,16 @@ kill -CONT $PL_PID
 torque_off 30
 recover "bus silence"
 
-# 4. a burst of corrupted frames: 400 ENC frames with incrementing payloads
+# 4. a burst of corrupted frames: 400 ENCF frames with incrementing payloads
 #    (CRC wrong) from one process (cangen, can-utils), no gap
 #    Each has a 1-in-256 chance to pass the CRC-8 and then 1-in-16 to match the
 #    tick's counter: such a frame carries implausible counts, which the firmware
 #    reports as ENCODER (drives on) -- also a correct end of this scenario. A burst larger than
 #    what the controller holds for one step (64 frames) also crowds out the plant's SYNCs: then
-#    SYNC_TIMEOUT comes first, as safe an end. And 0x181 is the plant's own id: the plant takes
+#    SYNC_TIMEOUT comes first, as safe an end. And 0x1C1 is the plant's own id: the plant takes
 #    the burst for a second node with its id (DUP_NODE, protocol/README.md "Freshness"), cuts its
 #    drives and says so (EMCY), which the controller reports as DRIVE_WDG: the safest end.
-cangen vcan0 -I 181 -L 8 -D i -g 0 -n 400
+cangen vcan0 -I 1C1 -L 8 -D i -g 0 -n 400
 expect_fault "corrupted burst" "(E2E_RATE|ENCODER|SYNC_TIMEOUT|DRIVE_WDG)"
 torque_off 30
 recover "corrupted burst"

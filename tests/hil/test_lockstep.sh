@@ -62,8 +62,8 @@ cat "$W/plant.json" "$W/fw.json" "$W/loop.json"
 [ "$(json "$W/fw.json" rx_frames)" = "$(json "$W/plant.json" tx_frames)" ] || fail "plant->fw frames lost"
 [ "$(json "$W/plant.json" rx_frames)" = "$(json "$W/fw.json" tx_frames)" ] || fail "fw->plant frames lost"
 [ "$(json "$W/fw.json" steps)" = "$TICKS" ] || fail "firmware steps != ticks"
-n_sync=$(grep -c " 080#" "$W/vcan.log"); n_enc=$(grep -c " 181#" "$W/vcan.log"); n_tq=$(grep -c " 182#" "$W/vcan.log")
-[ "$n_sync" = "$TICKS" ] && [ "$n_enc" = "$TICKS" ] && [ "$n_tq" = "$TICKS" ] || fail "log counts SYNC=$n_sync ENC=$n_enc TORQUE=$n_tq"
+n_sync=$(grep -c " 080#" "$W/vcan.log"); n_enc=$(grep -c " 1C1#" "$W/vcan.log"); n_tq=$(grep -c " 182#" "$W/vcan.log")
+[ "$n_sync" = "$TICKS" ] && [ "$n_enc" = "$TICKS" ] && [ "$n_tq" = "$TICKS" ] || fail "log counts SYNC=$n_sync ENCF=$n_enc TORQUE=$n_tq"
 ok "vcan lockstep: $TICKS ticks in $(awk -v a="$t0" -v b="$t1" 'BEGIN { printf "%.1f", b - a }') s, $(wc -l < "$W/vcan.log") frames logged, none lost or rejected"
 cmp "$W/vcan.log" "$W/mem.log" || { diff "$W/vcan.log" "$W/mem.log" | head -20; fail "vcan and membus logs differ"; }
 ok "vcan and in-memory bus logs byte-identical ($(sha256sum < "$W/vcan.log" | cut -c1-16))"

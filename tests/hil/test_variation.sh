@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
 # Non-nominal plants over vcan0 (issue 10), lockstep, the plant's truth from its CSV:
-#  1. the nominal plant: gamma RMS / peak over 3 s, 2 s after the lock, no worse than the
-#     issue's figures (RMS <= 0.0027 deg, peak <= 0.008 deg; measured with the quiet loop:
-#     RMS 0.0020-0.0022, peak 0.0063-0.0074 over 9 runs; in process over 4 STARTs x 8 windows
-#     <= 0.0076, fw.variation test_soft_loop)
+#  1. the nominal plant: gamma RMS / peak over 3 s, 2 s after the lock. Its encoder input
+#     interpolates (ENCF, the place within the count): RMS <= 0.001 deg, peak <= 0.004 deg
+#     (measured 0.0003 / 0.0012). On whole counts (the plant's enc.interp 0: ENC, a plain
+#     counter) no worse than the issue's figures, RMS <= 0.0027 deg, peak <= 0.008 deg
+#     (measured with the quiet loop: RMS 0.0020-0.0022, peak 0.0063-0.0074 over 9 runs; in
+#     process over 4 STARTs x 8 windows <= 0.0076, fw.variation test_soft_loop)
 #  2. the hard cell, k2 = 0.85 k3 with m1 + 20 %: LOCKED within 3 s of the START, then over
 #     4 s from the lock instant gamma RMS <= 0.05 deg and peak <= 0.15 deg
 # The lock time is the simulated time between the CMD START and the first STATUS that says
@@ -64,9 +66,17 @@ run_case() { # name, hold after lock (s), skip after lock (s), plant options...
 run_case nominal 3 2
 read -r rms pk n <<<"$STATS"
 ok "nominal plant over vcan: LOCKED $LOCK_S s after START; 2..5 s after: gamma RMS $rms deg, peak $pk deg ($n ticks, plant truth)"
-awk -v r="$rms" -v p="$pk" 'BEGIN { exit !(r <= 0.0027 && p <= 0.008) }' ||
-  fail "nominal: RMS $rms / peak $pk deg (want <= 0.0027 / 0.008, issue 10)"
+awk -v r="$rms" -v p="$pk" 'BEGIN { exit !(r <= 0.001 && p <= 0.004) }' ||
+  fail "nominal: RMS $rms / peak $pk deg (want <= 0.001 / 0.004 with ENCF)"
 awk -v t="$LOCK_S" 'BEGIN { exit !(t > 0 && t <= 3.0) }' || fail "nominal: lock after $LOCK_S s (want <= 3)"
+
+run_case plain 3 2 --set enc.interp=0
+read -r rms pk n <<<"$STATS"
+ok "nominal plant on whole counts (ENC) over vcan: LOCKED $LOCK_S s after START; 2..5 s after: gamma RMS $rms deg, peak $pk deg ($n ticks, plant truth)"
+grep -q " 181#" "$W/plain.log" && ! grep -q " 1C1#" "$W/plain.log" || fail "plain: the plant's log has not ENC alone"
+awk -v r="$rms" -v p="$pk" 'BEGIN { exit !(r <= 0.0027 && p <= 0.008) }' ||
+  fail "plain: RMS $rms / peak $pk deg (want <= 0.0027 / 0.008, issue 10)"
+awk -v t="$LOCK_S" 'BEGIN { exit !(t > 0 && t <= 3.0) }' || fail "plain: lock after $LOCK_S s (want <= 3)"
 
 run_case hard 4 0 --set k2=42500 --set m1=60
 read -r rms pk n <<<"$STATS"

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # vp-mon live over vcan0 (inside tools/vcan-run): plant and controller in lockstep, started
 # and locked with vpctl; vp-mon watches the bus as a third node.
-#   1. --once: controller LOCKED with drives on, both nodes OPERATIONAL, SYNC, ENC, TORQUE
+#   1. --once: controller LOCKED with drives on, both nodes OPERATIONAL, SYNC, ENCF, TORQUE
 #      at 1000 Hz of bus time, STATUS at 50, nothing lost by vp-mon, no E2E rejection of
 #      SYNC/STATUS
 #   2. --json lines across a fault: the plant stalls (SIGSTOP): the lines before show LOCKED
@@ -29,7 +29,7 @@ CTL -t 60 wait locked 0.5 0 1 >/dev/null || fail "no lock at 15 Hz"
 cat "$W/once.txt" "$W/once.err"
 grep -Eq "^2 FW +OPERATIONAL .*state LOCKED +fault NONE +drives on" "$W/once.txt" || fail "FW not LOCKED"
 grep -Eq "^1 PLANT +OPERATIONAL" "$W/once.txt" || fail "PLANT not OPERATIONAL"
-for f in SYNC ENC TORQUE; do
+for f in SYNC ENCF TORQUE; do
   grep -Eq "^$f +0x[0-9A-F]{3} +(99[0-9]|100[0-9])\.[0-9] +1000\.0 " "$W/once.txt" || fail "$f not at 1000 Hz of bus time"
 done
 grep -Eq "^STATUS +0x282 +(4[89]|5[0-2])\.[0-9] +50\.0 +[0-9]+ +0 +0 +0 +0 .*State=LOCKED" "$W/once.txt" \

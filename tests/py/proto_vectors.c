@@ -75,10 +75,11 @@ static void vectors_io(void)
         emit("SYNC", &f, s, sizeof s / sizeof s[0]);
     }
 
-    const vp_enc_t enc[] = {{{0, 0}, 0, 0},
-                            {{0xFFFFFFu, 0x800000u}, 15, 0xF0},
-                            {{0x123456u, 0x000001u}, 9, VP_ENC_F_INDEX2 | VP_ENC_F_FAULT3},
-                            {{0x7FFFFFu, 0xABCDEFu}, 3, VP_ENC_F_INDEX3 | VP_ENC_F_FAULT2}};
+    /* ENC: whole counts (frac_bits 0, a plain counter input) */
+    const vp_enc_t enc[] = {{{0, 0}, 0, 0, 0},
+                            {{0xFFFFFFu, 0x800000u}, 15, 0xF0, 0},
+                            {{0x123456u, 0x000001u}, 9, VP_ENC_F_INDEX2 | VP_ENC_F_FAULT3, 0},
+                            {{0x7FFFFFu, 0xABCDEFu}, 3, VP_ENC_F_INDEX3 | VP_ENC_F_FAULT2, 0}};
     for (size_t i = 0; i < sizeof enc / sizeof enc[0]; i++) {
         const vp_enc_t *m = &enc[i];
         vp_encode_enc(m, &f);
@@ -89,6 +90,26 @@ static void vectors_io(void)
                                BIT("F_Fault2", m->flags, VP_ENC_F_FAULT2),
                                BIT("F_Fault3", m->flags, VP_ENC_F_FAULT3))};
         emit("ENC", &f, s, sizeof s / sizeof s[0]);
+    }
+
+    /* ENCF: ENC's layout in 1/16 count (vp_encode_enc with frac_bits 4): 0, a place within the
+     * count (1234 + 9/16), the top (2^20 - 1/16) on both channels, and each flag */
+    const vp_enc_t encf[] = {
+        {{0, 0}, 0, 0, VP_ENCF_FRAC_BITS},
+        {{1234u * 16u + 9u, 0xFFFFFFu}, 15, 0xF0, VP_ENCF_FRAC_BITS},
+        {{0xFFFFFFu, 0x000001u}, 9, VP_ENC_F_INDEX2 | VP_ENC_F_FAULT3, VP_ENCF_FRAC_BITS},
+        {{0x800000u, 0xABCDEFu}, 3, VP_ENC_F_INDEX3 | VP_ENC_F_FAULT2, VP_ENCF_FRAC_BITS}};
+    for (size_t i = 0; i < sizeof encf / sizeof encf[0]; i++) {
+        const vp_enc_t *m = &encf[i];
+        vp_encode_enc(m, &f);
+        const double lsb = 1.0 / (double)(1u << VP_ENCF_FRAC_BITS); /* counts */
+        const sig_t s[] = {{"Pos2", m->count[0] * lsb},
+                           {"Pos3", m->count[1] * lsb},
+                           E2E(f, m->counter, m->flags, BIT("F_Index2", m->flags, VP_ENC_F_INDEX2),
+                               BIT("F_Index3", m->flags, VP_ENC_F_INDEX3),
+                               BIT("F_Fault2", m->flags, VP_ENC_F_FAULT2),
+                               BIT("F_Fault3", m->flags, VP_ENC_F_FAULT3))};
+        emit("ENCF", &f, s, sizeof s / sizeof s[0]);
     }
 
     const int16_t pairs[][2] = {{0, 0}, {INT16_MIN, INT16_MAX}, {-1, 1}, {12345, -23456}};
@@ -336,7 +357,7 @@ static int write_log(const char *path)
     size_t n = 0;
     vp_encode_sync(&(vp_sync_t){3, VP_SYNC_F_ACC}, &fr[n++]);
     vp_encode_acc(&(vp_acc_t){{INT16_MIN, 1000}, 3, 0}, &fr[n++]);
-    vp_encode_enc(&(vp_enc_t){{0xFFFFFFu, 0x000102u}, 3, VP_ENC_F_INDEX2}, &fr[n++]);
+    vp_encode_enc(&(vp_enc_t){{0xFFFFFFu, 0x000102u}, 3, VP_ENC_F_INDEX2, 0}, &fr[n++]);
     vp_encode_torque(&(vp_torque_t){{-250, 250}, 3, VP_TQ_F_EN2 | VP_TQ_F_EN3}, &fr[n++]);
     vp_encode_status(&(vp_status_t){VP_ST_LOCKED, 0, 9000, 6283, 7, VP_STATUS_F_ENABLED}, &fr[n++]);
     vp_encode_hb(&(vp_hb_t){VP_NODE_FW, VP_NMT_OPERATIONAL}, &fr[n++]);

@@ -20,7 +20,7 @@ import canmatrix  # noqa: E402
 import canmatrix.formats  # noqa: E402
 
 ARGS = None
-E2E_FRAMES = {"SYNC", "ENC", "ACC", "DISP", "TORQUE", "STATUS", "ORBIT", "LOOP", "SHAPE", "SHAPEQ",
+E2E_FRAMES = {"SYNC", "ENC", "ENCF", "ACC", "DISP", "TORQUE", "STATUS", "ORBIT", "LOOP", "SHAPE", "SHAPEQ",
               "CMD", "ACK", "FRESH_PLANT", "FRESH_FW"}
 
 
@@ -81,12 +81,20 @@ class DbcTest(unittest.TestCase):
             self.assertIn(fr.name, names, "no C vector for DBC frame %s" % fr.name)
 
     def test_default_set_in_dbc(self):
-        self.assertEqual(len(self.frame_set), 22)
+        self.assertEqual(len(self.frame_set), 23)
+        period = {d["name"]: d["period_us"] for d in self.frame_set}
         for d in self.frame_set:
             fr = self.frame(d["id"])
             self.assertEqual(fr.name, d["name"])
             self.assertEqual(fr.size, d["dlc"], d["name"])
             cycle = int(fr.attribute("GenMsgCycleTime", self.db) or 0)
+            if d["name"] == "ENC":
+                # a plant sends ENCF or ENC each tick: the set's load counts ENCF (the default,
+                # an interpolating input) and lists ENC with period 0; in the DBC both are
+                # 1 ms cyclic frames, ENC that of a plant with a plain counter input
+                self.assertEqual(d["period_us"], 0, "ENC counted beside ENCF")
+                self.assertEqual(cycle * 1000, period["ENCF"], "ENC GenMsgCycleTime")
+                continue
             self.assertEqual(cycle * 1000, d["period_us"], "%s GenMsgCycleTime" % d["name"])
 
     def test_layout(self):
@@ -129,13 +137,60 @@ class DbcTest(unittest.TestCase):
                          "NOT_FRESH")
 
     def test_value_tables_within_ranges(self):
-        # a value table entry outside its signal's range is a value a tool would refuse
+        # a value table entry outside its signal's range is a value a tool would refuse; VAL_
+        # keys are raw values, the range is physical (the same where the factor is 1)
         for fr in self.db.frames:
             for sig in fr.signals:
                 for v in sig.values:
-                    self.assertTrue(float(sig.min) <= float(v) <= float(sig.max),
+                    phys = float(v) * float(sig.factor) + float(sig.offset)
+                    self.assertTrue(float(sig.min) <= phys <= float(sig.max),
                                     "%s.%s: %s (%s) outside [%s, %s]"
                                     % (fr.name, sig.name, v, sig.values[v], sig.min, sig.max))
+
+    def test_encf(self):
+        # ENC in 1/16 count (vp/proto.h VP_ENCF_FRAC_BITS): the plant's TPDO5, ENC's layout,
+        # flags and E2E with Pos2/Pos3 for Count2/Count3 (factor 1/16, counts)
+        fr = self.db.frame_by_name("ENCF")
+        enc = self.db.frame_by_name("ENC")
+        self.assertEqual((fr.arbitration_id.id, fr.size, fr.transmitters), (0x1C1, 8, ["PLANT"]))
+        rename = {"Count2": "Pos2", "Count3": "Pos3"}
+        self.assertEqual([s.name for s in fr.signals],
+                         [rename.get(s.name, s.name) for s in enc.signals])
+        for s in enc.signals:
+            f = fr.signal_by_name(rename.get(s.name, s.name))
+            self.assertEqual((f.start_bit, f.size, f.is_signed, sorted(f.receivers)),
+                             (s.start_bit, s.size, s.is_signed, sorted(s.receivers)), f.name)
+        for name in ("Pos2", "Pos3"):
+            sig = fr.signal_by_name(name)
+            self.assertEqual((sig.size, sig.is_signed, float(sig.factor), float(sig.offset), sig.unit),
+                             (24, False, 0.0625, 0.0, "counts"), name)
+            self.assertEqual((float(sig.min), float(sig.max)), (0.0, 0xFFFFFF / 16.0), name)
+        self.assertEqual(int(fr.attribute("GenMsgCycleTime", self.db) or 0), 1)
+        # the C vectors (vp_encode_enc, frac_bits 4): physical = raw / 16 exactly, 0, a nonzero
+        # sixteenth and 0xFFFFFF on both channels; every flag 0 and 1; ENC's decoding of the same
+        # bytes gives the same raw values
+        raws = {"Pos2": set(), "Pos3": set()}
+        flags = {n: set() for n in ("F_Index2", "F_Index3", "F_Fault2", "F_Fault3")}
+        for v in self.vectors:
+            if v["name"] != "ENCF":
+                continue
+            can_id, data = parse_candump(v["line"])
+            self.assertEqual(can_id, 0x1C1, v["line"])
+            decoded, as_enc = fr.decode(data), enc.decode(data)
+            for name in raws:
+                raw = int(decoded[name].raw_value)
+                self.assertEqual(float(decoded[name].phys_value), raw / 16.0, v["line"])
+                self.assertEqual(raw / 16.0, v["signals"][name], "%s %s" % (name, v["line"]))
+                self.assertEqual(raw, int(as_enc["Count" + name[-1]].raw_value), v["line"])
+                raws[name].add(raw)
+            for name in flags:
+                flags[name].add(int(decoded[name].raw_value))
+                self.assertEqual(int(decoded[name].raw_value), int(as_enc[name].raw_value))
+        for name, seen in raws.items():
+            self.assertTrue({0, 0xFFFFFF} <= seen, "%s: vectors %s" % (name, sorted(seen)))
+            self.assertTrue(any(r % 16 for r in seen), "%s: no sixteenth in %s" % (name, sorted(seen)))
+        for name, seen in flags.items():
+            self.assertEqual(seen, {0, 1}, name)
 
     def test_cmd_ranges_as_accepted(self):
         # what the controller accepts (fw_rx.c cmd_in_range, the default overspeed 150 rad/s):

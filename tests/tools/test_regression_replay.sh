@@ -27,7 +27,7 @@ OLD=(--set gamma_priority=0 --set lock_tol_deg=0.5 --set lock_omega_tc_us=0 --se
      --set afc_slow_tc_us=0 --set afc_comp_spread=0
      --set stiff_factor=1 --set afc_quiet=1 --set stiff_ring_us=0 --set stiff_rollback=0
      --set stiff_backoff=0 --set soft_factor=1 --set stiff_lead=0
-     --set tx_torque_first=0 --set stiff_trig_deg=0 --set stiff_refill=0)
+     --set tx_torque_first=0 --set stiff_trig_enc_deg=0 --set stiff_refill=0)
 replay loop_15hz_6000.log.xz --autostart 15,0 "${NEW[@]}" "${OLD[@]}" --legacy
 for f in "$DATA"/vcan_*.log.xz; do
   [ -e "$f" ] || continue

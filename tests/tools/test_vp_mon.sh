@@ -31,6 +31,11 @@ grep -Eq "^1 PLANT +OPERATIONAL" "$W/once.txt" || fail "PLANT not OPERATIONAL"
 grep -Eq "^SYNC +0x080 +1000\.0 +1000\.0 +3000 +0 +0 +0 +0 " "$W/once.txt" || fail "SYNC line"
 grep -Eq "^STATUS +0x282 +50\.0 +50\.0 .* State=LOCKED  Fault=NONE  Gamma=-?0\.[0-9]{2} deg  Omega=9[34]\.[0-9]{2} rad/s" \
   "$W/once.txt" || fail "STATUS line"
+# the plant interpolates by default (enc.interp 1): ENCF every tick, the positions in counts
+# with the sixteenth; no ENC (a plain counter input's frame), its row empty
+grep -Eq "^ENCF +0x1C1 +1000\.0 +1000\.0 +3000 +0 +0 +0 +0  Pos2=[0-9]{1,7}\.[0-9]{4} counts  Pos3=[0-9]{1,7}\.[0-9]{4} counts" \
+  "$W/once.txt" || fail "ENCF line"
+grep -Eq "^ENC +0x181 +0\.0 +1000\.0 +0 +0 +0 +0 +0  -$" "$W/once.txt" || fail "ENC line"
 grep -Eq "^vp-mon: [0-9]{5} frames \(0 unknown\) over 2.999 s; E2E: 0 bad CRC, 0 repeated, 0 skipped, 0 stale" "$W/once.err" \
   || fail "summary line: $(cat "$W/once.err")"
 echo "ok: --once on a clean vp-loop log"
@@ -45,6 +50,10 @@ fw = [n for n in j["nodes"] if n["name"] == "FW"][0]
 assert (fw["nmt"], fw["state"], fw["fault"], fw["drives"]) == ("OPERATIONAL", "LOCKED", "NONE", True), fw
 m = {f["name"]: f for f in j["msgs"]}
 assert m["SYNC"]["count"] == 3000 and abs(m["SYNC"]["rate_hz"] - 1000) < 1, m["SYNC"]
+assert m["ENCF"]["count"] == 3000 and m["ENCF"]["cycle_ms"] == 1, m["ENCF"]
+assert all(0 <= m["ENCF"]["signals"][p] < 2 ** 20 and (m["ENCF"]["signals"][p] * 16).is_integer()
+           for p in ("Pos2", "Pos3")), m["ENCF"]
+assert "ENC" not in m, m["ENC"]  # the JSON lists the frames heard
 assert abs(m["ORBIT"]["rate_hz"] - 10) < 0.1 and m["ORBIT"]["signals"]["F_Valid"] == 1, m["ORBIT"]
 assert m["STATUS"]["text"]["State"] == "LOCKED" and m["STATUS"]["signals"]["State"] == 3
 assert abs(m["STATUS"]["signals"]["Omega"] - 94.25) < 0.5, m["STATUS"]["signals"]
@@ -58,11 +67,22 @@ echo "ok: --json (one object at the end; a line every 0.5 s of log time)"
 [ "$(head -1 "$W/loop.csv")" = "t_s,GammaRef_deg,GammaErr_deg,Faults,Counter,F_Orbit,F_OrbitOk,F_OrbitSat" ] \
   || fail "--csv header: $(head -1 "$W/loop.csv")"
 [ "$(($(wc -l <"$W/loop.csv") - 1))" = "$(grep -c ' 482#' "$W/run.log")" ] || fail "--csv: one row per LOOP frame"
-echo "ok: --csv LOOP, one row per frame"
+# ENCF's positions in 1/16 count: the place within the count shows (not every row whole)
+"$MON" --csv ENCF -q "$W/run.log" >"$W/encf.csv"
+$PY - "$W/encf.csv" <<'EOF' || fail "--csv ENCF"
+import sys
+rows = open(sys.argv[1]).read().splitlines()
+assert rows[0].startswith("t_s,Pos2_counts,Pos3_counts,Counter,F_Index2"), rows[0]
+pos = [float(v) for r in rows[1:] for v in r.split(",")[1:3]]
+assert len(pos) == 2 * 3000, len(pos)
+frac = {p * 16 % 16 for p in pos}
+assert all(f == int(f) for f in frac) and len(frac) > 8, sorted(frac)
+EOF
+echo "ok: --csv LOOP and ENCF, one row per frame"
 
 # ---- the damaged log: each damage where a receiver counts it ---------------------
 # a STATUS with its CRC flipped; the SYNC of one tick twice; the SYNC of another tick lost
-# (its ENC, ACC and TORQUE then answer an older SYNC: stale)
+# (its ENCF, ACC and TORQUE then answer an older SYNC: stale)
 $PY - "$W/run.log" "$W/bad.log" <<'EOF'
 import sys
 lines = open(sys.argv[1]).read().splitlines()
@@ -75,7 +95,7 @@ for i, ln in enumerate(lines):
     if frame.startswith("080#") and i > 2000 and dup is None:
         dup = ln; out.append(ln)
     if frame.startswith("080#") and i > 4000 and lost is None and int(frame[4:6], 16) & 0x10:
-        lost = ln; continue   # a tick with an ACC: ENC, ACC and TORQUE become stale
+        lost = ln; continue   # a tick with an ACC: ENCF, ACC and TORQUE become stale
     out.append(ln)
 open(sys.argv[2], "w").write("\n".join(out) + "\n")
 EOF
@@ -86,7 +106,7 @@ j = json.load(open(sys.argv[1]))
 m = {f["name"]: f for f in j["msgs"]}
 # the STATUS after the damaged one is out of sequence too (the reference stays at the last good)
 want = {("STATUS", "bad_crc"): 1, ("STATUS", "skipped"): 1, ("SYNC", "repeated"): 1, ("SYNC", "skipped"): 1,
-        ("ENC", "stale"): 1, ("ACC", "stale"): 1, ("TORQUE", "stale"): 1}
+        ("ENCF", "stale"): 1, ("ACC", "stale"): 1, ("TORQUE", "stale"): 1}
 for (f, k), v in want.items():
     assert m[f][k] == v, (f, k, m[f][k])
 total = sum(f[k] for f in j["msgs"] for k in ("bad_crc", "bad_dlc", "repeated", "skipped", "stale"))
@@ -98,7 +118,7 @@ EOF
 grep -q "  ! SYNC rejected 2: crc 0, repeated 1, skipped 1, stale 0" "$W/bad.txt" || fail "text alarms: $(cat "$W/bad.txt")"
 grep -Eq "^STATUS .* <-- !$" "$W/bad.txt" || fail "STATUS not marked"
 grep -q "E2E: 1 bad CRC, 1 repeated, 2 skipped, 3 stale" "$W/bad.err" || fail "summary: $(cat "$W/bad.err")"
-echo "ok: the damaged log: bad CRC, repeated and skipped SYNC, stale ENC/ACC/TORQUE counted and alarmed"
+echo "ok: the damaged log: bad CRC, repeated and skipped SYNC, stale ENCF/ACC/TORQUE counted and alarmed"
 
 # ---- bad input ---------------------------------------------------------------------
 head -100 "$W/run.log" >"$W/junk.log"; echo "this is not candump" >>"$W/junk.log"

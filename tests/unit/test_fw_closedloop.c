@@ -253,8 +253,10 @@ static void test_lock_lost_and_stop(void **s)
     fx_run(&fx, 1.5);
     expect_torque_limit(2);
     fx.slave_limit_nm = 0.0;
-    /* each drive clipped alone (the earlier design): gamma runs away; the lock is lost while
-     * the slave asked more than both drives give, which is named the same way */
+    /* each drive clipped alone (the earlier design): gamma runs away and the lock is lost.
+     * Its wanted torque stays within what both drives give (the weak drive is the plant's, not
+     * a command limit), so it is LOCK_LOST; before the interpolating input (ENCF) the rate term's
+     * count noise pushed it over for a tick or two and it was named TORQUE_LIMIT */
     vp_fw_params_t fp;
     vp_fw_params_default(&fp);
     fp.gamma_priority = 0.0f;
@@ -265,7 +267,11 @@ static void test_lock_lost_and_stop(void **s)
     fx_run(&fx, 0.3);
     fx.slave_limit_nm = 5.0;
     fx_run(&fx, 1.0);
-    expect_torque_limit(2);
+    assert_int_equal(fx.fw.state, VP_ST_FAULT);
+    assert_int_equal(fx.fw.fault, VP_FLT_LOCK_LOST);
+    assert_int_equal(fx.torque.flags, 0);
+    assert_int_equal(fx.torque.cnm[0], 0);
+    assert_int_equal(fx.torque.cnm[1], 0);
     fx.slave_limit_nm = 0.0;
     /* a controlled stop from lock: STOPPING ramps down, then IDLE */
     start_and_lock();

@@ -101,7 +101,7 @@ static void tick(void)
         vp_encode_acc(&a, &rx[n++]);
     }
     if (S.send_enc) {
-        vp_enc_t e;
+        vp_enc_t e = {0};
         e.count[0] = (uint32_t)(int64_t)floor(S.pos[0]) & 0xFFFFFFu;
         e.count[1] = (uint32_t)(int64_t)floor(S.pos[1]) & 0xFFFFFFu;
         e.counter = S.ctr;
@@ -444,7 +444,7 @@ static void test_bad_frames(void **s)
     f.dlc = 3;
     add(&f);
     /* ENC with a bad CRC and a huge count jump: must not move the estimate */
-    vp_enc_t e = {{12345u, 54321u}, (uint8_t)((S.ctr + 15u) & 0xFu), 0u};
+    vp_enc_t e = {{12345u, 54321u}, (uint8_t)((S.ctr + 15u) & 0xFu), 0u, 0u};
     vp_encode_enc(&e, &f);
     f.data[0] ^= 1u;
     add(&f);
@@ -688,7 +688,7 @@ static void test_tx_capacity(void **s)
     vp_can_frame_t rx[2], tx[2];
     vp_sync_t sy = {0u, 0u};
     vp_encode_sync(&sy, &rx[0]);
-    vp_enc_t e = {{1u, 2u}, 0u, 0u};
+    vp_enc_t e = {{1u, 2u}, 0u, 0u, 0u};
     vp_encode_enc(&e, &rx[1]);
     /* first step wants HB + STATUS + ORBIT + LOOP + TORQUE; with 2 slots TORQUE survives */
     size_t n = vp_fw_step(&S.fw, 0u, rx, 2, tx, 2);

@@ -280,12 +280,15 @@ static void test_stiff_comp_spread(void **s)
 
 /* The nominal plant in the steady state, skip .. skip + 12 s after the lock, in 3-s windows,
  * with the quiet adaptation's gain factor quiet (afc_quiet) and the quiet loop's soft_factor */
-static void quiet_run(float quiet, float soft, double skip, stat_t *st, double *win_peak)
+/* interp: enc_interp (0: the counts alone, the count noise these features are for) */
+static void quiet_run(float quiet, float soft, uint32_t interp, double skip, stat_t *st,
+                      double *win_peak)
 {
     vp_fw_params_t fp;
     vp_fw_params_default(&fp);
     fp.afc_quiet = quiet;
     fp.soft_factor = soft;
+    fp.enc_interp = interp;
     assert_true(start_fw(NULL, &fp, 3.0) >= 0.0);
     fx_run(&fx, skip);
     memset(st, 0, sizeof *st);
@@ -300,19 +303,20 @@ static void quiet_run(float quiet, float soft, double skip, stat_t *st, double *
     }
 }
 
-/* The quiet adaptation (afc_quiet), 3..15 s after the lock, the quiet loop off: at the encoder's
- * count noise the adaptation mostly learns that noise, and the feedforward's random walk is what
- * the loop answers. Measured: RMS 0.00226 deg (3-s window peaks <= 0.0084) against 0.00252
+/* The quiet adaptation (afc_quiet), 3..15 s after the lock, the quiet loop off, without the place
+ * within ages (enc_interp 0: the counts alone): at the encoder's count noise the adaptation mostly
+ * learns that noise, and the feedforward's random walk is what the loop answers. Measured: RMS
+ * 0.00226 deg (3-s window peaks <= 0.0084) against 0.00252
  * (<= 0.0088) with afc_quiet 1. */
 static void test_quiet_adaptation(void **s)
 {
     (void)s;
     stat_t q, o;
     double qp, op;
-    quiet_run(1.0f, 1.0f, 3.0, &o, &op);
+    quiet_run(1.0f, 1.0f, 0u, 3.0, &o, &op);
     vp_fw_params_t d;
     vp_fw_params_default(&d);
-    quiet_run(d.afc_quiet, 1.0f, 3.0, &q, &qp);
+    quiet_run(d.afc_quiet, 1.0f, 0u, 3.0, &q, &qp);
     printf("nominal, 3..15 s after the lock: quiet adaptation RMS %.5f deg, 3-s window peaks <= "
            "%.5f; afc_quiet 1: RMS %.5f, <= %.5f deg\n",
            stat_rms(&q), qp, stat_rms(&o), op);
@@ -322,11 +326,11 @@ static void test_quiet_adaptation(void **s)
 }
 
 /* The quiet loop (soft_factor, fw_stiff.c) on the nominal plant, 2..14 s after the lock (the
- * window hil.variation measures over vcan is 2..5 s): a count of the measured gamma that comes
- * and goes in a tick kicks the slave through the rate term, and the softer loop passes less of
- * it. Measured: RMS 0.00208 deg, 3-s window peaks <= 0.0069, against 0.00230 / 0.0084 with
- * soft_factor 1; over 4 START instants x 8 windows (bench) <= 0.0076 against 7 of 32 windows
- * above 0.008. */
+ * window hil.variation measures over vcan is 2..5 s), without the place within the count
+ * (enc_interp 0): a count of the measured gamma that comes and goes in a tick kicks the slave
+ * through the rate term, and the softer loop passes less of it. Measured: RMS 0.00208 deg, 3-s
+ * window peaks <= 0.0069, against 0.00230 / 0.0084 with soft_factor 1; over 4 START instants x 8
+ * windows (bench) <= 0.0076 against 7 of 32 windows above 0.008. */
 static void test_soft_loop(void **s)
 {
     (void)s;
@@ -334,8 +338,8 @@ static void test_soft_loop(void **s)
     vp_fw_params_default(&d);
     stat_t q, o;
     double qp, op;
-    quiet_run(d.afc_quiet, 1.0f, 2.0, &o, &op);
-    quiet_run(d.afc_quiet, d.soft_factor, 2.0, &q, &qp);
+    quiet_run(d.afc_quiet, 1.0f, 0u, 2.0, &o, &op);
+    quiet_run(d.afc_quiet, d.soft_factor, 0u, 2.0, &q, &qp);
     float soft = fx.fw.soft;
     printf("nominal, 2..14 s after the lock: quiet loop RMS %.5f deg, 3-s window peaks <= %.5f "
            "(factor %.3f); soft_factor 1: RMS %.5f, <= %.5f deg\n",
@@ -344,6 +348,14 @@ static void test_soft_loop(void **s)
     assert_true(stat_rms(&q) < stat_rms(&o));
     assert_true(qp < op);
     assert_true(qp <= 0.0078);
+    /* with the place within the count (ENCF, the default) the count noise is gone: the loop is 10x
+     * quieter, soft or not (measured RMS 0.00018 deg, peaks <= 0.0012) */
+    stat_t e;
+    double ep;
+    quiet_run(d.afc_quiet, d.soft_factor, 1u, 2.0, &e, &ep);
+    printf("with ENCF (1/16 count): RMS %.5f deg, 3-s window peaks <= %.5f\n", stat_rms(&e), ep);
+    assert_true(stat_rms(&e) < 0.25 * stat_rms(&q));
+    assert_true(ep <= 0.003);
 }
 
 /* A slowly varying material load: m1 50 -> 60 -> 40 -> 50 kg (+-20 %) over 10 s, while LOCKED;

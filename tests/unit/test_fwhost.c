@@ -512,7 +512,7 @@ static void controller_wakeup(void)
         n = fwhost_gather(&h, b, 64, n, wire_recv_in, NULL);
     } else { /* one tick: its frames up to its ENC */
         while (wire_recv_in(NULL, &b[n]) == 1) {
-            if (b[n++].id == VP_ID_ENC) {
+            if (vp_id_is_enc(b[n++].id)) {
                 break;
             }
         }

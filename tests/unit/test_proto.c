@@ -432,6 +432,114 @@ static void expect_reject(decode_fn fn, const vp_can_frame_t *f, vp_rc_t want, v
     assert_memory_equal(&out, &ref, sizeof out);
 }
 
+/* ENCF: ENC from an interpolating input, each field in 1/16 count (frac_bits VP_ENCF_FRAC_BITS):
+ * ENC's layout, flags and E2E under id 0x1C1; one encoder and one decoder for both, the id telling
+ * the unit */
+static void test_roundtrip_encf(void **st)
+{
+    (void)st;
+    /* 0, a place within the count (1234 + 9/16), the top (2^20 - 1/16), a bare sixteenth */
+    const uint32_t vals[][2] = {
+        {0, 0}, {1234u * 16u + 9u, 0xFFFFFFu}, {0xFFFFFFu, 1}, {0x800000u, 0x00000Fu}};
+    const uint8_t flags[] = {0,
+                             VP_ENC_F_INDEX2 | VP_ENC_F_INDEX3 | VP_ENC_F_FAULT2 | VP_ENC_F_FAULT3,
+                             VP_ENC_F_INDEX2 | VP_ENC_F_FAULT3, VP_ENC_F_INDEX3 | VP_ENC_F_FAULT2};
+    for (size_t i = 0; i < sizeof vals / sizeof vals[0]; i++) {
+        const vp_enc_t in = {.count = {vals[i][0], vals[i][1]},
+                             .counter = (uint8_t)(i * 5u),
+                             .flags = flags[i],
+                             .frac_bits = VP_ENCF_FRAC_BITS};
+        vp_enc_t out;
+        vp_can_frame_t f;
+        vp_encode_enc(&in, &f);
+        assert_int_equal(f.id, VP_ID_ENCF);
+        assert_int_equal(f.dlc, VP_DLC_ENCF);
+        assert_int_equal(f.flags, 0);
+        assert_true(vp_id_is_enc(f.id));
+        memset(&out, 0xA5, sizeof out);
+        assert_int_equal(vp_decode_enc(&f, &out), VP_OK);
+        assert_int_equal(out.count[0], in.count[0]);
+        assert_int_equal(out.count[1], in.count[1]);
+        assert_int_equal(out.counter, in.counter);
+        assert_int_equal(out.flags, in.flags);
+        assert_int_equal(out.frac_bits, VP_ENCF_FRAC_BITS);
+    }
+
+    /* the layout is ENC's: the same bytes but for the CRC, which covers the id (CRC computed
+     * independently, tests/fuzz/make_seeds.py's crc8): Pos2 bits 0..23, Pos3 24..47, counter
+     * 48..51, flags 52..55, CRC 56..63 */
+    vp_enc_t m = {.count = {0x123456u, 0xABCDEFu},
+                  .counter = 7,
+                  .flags = VP_ENC_F_INDEX3 | VP_ENC_F_FAULT2,
+                  .frac_bits = 0};
+    vp_can_frame_t enc, encf;
+    vp_encode_enc(&m, &enc);
+    m.frac_bits = VP_ENCF_FRAC_BITS;
+    vp_encode_enc(&m, &encf);
+    assert_int_equal(enc.id, VP_ID_ENC);
+    assert_int_equal(encf.id, VP_ID_ENCF);
+    assert_bytes(&enc, (const uint8_t[]){0x56, 0x34, 0x12, 0xEF, 0xCD, 0xAB, 0x67, 0x52}, 8);
+    assert_bytes(&encf, (const uint8_t[]){0x56, 0x34, 0x12, 0xEF, 0xCD, 0xAB, 0x67, 0x2A}, 8);
+    /* the decoder sets frac_bits from the id: 0x181 whole counts, 0x1C1 sixteenths */
+    vp_enc_t out;
+    memset(&out, 0xA5, sizeof out);
+    assert_int_equal(vp_decode_enc(&enc, &out), VP_OK);
+    assert_int_equal(out.frac_bits, 0);
+    memset(&out, 0xA5, sizeof out);
+    assert_int_equal(vp_decode_enc(&encf, &out), VP_OK);
+    assert_int_equal(out.frac_bits, VP_ENCF_FRAC_BITS);
+    /* only the low 24 bits travel (ENCF: 20 bits of whole counts and the sixteenth) */
+    vp_encode_enc(&(vp_enc_t){.count = {0x12345678u, 0xFF000001u}, .frac_bits = VP_ENCF_FRAC_BITS},
+                  &encf);
+    assert_int_equal(vp_decode_enc(&encf, &out), VP_OK);
+    assert_int_equal(out.count[0], 0x345678u);
+    assert_int_equal(out.count[1], 0x000001u);
+
+    /* refused, the output untouched and counted: every bit flipped (CRC), wrong lengths (sealed
+     * again, so only the length is wrong), ENCF's bytes under ENC's id and the reverse (the CRC:
+     * 1/16 counts are never taken for whole counts), another id, RTR/extended/error frames */
+    vp_can_frame_t good, g;
+    vp_encode_enc(&(vp_enc_t){.count = {0xFFFFFFu, 1234u * 16u + 9u},
+                              .counter = 4,
+                              .flags = VP_ENC_F_INDEX2,
+                              .frac_bits = VP_ENCF_FRAC_BITS},
+                  &good);
+    vp_rx_stats_t stats = {0};
+    for (uint8_t b = 0; b < good.dlc * 8u; b++) {
+        g = good;
+        g.data[b / 8u] ^= (uint8_t)(1u << (b % 8u));
+        expect_reject(dec_enc, &g, VP_E_CRC, &stats);
+    }
+    const uint8_t dlcs[] = {0, 1, 5, 6, 7};
+    for (size_t k = 0; k < sizeof dlcs; k++) {
+        g = good;
+        g.dlc = dlcs[k];
+        vp_e2e_seal(&g, 4, VP_ENC_F_INDEX2);
+        expect_reject(dec_enc, &g, VP_E_DLC, &stats);
+    }
+    g = good;
+    g.id = VP_ID_ENC;
+    expect_reject(dec_enc, &g, VP_E_CRC, &stats);
+    g = enc;
+    g.id = VP_ID_ENCF;
+    expect_reject(dec_enc, &g, VP_E_CRC, &stats);
+    g = good;
+    g.id = VP_ID_ACK; /* 0x1C2, the firmware's TPDO5 */
+    vp_e2e_seal(&g, 4, VP_ENC_F_INDEX2);
+    expect_reject(dec_enc, &g, VP_E_ID, &stats);
+    const uint8_t fl[] = {VP_CAN_F_RTR, VP_CAN_F_EXT, VP_CAN_F_ERR};
+    for (size_t k = 0; k < sizeof fl; k++) {
+        g = good;
+        g.flags = fl[k];
+        expect_reject(dec_enc, &g, VP_E_FORMAT, &stats);
+    }
+    assert_int_equal(stats.ok, 0);
+    assert_int_equal(stats.bad_crc, 64 + 2);
+    assert_int_equal(stats.bad_dlc, 5);
+    assert_int_equal(stats.bad_id, 1);
+    assert_int_equal(stats.bad_format, 3);
+}
+
 static void test_bad_frames_e2e(void **st)
 {
     (void)st;
@@ -782,18 +890,19 @@ static void test_frame_set_default(void **st)
     vp_frame_desc_t set[VP_FRAME_SET_MAX];
     const size_t n = vp_frame_set_default(VP_PERIOD_IO_US, set, VP_FRAME_SET_MAX);
     assert_true(n <= VP_FRAME_SET_MAX);
-    assert_int_equal(n, 22);
+    assert_int_equal(n, 23);
     assert_int_equal(vp_frame_set_default(VP_PERIOD_IO_US, NULL, 0), n);
     const double pct = vp_bus_load_pct(set, n, 1000000u);
-    assert_true(pct <= 40.0);
-    assert_true(pct > 39.92 && pct < 39.94); /* 399300 bit/s: SHAPE, SHAPEQ, FRESH of both nodes */
+    /* 399300 bit/s (vp-busload -v): SHAPE, SHAPEQ, FRESH of both nodes; ENCF in ENC's place,
+     * the same size (ENC listed, not counted: a plant sends one of them per tick) */
+    assert_true(pct > 39.92 && pct < 39.94);
 
     const struct {
         uint32_t id;
         uint8_t dlc;
         uint32_t period;
     } exp[] = {{VP_ID_SYNC, 2, 1000},
-               {VP_ID_ENC, 8, 1000},
+               {VP_ID_ENCF, 8, 1000},
                {VP_ID_ACC, 6, 2000},
                {VP_ID_TORQUE, 6, 1000},
                {VP_ID_STATUS, 8, 20000},
@@ -806,6 +915,7 @@ static void test_frame_set_default(void **st)
                {0x703, 1, 100000},
                {0x2C1, 8, 100000},
                {0x2C2, 8, 100000},
+               {VP_ID_ENC, 8, 0},
                {VP_ID_CMD, 8, 0},
                {VP_ID_ACK, 8, 0},
                {0x081, 8, 0},
@@ -846,6 +956,19 @@ static void test_frame_set_default(void **st)
     assert_true(pct2 > 78.17 && pct2 < 78.19); /* 2*382500 + 14100 + 2700 (FRESH) bit/s */
     assert_true(vp_bus_load_pct(set, n, 0u) == 0.0);
     assert_true(vp_bus_load_pct(set, 0, 1000000u) == 0.0);
+}
+
+/* the budget (tools/busload.cmake, tools.busload): the default set at 1 ms within 40 % */
+static void test_bus_load_budget(void **st)
+{
+    (void)st;
+    vp_frame_desc_t set[VP_FRAME_SET_MAX];
+    const size_t n = vp_frame_set_default(VP_PERIOD_IO_US, set, VP_FRAME_SET_MAX);
+    const double pct = vp_bus_load_pct(set, n, 1000000u);
+    if (!(pct <= 40.0)) {
+        fail_msg("the default frame set: %.2f %% of the bus (worst case), beyond the 40 %% budget",
+                 pct);
+    }
 }
 
 /* vp_id_known: every frame of the set, NMT and the per-node ranges; nothing else */
@@ -900,6 +1023,18 @@ static void test_id_known(void **state)
     assert_int_equal(vp_id_known(VP_ID_EMCY(5)), 1);
     assert_int_equal(vp_id_known(VP_ID_SDO_RX(9)), 1);
     assert_int_equal(vp_id_known(VP_ID_SHAPE), 1);
+    /* ENCF cyclic, ENC listed (a plain counter input's frame): both known, both the plant's
+     * (DUP_NODE: the sender of each frame); the firmware's TPDO5 beside ENCF is ACK */
+    assert_int_equal(vp_id_known(VP_ID_ENCF), 1);
+    assert_int_equal(vp_id_known(VP_ID_ENC), 1);
+    assert_int_equal(vp_id_sender(VP_ID_ENCF), VP_NODE_PLANT);
+    assert_int_equal(vp_id_sender(VP_ID_ENC), VP_NODE_PLANT);
+    assert_int_equal(vp_id_sender(VP_ID_ACK), VP_NODE_FW);
+    assert_true(vp_id_is_enc(VP_ID_ENC) && vp_id_is_enc(VP_ID_ENCF));
+    assert_false(vp_id_is_enc(VP_ID_ACK) || vp_id_is_enc(VP_ID_TORQUE) || vp_id_is_enc(0x1C0u));
+    assert_int_equal(vp_id_sender(VP_ID_TORQUE), VP_NODE_FW);
+    assert_int_equal(vp_id_sender(VP_ID_CMD), VP_NODE_TOOL);
+    assert_int_equal(vp_id_sender(0x123u), 0u);
     const uint32_t unknown[] = {0x001u, 0x123u, 0x700u, 0x780u, 0x7FFu, 0x800u};
     for (size_t i = 0; i < sizeof unknown / sizeof unknown[0]; i++) {
         assert_int_equal(vp_id_known(unknown[i]), 0);
@@ -917,6 +1052,7 @@ int main(void)
         cmocka_unit_test(test_e2e_seal_open),
         cmocka_unit_test(test_roundtrip_sync),
         cmocka_unit_test(test_roundtrip_enc),
+        cmocka_unit_test(test_roundtrip_encf),
         cmocka_unit_test(test_roundtrip_acc_disp_torque),
         cmocka_unit_test(test_roundtrip_status),
         cmocka_unit_test(test_roundtrip_orbit_loop),
@@ -934,6 +1070,7 @@ int main(void)
         cmocka_unit_test(test_sat),
         cmocka_unit_test(test_bits_worst),
         cmocka_unit_test(test_frame_set_default),
+        cmocka_unit_test(test_bus_load_budget),
     };
     return cmocka_run_group_tests_name("proto", tests, NULL, NULL);
 }

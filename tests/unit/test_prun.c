@@ -105,9 +105,9 @@ static void controller(void *ctx)
         return;
     }
     while (hal_can_recv(&fport, &f, 0) == 1) {
-        uint64_t *lose = f.id == VP_ID_SYNC  ? &T.lose_sync_at
-                         : f.id == VP_ID_ENC ? &T.lose_enc_at
-                                             : NULL;
+        uint64_t *lose = f.id == VP_ID_SYNC   ? &T.lose_sync_at
+                         : vp_id_is_enc(f.id) ? &T.lose_enc_at
+                                              : NULL;
         if (lose && *lose && pn.tick == *lose) {
             *lose = 0; /* lost on the way to the controller */
             continue;
@@ -347,7 +347,7 @@ static void test_own_echo(void **s)
     assert_true(pn.enable_flags != 0u && !pn.wdg_tripped);
     const vp_can_frame_t last = pn.echo.sent[(pn.echo.next + VP_ECHO_N - 1u) % VP_ECHO_N];
     const vp_can_frame_t older = pn.echo.sent[pn.echo.next]; /* VP_ECHO_N frames ago */
-    assert_true(last.id == VP_ID_ENC && older.id != 0u);
+    assert_true(vp_id_is_enc(last.id) && older.id != 0u);
     assert_int_equal(vp_pnode_rx(&pn, &last), 0);
     assert_int_equal(vp_pnode_rx(&pn, &older), 0);
     assert_int_equal(pn.echoes, 2);

@@ -1,8 +1,8 @@
 /*
  * vp-mon's statistics: every frame counted, decoded with the codec, and judged the way the
  * receivers judge it (vp_seq_check for SYNC and the firmware's cyclic frames, the counter of
- * the current SYNC once per tick for ENC/ACC/DISP/TORQUE, the CRC alone for CMD); the nodes'
- * state and the alarms derived from it. Pure.
+ * the current SYNC once per tick for ENCF/ENC/ACC/DISP/TORQUE, the CRC alone for CMD); the
+ * nodes' state and the alarms derived from it. Pure.
  */
 #include "mon.h"
 

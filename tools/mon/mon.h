@@ -39,7 +39,7 @@ typedef struct {
 typedef enum {
     MON_E2E_NONE = 0, /* CANopen frames (HB, EMCY, SDO): length only */
     MON_E2E_SEQ,      /* alive counter in sequence (SYNC, STATUS, ORBIT, LOOP) */
-    MON_E2E_TICK,     /* counter of the current SYNC, once per tick (ENC, ACC, DISP, TORQUE) */
+    MON_E2E_TICK,     /* the current SYNC's counter, once a tick: ENCF, ENC, ACC, DISP, TORQUE */
     MON_E2E_CRC       /* CRC only: CMD, an event frame from any number of tools */
 } mon_e2e_t;
 
@@ -73,7 +73,7 @@ void mon_fv_reset(void);
 const char *mon_enum_str(const mon_sig_t *s, int64_t raw);
 /* physical value of a raw signal value */
 double mon_phys(const mon_sig_t *s, int64_t raw);
-/* decimals that show one LSB of the signal (0 for factor 1) */
+/* decimals that show one LSB of the signal (0 for factor 1, 4 for 1/16) */
 int mon_decimals(const mon_sig_t *s);
 
 /* ---- statistics ------------------------------------------------------------ */

@@ -8,6 +8,9 @@
 
 /* "LOCKED", "0.01 deg", "94.25 rad/s", "1" into buf */
 void mon_fmt_value(const mon_sig_t *s, int64_t raw, bool unit, char *buf, size_t cap);
+/* the physical value as a number, whether or not the value table names it ("3" for LOCKED):
+ * the JSON signals and the CSV columns */
+void mon_fmt_number(const mon_sig_t *s, int64_t raw, bool unit, char *buf, size_t cap);
 /* the values of frame i, "Name=value unit" separated by two blanks; the E2E counter and
  * CRC left out (they are the E2E columns); "-" before the first good frame */
 void mon_fmt_values(const mon_t *m, size_t i, char *buf, size_t cap);

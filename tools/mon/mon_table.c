@@ -75,6 +75,15 @@ static const mon_sig_t s_enc[] = {V("Count2", "counts", 1),
                                   V("F_Fault2", "", 1),
                                   V("F_Fault3", "", 1),
                                   CRC};
+/* ENCF: ENC's layout in 1/16 count (the place within the count in the low 4 bits) */
+static const mon_sig_t s_encf[] = {V("Pos2", "counts", 0.0625),
+                                   V("Pos3", "counts", 0.0625),
+                                   CNT,
+                                   V("F_Index2", "", 1),
+                                   V("F_Index3", "", 1),
+                                   V("F_Fault2", "", 1),
+                                   V("F_Fault3", "", 1),
+                                   CRC};
 static const mon_sig_t s_acc[] = {V("AccX", "g", 0.00048828125), V("AccY", "g", 0.00048828125), CNT,
                                   V("F_Sat", "", 1), CRC};
 static const mon_sig_t s_disp[] = {V("DispX1", "mm", 0.001), V("DispY1", "mm", 0.001), CNT, CRC};
@@ -193,6 +202,7 @@ static int dec_sync(const vp_can_frame_t *f, int64_t r[MON_SIG_MAX])
     return rc;
 }
 
+/* ENC and ENCF (the codec takes either id; the row's factor tells whole counts from 1/16) */
 static int dec_enc(const vp_can_frame_t *f, int64_t r[MON_SIG_MAX])
 {
     vp_enc_t m;
@@ -457,6 +467,7 @@ static int dec_sdo_rsp(const vp_can_frame_t *f, int64_t r[MON_SIG_MAX])
 static const mon_msg_t k_msgs[] = {
     {VP_ID_SYNC, "SYNC", VP_DLC_SYNC, P, 1, MON_E2E_SEQ, N(s_sync), s_sync, dec_sync},
     {VP_ID_ENC, "ENC", VP_DLC_ENC, P, 1, MON_E2E_TICK, N(s_enc), s_enc, dec_enc},
+    {VP_ID_ENCF, "ENCF", VP_DLC_ENCF, P, 1, MON_E2E_TICK, N(s_encf), s_encf, dec_enc},
     {VP_ID_ACC, "ACC", VP_DLC_ACC, P, 2, MON_E2E_TICK, N(s_acc), s_acc, dec_acc},
     {VP_ID_DISP, "DISP", VP_DLC_DISP, P, 0, MON_E2E_TICK, N(s_disp), s_disp, dec_disp},
     {VP_ID_TORQUE, "TORQUE", VP_DLC_TORQUE, F, 1, MON_E2E_TICK, N(s_torque), s_torque, dec_torque},
@@ -485,6 +496,9 @@ static const mon_msg_t k_msgs[] = {
     {VP_ID_SDO_TX(F), "SDO_RSP_FW", VP_DLC_SDO, F, 0, MON_E2E_NONE, N(s_sdo_rsp), s_sdo_rsp,
      dec_sdo_rsp},
 };
+
+/* mon_t keeps one mon_stat_t per message: the table must fit (24 with ENCF: full) */
+_Static_assert(sizeof k_msgs / sizeof k_msgs[0] <= MON_MSG_MAX, "k_msgs beyond MON_MSG_MAX");
 
 const mon_msg_t *mon_msgs(size_t *n)
 {
@@ -540,6 +554,18 @@ int mon_decimals(const mon_sig_t *s)
     int d = 0;
     for (double f = s->factor; f < 0.999999 && d < 12; f *= 10.0) {
         d++;
+    }
+    /* all of the LSB where it takes at most two more (1/16 count: 4, "1234.5625"); else to
+     * its first digit (0.01 deg: 2; ACC's 2^-11 g: 4) */
+    double f = s->factor;
+    for (int k = 0; k < d; k++) {
+        f *= 10.0;
+    }
+    for (int e = d; e <= d + 2 && e <= 12; e++, f *= 10.0) {
+        const double r = (double)(int64_t)(f + 0.5);
+        if (f - r < 1e-9 * f && r - f < 1e-9 * f) {
+            return e;
+        }
     }
     return d;
 }

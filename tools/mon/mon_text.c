@@ -10,7 +10,14 @@ void mon_fmt_value(const mon_sig_t *s, int64_t raw, bool unit, char *buf, size_t
     const char *e = mon_enum_str(s, raw);
     if (e) {
         snprintf(buf, cap, "%s", e);
-    } else if (s->factor == 1.0) {
+    } else {
+        mon_fmt_number(s, raw, unit, buf, cap);
+    }
+}
+
+void mon_fmt_number(const mon_sig_t *s, int64_t raw, bool unit, char *buf, size_t cap)
+{
+    if (s->factor == 1.0) {
         snprintf(buf, cap, "%" PRId64 "%s%s", raw, unit && *s->unit ? " " : "",
                  unit ? s->unit : "");
     } else {
@@ -182,10 +189,7 @@ static void json_signals(FILE *o, const mon_msg_t *d, const mon_stat_t *s)
     fputs(",\"signals\":{", o);
     for (int k = 0; k < d->nsig; k++) {
         char v[48];
-        mon_fmt_value(&d->sig[k], s->raw[k], false, v, sizeof v);
-        if (mon_enum_str(&d->sig[k], s->raw[k])) {
-            snprintf(v, sizeof v, "%" PRId64, s->raw[k]);
-        }
+        mon_fmt_number(&d->sig[k], s->raw[k], false, v, sizeof v);
         fprintf(o, "%s\"%s\":%s", k ? "," : "", d->sig[k].name, v);
     }
     fputs("},\"text\":{", o);
@@ -349,10 +353,7 @@ void mon_csv_row(FILE *o, const mon_t *m, size_t msg)
             continue;
         }
         char v[48];
-        mon_fmt_value(&d->sig[k], s->raw[k], false, v, sizeof v);
-        if (mon_enum_str(&d->sig[k], s->raw[k])) {
-            snprintf(v, sizeof v, "%" PRId64, s->raw[k]);
-        }
+        mon_fmt_number(&d->sig[k], s->raw[k], false, v, sizeof v);
         fprintf(o, ",%s", v);
     }
     fputc('\n', o);

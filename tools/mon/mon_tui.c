@@ -65,7 +65,9 @@ static void put(int y, int x, attr_t a, const char *s)
     attroff(a);
 }
 
-static int draw_alarms(int y, const mon_t *m)
+/* room: the alarm lines that leave the frame table whole; at least 5 are shown (4 and the
+ * "more" line), more where the screen has the room */
+static int draw_alarms(int y, const mon_t *m, int room)
 {
     mon_alarms_t a;
     mon_alarms(m, &a);
@@ -75,7 +77,8 @@ static int draw_alarms(int y, const mon_t *m)
         return y + 1;
     }
     put(y++, 0, col(C_BAD), "alarms:");
-    size_t shown = a.n > 5 ? 4 : a.n;
+    const size_t fit = room > 5 ? (size_t)room : 5u;
+    size_t shown = a.n > fit ? fit - 1u : a.n;
     for (size_t k = 0; k < shown; k++) {
         char t[MON_ALARM_LEN + 4];
         snprintf(t, sizeof t, "! %s", a.text[k]);
@@ -175,14 +178,20 @@ int mon_tui_draw(const mon_t *m, const char *source, const char *status)
     mvhline(0, 0, ' ', getmaxx(stdscr));
     attroff(col(C_HEAD));
     put(0, 0, col(C_HEAD), h);
-    int y = draw_alarms(2, m) + 1;
+    size_t n;
+    const mon_msg_t *d = mon_msgs(&n);
+    int rows = (int)m->n_unk; /* the frame table's rows */
+    for (size_t i = 0; i < n; i++) {
+        rows += (m->st[i].count || d[i].cycle_ms) ? 1 : 0;
+    }
+    /* below the alarm lines: a blank, 4 node lines, a blank, the table's head and rows, the
+     * status line; above them the header, a blank and "alarms:" */
+    int y = draw_alarms(2, m, getmaxy(stdscr) - 3 - (1 + 4 + 1 + 1 + rows + 1)) + 1;
     y = draw_nodes(y, m) + 1;
     char th[160];
     snprintf(th, sizeof th, "%-14s %-5s %8s %8s %9s %5s %5s %5s %5s  %s", "frame", "id", "rate_Hz",
              "expect", "count", "crc", "rep", "skip", "stale", "values");
     put(y++, 0, A_BOLD, th);
-    size_t n;
-    const mon_msg_t *d = mon_msgs(&n);
     for (size_t i = 0; i < n && y < getmaxy(stdscr) - 1; i++) {
         if (m->st[i].count || d[i].cycle_ms) {
             draw_frame(y++, m, i);

@@ -6,7 +6,7 @@
 
 float vp_fw_gamma_deg(const vp_fw_t *fw)
 {
-    return (float)fw->gamma_counts * 360.0f / (float)fw->p.counts_per_rev;
+    return ((float)fw->gamma_q16 / VP_FW_Q16) * 360.0f / (float)fw->p.counts_per_rev;
 }
 
 float vp_fw_gamma_err_deg(const vp_fw_t *fw)
@@ -68,6 +68,7 @@ int vp_fw_init(vp_fw_t *fw, const vp_fw_params_t *p)
     vp_seq_reset(&fw->seq_cmd);
     for (int ch = 0; ch < 2; ch++) {
         vp_fw_est_reset(&fw->est[ch]);
+        fw->pos_frac[ch] = 0x8000u;
     }
     return 0;
 }

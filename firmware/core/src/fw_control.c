@@ -28,9 +28,9 @@ void vp_fw_set_gamma_target(vp_fw_t *fw, float deg)
 
 void vp_fw_ctl_start(vp_fw_t *fw)
 {
-    fw->theta_v_q16 = vp_fw_pos(fw, VP_FW_CH3) * 65536;
+    fw->theta_v_q16 = vp_fw_pos_q16(fw, VP_FW_CH3);
     fw->omega_ramp = fw->omega[VP_FW_CH3];
-    fw->gamma_ref_q16 = (int64_t)fw->gamma_counts * 65536;
+    fw->gamma_ref_q16 = fw->gamma_q16;
     fw->gamma_rate = 0.0f;
     fw->gamma_acc = 0.0f;
     vp_fw_pid_reset(&fw->pid[0]);
@@ -98,7 +98,7 @@ static void gamma_profile(vp_fw_t *fw, float dt)
  * angle (anti-windup of the master's integrated speed error) */
 static float master_error(vp_fw_t *fw)
 {
-    int64_t p3q = vp_fw_pos(fw, VP_FW_CH3) * 65536;
+    int64_t p3q = vp_fw_pos_q16(fw, VP_FW_CH3);
     int64_t e3q = fw->theta_v_q16 - p3q;
     int64_t emax = vp_fw_q16_of_counts(fw->p.master_emax / fw->rad_per_count);
     if (e3q > emax) {
@@ -117,15 +117,13 @@ static void loop_errors(vp_fw_t *fw, float e[2])
     int64_t cq = vp_fw_cpr_q16(fw);
     float rpc = fw->rad_per_count;
     e[VP_FW_CH3] = master_error(fw);
-    fw->gamma_err =
-        (float)vp_fw_wrap_i64(fw->gamma_ref_q16 - ((int64_t)fw->gamma_counts * 65536), cq) /
-        VP_FW_Q16 * rpc;
+    fw->gamma_err = (float)vp_fw_wrap_i64(fw->gamma_ref_q16 - fw->gamma_q16, cq) / VP_FW_Q16 * rpc;
     e[VP_FW_CH2] = fw->gamma_err;
     if (fw->p.ctl_mode == VP_FW_CTL_BASELINE) {
         /* the slave follows the virtual master angle + gamma_ref, not the measured master */
         int64_t r2 = fw->theta_v_q16 + fw->gamma_ref_q16;
         e[VP_FW_CH2] =
-            (float)vp_fw_wrap_i64(r2 - (vp_fw_pos(fw, VP_FW_CH2) * 65536), cq) / VP_FW_Q16 * rpc;
+            (float)vp_fw_wrap_i64(r2 - vp_fw_pos_q16(fw, VP_FW_CH2), cq) / VP_FW_Q16 * rpc;
     }
 }
 
@@ -140,7 +138,7 @@ static void slip_guard(vp_fw_t *fw, float e[2])
         !(fabsf(fw->gamma_err) > fw->p.slip_reseed_deg * VP_RAD_PER_DEGF)) {
         return;
     }
-    fw->gamma_ref_q16 = (int64_t)fw->gamma_counts * 65536;
+    fw->gamma_ref_q16 = fw->gamma_q16;
     fw->gamma_rate = 0.0f;
     fw->gamma_acc = 0.0f;
     fw->t_gamma_moved = fw->t_now;

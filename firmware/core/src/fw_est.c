@@ -103,6 +103,20 @@ static uint32_t ticks_elapsed(vp_fw_t *fw)
     return n;
 }
 
+/* each crank's place within its count: ENCF's sixteenth (its middle), or the count's middle
+ * (ENC, or enc_interp 0: gamma and the loop errors are then those of the counts alone) */
+static void est_place(vp_fw_t *fw)
+{
+    const uint32_t fb = fw->enc_frac_bits;
+    const bool fine = vp_fw_fine(fw);
+    for (int ch = 0; ch < 2; ch++) {
+        uint32_t part = fw->enc.count[ch] & ((1u << fb) - 1u);
+        uint32_t q = fine ? ((part << (16u - fb)) | (0x8000u >> fb)) : 0x8000u;
+        fw->pos_frac[ch] = (uint16_t)q;
+    }
+    fw->enc_fine_ticks += fine ? 1u : 0u;
+}
+
 int vp_fw_est_tick(vp_fw_t *fw)
 {
     uint32_t n = ticks_elapsed(fw);
@@ -110,18 +124,27 @@ int vp_fw_est_tick(vp_fw_t *fw)
     fw->enc_lost += n - 1u;
     fw->n_elapsed = n;
     fw->t_enc = fw->t_now;
+    /* ENCF: the whole counts are the field's upper 20 bits. A change of the input's kind
+     * (ENC <-> ENCF) changes the counter's span: the estimators start again on the new one */
+    const uint32_t fb = fw->enc.frac_bits, bits = fw->p.count_bits - fb;
+    if (fb != fw->enc_frac_bits) {
+        vp_fw_est_reset(&fw->est[0]);
+        vp_fw_est_reset(&fw->est[1]);
+        fw->enc_frac_bits = (uint8_t)fb;
+    }
     int jump = 0;
     for (int ch = 0; ch < 2; ch++) {
         for (uint32_t k = 1u; k < n; k++) {
             vp_fw_est_predict(&fw->est[ch], fw->dt);
         }
-        if (vp_fw_est_update(&fw->est[ch], fw->enc.count[ch], fw->p.count_bits, fw->pll_kp,
-                             fw->pll_ki, fw->dt, fw->enc_max_step * n)) {
+        if (vp_fw_est_update(&fw->est[ch], fw->enc.count[ch] >> fb, bits, fw->pll_kp, fw->pll_ki,
+                             fw->dt, fw->enc_max_step * n)) {
             fw->enc_jumps++;
             jump = 1;
         }
         fw->omega[ch] = fw->est[ch].vel * fw->rad_per_count;
     }
+    est_place(fw);
     /* the master speed averaged (first order) for the lock criterion: with gamma priority the
      * speed ripples where a drive saturates, and the criterion asks for the mean */
     uint32_t tc = fw->p.lock_omega_tc_us;

@@ -259,6 +259,7 @@ void vp_fw_rx_frame(vp_fw_t *fw, const vp_can_frame_t *f, vp_fw_txq_t *q)
         rx_sync(fw, f);
         return;
     case VP_ID_ENC:
+    case VP_ID_ENCF: /* one of them per tick: the second is a repeat */
         rx_enc(fw, f);
         return;
     case VP_ID_ACC:

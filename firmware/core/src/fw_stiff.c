@@ -20,10 +20,11 @@
  * (stiff_lead, fw_control.c): the stiff crossover (~540 rad/s) lies near 1 / lag, where the lag
  * alone takes ~28 deg of phase; with it a J 0.75 / lag 1.25 drive no longer rings.
  *
- * Caught early (stiff_trig_deg, 0.08 deg: 4 counts of the 4096-line encoder, against the hold
- * level stiff_on_deg 0.1 deg, 5 counts): the k2 step's 2nd harmonic builds up within one
- * period, and its first peak came at the trigger. A ring's back-off lasts until an episode ends
- * without one (stiff_refill): the next event gets the whole factor again.
+ * Caught early (stiff_trig_deg 0.03 deg with the place within the count, ENCF; on whole counts
+ * alone stiff_trig_enc_deg 0.08 deg, 4 counts of the 4096-line encoder, as the count noise
+ * allows; against the hold level stiff_on_deg 0.1 deg): the k2 step's 2nd harmonic builds up
+ * within one period, and its first peak came at the trigger. A ring's back-off lasts until an
+ * episode ends without one (stiff_refill): the next event gets the whole factor again.
  *
  * The quiet loop (vp_fw_soft_update, at the end): the other way, the triple pole moved in by
  * soft_factor while LOCKED with the error at the encoder's count noise.
@@ -110,7 +111,8 @@ static void stiff_watch(vp_fw_t *fw, float e, float el)
     const vp_fw_params_t *p = &fw->p;
     uint32_t now = fw->t_now;
     bool armed = (uint32_t)(now - fw->stiff_t_arm) >= p->stiff_arm_us && fw->stiff_e2 > 0.0f;
-    float on = p->stiff_trig_deg > 0.0f ? p->stiff_trig_deg : p->stiff_on_deg;
+    float trig = vp_fw_fine(fw) ? p->stiff_trig_deg : p->stiff_trig_enc_deg;
+    float on = trig > 0.0f ? trig : p->stiff_on_deg;
     if (armed && e > on && e * e > p->stiff_ratio * p->stiff_ratio * fw->stiff_e2) {
         stiff_begin(fw, e);
         return;

@@ -94,6 +94,9 @@ static const vp_param_desc_t table[] = {
     U32("enc.count0_3", enc_count0[1], 0, 0, 0, VP_PF_ANY | VP_PF_SENSOR, "counts",
         "initial counter channel 3"),
     FLAG("enc.index", enc_index, 1, VP_PF_SENSOR, "index pulse at phi = 0 mod 2pi"),
+    FLAG("enc.interp", enc_interp, 1, VP_PF_SENSOR,
+         "interpolating input: the place within the count from the edge times, sent as ENCF in "
+         "1/16 count (0: a plain counter, ENC)"),
     FLAG("acc.enable", acc_enable, 1, VP_PF_SENSOR, "accelerometer on m1"),
     RANGE("acc.range_g", acc_range_g, 1, 16.0, 0.0, 1e4, VP_PF_LO_OPEN | VP_PF_SENSOR, "g",
           "full-scale range +-", NULL),

@@ -56,10 +56,17 @@ void pl_sample_sensors(vp_plant_t *pl)
     vp_sensors_t *s = &pl->sens;
     uint32_t cpr = vp_params_counts_per_rev(p);
     for (int i = 0; i < 2; i++) {
-        uint32_t frac = (uint32_t)floor(pl->phf[i] * (double)cpr / TWO_PI);
+        double c = pl->phf[i] * (double)cpr / TWO_PI;
+        uint32_t frac = (uint32_t)floor(c);
         if (frac >= cpr) {
             frac = cpr - 1;
         }
+        /* an interpolating input: a capture timer on the edges gives the time since the last
+         * edge over the time between the last two, the place within the count at a speed
+         * that is constant over one count (forward from the count, backward from the next one
+         * up: the same place); truncated to 1/16 */
+        double part = p->enc_interp ? floor((c - (double)frac) * 16.0) : 0.0;
+        s->enc_sub[i] = (uint8_t)(part < 0.0 ? 0.0 : part > 15.0 ? 15.0 : part);
         s->enc_count[i] =
             p->enc_count0[i] + (uint32_t)((uint64_t)pl->rev[i] * (uint64_t)cpr) + frac;
         s->enc_index[i] = (uint8_t)(p->enc_index && pl->rev[i] != pl->rev_io_start[i]);

@@ -17,8 +17,9 @@
  *
  * Tick: the plant is the time master. Every I/O period it sends, in this order,
  * SYNC, ACC (when an accelerometer sample is due; SYNC flag VP_SYNC_F_ACC),
- * ENC. The alive counter of ACC and ENC equals the counter of the SYNC they
- * were sampled at; ENC closes the tick. The firmware answers every tick with
+ * ENCF (an interpolating encoder input, the default) or ENC (a plain counter).
+ * The alive counter of ACC and ENC/ENCF equals the counter of the SYNC they
+ * were sampled at; ENC/ENCF closes the tick. The firmware answers every tick with
  * one TORQUE carrying the SYNC counter it answers, ahead of its frames with
  * higher identifiers (behind its EMCY, heartbeat and FRESH: firmware/README.md).
  */
@@ -58,6 +59,7 @@ typedef struct {
 #define VP_ID_SYNC 0x080u
 #define VP_ID_EMCY(node) (0x080u + (node))
 #define VP_ID_ENC 0x181u    /* plant TPDO1 */
+#define VP_ID_ENCF 0x1C1u   /* plant TPDO5: ENC in 1/16 count (an interpolating encoder input) */
 #define VP_ID_ACC 0x281u    /* plant TPDO2 */
 #define VP_ID_DISP 0x381u   /* plant TPDO3 (optional displacement sensor) */
 #define VP_ID_TORQUE 0x182u /* firmware TPDO1 -> plant */
@@ -77,6 +79,7 @@ typedef struct {
 /* payload lengths */
 #define VP_DLC_SYNC 2u
 #define VP_DLC_ENC 8u
+#define VP_DLC_ENCF 8u
 #define VP_DLC_ACC 6u
 #define VP_DLC_DISP 6u
 #define VP_DLC_TORQUE 6u
@@ -170,10 +173,20 @@ typedef struct {
 #define VP_ENC_F_FAULT2 0x40u
 #define VP_ENC_F_FAULT3 0x80u
 #define VP_ENC_COUNT_BITS 24u /* low 24 bits of each encoder's 32-bit counter */
+/* ENCF (0x1C1) is ENC from an interpolating encoder input: the same layout and flags, each field
+ * the position in 1/16 count (low 4 bits: the place within the count, from the edge times of a
+ * capture timer: the time since the last edge over the time between the last two), so 20 bits of
+ * whole counts. A plant sends one of ENC and ENCF per tick. */
+#define VP_ENCF_FRAC_BITS 4u
+static inline bool vp_id_is_enc(uint32_t id)
+{
+    return id == VP_ID_ENC || id == VP_ID_ENCF;
+}
 typedef struct {
-    uint32_t count[2]; /* [0] channel 2, [1] channel 3; 0..2^24-1 */
+    uint32_t count[2]; /* [0] channel 2, [1] channel 3; 0..2^24-1 (ENCF: in 1/16 count) */
     uint8_t counter;
     uint8_t flags;
+    uint8_t frac_bits; /* 0: ENC (whole counts), VP_ENCF_FRAC_BITS: ENCF */
 } vp_enc_t;
 
 #define VP_ACC_F_SAT 0x10u              /* a sample was clipped at the range */
@@ -434,6 +447,7 @@ void vp_encode_sync(const vp_sync_t *m, vp_can_frame_t *f);
 vp_rc_t vp_decode_sync(const vp_can_frame_t *f, vp_sync_t *m);
 void vp_encode_enc(const vp_enc_t *m, vp_can_frame_t *f);
 vp_rc_t vp_decode_enc(const vp_can_frame_t *f, vp_enc_t *m);
+/* ENC or ENCF by m->frac_bits (0 or VP_ENCF_FRAC_BITS); decode takes either id and sets it */
 void vp_encode_acc(const vp_acc_t *m, vp_can_frame_t *f);
 vp_rc_t vp_decode_acc(const vp_can_frame_t *f, vp_acc_t *m);
 void vp_encode_disp(const vp_disp_t *m, vp_can_frame_t *f);

@@ -147,6 +147,8 @@ typedef struct {
     uint32_t tx_torque_first;
     float stiff_trig_deg;
     uint32_t stiff_refill;
+    uint32_t enc_interp;
+    float stiff_trig_enc_deg;
 } vp_fw_params_t;
 
 void vp_fw_params_default(vp_fw_params_t *p);
@@ -306,6 +308,10 @@ struct vp_fw {
     uint8_t enc_counter_prev; /* SYNC counter of the previous ENC sample taken */
     bool enc_fresh, acc_fresh;
     vp_enc_t enc;
+    uint8_t enc_frac_bits;   /* of the last sample taken: 0 ENC, VP_ENCF_FRAC_BITS ENCF */
+    uint16_t pos_frac[2];    /* each crank's place within its count, 1/65536 count (0x8000: the
+                              * count's middle, when only the count is known) */
+    uint32_t enc_fine_ticks; /* ticks whose cranks were placed within their counts (ENCF) */
     vp_acc_t acc;
     bool have_sync, have_enc, have_hb;
     bool acc_expected;
@@ -324,6 +330,7 @@ struct vp_fw {
     /* estimation */
     vp_fw_est_t est[2];
     int32_t gamma_counts; /* measured gamma, (-cpr/2, cpr/2] */
+    int64_t gamma_q16;    /* measured gamma with the positions within their counts, 1/65536 */
     float omega[2];       /* rad/s, PLL */
     /* references */
     float omega_target;    /* rad/s, commanded */

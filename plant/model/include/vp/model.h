@@ -54,6 +54,7 @@ typedef struct {
 typedef struct {
     uint32_t enc_count[2];
     uint8_t enc_index[2]; /* index pulse seen during last I/O period */
+    uint8_t enc_sub[2];   /* the place within the count in 1/16 (enc.interp), else 0 */
     int16_t acc_raw[2];
     uint8_t acc_new; /* a new accelerometer sample is available this I/O period */
     uint8_t acc_sat;

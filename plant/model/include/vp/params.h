@@ -76,7 +76,8 @@ typedef struct vp_params {
     /* encoders */
     uint32_t enc_lines;
     uint32_t enc_count0[2];
-    int enc_index; /* index pulse enabled */
+    int enc_index;  /* index pulse enabled */
+    int enc_interp; /* interpolating input: the place within the count (ENCF, 1/16 count) */
     /* accelerometer on m1 */
     int acc_enable;
     double acc_range_g;
