@@ -72,7 +72,8 @@ static void no_answer(const char *what, const heard_t *h)
     if (h->not_ready) {
         fprintf(stderr,
                 "vpctl: %s: not booted: the controller answered NOT_READY until the timeout "
-                "(%.1f s; state BOOT, no valid encoder position yet: is the plant sending ENC?)\n",
+                "(%.1f s; state BOOT, no valid encoder position yet: is the plant sending ENCF or "
+                "ENC?)\n",
                 what, g_timeout);
     } else if (!h->sync && !h->fw_alive) {
         fprintf(stderr,

@@ -62,6 +62,9 @@ static void op_faults(fz_loop_t *L, fz_in_t *in)
     L->drop_enc = (m & 2u) != 0u;
     L->drop_acc = (m & 4u) != 0u;
     L->corrupt_enc = (m & 8u) != 0u;
+    if (m & 16u) { /* the plant's input switched between ENCF and ENC (it stays so) */
+        L->enc_plain = !L->enc_plain;
+    }
 }
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)

@@ -59,11 +59,17 @@ void fz_loop_sdo(fz_loop_t *L, uint8_t cs, uint16_t index, uint8_t sub, uint32_t
     fz_loop_add(L, &f);
 }
 
+/* the 24-bit field: the count (ENC), or the count in 1/16 with the place within it (ENCF) */
 static uint32_t enc_count(const fz_loop_t *L, int ch)
 {
-    const double c = floor(L->phi[ch] * (double)L->cpr / FZ_TWO_PI);
+    const double x = L->phi[ch] * (double)L->cpr / FZ_TWO_PI;
+    const double c = floor(x);
     const int64_t ci = (int64_t)c + (int64_t)L->enc0[ch];
-    return (uint32_t)((uint64_t)ci & 0xFFFFFFu);
+    if (L->enc_plain) {
+        return (uint32_t)((uint64_t)ci & 0xFFFFFFu);
+    }
+    const uint64_t sixteenth = (uint64_t)floor((x - c) * 16.0) & 15u;
+    return (uint32_t)((((uint64_t)ci << VP_ENCF_FRAC_BITS) | sixteenth) & 0xFFFFFFu);
 }
 
 /* the plant's frames of this tick, then the queued ones */
@@ -98,7 +104,10 @@ static size_t plant_frames(fz_loop_t *L, vp_can_frame_t *rx)
         vp_encode_acc(&a, &rx[n++]);
     }
     if (!L->drop_enc) {
-        vp_enc_t e = {{enc_count(L, 0), enc_count(L, 1)}, L->sync_ctr, 0, 0};
+        vp_enc_t e = {{enc_count(L, 0), enc_count(L, 1)},
+                      L->sync_ctr,
+                      0,
+                      L->enc_plain ? 0u : (uint8_t)VP_ENCF_FRAC_BITS};
         vp_encode_enc(&e, &rx[n]);
         if (L->corrupt_enc) {
             rx[n].data[1] ^= 0x24u;

@@ -42,6 +42,7 @@ typedef struct {
     uint32_t last_torque_tick;
     /* wire faults for the next tick */
     bool drop_sync, drop_enc, drop_acc, corrupt_enc;
+    bool enc_plain; /* the encoder input is a plain counter (ENC) until toggled back (ENCF) */
     /* frames of other nodes for the next tick: before the SYNC or after the ENC */
     vp_can_frame_t extra[FZ_EXTRA_MAX];
     size_t nextra;

@@ -137,6 +137,41 @@ static void test_lost_frames_hold_lock(void **s)
     assert_true(pk < 0.4); /* measured 0.22 deg (lock band 0.5) */
 }
 
+/* The encoder input: ENCF (the default plant) past the 20-bit wrap of its whole counts, then the
+ * plant's input switched to a plain counter (ENC) and back while LOCKED: the position goes on
+ * (no jump, no fault), only the place within the count comes and goes */
+static void test_encoder_kinds(void **s)
+{
+    (void)s;
+    start_and_lock();
+    while (fx.fw.est[VP_FW_CH3].pos < 1100000) {
+        fx_tick(&fx); /* beyond 2^20 counts on the master (the plant's counter starts at 0) */
+        assert_int_equal(fx.fw.state, VP_ST_LOCKED);
+    }
+    double pk_f = hold(0.0, 1.0);
+    assert_true(fx.fw.enc_fine_ticks > 0u);
+    const int id = fx_param_id("enc.interp");
+    assert_true(id >= 0);
+    vp_pvalue_t v = {.i = 0};
+    assert_int_equal(vp_plant_set_value(&fx.pn.plant, id, v, NULL), 0);
+    uint32_t fine = fx.fw.enc_fine_ticks;
+    double pk_c = hold(0.0, 1.0);
+    assert_int_equal(fx.fw.enc_fine_ticks, fine); /* ENC: whole counts only */
+    v.i = 1;
+    assert_int_equal(vp_plant_set_value(&fx.pn.plant, id, v, NULL), 0);
+    double pk_back = hold(0.0, 1.0);
+    printf("encoder kinds while LOCKED at %lld counts: ENCF peak %.4f deg, ENC %.4f, ENCF again "
+           "%.4f; kind changes %u, jumps %u\n",
+           (long long)fx.fw.est[VP_FW_CH3].pos, pk_f, pk_c, pk_back,
+           (unsigned)fx.fw.enc_kind_changes, (unsigned)fx.fw.enc_jumps);
+    assert_true(fx.fw.enc_fine_ticks > fine);
+    assert_int_equal(fx.fw.enc_kind_changes, 2);
+    assert_int_equal(fx.fw.enc_jumps, 0);
+    assert_int_equal(fx.fw.faults, 0);
+    assert_true(pk_f < 0.01 && pk_c < 0.05 && pk_back < 0.05);
+    assert_true(pk_f < pk_c); /* the place within the count is worth having */
+}
+
 static void test_sensor_silence_and_recovery(void **s)
 {
     (void)s;
@@ -564,6 +599,7 @@ int main(void)
         cmocka_unit_test(test_spinup_and_lock),
         cmocka_unit_test(test_gamma_steps),
         cmocka_unit_test(test_lost_frames_hold_lock),
+        cmocka_unit_test(test_encoder_kinds),
         cmocka_unit_test(test_sensor_silence_and_recovery),
         cmocka_unit_test(test_lock_lost_and_stop),
         cmocka_unit_test(test_spinup_timeout),

@@ -204,8 +204,8 @@ static void test_plant_events_light_drive(void **s)
     assert_true(st[2].peak > 0.3);
 }
 
-/* Caught early (stiff_trig_deg 0.08 deg, 4 counts, against the hold level stiff_on_deg 0.1
- * deg): the k2 step's 2nd harmonic builds up within one period, and with the trigger at the
+/* Caught early (the default plant's ENCF: stiff_trig_deg 0.03 deg; on whole counts
+ * stiff_trig_enc_deg 0.08 deg, 4 counts; against the hold level stiff_on_deg 0.1 deg): the k2 step's 2nd harmonic builds up within one period, and with the trigger at the
  * hold level its first peak came at the trigger. On J 0.75 drives without the lead (a ring in
  * the m1 episode, backed off) stiff_refill gives the k2 step the whole factor again (on that
  * drive it rings again there: k2 step 0.31 deg against 0.17 with the back-off kept; over the
@@ -221,7 +221,7 @@ static void test_plant_events_early(void **s)
     double now[2] = {st[1].peak, st[2].peak};
     fp.stiff_trig_deg = 0.0f;
     plant_events_j(&fp, 0.75, st);
-    printf("J 0.75 drives, caught at 0.08 deg: m1 step peak %.4f deg, k2 step %.4f deg; at "
+    printf("J 0.75 drives, caught at stiff_trig_deg: m1 step peak %.4f deg, k2 step %.4f deg; at "
            "stiff_on_deg: %.4f, %.4f deg\n",
            now[0], now[1], st[1].peak, st[2].peak);
     assert_true(now[0] < st[1].peak - 0.005);

@@ -117,6 +117,17 @@ static void est_place(vp_fw_t *fw)
     fw->enc_fine_ticks += fine ? 1u : 0u;
 }
 
+/* the counter span of the received field: count_bits for ENC; for ENCF the whole counts of the
+ * 24-bit field (20), or fewer when count_bits says the counter itself is narrower */
+static uint32_t enc_span_bits(uint32_t count_bits, uint32_t fb)
+{
+    if (fb == 0u) {
+        return count_bits;
+    }
+    const uint32_t whole = VP_ENC_COUNT_BITS - fb;
+    return count_bits < whole ? count_bits : whole;
+}
+
 int vp_fw_est_tick(vp_fw_t *fw)
 {
     uint32_t n = ticks_elapsed(fw);
@@ -124,13 +135,16 @@ int vp_fw_est_tick(vp_fw_t *fw)
     fw->enc_lost += n - 1u;
     fw->n_elapsed = n;
     fw->t_enc = fw->t_now;
-    /* ENCF: the whole counts are the field's upper 20 bits. A change of the input's kind
-     * (ENC <-> ENCF) changes the counter's span: the estimators start again on the new one */
-    const uint32_t fb = fw->enc.frac_bits, bits = fw->p.count_bits - fb;
+    /* ENCF: the whole counts are the 24-bit field's upper 20 bits. A change of the input's kind
+     * (ENC <-> ENCF) changes the counter's span: that one step is unwrapped over the narrower
+     * of the two (both are the same counter modulo 2^20), so the position goes on */
+    const uint32_t fb = fw->enc.frac_bits;
+    uint32_t bits = enc_span_bits(fw->p.count_bits, fb);
     if (fb != fw->enc_frac_bits) {
-        vp_fw_est_reset(&fw->est[0]);
-        vp_fw_est_reset(&fw->est[1]);
+        uint32_t was = enc_span_bits(fw->p.count_bits, fw->enc_frac_bits);
+        bits = was < bits ? was : bits;
         fw->enc_frac_bits = (uint8_t)fb;
+        fw->enc_kind_changes += (fw->est[0].valid || fw->est[1].valid) ? 1u : 0u;
     }
     int jump = 0;
     for (int ch = 0; ch < 2; ch++) {

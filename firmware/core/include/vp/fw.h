@@ -308,10 +308,11 @@ struct vp_fw {
     uint8_t enc_counter_prev; /* SYNC counter of the previous ENC sample taken */
     bool enc_fresh, acc_fresh;
     vp_enc_t enc;
-    uint8_t enc_frac_bits;   /* of the last sample taken: 0 ENC, VP_ENCF_FRAC_BITS ENCF */
-    uint16_t pos_frac[2];    /* each crank's place within its count, 1/65536 count (0x8000: the
-                              * count's middle, when only the count is known) */
-    uint32_t enc_fine_ticks; /* ticks whose cranks were placed within their counts (ENCF) */
+    uint8_t enc_frac_bits;     /* of the last sample taken: 0 ENC, VP_ENCF_FRAC_BITS ENCF */
+    uint16_t pos_frac[2];      /* each crank's place within its count, 1/65536 count (0x8000: the
+                                * count's middle, when only the count is known) */
+    uint32_t enc_fine_ticks;   /* ticks whose cranks were placed within their counts (ENCF) */
+    uint32_t enc_kind_changes; /* samples of another kind (ENC, ENCF) than the one before */
     vp_acc_t acc;
     bool have_sync, have_enc, have_hb;
     bool acc_expected;
