@@ -205,12 +205,13 @@ static void test_plant_events_light_drive(void **s)
 }
 
 /* Caught early (the default plant's ENCF: stiff_trig_deg 0.03 deg; on whole counts
- * stiff_trig_enc_deg 0.08 deg, 4 counts; against the hold level stiff_on_deg 0.1 deg): the k2 step's 2nd harmonic builds up within one period, and with the trigger at the
- * hold level its first peak came at the trigger. On J 0.75 drives without the lead (a ring in
- * the m1 episode, backed off) stiff_refill gives the k2 step the whole factor again (on that
- * drive it rings again there: k2 step 0.31 deg against 0.17 with the back-off kept; over the
- * nine drives of bench_variation --events without the lead the worst k2 peak 0.41 deg against
- * 0.77, with it 0.151 against 0.201). */
+ * stiff_trig_enc_deg 0.08 deg, 4 counts; against the hold level stiff_on_deg 0.1 deg): the k2
+ * step's 2nd harmonic builds up within one period, and with the trigger at the hold level its first
+ * peak came at the trigger. On J 0.75 drives without the lead (a ring in the m1 episode, backed
+ * off) stiff_refill gives the k2 step the whole factor again (on that drive it rings again there:
+ * k2 step 0.31 deg against 0.17 with the back-off kept; over the nine drives of bench_variation
+ * --events without the lead the worst k2 peak 0.41 deg against 0.77, with it 0.151 against 0.201).
+ */
 static void test_plant_events_early(void **s)
 {
     (void)s;
