@@ -67,23 +67,13 @@ static const mon_enum_t k_sdo_rsp[] = {
     }
 
 static const mon_sig_t s_sync[] = {CNT, V("F_Acc", "", 1), V("F_Lockstep", "", 1), CRC};
-static const mon_sig_t s_enc[] = {V("Count2", "counts", 1),
-                                  V("Count3", "counts", 1),
-                                  CNT,
-                                  V("F_Index2", "", 1),
-                                  V("F_Index3", "", 1),
-                                  V("F_Fault2", "", 1),
-                                  V("F_Fault3", "", 1),
-                                  CRC};
+/* ENC and ENCF: the two positions, then the same counter, flags and CRC */
+#define ENC_TAIL                                                                                   \
+    CNT, V("F_Index2", "", 1), V("F_Index3", "", 1), V("F_Fault2", "", 1), V("F_Fault3", "", 1), CRC
+static const mon_sig_t s_enc[] = {V("Count2", "counts", 1), V("Count3", "counts", 1), ENC_TAIL};
 /* ENCF: ENC's layout in 1/16 count (the place within the count in the low 4 bits) */
-static const mon_sig_t s_encf[] = {V("Pos2", "counts", 0.0625),
-                                   V("Pos3", "counts", 0.0625),
-                                   CNT,
-                                   V("F_Index2", "", 1),
-                                   V("F_Index3", "", 1),
-                                   V("F_Fault2", "", 1),
-                                   V("F_Fault3", "", 1),
-                                   CRC};
+static const mon_sig_t s_encf[] = {V("Pos2", "counts", 0.0625), V("Pos3", "counts", 0.0625),
+                                   ENC_TAIL};
 static const mon_sig_t s_acc[] = {V("AccX", "g", 0.00048828125), V("AccY", "g", 0.00048828125), CNT,
                                   V("F_Sat", "", 1), CRC};
 static const mon_sig_t s_disp[] = {V("DispX1", "mm", 0.001), V("DispY1", "mm", 0.001), CNT, CRC};

@@ -105,7 +105,7 @@ static inline int64_t vp_fw_pos(const vp_fw_t *fw, int ch)
     return fw->est[ch].pos - (int64_t)fw->p.enc_offset[ch];
 }
 
-/* the same with the crank's place within its count (ENCT), 1/65536 count */
+/* the same with the crank's place within its count (ENCF), 1/65536 count */
 static inline int64_t vp_fw_pos_q16(const vp_fw_t *fw, int ch)
 {
     return vp_fw_pos(fw, ch) * 65536 + (int64_t)fw->pos_frac[ch];
@@ -213,8 +213,6 @@ int vp_fw_est_tick(vp_fw_t *fw);
 /* measured gamma from the two positions, (-cpr/2, cpr/2] counts */
 static inline void vp_fw_est_gamma(vp_fw_t *fw)
 {
-    fw->gamma_counts = (int32_t)vp_fw_wrap_i64(vp_fw_pos(fw, VP_FW_CH2) - vp_fw_pos(fw, VP_FW_CH3),
-                                               (int64_t)fw->p.counts_per_rev);
     fw->gamma_q16 = vp_fw_wrap_i64(vp_fw_pos_q16(fw, VP_FW_CH2) - vp_fw_pos_q16(fw, VP_FW_CH3),
                                    vp_fw_cpr_q16(fw));
 }

@@ -330,9 +330,9 @@ struct vp_fw {
     uint32_t enc_max_step; /* counts per tick: twice the overspeed limit */
     /* estimation */
     vp_fw_est_t est[2];
-    int32_t gamma_counts; /* measured gamma, (-cpr/2, cpr/2] */
-    int64_t gamma_q16;    /* measured gamma with the positions within their counts, 1/65536 */
-    float omega[2];       /* rad/s, PLL */
+    int64_t gamma_q16; /* measured gamma, (-cpr/2, cpr/2] counts with the positions within
+                        * their counts, 1/65536 count */
+    float omega[2];    /* rad/s, PLL */
     /* references */
     float omega_target;    /* rad/s, commanded */
     float omega_ramp;      /* rad/s, acceleration-limited */
